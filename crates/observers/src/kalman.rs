@@ -235,21 +235,76 @@ pub fn riccati_residual(
 /// banks of these filters compare hypotheses by it.
 ///
 /// # Complexity
-/// Design `O(n³)` (the Riccati equation); each step `O(n²)` without allocation.
+/// Design `O(n³)` (the Riccati equation); each step `O(n²)` without allocation — `O(nnz(A) + n)` when
+/// `A` is at most half full (it is then kept in compressed rows; augmented models are mostly zeros). Copies share the
+/// design (reference-counted), so cloning a filter costs `O(n)`: banks that branch histories clone
+/// freely.
 #[derive(Debug, Clone)]
 pub struct KalmanFilter {
+    /// The design, shared by every copy of the filter (copies differ only in their estimate).
+    d: std::sync::Arc<Design>,
+    step: usize,
+    x: DVector<f64>,
+    scratch: DVector<f64>,
+}
+
+/// What does not change once a [`KalmanFilter`] is designed.
+#[derive(Debug)]
+struct Design {
     a: DMatrix<f64>,
     b: DVector<f64>,
     c: RowDVector<f64>,
     k: DVector<f64>,
     p: DMatrix<f64>,
     s: f64,
+    /// `ln(2π S)` of the steady state.
+    log_2pi_s: f64,
     /// Time-varying gains and innovation variances from the initial covariance, before the
-    /// steady state (empty for a steady-state filter).
-    schedule: std::sync::Arc<Vec<(DVector<f64>, f64)>>,
-    step: usize,
-    x: DVector<f64>,
-    scratch: DVector<f64>,
+    /// steady state (empty for a steady-state filter), with `ln(2π S_k)`.
+    schedule: Vec<(DVector<f64>, f64, f64)>,
+    /// `A` by rows as (column, value) of its non-zero entries, when it is sparse enough for that to
+    /// be faster than the dense product (augmented models are mostly zeros).
+    sparse_a: Option<SparseRows>,
+}
+
+/// A matrix by rows in compressed form: row `i`'s entries are `entries[starts[i]..starts[i + 1]]`.
+#[derive(Debug)]
+struct SparseRows {
+    starts: Vec<usize>,
+    entries: Vec<(usize, f64)>,
+}
+
+impl SparseRows {
+    /// The compressed rows of `a` if at most half of its entries are non-zero.
+    fn of(a: &DMatrix<f64>) -> Option<SparseRows> {
+        let nnz = a.iter().filter(|v| **v != 0.0).count();
+        if 2 * nnz > a.len() {
+            return None;
+        }
+        let mut starts = Vec::with_capacity(a.nrows() + 1);
+        let mut entries = Vec::with_capacity(nnz);
+        for i in 0..a.nrows() {
+            starts.push(entries.len());
+            for j in 0..a.ncols() {
+                let v = a[(i, j)];
+                if v != 0.0 {
+                    entries.push((j, v));
+                }
+            }
+        }
+        starts.push(entries.len());
+        Some(SparseRows { starts, entries })
+    }
+
+    /// `out = self · x`.
+    fn mul_to(&self, x: &DVector<f64>, out: &mut DVector<f64>) {
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = self.entries[self.starts[i]..self.starts[i + 1]]
+                .iter()
+                .map(|&(j, v)| v * x[j])
+                .sum();
+        }
+    }
 }
 
 impl KalmanFilter {
@@ -279,13 +334,17 @@ impl KalmanFilter {
         let s = (c * &p * c.transpose())[(0, 0)] + r;
         let k = a * &p * c.transpose() / s;
         Ok(KalmanFilter {
-            a: a.clone(),
-            b: b.clone(),
-            c: c.clone(),
-            k,
-            p,
-            s,
-            schedule: std::sync::Arc::new(Vec::new()),
+            d: std::sync::Arc::new(Design {
+                a: a.clone(),
+                b: b.clone(),
+                c: c.clone(),
+                k,
+                p,
+                s,
+                log_2pi_s: (std::f64::consts::TAU * s).ln(),
+                schedule: Vec::new(),
+                sparse_a: SparseRows::of(a),
+            }),
             step: 0,
             x: DVector::zeros(n),
             scratch: DVector::zeros(n),
@@ -323,11 +382,12 @@ impl KalmanFilter {
                 why: "non-finite entry",
             });
         }
-        let scale = f.p.amax().max(f64::MIN_POSITIVE);
+        let pss = f.d.p.clone();
+        let scale = pss.amax().max(f64::MIN_POSITIVE);
         let mut p = (p0 + p0.transpose()) * 0.5;
         let mut schedule = Vec::new();
         for _ in 0..max_steps {
-            if (&p - &f.p).amax() <= 1e-6 * scale {
+            if (&p - &pss).amax() <= 1e-6 * scale {
                 break;
             }
             let pc = &p * c.transpose();
@@ -335,9 +395,12 @@ impl KalmanFilter {
             let k = a * &pc / s;
             let next = a * &p * a.transpose() + q - &k * k.transpose() * s;
             p = (&next + next.transpose()) * 0.5;
-            schedule.push((k, s));
+            schedule.push((k, s, (std::f64::consts::TAU * s).ln()));
         }
-        f.schedule = std::sync::Arc::new(schedule);
+        // The filter was just made: its design is not shared yet.
+        if let Some(d) = std::sync::Arc::get_mut(&mut f.d) {
+            d.schedule = schedule;
+        }
         Ok(f)
     }
 
@@ -347,9 +410,9 @@ impl KalmanFilter {
     }
 
     fn current(&self) -> (&DVector<f64>, f64) {
-        match self.schedule.get(self.step) {
-            Some((k, s)) => (k, *s),
-            None => (&self.k, self.s),
+        match self.d.schedule.get(self.step) {
+            Some((k, s, _)) => (k, *s),
+            None => (&self.d.k, self.d.s),
         }
     }
 
@@ -361,17 +424,17 @@ impl KalmanFilter {
 
     /// The steady-state innovation variance.
     pub fn innovation_variance_steady(&self) -> f64 {
-        self.s
+        self.d.s
     }
 
     /// The steady-state predictor gain `K`.
     pub fn gain(&self) -> &DVector<f64> {
-        &self.k
+        &self.d.k
     }
 
     /// The steady-state prediction-error covariance `P`.
     pub fn covariance(&self) -> &DMatrix<f64> {
-        &self.p
+        &self.d.p
     }
 
     /// Copy the estimate of another filter of the same dimension (interaction between the filters
@@ -383,11 +446,11 @@ impl KalmanFilter {
 
     /// `log N(r; 0, S)` for the innovation `r` of the step just taken.
     pub fn log_likelihood(&self, r: f64) -> f64 {
-        let s = match self.step.checked_sub(1).and_then(|k| self.schedule.get(k)) {
-            Some((_, s)) => *s,
-            None => self.s,
+        let (s, log_2pi_s) = match self.step.checked_sub(1).and_then(|k| self.d.schedule.get(k)) {
+            Some((_, s, l)) => (*s, *l),
+            None => (self.d.s, self.d.log_2pi_s),
         };
-        -0.5 * ((std::f64::consts::TAU * s).ln() + r * r / s)
+        -0.5 * (log_2pi_s + r * r / s)
     }
 }
 
@@ -419,12 +482,17 @@ impl PointObserver for KalmanFilter {
         if !y.is_finite() {
             return Err(InputError::NonFinite { what: "y" });
         }
-        let r = y - self.c.dot(&self.x.transpose());
-        self.scratch.gemv(1.0, &self.a, &self.x, 0.0);
-        self.scratch.axpy(u, &self.b, 1.0);
-        let gain = match self.schedule.get(self.step) {
-            Some((k, _)) => k,
-            None => &self.k,
+        let d = &*self.d;
+        let cx: f64 = d.c.iter().zip(self.x.iter()).map(|(c, x)| c * x).sum();
+        let r = y - cx;
+        match &d.sparse_a {
+            Some(sa) => sa.mul_to(&self.x, &mut self.scratch),
+            None => self.scratch.gemv(1.0, &d.a, &self.x, 0.0),
+        }
+        self.scratch.axpy(u, &d.b, 1.0);
+        let gain = match d.schedule.get(self.step) {
+            Some((k, _, _)) => k,
+            None => &d.k,
         };
         self.scratch.axpy(r, gain, 1.0);
         std::mem::swap(&mut self.x, &mut self.scratch);
