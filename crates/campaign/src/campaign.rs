@@ -156,6 +156,42 @@ pub struct Results {
     pub timing: Timing,
 }
 
+impl Results {
+    /// The banks' names in the order of their first cell (the plant file's order).
+    ///
+    /// O(cells · banks).
+    pub fn banks(&self) -> Vec<&str> {
+        let mut v: Vec<&str> = Vec::new();
+        for c in &self.cells {
+            if !v.contains(&c.bank.as_str()) {
+                v.push(&c.bank);
+            }
+        }
+        v
+    }
+
+    /// The grid's (fault, disturbance) pairs in the order of the first bank's cells (fault-major, as
+    /// the campaign writes them).
+    ///
+    /// O(cells²) in the worst case; the grids here have tens of cells.
+    pub fn grid(&self) -> Vec<(f64, f64)> {
+        let mut v: Vec<(f64, f64)> = Vec::new();
+        for c in &self.cells {
+            if !v.contains(&(c.fault, c.disturbance)) {
+                v.push((c.fault, c.disturbance));
+            }
+        }
+        v
+    }
+
+    /// The cell of `bank` at (`fault`, `disturbance`), if evaluated.
+    pub fn cell(&self, bank: &str, fault: f64, disturbance: f64) -> Option<&Cell> {
+        self.cells
+            .iter()
+            .find(|c| c.bank == bank && c.fault == fault && c.disturbance == disturbance)
+    }
+}
+
 /// Timing of a campaign.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Timing {
@@ -548,14 +584,28 @@ pub fn evaluate(
     })
 }
 
-/// The cells as CSV (same rows as the JSON).
+/// The cells as CSV (same rows as the JSON): the error counts with both intervals, the decision
+/// latency (`latency_*` in seconds, empty when no switch was detected), the false-alarm rate of the
+/// fault-free runs with its interval, and the tuned value (empty when the bank has no `"tune"`
+/// setting).
 pub fn to_csv(r: &Results) -> String {
     let mut s = String::from(
-        "bank,kind,fault,disturbance,runs,decisions,errors,undetermined,p_error,ci95_lo,ci95_hi,ci95_runs_lo,ci95_runs_hi\n",
+        "bank,kind,fault,disturbance,runs,decisions,errors,undetermined,p_error,ci95_lo,ci95_hi,ci95_runs_lo,ci95_runs_hi,\
+         switches,detected,latency_mean,latency_median,latency_p90,\
+         fault_free_runs,fault_free_decisions,false_alarms,false_alarm_rate,false_alarm_lo,false_alarm_hi,tuned\n",
     );
+    let opt = |x: f64| {
+        if x.is_finite() {
+            format!("{x:.6}")
+        } else {
+            String::new()
+        }
+    };
     for c in &r.cells {
+        let l = &c.latency;
+        let f = &c.fault_free;
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6}\n",
+            "{},{},{},{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             c.bank,
             c.kind,
             c.fault,
@@ -568,7 +618,19 @@ pub fn to_csv(r: &Results) -> String {
             c.ci95[0],
             c.ci95[1],
             c.ci95_runs[0],
-            c.ci95_runs[1]
+            c.ci95_runs[1],
+            l.switches,
+            l.detected,
+            opt(l.mean),
+            opt(l.median),
+            opt(l.p90),
+            f.runs,
+            f.decisions,
+            f.false_alarms,
+            opt(f.rate),
+            opt(f.ci95[0]),
+            opt(f.ci95[1]),
+            c.tuned.map(|t| format!("{t}")).unwrap_or_default()
         ));
     }
     s

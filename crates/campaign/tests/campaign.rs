@@ -178,3 +178,50 @@ fn bad_grids_are_errors() {
         assert!(evaluate(&p, &opts, &|_, _| {}).is_err());
     }
 }
+
+#[test]
+fn csv_rows_match_the_cells_and_the_pivot_helpers_find_them() {
+    let p = gravimeter(6.0);
+    let opts = CampaignOptions {
+        runs: 3,
+        seed: 5,
+        threads: 2,
+        faults: vec![0.5, 1.0],
+        disturbances: vec![0.1, 1.0],
+        fault_free_runs: 2,
+        tuning_runs: 0,
+    };
+    let r = evaluate(&p, &opts, &|_, _| {}).unwrap();
+    let csv = dyndiag_campaign::to_csv(&r);
+    let rows: Vec<Vec<&str>> = csv.lines().map(|l| l.split(',').collect()).collect();
+    let header = &rows[0];
+    assert_eq!(rows.len(), r.cells.len() + 1);
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    for (row, c) in rows[1..].iter().zip(&r.cells) {
+        assert_eq!(row.len(), header.len(), "{row:?}");
+        assert_eq!(row[col("bank")], c.bank);
+        let num = |name: &str| row[col(name)].parse::<f64>().ok();
+        assert!((num("p_error").unwrap() - c.p_error).abs() < 1e-6);
+        assert_eq!(num("switches"), Some(c.latency.switches as f64));
+        assert_eq!(num("false_alarms"), Some(c.fault_free.false_alarms as f64));
+        // Latency is empty exactly when no switch was detected.
+        assert_eq!(num("latency_mean").is_some(), c.latency.detected > 0, "{row:?}");
+        if let Some(m) = num("latency_mean") {
+            assert!((m - c.latency.mean).abs() < 1e-6);
+        }
+    }
+    // The pivot helpers: every bank, every grid point, every cell found.
+    let banks = r.banks();
+    assert_eq!(banks.len(), p.banks.len());
+    for (b, want) in banks.iter().zip(&p.banks) {
+        assert_eq!(*b, want.name);
+    }
+    assert_eq!(r.grid(), vec![(0.5, 0.1), (0.5, 1.0), (1.0, 0.1), (1.0, 1.0)]);
+    for b in &banks {
+        for &(f, d) in &r.grid() {
+            let c = r.cell(b, f, d).unwrap();
+            assert!(c.bank == *b && c.fault == f && c.disturbance == d);
+        }
+    }
+    assert!(r.cell("no such bank", 0.5, 0.1).is_none());
+}

@@ -82,16 +82,43 @@ pub fn run(plant_path: &Path, opts: &CampaignOptions, out: &Path) -> Result<()> 
     Ok(())
 }
 
+/// The campaign as a terminal table: one row per bank and cell, with the error probability and its
+/// interval, the mean decision latency and the false-alarm rate of the fault-free runs.
 pub fn print_table(o: &mut impl Write, r: &Results) -> std::io::Result<()> {
+    let w = r
+        .banks()
+        .iter()
+        .map(|b| b.chars().count())
+        .max()
+        .unwrap_or(4)
+        .max(4);
     writeln!(
         o,
-        "{:<12} {:>7} {:>12} {:>10} {:>9} {:>8} {:>17}",
-        "bank", "fault", "disturbance", "decisions", "wrong", "p_error", "95 % (Wilson)"
+        "{:<w$} {:>6} {:>12} {:>10} {:>8} {:>8} {:>16} {:>9} {:>9}",
+        "bank",
+        "fault",
+        "disturbance",
+        "decisions",
+        "wrong",
+        "p_error",
+        "95 % (Wilson)",
+        "latency",
+        "false al."
     )?;
     for c in &r.cells {
+        let lat = if c.latency.detected > 0 && c.latency.mean.is_finite() {
+            format!("{:.2} s", c.latency.mean)
+        } else {
+            "—".to_string()
+        };
+        let fa = if c.fault_free.decisions > 0 && c.fault_free.rate.is_finite() {
+            format!("{:.1}%", c.fault_free.rate * 100.0)
+        } else {
+            "—".to_string()
+        };
         writeln!(
             o,
-            "{:<12} {:>6.0}% {:>11.0}% {:>10} {:>9} {:>7.1}% {:>7.1}%–{:>5.1}%",
+            "{:<w$} {:>5.0}% {:>11.0}% {:>10} {:>8} {:>7.1}% {:>6.1}%–{:>6.1}% {:>9} {:>9}",
             c.bank,
             c.fault * 100.0,
             c.disturbance * 100.0,
@@ -99,7 +126,9 @@ pub fn print_table(o: &mut impl Write, r: &Results) -> std::io::Result<()> {
             c.errors,
             c.p_error * 100.0,
             c.ci95[0] * 100.0,
-            c.ci95[1] * 100.0
+            c.ci95[1] * 100.0,
+            lat,
+            fa
         )?;
     }
     Ok(())

@@ -7,14 +7,17 @@ use dyndiag_campaign::figure::{FigureOptions, figure3_svg, points};
 use dyndiag_parallel::fault::FaultKind;
 use dyndiag_render::{RenderOptions, graph_svg, xml_escape as esc};
 
+use dyndiag_campaign::Cell;
+
 use crate::run::Outcome;
+use crate::tables::{self, Pivot};
 
 /// The report's style sheet (inline: the report is a single file).
 const STYLE: &str = "body{font-family:system-ui,-apple-system,'Segoe UI',Helvetica,Arial,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222;line-height:1.45}\
          h1{font-size:1.7em;margin-bottom:.2em}h2{margin-top:1.8em;border-bottom:1px solid #ddd;padding-bottom:.2em}\
          table{border-collapse:collapse;margin:.8em 0}td,th{border:1px solid #ccc;padding:.3em .6em;text-align:right}\
          th{background:#f3f3f3}td:first-child,th:first-child{text-align:left}.note{color:#555;font-size:.92em}\
-         .fig{overflow-x:auto;border:1px solid #eee;padding:.5em;margin:.8em 0}.fig svg{max-width:100%;height:auto}.ok{color:#1a7f37;font-weight:600}.bad{color:#b22;font-weight:600}";
+         .fig{overflow-x:auto;border:1px solid #eee;padding:.5em;margin:.8em 0}.fig svg{max-width:100%;height:auto}.ok{color:#1a7f37;font-weight:600}.pivot th{text-align:center}.best{font-weight:700;background:#e6f4ea}details{margin:.8em 0}summary{cursor:pointer;color:#0b5cad}.bad{color:#b22;font-weight:600}";
 
 /// Rows of the paper-versus-dyndiag table: (what, paper, dyndiag).
 pub fn comparison(o: &Outcome) -> Vec<(String, String, String)> {
@@ -249,29 +252,62 @@ pub fn report_html(o: &Outcome) -> String {
             h,
             "<h3>Probability of a wrong decision (the paper's Figure 3)</h3><div class=\"fig\">{fig}</div>"
         );
-        let _ = write!(
-            h,
-            "<table><tr><th>bank</th><th>fault</th><th>disturbance</th><th>decisions</th><th>wrong</th><th>p_error</th><th>95 % (Wilson)</th></tr>"
-        );
-        for c in &u.results.cells {
+        let r = &u.results;
+        if let Some((f, d, best)) = tables::best_at_hardest(r) {
             let _ = write!(
                 h,
-                "<tr><td>{}</td><td>{:.0} %</td><td>{:.0} %</td><td>{}</td><td>{}</td><td>{:.1} %</td><td>{:.1}–{:.1} %</td></tr>",
-                esc(&c.bank),
-                c.fault * 100.0,
-                c.disturbance * 100.0,
-                c.decisions,
-                c.errors,
-                c.p_error * 100.0,
-                c.ci95[0] * 100.0,
-                c.ci95[1] * 100.0
+                "<p>At the hardest cell ({} fault, {} disturbance) the bank with the fewest wrong decisions is <b>{}</b>: {} % (95 %: {}–{} %).{}</p>",
+                tables::level(f),
+                tables::level(d),
+                esc(&best.bank),
+                tables::pct(best.p_error),
+                tables::pct(best.ci95[0]),
+                tables::pct(best.ci95[1]),
+                if (f - 0.1).abs() < 1e-9 && (d - 1.0).abs() < 1e-9 {
+                    " The paper, there: interval bank ≈ 25 %, Luenberger bank ≈ 50 %."
+                } else {
+                    ""
+                }
             );
+        }
+        for t in [
+            tables::wrong_decisions(r),
+            tables::latency(r),
+            tables::false_alarms(r),
+        ] {
+            pivot_html(&mut h, &t);
         }
         let _ = write!(
             h,
-            "</table><p class=\"note\">{} runs per cell, seed {}. The paper, at 10 % fault and 100 % disturbance: interval bank ≈ 25 %, Luenberger bank ≈ 50 %.</p>",
-            u.results.runs, u.results.seed
+            "<p class=\"note\">{} runs per cell and {} fault-free runs, seed {}. Hover over a number for its interval and counts; the best of each column is highlighted.</p>",
+            r.runs,
+            r.cells.first().map_or(0, |c| c.fault_free.runs),
+            r.seed
         );
+        h.push_str(
+            "<details><summary>Every cell</summary><table><tr><th>bank</th><th>fault</th><th>disturbance</th><th>decisions</th><th>wrong</th><th>p_error</th><th>95 % (Wilson)</th><th>latency mean / p90</th><th>detected</th><th>false alarms</th><th>tuned</th></tr>",
+        );
+        for c in &r.cells {
+            let l = &c.latency;
+            let _ = write!(
+                h,
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{} %</td><td>{}–{} %</td><td>{}</td><td>{} / {}</td><td>{}</td><td>{}</td></tr>",
+                esc(&c.bank),
+                tables::level(c.fault),
+                tables::level(c.disturbance),
+                c.decisions,
+                c.errors,
+                tables::pct(c.p_error),
+                tables::pct(c.ci95[0]),
+                tables::pct(c.ci95[1]),
+                latency_text(c),
+                l.detected,
+                l.switches,
+                false_alarm_text(c),
+                c.tuned.map(|t| format!("{t}")).unwrap_or_else(|| "—".into())
+            );
+        }
+        h.push_str("</table></details>");
     }
     h.push_str(
         "<h2>Assumptions of this reproduction</h2><ul>\
@@ -317,26 +353,139 @@ pub fn report_md(o: &Outcome) -> String {
         );
     }
     for u in &o.units {
-        let _ = writeln!(
-            m,
-            "## Level 2: {} (hosted by {})\n\n| bank | fault | disturbance | decisions | wrong | p_error | 95 % |\n|---|---:|---:|---:|---:|---:|---:|",
-            u.plant.name, u.host
-        );
-        for c in &u.results.cells {
+        let r = &u.results;
+        let _ = writeln!(m, "## Level 2: {} (hosted by {})\n", u.plant.name, u.host);
+        if let Some((f, d, best)) = tables::best_at_hardest(r) {
             let _ = writeln!(
                 m,
-                "| {} | {:.0} % | {:.0} % | {} | {} | {:.1} % | {:.1}–{:.1} % |",
+                "At the hardest cell ({} fault, {} disturbance) the bank with the fewest wrong decisions is **{}**: {} % (95 %: {}–{} %).\n",
+                tables::level(f),
+                tables::level(d),
+                best.bank,
+                tables::pct(best.p_error),
+                tables::pct(best.ci95[0]),
+                tables::pct(best.ci95[1])
+            );
+        }
+        for t in [
+            tables::wrong_decisions(r),
+            tables::latency(r),
+            tables::false_alarms(r),
+        ] {
+            pivot_md(&mut m, &t);
+        }
+        let _ = writeln!(
+            m,
+            "Columns are fault / disturbance; **bold** is the best of a column. {} runs per cell and {} fault-free runs, seed {}.\n",
+            r.runs,
+            r.cells.first().map_or(0, |c| c.fault_free.runs),
+            r.seed
+        );
+        m.push_str("| bank | fault | disturbance | decisions | wrong | p_error | 95 % | latency mean / p90 | detected | false alarms |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
+        for c in &r.cells {
+            let _ = writeln!(
+                m,
+                "| {} | {} | {} | {} | {} | {} % | {}–{} % | {} | {} / {} | {} |",
                 c.bank,
-                c.fault * 100.0,
-                c.disturbance * 100.0,
+                tables::level(c.fault),
+                tables::level(c.disturbance),
                 c.decisions,
                 c.errors,
-                c.p_error * 100.0,
-                c.ci95[0] * 100.0,
-                c.ci95[1] * 100.0
+                tables::pct(c.p_error),
+                tables::pct(c.ci95[0]),
+                tables::pct(c.ci95[1]),
+                latency_text(c),
+                c.latency.detected,
+                c.latency.switches,
+                false_alarm_text(c)
             );
         }
         m.push('\n');
     }
     m
+}
+
+/// `0.26 / 0.45 s`, or `—` when no switch was detected.
+fn latency_text(c: &Cell) -> String {
+    let l = &c.latency;
+    if l.detected > 0 && l.mean.is_finite() {
+        format!("{:.2} / {:.2} s", l.mean, l.p90)
+    } else {
+        "—".into()
+    }
+}
+
+/// `4.7 %`, or `—` when there were no fault-free decisions.
+fn false_alarm_text(c: &Cell) -> String {
+    let f = &c.fault_free;
+    if f.decisions > 0 && f.rate.is_finite() {
+        format!("{} %", tables::pct(f.rate))
+    } else {
+        "—".into()
+    }
+}
+
+/// A pivot table as HTML: a two-row header (fault groups, then disturbance levels), one row per bank.
+fn pivot_html(h: &mut String, t: &Pivot) {
+    let _ = write!(
+        h,
+        "<h3>{}</h3><table class=\"pivot\"><tr><th>fault</th>",
+        esc(&t.title)
+    );
+    for (f, n) in t.fault_groups() {
+        let _ = write!(h, "<th colspan=\"{n}\">{}</th>", tables::level(f));
+    }
+    h.push_str("</tr><tr><th>disturbance</th>");
+    for &(_, d) in &t.columns {
+        let _ = write!(h, "<th>{}</th>", tables::level(d));
+    }
+    h.push_str("</tr>");
+    for (bank, entries) in &t.rows {
+        let _ = write!(h, "<tr><td>{}</td>", esc(bank));
+        for e in entries {
+            match e {
+                Some(e) => {
+                    let class = if e.best { " class=\"best\"" } else { "" };
+                    let tip = if e.tip.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" title=\"{}\"", esc(&e.tip))
+                    };
+                    let _ = write!(h, "<td{class}{tip}>{}</td>", esc(&e.text));
+                }
+                None => h.push_str("<td></td>"),
+            }
+        }
+        h.push_str("</tr>");
+    }
+    h.push_str("</table>");
+}
+
+/// A pivot table as Markdown (columns `fault / disturbance`, the best of a column in bold).
+fn pivot_md(m: &mut String, t: &Pivot) {
+    let _ = write!(m, "**{}**\n\n| bank |", t.title);
+    for &(f, d) in &t.columns {
+        let _ = write!(m, " {} / {} |", tables::level(f), tables::level(d));
+    }
+    m.push_str("\n|---|");
+    for _ in &t.columns {
+        m.push_str("---:|");
+    }
+    m.push('\n');
+    for (bank, entries) in &t.rows {
+        let _ = write!(m, "| {bank} |");
+        for e in entries {
+            match e {
+                Some(e) if e.best => {
+                    let _ = write!(m, " **{}** |", e.text);
+                }
+                Some(e) => {
+                    let _ = write!(m, " {} |", e.text);
+                }
+                None => m.push_str(" |"),
+            }
+        }
+        m.push('\n');
+    }
+    m.push('\n');
 }

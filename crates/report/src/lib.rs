@@ -7,3 +7,4 @@
 pub mod html;
 pub mod run;
 pub mod system;
+pub mod tables;

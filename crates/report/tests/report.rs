@@ -52,6 +52,51 @@ fn the_report_has_every_section_and_valid_inline_svg() {
         md.contains("| computational paths (chains) | 36 | 15 (proved minimum) |"),
         "{md}"
     );
+    for part in [
+        "Wrong decisions, %",
+        "Decision latency after a fault switch (mean), s",
+        "False alarms in fault-free runs, %",
+        "At the hardest cell (10 % fault, 100 % disturbance)",
+    ] {
+        assert!(html.contains(part) && md.contains(part), "{part}");
+    }
+    check_pivots(&o.units[0].results);
+}
+
+/// The pivot tables hold every bank and cell, show the cell's own numbers, and mark as best exactly
+/// the lowest entries of a column.
+fn check_pivots(r: &dyndiag_campaign::Results) {
+    use dyndiag_report::tables::{false_alarms, latency, pct, wrong_decisions};
+    let banks = r.banks();
+    let grid = r.grid();
+    assert_eq!(banks.len(), 6);
+    assert_eq!(grid.len(), 9);
+    let wrong = wrong_decisions(r);
+    let lat = latency(r);
+    let fa = false_alarms(r);
+    for t in [&wrong, &lat, &fa] {
+        assert_eq!(t.columns, grid);
+        assert_eq!(t.rows.len(), banks.len());
+        assert_eq!(t.fault_groups(), vec![(0.1, 3), (0.5, 3), (1.0, 3)]);
+    }
+    for (i, (bank, entries)) in wrong.rows.iter().enumerate() {
+        assert_eq!(bank, banks[i]);
+        for (j, e) in entries.iter().enumerate() {
+            let c = r.cell(bank, grid[j].0, grid[j].1).unwrap();
+            let e = e.as_ref().unwrap();
+            assert_eq!(e.text, pct(c.p_error));
+            let lowest = banks
+                .iter()
+                .map(|b| (r.cell(b, grid[j].0, grid[j].1).unwrap().p_error * 1000.0).round())
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(e.best, (c.p_error * 1000.0).round() == lowest, "{bank} {j}");
+            let l = lat.rows[i].1[j].as_ref().unwrap();
+            assert_eq!(l.text == "—", c.latency.detected == 0, "{bank} {j} {l:?}");
+            let f = fa.rows[i].1[j].as_ref().unwrap();
+            assert!(f.text.starts_with(&pct(c.fault_free.rate)), "{f:?}");
+            assert_eq!(f.text.contains("undet."), c.fault_free.undetermined > 0);
+        }
+    }
 }
 
 #[test]

@@ -1,0 +1,199 @@
+//! The campaign's numbers as pivot tables: one row per bank, one column per (fault, disturbance)
+//! cell, so that banks are compared at a glance. Rendered as HTML and Markdown by [`crate::html`].
+
+use dyndiag_campaign::{Cell, Results};
+
+/// One entry of a pivot table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Entry {
+    /// The text shown (`3.0`, `0.26`, `—`).
+    pub text: String,
+    /// Details shown on hover (interval, counts).
+    pub tip: String,
+    /// Whether this is the best entry of its column (the lowest, for tables where lower is better).
+    pub best: bool,
+}
+
+/// A table with one row per bank and one column per cell of the grid.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Pivot {
+    /// What the table shows, with its unit.
+    pub title: String,
+    /// The grid's (fault, disturbance) columns, fault-major.
+    pub columns: Vec<(f64, f64)>,
+    /// (bank, entries) rows; `None` where the bank has no cell.
+    pub rows: Vec<(String, Vec<Option<Entry>>)>,
+}
+
+impl Pivot {
+    /// Consecutive columns of equal fault size: (fault, how many columns).
+    pub fn fault_groups(&self) -> Vec<(f64, usize)> {
+        let mut g: Vec<(f64, usize)> = Vec::new();
+        for &(f, _) in &self.columns {
+            match g.last_mut() {
+                Some((last, n)) if *last == f => *n += 1,
+                _ => g.push((f, 1)),
+            }
+        }
+        g
+    }
+}
+
+/// A percentage with one decimal.
+pub fn pct(x: f64) -> String {
+    format!("{:.1}", x * 100.0)
+}
+
+/// A percentage of a grid value, without decimals (`10 %`).
+pub fn level(x: f64) -> String {
+    format!("{:.0} %", x * 100.0)
+}
+
+/// Build a pivot of `value` (text, tip, sort key; `None` for no value) over every bank and cell.
+/// With `lower_is_better`, the entry with the lowest key in each column is marked best (ties all
+/// marked). O(banks · cells²).
+fn pivot(
+    r: &Results,
+    title: &str,
+    lower_is_better: bool,
+    value: impl Fn(&Cell) -> Option<(String, String, f64)>,
+) -> Pivot {
+    let columns = r.grid();
+    let banks = r.banks();
+    let mut rows: Vec<(String, Vec<Option<Entry>>)> = Vec::new();
+    let mut keys: Vec<Vec<Option<f64>>> = Vec::new();
+    for b in &banks {
+        let mut entries = Vec::new();
+        let mut ks = Vec::new();
+        for &(f, d) in &columns {
+            match r.cell(b, f, d) {
+                Some(c) => match value(c) {
+                    Some((text, tip, key)) => {
+                        entries.push(Some(Entry {
+                            text,
+                            tip,
+                            best: false,
+                        }));
+                        ks.push(key.is_finite().then_some(key));
+                    }
+                    None => {
+                        entries.push(Some(Entry {
+                            text: "—".into(),
+                            tip: String::new(),
+                            best: false,
+                        }));
+                        ks.push(None);
+                    }
+                },
+                None => {
+                    entries.push(None);
+                    ks.push(None);
+                }
+            }
+        }
+        rows.push((b.to_string(), entries));
+        keys.push(ks);
+    }
+    if lower_is_better && banks.len() > 1 {
+        for j in 0..columns.len() {
+            let best = keys.iter().filter_map(|k| k[j]).fold(f64::INFINITY, f64::min);
+            if best.is_finite() {
+                for (i, k) in keys.iter().enumerate() {
+                    if k[j] == Some(best) {
+                        if let Some(e) = rows[i].1[j].as_mut() {
+                            e.best = true;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Pivot {
+        title: title.to_string(),
+        columns,
+        rows,
+    }
+}
+
+/// Wrong decisions, %, with the Wilson interval and counts on hover; the lowest of each column best.
+pub fn wrong_decisions(r: &Results) -> Pivot {
+    pivot(r, "Wrong decisions, %", true, |c| {
+        c.p_error.is_finite().then(|| {
+            (
+                pct(c.p_error),
+                format!(
+                    "95 %: {}–{} % ({} of {} decisions wrong, {} undetermined)",
+                    pct(c.ci95[0]),
+                    pct(c.ci95[1]),
+                    c.errors,
+                    c.decisions,
+                    c.undetermined
+                ),
+                // Compared at the shown precision, so that equal-looking entries are equally best.
+                (c.p_error * 1000.0).round(),
+            )
+        })
+    })
+}
+
+/// Mean decision latency after a fault switch, s, with the median, 90th percentile and the share of
+/// switches detected on hover.
+pub fn latency(r: &Results) -> Pivot {
+    pivot(r, "Decision latency after a fault switch (mean), s", false, |c| {
+        let l = &c.latency;
+        (l.detected > 0 && l.mean.is_finite()).then(|| {
+            (
+                format!("{:.2}", l.mean),
+                format!(
+                    "median {:.2} s, 90th percentile {:.2} s; {} of {} switches detected",
+                    l.median, l.p90, l.detected, l.switches
+                ),
+                l.mean,
+            )
+        })
+    })
+}
+
+/// False alarms in the fault-free runs, % of decision instants, with the Wilson interval on hover and
+/// the share of undetermined decisions beside the rate when there are any.
+pub fn false_alarms(r: &Results) -> Pivot {
+    pivot(r, "False alarms in fault-free runs, %", true, |c| {
+        let f = &c.fault_free;
+        (f.decisions > 0 && f.rate.is_finite()).then(|| {
+            let undetermined = f.undetermined as f64 / f.decisions as f64;
+            // An undetermined decision is no alarm, but no correct decision either: shown beside the
+            // rate, and counted against the entry when the best of a column is chosen.
+            let text = if f.undetermined > 0 {
+                format!("{} ({} undet.)", pct(f.rate), pct(undetermined))
+            } else {
+                pct(f.rate)
+            };
+            (
+                text,
+                format!(
+                    "95 %: {}–{} % ({} of {} decisions in {} fault-free runs, {} undetermined)",
+                    pct(f.ci95[0]),
+                    pct(f.ci95[1]),
+                    f.false_alarms,
+                    f.decisions,
+                    f.runs,
+                    f.undetermined
+                ),
+                ((f.rate + undetermined) * 1000.0).round(),
+            )
+        })
+    })
+}
+
+/// The hardest cell of the grid (smallest fault, largest disturbance) and the bank with the fewest
+/// wrong decisions there: (fault, disturbance, cell).
+pub fn best_at_hardest(r: &Results) -> Option<(f64, f64, &Cell)> {
+    let grid = r.grid();
+    let f = grid.iter().map(|g| g.0).fold(f64::INFINITY, f64::min);
+    let d = grid.iter().map(|g| g.1).fold(f64::NEG_INFINITY, f64::max);
+    r.cells
+        .iter()
+        .filter(|c| c.fault == f && c.disturbance == d && c.p_error.is_finite())
+        .min_by(|a, b| a.p_error.total_cmp(&b.p_error))
+        .map(|c| (f, d, c))
+}
