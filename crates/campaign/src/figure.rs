@@ -51,7 +51,7 @@ impl Default for FigureOptions {
     }
 }
 
-const SANS: &str = "system-ui,-apple-system,'Segoe UI',Helvetica,Arial,'DejaVu Sans',sans-serif";
+pub(crate) const SANS: &str = "system-ui,-apple-system,'Segoe UI',Helvetica,Arial,'DejaVu Sans',sans-serif";
 
 /// Caption of the x axis.
 const X_TITLE: &str = "fault size (change of the diagnosed parameter)";
@@ -59,7 +59,7 @@ const X_TITLE: &str = "fault size (change of the diagnosed parameter)";
 const Y_TITLE: &str = "probability of a wrong decision";
 
 /// Colour-blind-safe colours of the disturbance levels, in increasing order of the level.
-const PALETTE: [&str; 7] = [
+pub(crate) const PALETTE: [&str; 7] = [
     "#0072b2", // blue
     "#009e73", // bluish green
     "#d55e00", // vermillion
@@ -154,7 +154,7 @@ struct Data {
 }
 
 /// A key identifying values equal up to 1e-9 (to merge values that differ by rounding noise).
-fn qkey(v: f64) -> i64 {
+pub(crate) fn qkey(v: f64) -> i64 {
     (v * 1e9).round() as i64
 }
 
@@ -229,7 +229,7 @@ fn level_colour(i: usize) -> String {
     hsl_hex(hue, 0.70, light)
 }
 
-fn hsl_hex(h: f64, s: f64, l: f64) -> String {
+pub(crate) fn hsl_hex(h: f64, s: f64, l: f64) -> String {
     let c = (1.0 - (2.0 * l - 1.0).abs()) * s;
     let hp = h / 60.0;
     let x = c * (1.0 - (hp % 2.0 - 1.0).abs());
@@ -248,7 +248,7 @@ fn hsl_hex(h: f64, s: f64, l: f64) -> String {
 
 /// Escape text for XML character data and attribute values: `& < > " '` become entities, characters
 /// XML 1.0 forbids become U+FFFD.
-fn esc(s: &str) -> String {
+pub(crate) fn esc(s: &str) -> String {
     let mut out = String::with_capacity(s.len());
     for c in s.chars() {
         match c {
@@ -266,13 +266,13 @@ fn esc(s: &str) -> String {
 }
 
 /// A number for attributes: at most two decimals, no trailing zeros, never `-0`.
-fn num(x: f64) -> String {
+pub(crate) fn num(x: f64) -> String {
     let r = (x * 100.0).round() / 100.0;
     let r = if r == 0.0 || !r.is_finite() { 0.0 } else { r };
     trim_zeros(format!("{r:.2}"))
 }
 
-fn trim_zeros(mut s: String) -> String {
+pub(crate) fn trim_zeros(mut s: String) -> String {
     if s.contains('.') {
         while s.ends_with('0') {
             s.pop();
@@ -285,14 +285,14 @@ fn trim_zeros(mut s: String) -> String {
 }
 
 /// A fraction as a percentage label, e.g. `0.1` → `"10 %"`, `0.125` → `"12.5 %"`.
-fn pct(frac: f64) -> String {
+pub(crate) fn pct(frac: f64) -> String {
     let v = (frac * 100.0 * 100.0).round() / 100.0;
     let v = if v == 0.0 { 0.0 } else { v };
     format!("{} %", trim_zeros(format!("{v:.2}")))
 }
 
 /// Rough width of `s` in a proportional sans-serif font of size `size`.
-fn text_width(s: &str, size: f64) -> f64 {
+pub(crate) fn text_width(s: &str, size: f64) -> f64 {
     s.chars()
         .map(|c| match c {
             'i' | 'j' | 'l' | '.' | ',' | ':' | ';' | '\'' | '|' | '!' | 'I' => 0.28,
@@ -316,7 +316,7 @@ fn is_wide(c: char) -> bool {
 }
 
 /// `s` cut to at most `n` characters, with an ellipsis when cut.
-fn truncate(s: &str, n: usize) -> String {
+pub(crate) fn truncate(s: &str, n: usize) -> String {
     if s.chars().count() <= n {
         s.to_string()
     } else {
@@ -328,7 +328,7 @@ fn truncate(s: &str, n: usize) -> String {
 
 /// Greedy word wrap of `s` in bold type into lines no wider than `max` pixels (a single long word
 /// overflows).
-fn wrap_bold(s: &str, size: f64, max: f64) -> Vec<String> {
+pub(crate) fn wrap_bold(s: &str, size: f64, max: f64) -> Vec<String> {
     let mut lines: Vec<String> = Vec::new();
     let mut cur = String::new();
     for word in s.split_whitespace() {

@@ -4,6 +4,7 @@
 #![warn(missing_docs)]
 
 pub mod campaign;
+pub mod compare;
 pub mod figure;
 
 pub use campaign::{CampaignOptions, Cell, Results, evaluate, to_csv, wilson};
