@@ -2,9 +2,9 @@
 
 use nalgebra::{Complex, DMatrix, DVector, RowDVector};
 
+use crate::checks::{check_model_rel_error, check_noise_bound, check_plant, check_pole, check_pole_count};
 use crate::discretise::Discrete;
 use crate::error::{DesignError, InputError};
-use crate::luenberger::check_output;
 use crate::place::sylvester_form;
 use crate::rank::{default_rank_tolerance, observability_matrix};
 use crate::traits::{BoundingObserver, Consistency};
@@ -281,18 +281,9 @@ impl IntervalObserver {
         v_bound: f64,
         options: &IntervalOptions,
     ) -> Result<Self, DesignError> {
-        let n = model.n();
+        let n = check_plant(model, h)?;
         let a = &model.a;
-        check_output(h, n)?;
-        if !(all_finite(a.iter()) && all_finite(model.b.iter())) {
-            return Err(DesignError::NonFinite { what: "model" });
-        }
-        if !(v_bound.is_finite() && v_bound >= 0.0) {
-            return Err(DesignError::BadBound {
-                what: "V",
-                detail: format!("must be finite and ≥ 0, got {v_bound}"),
-            });
-        }
+        check_noise_bound(v_bound)?;
         if !(options.max_cond.is_finite() && options.max_cond >= 1.0) {
             return Err(DesignError::BadBound {
                 what: "max_cond",
@@ -300,33 +291,14 @@ impl IntervalObserver {
             });
         }
         let delta = options.model_rel_error;
-        if !(delta.is_finite() && delta >= 0.0) {
-            return Err(DesignError::BadBound {
-                what: "model_rel_error",
-                detail: format!("must be finite and ≥ 0, got {delta}"),
-            });
-        }
-        if poles.len() != n {
-            return Err(DesignError::PoleCount {
-                expected: n,
-                found: poles.len(),
-            });
-        }
+        check_model_rel_error(delta)?;
+        check_pole_count(poles, n)?;
         let (w_lo, w_hi) = model.disturbance_box(d_lo, d_hi)?;
 
         // Poles.
         let mut mu = DVector::zeros(n);
         for (index, &p) in poles.iter().enumerate() {
-            let p: Complex<f64> = p.into();
-            if !(p.re.is_finite() && p.im.is_finite()) {
-                return Err(DesignError::NonFinite { what: "poles" });
-            }
-            if p.im != 0.0 {
-                return Err(DesignError::ComplexPole { index, pole: p });
-            }
-            if p.re >= 0.0 {
-                return Err(DesignError::NonNegativePole { index, value: p.re });
-            }
+            let p = check_pole(index, p, true)?;
             mu[index] = (p.re * model.step).exp();
         }
         for i in 0..n {

@@ -48,6 +48,7 @@
 //! assert!(verdict.consistent);
 //! ```
 
+mod checks;
 mod dd;
 mod discretise;
 mod error;

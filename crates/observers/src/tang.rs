@@ -3,10 +3,10 @@
 
 use nalgebra::{Complex, DMatrix, DVector, RowDVector};
 
+use crate::checks::{check_model_rel_error, check_noise_bound, check_plant, check_pole, check_pole_count};
 use crate::dd::{DdMatrix, UNIT_ROUNDOFF};
 use crate::discretise::Discrete;
 use crate::error::{DesignError, InputError};
-use crate::luenberger::check_output;
 use crate::place::{Placement, PlacementOptions, place_observer_with};
 use crate::traits::{BoundingObserver, Consistency};
 use crate::util::{all_finite, check_box, exp_complex, max_abs, norm_inf};
@@ -360,25 +360,15 @@ impl TangObserver {
         v_bound: f64,
         options: &TangOptions,
     ) -> Result<Self, DesignError> {
-        let n = model.n();
+        let n = check_plant(model, h)?;
         let a = &model.a;
-        check_output(h, n)?;
-        if !(all_finite(a.iter()) && all_finite(model.b.iter()) && all_finite(model.e_int.iter())) {
+        // This design requires a finite `e_int` as well (same error as for `A`, `B`).
+        if !all_finite(model.e_int.iter()) {
             return Err(DesignError::NonFinite { what: "model" });
         }
-        if !(v_bound.is_finite() && v_bound >= 0.0) {
-            return Err(DesignError::BadBound {
-                what: "V",
-                detail: format!("must be finite and ≥ 0, got {v_bound}"),
-            });
-        }
+        check_noise_bound(v_bound)?;
         let delta = options.model_rel_error;
-        if !(delta.is_finite() && delta >= 0.0) {
-            return Err(DesignError::BadBound {
-                what: "model_rel_error",
-                detail: format!("must be finite and ≥ 0, got {delta}"),
-            });
-        }
+        check_model_rel_error(delta)?;
         let tol = options.horizon_tol;
         if !(tol.is_finite() && tol > 0.0 && tol < 1.0) {
             return Err(DesignError::BadBound {
@@ -392,21 +382,11 @@ impl TangObserver {
                 detail: "must be at least 1".to_string(),
             });
         }
-        if poles.len() != n {
-            return Err(DesignError::PoleCount {
-                expected: n,
-                found: poles.len(),
-            });
-        }
+        check_pole_count(poles, n)?;
+        // Poles: any with negative real parts (complex ones are paired by the placement).
         let mut mu = Vec::with_capacity(n);
         for (index, &p) in poles.iter().enumerate() {
-            let p: Complex<f64> = p.into();
-            if !(p.re.is_finite() && p.im.is_finite()) {
-                return Err(DesignError::NonFinite { what: "poles" });
-            }
-            if p.re >= 0.0 {
-                return Err(DesignError::NonNegativePole { index, value: p.re });
-            }
+            let p = check_pole(index, p, false)?;
             mu.push(exp_complex(p, model.step));
         }
         let (w_lo, w_hi) = model.disturbance_box(d_lo, d_hi)?;

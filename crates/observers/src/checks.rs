@@ -1,0 +1,80 @@
+//! Argument checks shared by the designs of the bounding observers
+//! ([`IntervalObserver`](crate::IntervalObserver) and [`TangObserver`](crate::TangObserver)).
+//!
+//! Each check returns exactly the [`DesignError`] the constructors return for that argument. They
+//! are separate functions, not one, because each constructor has checks of its own between them
+//! (options, the disturbance box, complex poles) and the first failing check decides the error:
+//! the constructors call these in their documented order.
+
+use nalgebra::{Complex, RowDVector};
+
+use crate::discretise::Discrete;
+use crate::error::DesignError;
+use crate::luenberger::check_output;
+use crate::util::all_finite;
+
+/// The output row `H` is `1 × n` and finite, and the model's `A` and `B` are finite
+/// (`NonFinite { what: "model" }`). Returns the state dimension `n`.
+pub(crate) fn check_plant(model: &Discrete, h: &RowDVector<f64>) -> Result<usize, DesignError> {
+    let n = model.n();
+    check_output(h, n)?;
+    if !(all_finite(model.a.iter()) && all_finite(model.b.iter())) {
+        return Err(DesignError::NonFinite { what: "model" });
+    }
+    Ok(n)
+}
+
+/// The measurement-noise bound `V` is finite and `≥ 0` (`BadBound { what: "V" }`).
+pub(crate) fn check_noise_bound(v_bound: f64) -> Result<(), DesignError> {
+    if !(v_bound.is_finite() && v_bound >= 0.0) {
+        return Err(DesignError::BadBound {
+            what: "V",
+            detail: format!("must be finite and ≥ 0, got {v_bound}"),
+        });
+    }
+    Ok(())
+}
+
+/// The assumed relative model accuracy `δ` is finite and `≥ 0`
+/// (`BadBound { what: "model_rel_error" }`).
+pub(crate) fn check_model_rel_error(delta: f64) -> Result<(), DesignError> {
+    if !(delta.is_finite() && delta >= 0.0) {
+        return Err(DesignError::BadBound {
+            what: "model_rel_error",
+            detail: format!("must be finite and ≥ 0, got {delta}"),
+        });
+    }
+    Ok(())
+}
+
+/// There is one design pole per state (`PoleCount`).
+pub(crate) fn check_pole_count<P>(poles: &[P], n: usize) -> Result<(), DesignError> {
+    if poles.len() != n {
+        return Err(DesignError::PoleCount {
+            expected: n,
+            found: poles.len(),
+        });
+    }
+    Ok(())
+}
+
+/// The design pole at `index` is finite (`NonFinite { what: "poles" }`), real if `real_only`
+/// (`ComplexPole`), and has a negative real part (`NonNegativePole`), checked in this order.
+/// Returns the pole as a complex number.
+pub(crate) fn check_pole<P: Into<Complex<f64>>>(
+    index: usize,
+    pole: P,
+    real_only: bool,
+) -> Result<Complex<f64>, DesignError> {
+    let p: Complex<f64> = pole.into();
+    if !(p.re.is_finite() && p.im.is_finite()) {
+        return Err(DesignError::NonFinite { what: "poles" });
+    }
+    if real_only && p.im != 0.0 {
+        return Err(DesignError::ComplexPole { index, pole: p });
+    }
+    if p.re >= 0.0 {
+        return Err(DesignError::NonNegativePole { index, value: p.re });
+    }
+    Ok(p)
+}
