@@ -3,7 +3,9 @@
 
 mod common;
 
-use common::{Harmonics, SplitMix64, TruePlant, random_stable};
+use common::{
+    Harmonics, Scenario, SplitMix64, TruePlant, check_contained, first_inconsistent, run_scenario, simulate,
+};
 use dyndiag_observers::{
     BoundingObserver, Complex, DesignError, IntervalObserver, IntervalOptions, discretise,
 };
@@ -11,90 +13,22 @@ use nalgebra::{DMatrix, DVector, RowDVector, dmatrix, dvector};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 
-/// One random scenario: plant, bounds, observer design, and the data to simulate it.
-struct Scenario {
-    f: DMatrix<f64>,
-    g: DVector<f64>,
-    e: DMatrix<f64>,
-    h_out: RowDVector<f64>,
-    step: f64,
-    poles: Vec<f64>,
-    d: Vec<Harmonics>,
-    d_lo: DVector<f64>,
-    d_hi: DVector<f64>,
-    v: f64,
-    x_lo0: DVector<f64>,
-    x_hi0: DVector<f64>,
+/// One random scenario: plant, bounds, real observer poles, and the data to simulate it.
+fn scenario(seed: u64, n: usize, p: usize) -> Scenario<f64> {
+    Scenario::random(seed, n, p, |_, real| real)
 }
 
-fn scenario(seed: u64, n: usize, p: usize) -> Scenario {
-    let mut rng = SplitMix64(seed);
-    let f = random_stable(&mut rng, n, 0.2, 3.0);
-    let g = rng.vector(n, -1.0, 1.0);
-    let e = rng.matrix(n, p, -1.0, 1.0);
-    let h_out = rng.row(n, -1.0, 1.0) + RowDVector::from_fn(n, |_, j| if j == 0 { 1.0 } else { 0.0 });
-    let step = rng.uniform(0.05, 0.2);
-    // Real, distinct, negative observer poles with gaps of at least 0.4.
-    let mut poles = Vec::with_capacity(n);
-    let mut lam = -rng.uniform(0.6, 1.2);
-    for _ in 0..n {
-        poles.push(lam);
-        lam -= rng.uniform(0.4, 1.0);
-    }
-    let mut d = Vec::with_capacity(p);
-    let mut d_lo = DVector::zeros(p);
-    let mut d_hi = DVector::zeros(p);
-    for j in 0..p {
-        let amp = rng.uniform(0.05, 1.0);
-        // Half of the channels have bounds not centred at zero.
-        let offset = if rng.unit() < 0.5 {
-            0.0
-        } else {
-            rng.uniform(-0.5, 0.5)
-        };
-        d.push(Harmonics::random(
-            &mut rng,
-            offset,
-            amp,
-            0.3,
-            2.0 * std::f64::consts::PI / (4.0 * step),
-        ));
-        d_lo[j] = offset - amp;
-        d_hi[j] = offset + amp;
-    }
-    let v = rng.uniform(0.001, 0.1);
-    let centre = rng.vector(n, -1.0, 1.0);
-    let radius = rng.vector(n, 0.5, 2.0);
-    Scenario {
-        f,
-        g,
-        e,
-        h_out,
-        step,
-        poles,
-        d,
-        d_lo,
-        d_hi,
-        v,
-        x_lo0: &centre - &radius,
-        x_hi0: &centre + &radius,
-    }
-}
-
-/// Runs a scenario for `steps` samples; panics (with the seed in the message) on any violation.
+/// Runs a scenario for `steps` samples; fails (with the seed in the message) on any violation.
 /// Returns `false` if the design was rejected as too ill-conditioned.
 fn run(seed: u64, n: usize, p: usize, steps: usize) -> Result<bool, TestCaseError> {
     let sc = scenario(seed, n, p);
-    let model = discretise(&sc.f, &sc.g, &sc.e, sc.step).unwrap();
+    let model = sc.model();
     let mut obs = match IntervalObserver::new(&model, &sc.h_out, &sc.poles, &sc.d_lo, &sc.d_hi, sc.v) {
         Ok(o) => o,
         Err(DesignError::IllConditioned { .. }) => return Ok(false),
         Err(e) => panic!("seed {seed}: unexpected design error {e}"),
     };
     obs.reset(&sc.x_lo0, &sc.x_hi0).unwrap();
-    let mut rng = SplitMix64(seed ^ 0x5eed);
-    let x0 = DVector::from_fn(n, |i, _| rng.uniform(sc.x_lo0[i], sc.x_hi0[i]));
-    let mut plant = TruePlant::new(&sc.f, &sc.g, &sc.e, sc.d.clone(), &x0);
 
     let (z_lo0, z_hi0) = obs.z_bounds();
     let dz0 = z_hi0 - z_lo0;
@@ -102,43 +36,11 @@ fn run(seed: u64, n: usize, p: usize, steps: usize) -> Result<bool, TestCaseErro
     let mu = obs.mu().clone();
     let width0 = &sc.x_hi0 - &sc.x_lo0;
 
-    for k in 0..steps {
-        let x = plant.state();
-        let (lo, hi) = obs.bounds();
-        for i in 0..n {
-            prop_assert!(
-                lo[i] <= x[i] && x[i] <= hi[i],
-                "seed {seed} (n={n}, p={p}) step {k}: x[{i}] = {} outside [{}, {}]",
-                x[i],
-                lo[i],
-                hi[i]
-            );
-        }
+    run_scenario(&sc, &mut obs, seed, steps, |k, obs, x| {
         // Also in the diagonal coordinates, where the bounds are much tighter.
-        let z = obs.t() * &x;
-        let (zl, zh) = obs.z_bounds();
-        for i in 0..n {
-            prop_assert!(
-                zl[i] <= z[i] && z[i] <= zh[i],
-                "seed {seed} step {k}: z[{i}] = {} outside [{}, {}]",
-                z[i],
-                zl[i],
-                zh[i]
-            );
-        }
-        let v = rng.uniform(-sc.v, sc.v);
-        let y = (&sc.h_out * &x)[0] + v;
-        let u = rng.uniform(-1.0, 1.0);
-        let verdict = obs.step(u, y).unwrap();
-        prop_assert!(
-            verdict.consistent,
-            "seed {seed} step {k}: y = {y} outside [{}, {}]",
-            verdict.y_lo,
-            verdict.y_hi
-        );
-        plant.advance(sc.step, 40, u);
-    }
-    prop_assert!(obs.consistent());
+        let z = obs.t() * x;
+        check_contained("z", &z, obs.z_bounds(), || format!("seed {seed} step {k}"))
+    })?;
 
     // Widths: z widths follow δz_k = δz + Λ^k (δz_0 − δz) exactly, up to the rounding allowances.
     // The allowances only widen, by a relative g / (1 − g) at most (g = allowance gain).
@@ -198,7 +100,7 @@ fn nearly_all_random_designs_are_accepted() {
     for seed in 0..total {
         let n = 2 + (seed % 4) as usize;
         let sc = scenario(seed, n, 1 + (seed % 2) as usize);
-        let model = discretise(&sc.f, &sc.g, &sc.e, sc.step).unwrap();
+        let model = sc.model();
         if IntervalObserver::new(&model, &sc.h_out, &sc.poles, &sc.d_lo, &sc.d_hi, sc.v).is_ok() {
             accepted += 1;
         }
@@ -252,23 +154,24 @@ fn gravimeter_containment_and_widths() {
     ];
     let x0 = dvector![0.004, -0.01, 0.002, 0.03];
     let mut plant = TruePlant::new(&f, &g, &e, d, &x0);
-    for k in 0..3000 {
-        let x = plant.state();
-        let (lo, hi) = obs.bounds();
-        for i in 0..4 {
-            assert!(
-                lo[i] <= x[i] && x[i] <= hi[i],
-                "step {k}: x[{i}] = {} outside [{}, {}]",
-                x[i],
-                lo[i],
-                hi[i]
-            );
-        }
-        let u = 1e-4 * (0.7 * k as f64 * step).sin();
-        let y = x[0] + rng.uniform(-v, v);
-        assert!(obs.step(u, y).unwrap().consistent, "step {k}");
-        plant.advance(step, 50, u);
-    }
+    simulate(
+        &mut obs,
+        &mut plant,
+        step,
+        50,
+        3000,
+        |k, obs, x| {
+            check_contained("x", x, obs.bounds(), || format!("step {k}"))?;
+            let u = 1e-4 * (0.7 * k as f64 * step).sin();
+            let y = x[0] + rng.uniform(-v, v);
+            Ok((u, y))
+        },
+        |k, _, c| {
+            prop_assert!(c.consistent, "step {k}");
+            Ok(())
+        },
+    )
+    .unwrap();
     let ss = obs.steady_state();
     let (lo, hi) = obs.bounds();
     // The α₂ envelope is narrow: ≈ 5 mrad for ±0.02 disturbances.
@@ -306,20 +209,10 @@ fn faulty_plant_becomes_inconsistent() {
         },
     ];
     let mut plant = TruePlant::new(&faulty, &g, &e, d, &dvector![0.0, 0.0, 0.0, 0.0]);
-    let mut first_inconsistent = None;
-    for k in 0..3000 {
-        let y = plant.state()[0];
-        let u = 0.01 * (2.0 * k as f64 * step).sin();
-        let verdict = obs.step(u, y).unwrap();
-        if !verdict.consistent && first_inconsistent.is_none() {
-            first_inconsistent = Some(k);
-        }
-        plant.advance(step, 50, u);
-    }
-    assert!(
-        first_inconsistent.is_some(),
-        "a 100 % fault of K_e went unnoticed"
-    );
+    let first = first_inconsistent(&mut obs, &mut plant, step, 50, 3000, |k, x| {
+        (0.01 * (2.0 * k as f64 * step).sin(), x[0])
+    });
+    assert!(first.is_some(), "a 100 % fault of K_e went unnoticed");
     assert!(!obs.consistent());
 }
 

@@ -3,7 +3,9 @@
 
 mod common;
 
-use common::{Harmonics, SplitMix64, TruePlant, random_stable};
+use common::{
+    Harmonics, Scenario, SplitMix64, TruePlant, check_contained, first_inconsistent, run_scenario, simulate,
+};
 use dyndiag_observers::{
     BoundingObserver, Complex, DesignError, Discrete, IntervalObserver, PlacementError, TANG_TAIL_NORM,
     TangObserver, TangOptions, discretise,
@@ -14,120 +16,33 @@ use proptest::test_runner::RngSeed;
 
 /// One random scenario: plant, bounds, observer design, and the data to simulate it (as in
 /// `tests/interval.rs`, with a conjugate pair of observer poles in a third of the cases).
-struct Scenario {
-    f: DMatrix<f64>,
-    g: DVector<f64>,
-    e: DMatrix<f64>,
-    h_out: RowDVector<f64>,
-    step: f64,
-    poles: Vec<Complex<f64>>,
-    d: Vec<Harmonics>,
-    d_lo: DVector<f64>,
-    d_hi: DVector<f64>,
-    v: f64,
-    x_lo0: DVector<f64>,
-    x_hi0: DVector<f64>,
-}
-
-fn scenario(seed: u64, n: usize, p: usize) -> Scenario {
-    let mut rng = SplitMix64(seed);
-    let f = random_stable(&mut rng, n, 0.2, 3.0);
-    let g = rng.vector(n, -1.0, 1.0);
-    let e = rng.matrix(n, p, -1.0, 1.0);
-    let h_out = rng.row(n, -1.0, 1.0) + RowDVector::from_fn(n, |_, j| if j == 0 { 1.0 } else { 0.0 });
-    let step = rng.uniform(0.05, 0.2);
-    let mut poles = Vec::with_capacity(n);
-    let mut lam = -rng.uniform(0.6, 1.2);
-    for _ in 0..n {
-        poles.push(Complex::new(lam, 0.0));
-        lam -= rng.uniform(0.4, 1.0);
-    }
-    if rng.unit() < 1.0 / 3.0 {
-        let re = 0.5 * (poles[0].re + poles[1].re);
-        let im = rng.uniform(0.2, 1.5);
-        poles[0] = Complex::new(re, im);
-        poles[1] = Complex::new(re, -im);
-    }
-    let mut d = Vec::with_capacity(p);
-    let mut d_lo = DVector::zeros(p);
-    let mut d_hi = DVector::zeros(p);
-    for j in 0..p {
-        let amp = rng.uniform(0.05, 1.0);
-        let offset = if rng.unit() < 0.5 {
-            0.0
-        } else {
-            rng.uniform(-0.5, 0.5)
-        };
-        d.push(Harmonics::random(
-            &mut rng,
-            offset,
-            amp,
-            0.3,
-            2.0 * std::f64::consts::PI / (4.0 * step),
-        ));
-        d_lo[j] = offset - amp;
-        d_hi[j] = offset + amp;
-    }
-    let v = rng.uniform(0.001, 0.1);
-    let centre = rng.vector(n, -1.0, 1.0);
-    let radius = rng.vector(n, 0.5, 2.0);
-    Scenario {
-        f,
-        g,
-        e,
-        h_out,
-        step,
-        poles,
-        d,
-        d_lo,
-        d_hi,
-        v,
-        x_lo0: &centre - &radius,
-        x_hi0: &centre + &radius,
-    }
+fn scenario(seed: u64, n: usize, p: usize) -> Scenario<Complex<f64>> {
+    Scenario::random(seed, n, p, |rng, real| {
+        let mut poles: Vec<Complex<f64>> = real.iter().map(|&lam| Complex::new(lam, 0.0)).collect();
+        if rng.unit() < 1.0 / 3.0 {
+            let re = 0.5 * (poles[0].re + poles[1].re);
+            let im = rng.uniform(0.2, 1.5);
+            poles[0] = Complex::new(re, im);
+            poles[1] = Complex::new(re, -im);
+        }
+        poles
+    })
 }
 
 /// Runs a scenario for `steps` samples; fails (with the seed in the message) on any violation.
 fn run(seed: u64, n: usize, p: usize, steps: usize) -> Result<(), TestCaseError> {
     let sc = scenario(seed, n, p);
-    let model = discretise(&sc.f, &sc.g, &sc.e, sc.step).unwrap();
+    let model = sc.model();
     let mut obs = TangObserver::new(&model, &sc.h_out, &sc.poles, &sc.d_lo, &sc.d_hi, sc.v)
         .unwrap_or_else(|e| panic!("seed {seed}: unexpected design error {e}"));
     obs.reset(&sc.x_lo0, &sc.x_hi0).unwrap();
-    let mut rng = SplitMix64(seed ^ 0x5eed);
-    let x0 = DVector::from_fn(n, |i, _| rng.uniform(sc.x_lo0[i], sc.x_hi0[i]));
-    let mut plant = TruePlant::new(&sc.f, &sc.g, &sc.e, sc.d.clone(), &x0);
     let h_abs = sc.h_out.abs();
-
-    for k in 0..steps {
-        let x = plant.state();
-        let (lo, hi) = obs.bounds();
-        for i in 0..n {
-            prop_assert!(
-                lo[i] <= x[i] && x[i] <= hi[i],
-                "seed {seed} (n={n}, p={p}) step {k}: x[{i}] = {} outside [{}, {}]",
-                x[i],
-                lo[i],
-                hi[i]
-            );
-        }
+    run_scenario(&sc, &mut obs, seed, steps, |_, obs, _| {
         // The output radius is never larger than the one obtained from the state box.
         let via_state = h_abs.dot(&obs.radius().transpose());
         prop_assert!(obs.output_radius() <= via_state * (1.0 + 1e-12) + 1e-300);
-        let v = rng.uniform(-sc.v, sc.v);
-        let y = (&sc.h_out * &x)[0] + v;
-        let u = rng.uniform(-1.0, 1.0);
-        let verdict = obs.step(u, y).unwrap();
-        prop_assert!(
-            verdict.consistent,
-            "seed {seed} step {k}: y = {y} outside [{}, {}]",
-            verdict.y_lo,
-            verdict.y_hi
-        );
-        plant.advance(sc.step, 40, u);
-    }
-    prop_assert!(obs.consistent());
-    Ok(())
+        Ok(())
+    })
 }
 
 proptest! {
@@ -152,7 +67,7 @@ proptest! {
     #[test]
     fn never_wider_than_the_interval_observer(seed in any::<u64>(), n in 2usize..=5, p in 1usize..=2) {
         let sc = scenario(seed, n, p);
-        let model = discretise(&sc.f, &sc.g, &sc.e, sc.step).unwrap();
+        let model = sc.model();
         let real: Vec<f64> = sc.poles.iter().map(|p| p.re - 0.05 * p.im.abs()).collect();
         let tang = TangObserver::new(&model, &sc.h_out, &real, &sc.d_lo, &sc.d_hi, sc.v).unwrap();
         let Ok(io) = IntervalObserver::new(&model, &sc.h_out, &real, &sc.d_lo, &sc.d_hi, sc.v) else {
@@ -171,7 +86,7 @@ fn all_random_designs_are_accepted() {
     for seed in 0..200 {
         let n = 2 + (seed % 4) as usize;
         let sc = scenario(seed, n, 1 + (seed % 2) as usize);
-        let model = discretise(&sc.f, &sc.g, &sc.e, sc.step).unwrap();
+        let model = sc.model();
         let obs = TangObserver::new(&model, &sc.h_out, &sc.poles, &sc.d_lo, &sc.d_hi, sc.v)
             .unwrap_or_else(|e| panic!("seed {seed}: {e}"));
         assert!(obs.carry_norm() <= TANG_TAIL_NORM * 1.01);
@@ -263,29 +178,29 @@ fn gravimeter_containment_and_comparison() {
     let x0 = dvector![0.004, -0.003, 0.03, -0.04];
     let mut plant = TruePlant::new(&f, &g, &e, heave(), &x0);
     let mut max_ratio = 0.0_f64;
-    for k in 0..6000 {
-        let x = plant.state();
-        let (lo, hi) = obs.bounds();
-        for i in 0..4 {
-            assert!(
-                lo[i] <= x[i] && x[i] <= hi[i],
-                "step {k}: x[{i}] = {} outside [{}, {}]",
-                x[i],
-                lo[i],
-                hi[i]
-            );
-        }
-        let t = k as f64 * GRAV_STEP;
-        let u = 0.5 * (std::f64::consts::TAU * 0.1 * t).sin();
-        let y = x[0] + rng.uniform(-GRAV_V, GRAV_V);
-        let verdict = obs.step(u, y).unwrap();
-        assert!(verdict.consistent, "step {k}");
-        if k > 1000 {
-            let centre = 0.5 * (verdict.y_lo + verdict.y_hi);
-            max_ratio = max_ratio.max((y - centre).abs() / (0.5 * (verdict.y_hi - verdict.y_lo)));
-        }
-        plant.advance(GRAV_STEP, 50, u);
-    }
+    simulate(
+        &mut obs,
+        &mut plant,
+        GRAV_STEP,
+        50,
+        6000,
+        |k, obs, x| {
+            check_contained("x", x, obs.bounds(), || format!("step {k}"))?;
+            let t = k as f64 * GRAV_STEP;
+            let u = 0.5 * (std::f64::consts::TAU * 0.1 * t).sin();
+            let y = x[0] + rng.uniform(-GRAV_V, GRAV_V);
+            Ok((u, y))
+        },
+        |k, y, verdict| {
+            prop_assert!(verdict.consistent, "step {k}");
+            if k > 1000 {
+                let centre = 0.5 * (verdict.y_lo + verdict.y_hi);
+                max_ratio = max_ratio.max((y - centre).abs() / (0.5 * (verdict.y_hi - verdict.y_lo)));
+            }
+            Ok(())
+        },
+    )
+    .unwrap();
     assert!(obs.consistent());
     println!("largest |y − centre| / half-width after 10 s: {max_ratio:.3}");
     // After the transient, the bounds are the steady state.
@@ -311,16 +226,11 @@ fn first_inconsistency(ke_factor: f64) -> Option<usize> {
     .unwrap();
     let mut plant = TruePlant::new(&f_plant, &g, &e, heave(), &dvector![0.0, 0.0, 0.0, 0.0]);
     let mut rng = SplitMix64(3);
-    let mut first = None;
-    for k in 0..6000 {
-        let y = plant.state()[0] + rng.uniform(-GRAV_V, GRAV_V);
+    let first = first_inconsistent(&mut obs, &mut plant, GRAV_STEP, 50, 6000, |k, x| {
+        let y = x[0] + rng.uniform(-GRAV_V, GRAV_V);
         let u = 0.5 * (std::f64::consts::TAU * 0.1 * k as f64 * GRAV_STEP).sin();
-        let verdict = obs.step(u, y).unwrap();
-        if !verdict.consistent && first.is_none() {
-            first = Some(k);
-        }
-        plant.advance(GRAV_STEP, 50, u);
-    }
+        (u, y)
+    });
     assert_eq!(first.is_none(), obs.consistent());
     first
 }
@@ -375,7 +285,7 @@ fn tail_bound_is_an_upper_bound_and_close() {
     )];
     for seed in 0..12 {
         let sc = scenario(seed, 2 + (seed % 4) as usize, 1 + (seed % 2) as usize);
-        let model = discretise(&sc.f, &sc.g, &sc.e, sc.step).unwrap();
+        let model = sc.model();
         cases.push((model, sc.h_out, sc.poles, sc.d_lo, sc.d_hi, sc.v));
     }
     for (index, (model, h, poles, d_lo, d_hi, v)) in cases.iter().enumerate() {

@@ -1,9 +1,12 @@
 //! Shared helpers of the integration tests: a named deterministic RNG, random plants, a fine
-//! reference integrator.
+//! reference integrator, and the closed-loop harness of the bounding observers (random scenarios,
+//! containment of the true state, consistency of the measurements).
 
 #![allow(dead_code)]
 
+use dyndiag_observers::{BoundingObserver, Consistency, Discrete, discretise};
 use nalgebra::{DMatrix, DVector, RowDVector};
+use proptest::prelude::*;
 
 /// SplitMix64 (Steele, Lea, Flood 2014): a small, fully specified generator, so that every scenario
 /// is reproducible from its seed on any platform.
@@ -224,4 +227,212 @@ pub fn abs_integral(f: &DMatrix<f64>, e: &DMatrix<f64>, h: f64, m: usize) -> DMa
         power = &power * &step;
     }
     acc * (h / m as f64 / 3.0)
+}
+
+/// One random scenario for a bounding observer: plant, bounds, observer design, and the data to
+/// simulate it. `P` is the type of the design poles.
+pub struct Scenario<P> {
+    pub f: DMatrix<f64>,
+    pub g: DVector<f64>,
+    pub e: DMatrix<f64>,
+    pub h_out: RowDVector<f64>,
+    pub step: f64,
+    pub poles: Vec<P>,
+    pub d: Vec<Harmonics>,
+    pub d_lo: DVector<f64>,
+    pub d_hi: DVector<f64>,
+    pub v: f64,
+    pub x_lo0: DVector<f64>,
+    pub x_hi0: DVector<f64>,
+}
+
+impl<P> Scenario<P> {
+    /// The scenario of `seed` with n states and p disturbance channels: a random stable plant,
+    /// real, distinct, negative observer poles with gaps of at least 0.4, harmonic disturbances
+    /// (half of them with bounds not centred at zero), a noise bound and an initial box.
+    /// `poles` turns the real poles into the design poles; it runs right after they are drawn
+    /// and may draw from the generator itself.
+    pub fn random(
+        seed: u64,
+        n: usize,
+        p: usize,
+        poles: impl FnOnce(&mut SplitMix64, Vec<f64>) -> Vec<P>,
+    ) -> Self {
+        let mut rng = SplitMix64(seed);
+        let f = random_stable(&mut rng, n, 0.2, 3.0);
+        let g = rng.vector(n, -1.0, 1.0);
+        let e = rng.matrix(n, p, -1.0, 1.0);
+        let h_out = rng.row(n, -1.0, 1.0) + RowDVector::from_fn(n, |_, j| if j == 0 { 1.0 } else { 0.0 });
+        let step = rng.uniform(0.05, 0.2);
+        let mut real = Vec::with_capacity(n);
+        let mut lam = -rng.uniform(0.6, 1.2);
+        for _ in 0..n {
+            real.push(lam);
+            lam -= rng.uniform(0.4, 1.0);
+        }
+        let poles = poles(&mut rng, real);
+        let mut d = Vec::with_capacity(p);
+        let mut d_lo = DVector::zeros(p);
+        let mut d_hi = DVector::zeros(p);
+        for j in 0..p {
+            let amp = rng.uniform(0.05, 1.0);
+            let offset = if rng.unit() < 0.5 {
+                0.0
+            } else {
+                rng.uniform(-0.5, 0.5)
+            };
+            d.push(Harmonics::random(
+                &mut rng,
+                offset,
+                amp,
+                0.3,
+                2.0 * std::f64::consts::PI / (4.0 * step),
+            ));
+            d_lo[j] = offset - amp;
+            d_hi[j] = offset + amp;
+        }
+        let v = rng.uniform(0.001, 0.1);
+        let centre = rng.vector(n, -1.0, 1.0);
+        let radius = rng.vector(n, 0.5, 2.0);
+        Scenario {
+            f,
+            g,
+            e,
+            h_out,
+            step,
+            poles,
+            d,
+            d_lo,
+            d_hi,
+            v,
+            x_lo0: &centre - &radius,
+            x_hi0: &centre + &radius,
+        }
+    }
+
+    /// The sampled plant.
+    pub fn model(&self) -> Discrete {
+        discretise(&self.f, &self.g, &self.e, self.step).unwrap()
+    }
+}
+
+/// Fails unless `lo[i] ≤ values[i] ≤ hi[i]` for every i; the message starts with `context()` and
+/// names the component as `{name}[i]`.
+pub fn check_contained(
+    name: &str,
+    values: &DVector<f64>,
+    (lo, hi): (&DVector<f64>, &DVector<f64>),
+    context: impl Fn() -> String,
+) -> Result<(), TestCaseError> {
+    for i in 0..values.nrows() {
+        prop_assert!(
+            lo[i] <= values[i] && values[i] <= hi[i],
+            "{}: {name}[{i}] = {} outside [{}, {}]",
+            context(),
+            values[i],
+            lo[i],
+            hi[i]
+        );
+    }
+    Ok(())
+}
+
+/// The closed loop of a bounding observer and the true plant for `steps` samples of period `h`.
+/// At sample k, `sample(k, obs, x_k)` (run on the bounds of `x_k`, before the measurement is
+/// used) makes its checks and returns the input and the measurement `(u_k, y_k)`; the observer
+/// processes them, `verdict(k, y_k, c_k)` checks its verdict, and the plant advances by `h` with
+/// `sub` RK4 sub-steps, `u_k` held.
+pub fn simulate<O: BoundingObserver>(
+    obs: &mut O,
+    plant: &mut TruePlant,
+    h: f64,
+    sub: usize,
+    steps: usize,
+    mut sample: impl FnMut(usize, &O, &DVector<f64>) -> Result<(f64, f64), TestCaseError>,
+    mut verdict: impl FnMut(usize, f64, Consistency) -> Result<(), TestCaseError>,
+) -> Result<(), TestCaseError> {
+    for k in 0..steps {
+        let x = plant.state();
+        let (u, y) = sample(k, obs, &x)?;
+        let c = obs.step(u, y).unwrap();
+        verdict(k, y, c)?;
+        plant.advance(h, sub, u);
+    }
+    Ok(())
+}
+
+/// The closed loop of [`simulate`] with no checks: `io(k, x_k)` returns `(u_k, y_k)`. Returns the
+/// first sample whose measurement was inconsistent, if any.
+pub fn first_inconsistent<O: BoundingObserver>(
+    obs: &mut O,
+    plant: &mut TruePlant,
+    h: f64,
+    sub: usize,
+    steps: usize,
+    mut io: impl FnMut(usize, &DVector<f64>) -> (f64, f64),
+) -> Option<usize> {
+    let mut first = None;
+    simulate(
+        obs,
+        plant,
+        h,
+        sub,
+        steps,
+        |k, _, x| Ok(io(k, x)),
+        |k, _, c| {
+            if !c.consistent && first.is_none() {
+                first = Some(k);
+            }
+            Ok(())
+        },
+    )
+    .unwrap();
+    first
+}
+
+/// Runs an observer designed for the scenario of `seed` (and reset to its initial box by the
+/// caller) for `steps` samples: the initial state is drawn in the box (generator `seed ^ 0x5eed`),
+/// the noise uniformly in `±V` and the input in `±1`, and the plant is integrated by RK4 with 40
+/// sub-steps per sample. At every sample the true state must lie in the box, `extra(k, obs, x_k)`
+/// must pass and the measurement must be consistent; at the end the observer's record must be
+/// consistent. Fails with the seed in the message.
+pub fn run_scenario<P, O: BoundingObserver>(
+    sc: &Scenario<P>,
+    obs: &mut O,
+    seed: u64,
+    steps: usize,
+    mut extra: impl FnMut(usize, &O, &DVector<f64>) -> Result<(), TestCaseError>,
+) -> Result<(), TestCaseError> {
+    let (n, p) = (sc.f.nrows(), sc.e.ncols());
+    let mut rng = SplitMix64(seed ^ 0x5eed);
+    let x0 = DVector::from_fn(n, |i, _| rng.uniform(sc.x_lo0[i], sc.x_hi0[i]));
+    let mut plant = TruePlant::new(&sc.f, &sc.g, &sc.e, sc.d.clone(), &x0);
+    simulate(
+        obs,
+        &mut plant,
+        sc.step,
+        40,
+        steps,
+        |k, obs, x| {
+            check_contained("x", x, obs.bounds(), || {
+                format!("seed {seed} (n={n}, p={p}) step {k}")
+            })?;
+            extra(k, obs, x)?;
+            let v = rng.uniform(-sc.v, sc.v);
+            let y = (&sc.h_out * x)[0] + v;
+            let u = rng.uniform(-1.0, 1.0);
+            Ok((u, y))
+        },
+        |k, y, c| {
+            prop_assert!(
+                c.consistent,
+                "seed {seed} step {k}: y = {y} outside [{}, {}]",
+                c.y_lo,
+                c.y_hi
+            );
+            Ok(())
+        },
+    )?;
+    prop_assert!(obs.consistent());
+    Ok(())
 }
