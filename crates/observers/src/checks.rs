@@ -24,24 +24,13 @@ pub(crate) fn check_plant(model: &Discrete, h: &RowDVector<f64>) -> Result<usize
     Ok(n)
 }
 
-/// The measurement-noise bound `V` is finite and `≥ 0` (`BadBound { what: "V" }`).
-pub(crate) fn check_noise_bound(v_bound: f64) -> Result<(), DesignError> {
-    if !(v_bound.is_finite() && v_bound >= 0.0) {
+/// A bound or accuracy argument (the noise bound `V`, the model accuracy `model_rel_error`) is
+/// finite and `≥ 0` (`BadBound { what }`).
+pub(crate) fn check_non_negative(what: &'static str, value: f64) -> Result<(), DesignError> {
+    if !(value.is_finite() && value >= 0.0) {
         return Err(DesignError::BadBound {
-            what: "V",
-            detail: format!("must be finite and ≥ 0, got {v_bound}"),
-        });
-    }
-    Ok(())
-}
-
-/// The assumed relative model accuracy `δ` is finite and `≥ 0`
-/// (`BadBound { what: "model_rel_error" }`).
-pub(crate) fn check_model_rel_error(delta: f64) -> Result<(), DesignError> {
-    if !(delta.is_finite() && delta >= 0.0) {
-        return Err(DesignError::BadBound {
-            what: "model_rel_error",
-            detail: format!("must be finite and ≥ 0, got {delta}"),
+            what,
+            detail: format!("must be finite and ≥ 0, got {value}"),
         });
     }
     Ok(())

@@ -2,7 +2,7 @@
 
 use nalgebra::{Complex, DMatrix, DVector, RowDVector};
 
-use crate::checks::{check_model_rel_error, check_noise_bound, check_plant, check_pole, check_pole_count};
+use crate::checks::{check_non_negative, check_plant, check_pole, check_pole_count};
 use crate::discretise::Discrete;
 use crate::error::{DesignError, InputError};
 use crate::place::sylvester_form;
@@ -283,7 +283,7 @@ impl IntervalObserver {
     ) -> Result<Self, DesignError> {
         let n = check_plant(model, h)?;
         let a = &model.a;
-        check_noise_bound(v_bound)?;
+        check_non_negative("V", v_bound)?;
         if !(options.max_cond.is_finite() && options.max_cond >= 1.0) {
             return Err(DesignError::BadBound {
                 what: "max_cond",
@@ -291,7 +291,7 @@ impl IntervalObserver {
             });
         }
         let delta = options.model_rel_error;
-        check_model_rel_error(delta)?;
+        check_non_negative("model_rel_error", delta)?;
         check_pole_count(poles, n)?;
         let (w_lo, w_hi) = model.disturbance_box(d_lo, d_hi)?;
 

@@ -3,7 +3,7 @@
 
 use nalgebra::{Complex, DMatrix, DVector, RowDVector};
 
-use crate::checks::{check_model_rel_error, check_noise_bound, check_plant, check_pole, check_pole_count};
+use crate::checks::{check_non_negative, check_plant, check_pole, check_pole_count};
 use crate::dd::{DdMatrix, UNIT_ROUNDOFF};
 use crate::discretise::Discrete;
 use crate::error::{DesignError, InputError};
@@ -366,9 +366,9 @@ impl TangObserver {
         if !all_finite(model.e_int.iter()) {
             return Err(DesignError::NonFinite { what: "model" });
         }
-        check_noise_bound(v_bound)?;
+        check_non_negative("V", v_bound)?;
         let delta = options.model_rel_error;
-        check_model_rel_error(delta)?;
+        check_non_negative("model_rel_error", delta)?;
         let tol = options.horizon_tol;
         if !(tol.is_finite() && tol > 0.0 && tol < 1.0) {
             return Err(DesignError::BadBound {
