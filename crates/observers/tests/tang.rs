@@ -4,7 +4,8 @@
 mod common;
 
 use common::{
-    Harmonics, Scenario, SplitMix64, TruePlant, check_contained, first_inconsistent, run_scenario, simulate,
+    Harmonics, Scenario, SplitMix64, TruePlant, check_contained, check_tight_scalar, first_inconsistent,
+    run_scenario, simulate,
 };
 use dyndiag_observers::{
     BoundingObserver, Complex, DesignError, Discrete, IntervalObserver, PlacementError, TANG_TAIL_NORM,
@@ -335,30 +336,11 @@ fn tail_bound_is_an_upper_bound_and_close() {
 /// rounding allowances keep the bound valid while adding almost nothing.
 #[test]
 fn tight_scalar_case_is_contained_and_exact() {
-    for &(a, lam, step, d, v) in &[
-        (1.0, -3.0, 0.1, 0.5, 0.01),
-        (0.3, -2.0, 0.05, 2.0, 0.1),
-        (2.0, -7.0, 0.2, 0.1, 0.0),
-    ] {
-        let model = discretise(&dmatrix![-a], &dvector![0.0], &dmatrix![1.0], step).unwrap();
-        let h = RowDVector::from_row_slice(&[1.0]);
-        // A tiny tail tolerance: from the horizon on, the bound uses S_∞ ≥ S_k.
-        let opts = TangOptions::default().with_horizon_tol(1e-14);
-        let mut obs =
-            TangObserver::with_options(&model, &h, &[lam], &dvector![-d], &dvector![d], v, &opts).unwrap();
-        let x_eq = d / a;
-        obs.reset(&dvector![-1.0], &dvector![x_eq]).unwrap();
-        for k in 0..500 {
-            let hi = obs.bounds().1[0];
-            assert!(x_eq <= hi, "step {k}: {x_eq} above {hi}");
-            assert!(
-                hi - x_eq <= 1e-12 * x_eq,
-                "step {k}: bound {hi} not tight at {x_eq}"
-            );
-            let c = obs.step(0.0, x_eq - v).unwrap();
-            assert!(c.consistent && c.y_lo <= x_eq - v);
-        }
-    }
+    // A tiny tail tolerance: from the horizon on, the bound uses S_∞ ≥ S_k.
+    let opts = TangOptions::default().with_horizon_tol(1e-14);
+    check_tight_scalar(|model, h, lam, d, v| {
+        TangObserver::with_options(model, h, &[lam], &dvector![-d], &dvector![d], v, &opts).unwrap()
+    });
 }
 
 #[test]

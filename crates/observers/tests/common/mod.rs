@@ -5,7 +5,7 @@
 #![allow(dead_code)]
 
 use dyndiag_observers::{BoundingObserver, Consistency, Discrete, discretise};
-use nalgebra::{DMatrix, DVector, RowDVector};
+use nalgebra::{DMatrix, DVector, RowDVector, dmatrix, dvector};
 use proptest::prelude::*;
 
 /// SplitMix64 (Steele, Lea, Flood 2014): a small, fully specified generator, so that every scenario
@@ -435,4 +435,37 @@ pub fn run_scenario<P, O: BoundingObserver>(
     )?;
     prop_assert!(obs.consistent());
     Ok(())
+}
+
+/// The adversarial scalar cases of the bounding observers: for each `(a, λ, h, D, V)`, the plant
+/// `ẋ = −a x + d` sampled at `h` with `d` at its upper bound `D`, measured as `y = x − V` (the
+/// noise at its lower bound), and the state at the top of its box `[−1, D / a]`, at the
+/// equilibrium `D / a` (so the truth is the exact, constant solution). `design(model, H, λ, D, V)`
+/// builds the observer for pole `λ`, disturbance bounds `±D` and noise bound `V`. For 500 steps
+/// the upper bound must contain the state and exceed it by at most `10⁻¹²` relative, and every
+/// measurement must be consistent with `y_lo ≤ y`.
+pub fn check_tight_scalar<O: BoundingObserver>(
+    design: impl Fn(&Discrete, &RowDVector<f64>, f64, f64, f64) -> O,
+) {
+    for &(a, lam, step, d, v) in &[
+        (1.0, -3.0, 0.1, 0.5, 0.01),
+        (0.3, -2.0, 0.05, 2.0, 0.1),
+        (2.0, -7.0, 0.2, 0.1, 0.0),
+    ] {
+        let model = discretise(&dmatrix![-a], &dvector![0.0], &dmatrix![1.0], step).unwrap();
+        let h = RowDVector::from_row_slice(&[1.0]);
+        let mut obs = design(&model, &h, lam, d, v);
+        let x_eq = d / a;
+        obs.reset(&dvector![-1.0], &dvector![x_eq]).unwrap();
+        for k in 0..500 {
+            let hi = obs.bounds().1[0];
+            assert!(x_eq <= hi, "step {k}: {x_eq} above {hi}");
+            assert!(
+                hi - x_eq <= 1e-12 * x_eq,
+                "step {k}: bound {hi} not tight at {x_eq}"
+            );
+            let c = obs.step(0.0, x_eq - v).unwrap();
+            assert!(c.consistent && c.y_lo <= x_eq - v);
+        }
+    }
 }
