@@ -903,3 +903,16 @@ pub fn points(r: &crate::campaign::Results) -> Vec<Point> {
         })
         .collect()
 }
+
+/// The points of the paper's Figure 3: the cells of the banks of the paper's kinds (`luenberger`
+/// and `interval`), or of every bank when there is none of those kinds. With more banks, the
+/// comparison of [`crate::compare::banks_svg`] stays readable where this figure would not.
+pub fn paper_points(r: &crate::campaign::Results) -> Vec<Point> {
+    let all = points(r);
+    let paper: Vec<Point> = all
+        .iter()
+        .filter(|p| Kind::parse(&p.kind) != Kind::Other)
+        .cloned()
+        .collect();
+    if paper.is_empty() { all } else { paper }
+}

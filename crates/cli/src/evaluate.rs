@@ -6,7 +6,8 @@ use std::sync::Mutex;
 use std::time::Instant;
 
 use anyhow::{Context, Result, anyhow};
-use dyndiag_campaign::figure::{FigureOptions, figure3_svg, points};
+use dyndiag_campaign::compare::{CompareOptions, banks_svg};
+use dyndiag_campaign::figure::{FigureOptions, figure3_svg, paper_points, points};
 use dyndiag_campaign::{CampaignOptions, Results, evaluate, to_csv};
 
 use crate::output::{write_atomic, write_json};
@@ -59,10 +60,7 @@ pub fn run(plant_path: &Path, opts: &CampaignOptions, out: &Path) -> Result<()> 
     };
     let results = evaluate(&plant, opts, &progress)?;
     // Everything is written atomically at the end: an interrupted campaign leaves DIR as it was.
-    write_json(&out.join("results.json"), &results)?;
-    write_atomic(&out.join("results.csv"), to_csv(&results).as_bytes())?;
-    let svg = figure3_svg(&points(&results), &FigureOptions::default());
-    write_atomic(&out.join("figure3.svg"), svg.as_bytes())?;
+    write_results(out, "", &results)?;
     let mut o = std::io::stdout().lock();
     print_table(&mut o, &results)?;
     writeln!(
@@ -76,9 +74,25 @@ pub fn run(plant_path: &Path, opts: &CampaignOptions, out: &Path) -> Result<()> 
     )?;
     writeln!(
         o,
-        "wrote {}/results.json, results.csv, figure3.svg",
+        "wrote {}/results.json, results.csv, figure3.svg, banks.svg",
         out.display()
     )?;
+    Ok(())
+}
+
+/// Write a campaign's files into `out`, each atomically: `results{suffix}.json`, `.csv`, the paper's
+/// Figure 3 (`figure3{suffix}.svg`, the paper's kinds of bank) and the comparison of every bank
+/// (`banks{suffix}.svg`).
+pub fn write_results(out: &Path, suffix: &str, results: &Results) -> Result<()> {
+    write_json(&out.join(format!("results{suffix}.json")), results)?;
+    write_atomic(
+        &out.join(format!("results{suffix}.csv")),
+        to_csv(results).as_bytes(),
+    )?;
+    let svg = figure3_svg(&paper_points(results), &FigureOptions::default());
+    write_atomic(&out.join(format!("figure3{suffix}.svg")), svg.as_bytes())?;
+    let svg = banks_svg(&points(results), &CompareOptions::default());
+    write_atomic(&out.join(format!("banks{suffix}.svg")), svg.as_bytes())?;
     Ok(())
 }
 

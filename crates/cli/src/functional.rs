@@ -298,3 +298,83 @@ pub fn design_cmd(path: &Path) -> Result<()> {
     }
     Ok(())
 }
+
+/// One bank's optimised poles, as written by `dyndiag design --optimise --json`.
+#[derive(serde::Serialize)]
+struct OptimisedBank {
+    bank: String,
+    kind: String,
+    objective: &'static str,
+    start_poles: Vec<f64>,
+    start_width: f64,
+    poles: Vec<f64>,
+    width: f64,
+    evaluations: usize,
+}
+
+/// `dyndiag design --optimise`: the poles of every interval bank that minimise its widest
+/// steady-state output envelope.
+pub fn optimise_cmd(path: &Path, range: &[f64], json: Option<&Path>) -> Result<()> {
+    let &[lo, hi] = range else {
+        bail!(
+            "--pole-range: expected LO,HI (two numbers), got {} numbers",
+            range.len()
+        );
+    };
+    if !(lo < hi && hi < 0.0) {
+        bail!("--pole-range {lo},{hi}: must satisfy LO < HI < 0");
+    }
+    let plant = load(path)?;
+    let hyps = hypotheses(&plant, None)?;
+    let opts = dyndiag_observers::PoleSearchOptions::default();
+    let mut out = io::stdout().lock();
+    let mut done = Vec::new();
+    for bank in &plant.banks {
+        if !matches!(
+            bank.decision,
+            dyndiag_plant::Decision::Interval(_) | dyndiag_plant::Decision::TangInterval(_)
+        ) {
+            continue;
+        }
+        eprintln!("dyndiag: optimising the poles of bank {} …", bank.name);
+        let r = dyndiag_functional::bank::optimise_bank_poles(&plant, bank, &hyps, (lo, hi), &opts)?;
+        writeln!(out)?;
+        writeln!(
+            out,
+            "bank {} ({}): widest output envelope {:.3e} at the file's poles {}",
+            bank.name,
+            bank.kind().as_str(),
+            r.start_width,
+            fmt_vec(&r.start)
+        )?;
+        writeln!(
+            out,
+            "  optimised: {:.3e} ({:.1} % of it) after {} designs",
+            r.width,
+            100.0 * r.width / r.start_width,
+            r.evaluations
+        )?;
+        let poles: Vec<String> = r.poles.iter().map(|p| format!("{p:.4}")).collect();
+        writeln!(out, "  poles = [{}]", poles.join(", "))?;
+        done.push(OptimisedBank {
+            bank: bank.name.clone(),
+            kind: bank.kind().as_str().to_string(),
+            objective: "widest steady-state output envelope over the hypotheses (full width)",
+            start_poles: r.start,
+            start_width: r.start_width,
+            poles: r.poles,
+            width: r.width,
+            evaluations: r.evaluations,
+        });
+    }
+    if done.is_empty() {
+        writeln!(
+            out,
+            "\nno interval bank to optimise (only interval and tang-interval banks have envelopes)"
+        )?;
+    }
+    if let Some(j) = json {
+        crate::output::write_json(j, &done)?;
+    }
+    Ok(())
+}

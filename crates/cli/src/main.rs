@@ -172,9 +172,22 @@ enum Command {
     },
     /// Print the observer design of every bank: gains, poles, transform and its condition number,
     /// predicted steady-state envelope widths.
+    ///
+    /// With --optimise, also search for the poles of every interval bank (interval, tang-interval)
+    /// that minimise its widest predicted output envelope, and print them as a `poles = [...]` line
+    /// to paste into the plant file.
     Design {
         /// The plant file (TOML).
         plant: PathBuf,
+        /// Optimise the poles of the interval banks (Nelder–Mead over real, distinct poles).
+        #[arg(long)]
+        optimise: bool,
+        /// Range of the poles searched, LO,HI with LO < HI < 0 (extended to contain the bank's own).
+        #[arg(long, value_name = "LO,HI", default_value = "-400,-0.1", value_parser = evaluate::parse_list, requires = "optimise")]
+        pole_range: evaluate::List,
+        /// Also write the optimised poles as JSON (`-` for standard output).
+        #[arg(long, value_name = "FILE", requires = "optimise")]
+        json: Option<PathBuf>,
     },
     /// Run a live system with the parallel model built in: every module a process (udp) or thread
     /// (inproc) exchanging real messages with test words, the diagnostic tool checking responses online.
@@ -310,7 +323,18 @@ fn main() -> ExitCode {
             bank,
             csv,
         }),
-        Command::Design { plant } => functional::design_cmd(&plant),
+        Command::Design {
+            plant,
+            optimise,
+            pole_range,
+            json,
+        } => functional::design_cmd(&plant).and_then(|()| {
+            if optimise {
+                functional::optimise_cmd(&plant, &pole_range.0, json.as_deref())
+            } else {
+                Ok(())
+            }
+        }),
         Command::Evaluate {
             plant,
             runs,

@@ -45,16 +45,7 @@ fn write_all(o: &Outcome, out: &Path) -> Result<PathBuf> {
         } else {
             format!("-{i}")
         };
-        write_json(&out.join(format!("results{suffix}.json")), &u.results)?;
-        write_atomic(
-            &out.join(format!("results{suffix}.csv")),
-            dyndiag_campaign::to_csv(&u.results).as_bytes(),
-        )?;
-        let fig = dyndiag_campaign::figure::figure3_svg(
-            &dyndiag_campaign::figure::points(&u.results),
-            &dyndiag_campaign::figure::FigureOptions::default(),
-        );
-        write_atomic(&out.join(format!("figure3{suffix}.svg")), fig.as_bytes())?;
+        crate::evaluate::write_results(out, &suffix, &u.results)?;
     }
     write_atomic(&out.join("report.md"), report_md(o).as_bytes())?;
     let report = out.join("report.html");

@@ -166,6 +166,7 @@ fn demo_runs_without_arguments() {
         "results.json",
         "figure2.svg",
         "figure3.svg",
+        "banks.svg",
         "report.md",
         "report.html",
     ] {
@@ -486,4 +487,84 @@ fn run_a_system_file_and_report_errors_in_it() {
     let o = dyndiag(&["run", sys.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("units[0].host"), "{}", stderr(&o));
+}
+
+#[test]
+fn design_optimise_narrows_the_envelopes_and_its_poles_reproduce_the_width() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("poles.json");
+    let o = dyndiag(&[
+        "design",
+        "examples/auv/gravimeter.toml",
+        "--optimise",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("poles = ["), "{}", stdout(&o));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let banks = v.as_array().unwrap();
+    let names: Vec<&str> = banks.iter().map(|b| b["bank"].as_str().unwrap()).collect();
+    assert_eq!(
+        names,
+        ["interval", "tang"],
+        "the example's interval banks, in file order"
+    );
+    let plant = std::fs::read_to_string(repo_root().join("examples/auv/gravimeter.toml")).unwrap();
+    for b in banks {
+        let (start, width) = (b["start_width"].as_f64().unwrap(), b["width"].as_f64().unwrap());
+        assert!(width < 0.9 * start, "{b}");
+        let poles: Vec<f64> = b["poles"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| p.as_f64().unwrap())
+            .collect();
+        assert_eq!(poles.len(), 4);
+        assert!(poles.iter().all(|p| *p < 0.0 && *p >= -400.0 - 1e-9), "{poles:?}");
+        assert!(
+            poles.windows(2).all(|w| w[0] > w[1]),
+            "slowest first, distinct: {poles:?}"
+        );
+        // Independent check: the plant file with these poles, designed by `dyndiag design`, predicts
+        // the reported width.
+        let kind = b["kind"].as_str().unwrap();
+        let needle = format!("name = \"{}\"\nkind = \"{kind}\"\n", b["bank"].as_str().unwrap());
+        assert_eq!(plant.matches(&needle).count(), 1, "{needle}");
+        let list: Vec<String> = poles.iter().map(|p| format!("{p:?}")).collect();
+        let edited = plant.replace(&needle, &format!("{needle}poles = [{}]\n", list.join(", ")));
+        let file = dir.path().join(format!("{kind}.toml"));
+        std::fs::write(&file, edited).unwrap();
+        let o = dyndiag(&["design", file.to_str().unwrap()]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let out = stdout(&o);
+        let section = out
+            .split("\nbank ")
+            .find(|s| s.starts_with(&format!("{} (", b["bank"].as_str().unwrap())))
+            .unwrap();
+        let key = if kind == "interval" {
+            "width: y "
+        } else {
+            "half-width: y ±"
+        };
+        let widest = section
+            .lines()
+            .filter_map(|l| l.split(key).nth(1))
+            .map(|r| r.split(',').next().unwrap().trim().parse::<f64>().unwrap())
+            .fold(0.0, f64::max);
+        let full = if kind == "interval" { widest } else { 2.0 * widest };
+        assert!((full - width).abs() <= 2e-3 * width, "{full} vs {width}");
+    }
+    // Bad ranges are errors.
+    let o = dyndiag(&[
+        "design",
+        "examples/auv/gravimeter.toml",
+        "--optimise",
+        "--pole-range",
+        "1,2",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("LO < HI < 0"), "{}", stderr(&o));
+    let o = dyndiag(&["design", "examples/auv/gravimeter.toml", "--pole-range", "-5,-1"]);
+    assert_eq!(o.status.code(), Some(2), "--pole-range needs --optimise");
 }

@@ -127,6 +127,118 @@ impl BankDesign {
     }
 }
 
+/// The result of [`optimise_bank_poles`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct BankPoles {
+    /// The bank's poles as given in the plant file.
+    pub start: Vec<f64>,
+    /// The widest steady-state output envelope over the hypotheses at the start poles (full width:
+    /// lower to upper bound of the predicted output, noise included).
+    pub start_width: f64,
+    /// The best poles found, slowest first.
+    pub poles: Vec<f64>,
+    /// The widest steady-state output envelope at `poles`.
+    pub width: f64,
+    /// Designs evaluated.
+    pub evaluations: usize,
+}
+
+/// Why the poles of a bank could not be optimised.
+#[derive(Debug, thiserror::Error)]
+pub enum OptimiseError {
+    /// Only banks with envelopes (interval and Tang interval observers) have a width to minimise.
+    #[error("bank {bank:?}: only interval banks have an envelope width to minimise")]
+    NotInterval {
+        /// Bank.
+        bank: String,
+    },
+    /// The bank cannot be designed at its own poles.
+    #[error("{0}")]
+    Bank(#[from] BankError),
+    /// The search failed (bad range, no feasible poles).
+    #[error("bank {bank:?}: {source}")]
+    Search {
+        /// Bank.
+        bank: String,
+        /// Cause.
+        source: dyndiag_observers::SearchError,
+    },
+}
+
+/// The widest steady-state output envelope of an interval bank over its hypotheses, full width
+/// (`None` for banks without envelopes).
+fn widest_envelope(d: &BankDesign) -> Option<f64> {
+    match &d.observers {
+        Observers::Interval(obs) => Some(obs.iter().map(|o| o.steady_state().y).fold(0.0, f64::max)),
+        // The Tang observer reports a half-width.
+        Observers::Tang(obs) => Some(obs.iter().map(|o| 2.0 * o.steady_state().y).fold(0.0, f64::max)),
+        _ => None,
+    }
+}
+
+/// Choose the poles of an interval bank (kind `interval` or `tang-interval`) that minimise the
+/// widest steady-state output envelope over the hypotheses, instead of hand-picked poles.
+///
+/// # What it computes
+/// The objective is, for candidate poles, the bank designed by [`design`] at full disturbance
+/// (scale 1) and the largest over its hypotheses of the predicted steady-state width of the output
+/// envelope ([`IntervalObserver::steady_state`], twice [`TangObserver::steady_state`]'s
+/// half-width) — the width a fault's effect must exceed to be told apart. It is minimised by
+/// [`dyndiag_observers::optimise_poles`] over real, distinct, negative poles in `range`
+/// (extended to contain the bank's own poles, which are the start), `None` where the design fails.
+///
+/// # Guarantees
+/// The returned width is never above the start's (the start is evaluated first); the poles are
+/// admissible for the bank's kind (the design at them succeeded).
+///
+/// # Complexity
+/// At most `(1 + perturbations)(1 + restarts) · max_evals + 1` bank designs, each
+/// `O(hypotheses · n³)` (plus the Tang observer's horizon).
+pub fn optimise_bank_poles(
+    plant: &Plant,
+    bank: &Bank,
+    hyps: &[Hypothesis],
+    range: (f64, f64),
+    opts: &dyndiag_observers::PoleSearchOptions,
+) -> Result<BankPoles, OptimiseError> {
+    let start = design(plant, bank, hyps, 1.0)?;
+    let start_width = widest_envelope(&start).ok_or_else(|| OptimiseError::NotInterval {
+        bank: bank.name.clone(),
+    })?;
+    let slow = bank.poles.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let fast = bank.poles.iter().copied().fold(f64::INFINITY, f64::min);
+    let range = (range.0.min(fast * 1.5), range.1.max(slow * 0.5));
+    let mut trial = bank.clone();
+    let objective = |poles: &[f64]| {
+        trial.poles = poles.to_vec();
+        design(plant, &trial, hyps, 1.0)
+            .ok()
+            .and_then(|d| widest_envelope(&d))
+            .filter(|w| w.is_finite())
+    };
+    let best = dyndiag_observers::optimise_poles(objective, &bank.poles, range, opts).map_err(|source| {
+        OptimiseError::Search {
+            bank: bank.name.clone(),
+            source,
+        }
+    })?;
+    // The search reports the start's value too; keep the start when nothing beat it.
+    let (poles, width) = if best.value < start_width {
+        (best.poles, best.value)
+    } else {
+        let mut p = bank.poles.clone();
+        p.sort_by(|a, b| b.total_cmp(a));
+        (p, start_width)
+    };
+    Ok(BankPoles {
+        start: bank.poles.clone(),
+        start_width,
+        poles,
+        width,
+        evaluations: best.evaluations,
+    })
+}
+
 /// Build bank `bank` for the hypotheses: discretise each hypothesis exactly and design its observer at
 /// the bank's poles (interval observers get the disturbance bounds scaled by `disturbance_scale` and the
 /// noise bound V = kσ).

@@ -290,3 +290,65 @@ fn kalman_banks_decide_a_large_fault_and_stay_quiet_without_one() {
         );
     }
 }
+
+/// The Kalman banks are built from the plant file's heave spectrum. Here the sea is another one (the
+/// variant file's periods and amplitudes: 9.5, 4.3, 17 s and 7.2, 12.5 s instead of 8, 5, 14 s and 6,
+/// 11 s), the plant otherwise as designed, at the hardest cell (10 % fault, full disturbance).
+/// `kalman-band` models only the 4–20 s band, so it must not depend on the periods: it stays close
+/// to its matched rate and clearly better than the Luenberger bank. (`kalman-tracks`, which carries
+/// the file's periods as states, is measured and printed: it loses its advantage when they are
+/// wrong — docs/better-banks.md.) `DYNDIAG_MISSPEC_RUNS` sets the runs per case (default 3; the
+/// documented figures use 30).
+#[test]
+fn a_band_model_keeps_its_advantage_under_a_mis_specified_spectrum() {
+    let runs: u64 = std::env::var("DYNDIAG_MISSPEC_RUNS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(3);
+    let nominal = gravimeter();
+    let variant = Plant::load(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/auv/gravimeter-variant.toml"
+    ))
+    .unwrap();
+    let mut sea = nominal.clone();
+    sea.disturbances = variant.disturbances.clone();
+    let hyps = hypotheses(&nominal, Some(0.1)).unwrap();
+    let matched = Simulator::new(&nominal, hyps.clone());
+    let mismatched = Simulator::new(&sea, hypotheses(&sea, Some(0.1)).unwrap());
+    let rate = |sim: &Simulator, plant: &Plant, name: &str| {
+        let b = nominal.banks.iter().find(|b| b.name == name).unwrap().clone();
+        // Designed on the nominal file, whatever the sea.
+        let d = design(&nominal, &b, &hyps, 1.0).unwrap();
+        let (mut wrong, mut total) = (0, 0);
+        for seed in 0..runs {
+            let traj = sim.run(
+                plant,
+                &RunSettings {
+                    fault: Some(0),
+                    disturbance_scale: 1.0,
+                    keep_states: false,
+                },
+                &mut Rng::for_run(21, 0, seed),
+            );
+            let (n, w, _) = run_bank(plant, &d, &traj, false).tally();
+            total += n;
+            wrong += w;
+        }
+        wrong as f64 / total as f64
+    };
+    let mut measured = Vec::new();
+    for name in ["kalman-tracks", "kalman-band", "luenberger"] {
+        let m = rate(&matched, &nominal, name);
+        let x = rate(&mismatched, &sea, name);
+        eprintln!("{name}: {runs} runs, wrong decisions: matched spectrum {m:.4}, mis-specified {x:.4}");
+        measured.push((m, x));
+    }
+    let (band, lue) = (measured[1], measured[2]);
+    assert!(band.1 < 0.8 * lue.1, "band {band:?}, luenberger {lue:?}");
+    assert!(
+        band.1 < 2.0 * band.0,
+        "the band model does not depend on the periods: {band:?}"
+    );
+    assert!(measured[0].0 < 0.1, "kalman-tracks, matched: {:?}", measured[0]);
+}

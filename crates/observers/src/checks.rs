@@ -13,12 +13,12 @@ use crate::error::DesignError;
 use crate::luenberger::check_output;
 use crate::util::all_finite;
 
-/// The output row `H` is `1 × n` and finite, and the model's `A` and `B` are finite
+/// The output row `H` is `1 × n` and finite, and the model's `A`, `B` and `e_int` are finite
 /// (`NonFinite { what: "model" }`). Returns the state dimension `n`.
 pub(crate) fn check_plant(model: &Discrete, h: &RowDVector<f64>) -> Result<usize, DesignError> {
     let n = model.n();
     check_output(h, n)?;
-    if !(all_finite(model.a.iter()) && all_finite(model.b.iter())) {
+    if !(all_finite(model.a.iter()) && all_finite(model.b.iter()) && all_finite(model.e_int.iter())) {
         return Err(DesignError::NonFinite { what: "model" });
     }
     Ok(n)

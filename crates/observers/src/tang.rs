@@ -362,10 +362,6 @@ impl TangObserver {
     ) -> Result<Self, DesignError> {
         let n = check_plant(model, h)?;
         let a = &model.a;
-        // This design requires a finite `e_int` as well (same error as for `A`, `B`).
-        if !all_finite(model.e_int.iter()) {
-            return Err(DesignError::NonFinite { what: "model" });
-        }
         check_non_negative("V", v_bound)?;
         let delta = options.model_rel_error;
         check_non_negative("model_rel_error", delta)?;

@@ -291,6 +291,13 @@ fn errors_on_unsupported_poles_and_bounds() {
         IntervalObserver::new(&model, &h, &[-3.0, -4.0], &lo, &hi, -1.0),
         Err(DesignError::BadBound { what: "V", .. })
     ));
+    // A model whose disturbance integral is not finite is refused like one with a non-finite A.
+    let mut bad = model.clone();
+    bad.e_int[(0, 0)] = f64::NAN;
+    assert!(matches!(
+        IntervalObserver::new(&bad, &h, &[-3.0, -4.0], &lo, &hi, 0.01),
+        Err(DesignError::NonFinite { what: "model" })
+    ));
     assert!(matches!(
         IntervalObserver::new(
             &model,

@@ -3,7 +3,8 @@
 
 use std::fmt::Write as _;
 
-use dyndiag_campaign::figure::{FigureOptions, figure3_svg, points};
+use dyndiag_campaign::compare::{CompareOptions, banks_svg};
+use dyndiag_campaign::figure::{FigureOptions, figure3_svg, paper_points, points};
 use dyndiag_parallel::fault::FaultKind;
 use dyndiag_render::{RenderOptions, graph_svg, xml_escape as esc};
 
@@ -247,11 +248,18 @@ pub fn report_html(o: &Outcome) -> String {
             esc(&u.host),
             esc(&u.plant.description)
         );
-        let fig = figure3_svg(&points(&u.results), &FigureOptions::default());
+        let fig = figure3_svg(&paper_points(&u.results), &FigureOptions::default());
         let _ = write!(
             h,
             "<h3>Probability of a wrong decision (the paper's Figure 3)</h3><div class=\"fig\">{fig}</div>"
         );
+        if u.results.banks().len() > 2 {
+            let fig = banks_svg(&points(&u.results), &CompareOptions::default());
+            let _ = write!(
+                h,
+                "<h3>Every bank side by side (log scale)</h3><div class=\"fig\">{fig}</div>"
+            );
+        }
         let r = &u.results;
         if let Some((f, d, best)) = tables::best_at_hardest(r) {
             let _ = write!(

@@ -31,6 +31,7 @@ fn the_report_has_every_section_and_valid_inline_svg() {
         "Localisation resolution",
         "Live run",
         "the paper's Figure 3",
+        "Every bank side by side",
         "Assumptions of this reproduction",
     ] {
         assert!(html.contains(part), "{part}");
@@ -46,7 +47,7 @@ fn the_report_has_every_section_and_valid_inline_svg() {
         n += 1;
         rest = &rest[j..];
     }
-    assert_eq!(n, 3, "figure 2, the live timeline, figure 3");
+    assert_eq!(n, 4, "figure 2, the live timeline, figure 3, every bank");
     let md = report_md(&o);
     assert!(
         md.contains("| computational paths (chains) | 36 | 15 (proved minimum) |"),
