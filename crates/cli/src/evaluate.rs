@@ -1,9 +1,7 @@
 //! `dyndiag evaluate`: the Monte Carlo campaign of a plant's banks (the paper's Figure 3).
 
-use std::io::{IsTerminal, Write};
+use std::io::Write;
 use std::path::Path;
-use std::sync::Mutex;
-use std::time::Instant;
 
 use anyhow::{Context, Result, anyhow};
 use dyndiag_campaign::compare::{CompareOptions, banks_svg};
@@ -29,35 +27,8 @@ pub fn parse_list(s: &str) -> Result<List, String> {
 pub fn run(plant_path: &Path, opts: &CampaignOptions, out: &Path) -> Result<()> {
     let plant = dyndiag_plant::Plant::load(plant_path).map_err(|d| anyhow!("{d}"))?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    // A progress bar on a terminal only.
-    let tty = std::io::stderr().is_terminal();
-    let t0 = Instant::now();
-    let last = Mutex::new(0usize);
-    let progress = |done: usize, total: usize| {
-        if !tty {
-            return;
-        }
-        let step = (total / 100).max(1);
-        if let Ok(mut l) = last.lock() {
-            if done == total || done >= *l + step {
-                *l = done;
-                let frac = done as f64 / total as f64;
-                let width = 40;
-                let filled = (frac * width as f64) as usize;
-                let rate = done as f64 / t0.elapsed().as_secs_f64().max(1e-9);
-                let eta = (total - done) as f64 / rate.max(1e-9);
-                let _ = write!(
-                    std::io::stderr(),
-                    "\r[{}{}] {done}/{total} runs, {rate:.0} runs/s, {eta:.0} s left ",
-                    "#".repeat(filled),
-                    " ".repeat(width - filled)
-                );
-                if done == total {
-                    let _ = writeln!(std::io::stderr());
-                }
-            }
-        }
-    };
+    let bar = crate::output::RunProgress::new();
+    let progress = |done: usize, total: usize| bar.update(done, total);
     let results = evaluate(&plant, opts, &progress)?;
     // Everything is written atomically at the end: an interrupted campaign leaves DIR as it was.
     write_results(out, "", &results)?;

@@ -299,36 +299,96 @@ pub fn design_cmd(path: &Path) -> Result<()> {
     Ok(())
 }
 
+/// What `dyndiag design --optimise` minimises.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Objective {
+    /// The widest predicted steady-state output envelope.
+    Width,
+    /// Wrong decisions on simulated runs of their own at one cell.
+    Decisions,
+}
+
+/// Options of `dyndiag design --optimise`.
+pub struct OptimiseArgs {
+    pub plant: PathBuf,
+    pub range: Vec<f64>,
+    pub objective: Objective,
+    pub fault_size: f64,
+    pub disturbance: f64,
+    pub runs: usize,
+    pub seed: u64,
+    pub json: Option<PathBuf>,
+}
+
 /// One bank's optimised poles, as written by `dyndiag design --optimise --json`.
 #[derive(serde::Serialize)]
 struct OptimisedBank {
     bank: String,
     kind: String,
-    objective: &'static str,
+    objective: String,
     start_poles: Vec<f64>,
     start_width: f64,
+    start_value: f64,
     poles: Vec<f64>,
     width: f64,
+    value: f64,
     evaluations: usize,
 }
 
 /// `dyndiag design --optimise`: the poles of every interval bank that minimise its widest
-/// steady-state output envelope.
-pub fn optimise_cmd(path: &Path, range: &[f64], json: Option<&Path>) -> Result<()> {
-    let &[lo, hi] = range else {
+/// steady-state output envelope, or its wrong decisions at one cell.
+pub fn optimise_cmd(a: &OptimiseArgs) -> Result<()> {
+    use dyndiag_functional::bank::{PoleObjective, optimise_bank_poles};
+    let &[lo, hi] = a.range.as_slice() else {
         bail!(
             "--pole-range: expected LO,HI (two numbers), got {} numbers",
-            range.len()
+            a.range.len()
         );
     };
     if !(lo < hi && hi < 0.0) {
         bail!("--pole-range {lo},{hi}: must satisfy LO < HI < 0");
     }
-    let plant = load(path)?;
+    let (objective, what, opts) = match a.objective {
+        Objective::Width => (
+            PoleObjective::Width,
+            "widest steady-state output envelope over the hypotheses (full width)".to_string(),
+            dyndiag_observers::PoleSearchOptions::default(),
+        ),
+        Objective::Decisions => {
+            if !(a.fault_size.is_finite() && a.fault_size > 0.0) {
+                bail!("--fault-size {}: must be finite and > 0", a.fault_size);
+            }
+            if !(a.disturbance.is_finite() && a.disturbance >= 0.0) {
+                bail!("--disturbance {}: must be finite and >= 0", a.disturbance);
+            }
+            if a.runs == 0 {
+                bail!("--runs 0: at least one run");
+            }
+            (
+                PoleObjective::Decisions {
+                    fault_size: a.fault_size,
+                    disturbance_scale: a.disturbance,
+                    runs: a.runs,
+                    seed: a.seed,
+                },
+                format!(
+                    "wrong decisions at fault {} and disturbance {} on {} runs of their own (seed {})",
+                    a.fault_size, a.disturbance, a.runs, a.seed
+                ),
+                // Each evaluation simulates the bank on every run: a smaller budget.
+                dyndiag_observers::PoleSearchOptions::default()
+                    .with_nelder_mead(dyndiag_observers::NelderMeadOptions::default().with_max_evals(250))
+                    .with_perturbations(2)
+                    .with_restarts(1),
+            )
+        }
+    };
+    let plant = load(&a.plant)?;
     let hyps = hypotheses(&plant, None)?;
-    let opts = dyndiag_observers::PoleSearchOptions::default();
     let mut out = io::stdout().lock();
     let mut done = Vec::new();
+    writeln!(out)?;
+    writeln!(out, "optimising: {what}")?;
     for bank in &plant.banks {
         if !matches!(
             bank.decision,
@@ -337,33 +397,46 @@ pub fn optimise_cmd(path: &Path, range: &[f64], json: Option<&Path>) -> Result<(
             continue;
         }
         eprintln!("dyndiag: optimising the poles of bank {} …", bank.name);
-        let r = dyndiag_functional::bank::optimise_bank_poles(&plant, bank, &hyps, (lo, hi), &opts)?;
+        let r = optimise_bank_poles(&plant, bank, &hyps, &objective, (lo, hi), &opts)?;
         writeln!(out)?;
         writeln!(
             out,
-            "bank {} ({}): widest output envelope {:.3e} at the file's poles {}",
+            "bank {} ({}), the file's poles {}: widest envelope {:.3e}",
             bank.name,
             bank.kind().as_str(),
-            r.start_width,
-            fmt_vec(&r.start)
+            fmt_vec(&r.start),
+            r.start_width
         )?;
-        writeln!(
-            out,
-            "  optimised: {:.3e} ({:.1} % of it) after {} designs",
-            r.width,
-            100.0 * r.width / r.start_width,
-            r.evaluations
-        )?;
+        if a.objective == Objective::Decisions {
+            writeln!(
+                out,
+                "  wrong decisions {:.1} % at the file's poles, {:.1} % at the optimised ones (widest envelope {:.3e}), after {} designs",
+                100.0 * r.start_value,
+                100.0 * r.value,
+                r.width,
+                r.evaluations
+            )?;
+        } else {
+            writeln!(
+                out,
+                "  optimised: {:.3e} ({:.1} % of it) after {} designs",
+                r.width,
+                100.0 * r.width / r.start_width,
+                r.evaluations
+            )?;
+        }
         let poles: Vec<String> = r.poles.iter().map(|p| format!("{p:.4}")).collect();
         writeln!(out, "  poles = [{}]", poles.join(", "))?;
         done.push(OptimisedBank {
             bank: bank.name.clone(),
             kind: bank.kind().as_str().to_string(),
-            objective: "widest steady-state output envelope over the hypotheses (full width)",
+            objective: what.clone(),
             start_poles: r.start,
             start_width: r.start_width,
+            start_value: r.start_value,
             poles: r.poles,
             width: r.width,
+            value: r.value,
             evaluations: r.evaluations,
         });
     }
@@ -373,7 +446,7 @@ pub fn optimise_cmd(path: &Path, range: &[f64], json: Option<&Path>) -> Result<(
             "\nno interval bank to optimise (only interval and tang-interval banks have envelopes)"
         )?;
     }
-    if let Some(j) = json {
+    if let Some(j) = &a.json {
         crate::output::write_json(j, &done)?;
     }
     Ok(())

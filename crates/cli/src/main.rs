@@ -185,6 +185,22 @@ enum Command {
         /// Range of the poles searched, LO,HI with LO < HI < 0 (extended to contain the bank's own).
         #[arg(long, value_name = "LO,HI", default_value = "-400,-0.1", value_parser = evaluate::parse_list, requires = "optimise")]
         pole_range: evaluate::List,
+        /// What to minimise: `width` (the widest predicted envelope) or `decisions` (wrong decisions
+        /// on simulated runs of their own at one cell: --fault-size, --disturbance, --runs, --seed).
+        #[arg(long, value_enum, default_value = "width", requires = "optimise")]
+        objective: functional::Objective,
+        /// Fault size of the cell for `--objective decisions`.
+        #[arg(long, default_value_t = 0.5, requires = "optimise")]
+        fault_size: f64,
+        /// Disturbance level of the cell for `--objective decisions`.
+        #[arg(long, default_value_t = 1.0, requires = "optimise")]
+        disturbance: f64,
+        /// Simulated runs for `--objective decisions`.
+        #[arg(long, default_value_t = 8, requires = "optimise")]
+        runs: usize,
+        /// Seed of those runs (a stream of their own, never a campaign's evaluated runs).
+        #[arg(long, default_value_t = 1, requires = "optimise")]
+        seed: u64,
         /// Also write the optimised poles as JSON (`-` for standard output).
         #[arg(long, value_name = "FILE", requires = "optimise")]
         json: Option<PathBuf>,
@@ -327,10 +343,24 @@ fn main() -> ExitCode {
             plant,
             optimise,
             pole_range,
+            objective,
+            fault_size,
+            disturbance,
+            runs,
+            seed,
             json,
         } => functional::design_cmd(&plant).and_then(|()| {
             if optimise {
-                functional::optimise_cmd(&plant, &pole_range.0, json.as_deref())
+                functional::optimise_cmd(&functional::OptimiseArgs {
+                    plant,
+                    range: pole_range.0,
+                    objective,
+                    fault_size,
+                    disturbance,
+                    runs,
+                    seed,
+                    json,
+                })
             } else {
                 Ok(())
             }

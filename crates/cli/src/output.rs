@@ -42,3 +42,52 @@ pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
     text.push('\n');
     write_atomic(path, text.as_bytes())
 }
+
+/// A progress bar of Monte Carlo runs on standard error, drawn only when it is a terminal (so logs
+/// and pipes stay clean): `[#####     ] 120/540 runs, 48 runs/s, 9 s left`, redrawn at most every
+/// 1 % of the work. Safe to call from the campaign's worker threads.
+pub struct RunProgress {
+    tty: bool,
+    t0: std::time::Instant,
+    last: std::sync::Mutex<usize>,
+}
+
+impl RunProgress {
+    /// A bar starting now.
+    pub fn new() -> Self {
+        use std::io::IsTerminal;
+        RunProgress {
+            tty: io::stderr().is_terminal(),
+            t0: std::time::Instant::now(),
+            last: std::sync::Mutex::new(0),
+        }
+    }
+
+    /// `done` of `total` runs finished.
+    pub fn update(&self, done: usize, total: usize) {
+        if !self.tty || total == 0 {
+            return;
+        }
+        let step = (total / 100).max(1);
+        if let Ok(mut l) = self.last.lock() {
+            if done == total || done >= *l + step {
+                *l = done;
+                let frac = done as f64 / total as f64;
+                let width = 40;
+                let filled = ((frac * width as f64) as usize).min(width);
+                let rate = done as f64 / self.t0.elapsed().as_secs_f64().max(1e-9);
+                let eta = total.saturating_sub(done) as f64 / rate.max(1e-9);
+                let mut e = io::stderr().lock();
+                let _ = write!(
+                    e,
+                    "\r[{}{}] {done}/{total} runs, {rate:.0} runs/s, {eta:.0} s left ",
+                    "#".repeat(filled),
+                    " ".repeat(width - filled)
+                );
+                if done == total {
+                    let _ = writeln!(e);
+                }
+            }
+        }
+    }
+}

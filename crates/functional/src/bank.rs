@@ -135,10 +135,14 @@ pub struct BankPoles {
     /// The widest steady-state output envelope over the hypotheses at the start poles (full width:
     /// lower to upper bound of the predicted output, noise included).
     pub start_width: f64,
+    /// The objective at the start poles (`+∞` if the design fails there).
+    pub start_value: f64,
     /// The best poles found, slowest first.
     pub poles: Vec<f64>,
     /// The widest steady-state output envelope at `poles`.
     pub width: f64,
+    /// The objective at `poles`.
+    pub value: f64,
     /// Designs evaluated.
     pub evaluations: usize,
 }
@@ -151,6 +155,14 @@ pub enum OptimiseError {
     NotInterval {
         /// Bank.
         bank: String,
+    },
+    /// The cell of a decisions objective is not valid (e.g. a fault size the model refuses).
+    #[error("bank {bank:?}: {detail}")]
+    Cell {
+        /// Bank.
+        bank: String,
+        /// What is wrong.
+        detail: String,
     },
     /// The bank cannot be designed at its own poles.
     #[error("{0}")]
@@ -176,28 +188,61 @@ fn widest_envelope(d: &BankDesign) -> Option<f64> {
     }
 }
 
-/// Choose the poles of an interval bank (kind `interval` or `tang-interval`) that minimise the
-/// widest steady-state output envelope over the hypotheses, instead of hand-picked poles.
+/// What [`optimise_bank_poles`] minimises.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PoleObjective {
+    /// The widest predicted steady-state output envelope over the hypotheses (full width), the
+    /// bank designed at full disturbance: the tightest envelope of the construction.
+    Width,
+    /// The share of wrong decisions of the bank on `runs` simulated runs of the plant at one cell
+    /// of the campaign's grid (the fault switching as in the plant file, hypotheses at
+    /// `fault_size`, disturbances at `disturbance_scale`), from a random stream of its own
+    /// ([`POLE_SALT`]) — never the runs a campaign evaluates. It measures how well the envelopes
+    /// *separate* the hypotheses, which a width alone does not.
+    Decisions {
+        /// Fault size of the hypotheses (fraction of the nominal parameter).
+        fault_size: f64,
+        /// Disturbance level.
+        disturbance_scale: f64,
+        /// Simulated runs.
+        runs: usize,
+        /// Master seed of the runs.
+        seed: u64,
+    },
+}
+
+/// Salt of the random stream of [`PoleObjective::Decisions`]'s runs
+/// (`Rng::for_run(seed ^ POLE_SALT, 0, run)`).
+pub const POLE_SALT: u64 = 0x9013_5EA2_C400_0003;
+
+/// Choose the poles of an interval bank (kind `interval` or `tang-interval`) by optimisation
+/// instead of by hand: those that minimise `objective` — the widest steady-state output envelope
+/// or the share of wrong decisions on runs of their own.
 ///
 /// # What it computes
-/// The objective is, for candidate poles, the bank designed by [`design`] at full disturbance
-/// (scale 1) and the largest over its hypotheses of the predicted steady-state width of the output
-/// envelope ([`IntervalObserver::steady_state`], twice [`TangObserver::steady_state`]'s
-/// half-width) — the width a fault's effect must exceed to be told apart. It is minimised by
-/// [`dyndiag_observers::optimise_poles`] over real, distinct, negative poles in `range`
-/// (extended to contain the bank's own poles, which are the start), `None` where the design fails.
+/// For candidate poles, the bank designed by [`design`] (at full disturbance for
+/// [`PoleObjective::Width`], at the cell's level for [`PoleObjective::Decisions`]) and either the
+/// largest over its hypotheses of the predicted steady-state width of the output envelope
+/// ([`IntervalObserver::steady_state`], twice [`TangObserver::steady_state`]'s half-width) or its
+/// wrong decisions over the runs (simulated once, before the search: every candidate sees the
+/// same runs). The objective is minimised by [`dyndiag_observers::optimise_poles`] over real,
+/// distinct, negative poles in `range` (extended to contain the bank's own poles, which are the
+/// start); a failed design counts as infeasible. `width` and `start_width` are always the
+/// envelope widths; `value` and `start_value` the objective's.
 ///
 /// # Guarantees
-/// The returned width is never above the start's (the start is evaluated first); the poles are
+/// The returned value is never above the start's (the start is evaluated first); the poles are
 /// admissible for the bank's kind (the design at them succeeded).
 ///
 /// # Complexity
-/// At most `(1 + perturbations)(1 + restarts) · max_evals + 1` bank designs, each
-/// `O(hypotheses · n³)` (plus the Tang observer's horizon).
+/// At most `(1 + perturbations)(1 + restarts) · max_evals + 1` evaluations, each a bank design
+/// `O(hypotheses · n³)` (plus the Tang observer's horizon) and, for decisions, `runs` runs of the
+/// bank, `O(runs · samples · hypotheses · n²)`.
 pub fn optimise_bank_poles(
     plant: &Plant,
     bank: &Bank,
     hyps: &[Hypothesis],
+    objective: &PoleObjective,
     range: (f64, f64),
     opts: &dyndiag_observers::PoleSearchOptions,
 ) -> Result<BankPoles, OptimiseError> {
@@ -208,34 +253,86 @@ pub fn optimise_bank_poles(
     let slow = bank.poles.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let fast = bank.poles.iter().copied().fold(f64::INFINITY, f64::min);
     let range = (range.0.min(fast * 1.5), range.1.max(slow * 0.5));
-    let mut trial = bank.clone();
-    let objective = |poles: &[f64]| {
-        trial.poles = poles.to_vec();
-        design(plant, &trial, hyps, 1.0)
-            .ok()
-            .and_then(|d| widest_envelope(&d))
-            .filter(|w| w.is_finite())
-    };
-    let best = dyndiag_observers::optimise_poles(objective, &bank.poles, range, opts).map_err(|source| {
-        OptimiseError::Search {
-            bank: bank.name.clone(),
-            source,
+    let cell = match objective {
+        PoleObjective::Width => None,
+        &PoleObjective::Decisions {
+            fault_size,
+            disturbance_scale,
+            runs,
+            seed,
+        } => {
+            let hyps =
+                crate::scenario::hypotheses(plant, Some(fault_size)).map_err(|e| OptimiseError::Cell {
+                    bank: bank.name.clone(),
+                    detail: e.to_string(),
+                })?;
+            let sim = crate::scenario::Simulator::new(plant, hyps.clone());
+            let trajectories: Vec<Trajectory> = (0..runs.max(1) as u64)
+                .map(|r| {
+                    sim.run(
+                        plant,
+                        &crate::scenario::RunSettings {
+                            fault: (!plant.faults.is_empty()).then_some(0),
+                            disturbance_scale,
+                            keep_states: false,
+                        },
+                        &mut crate::rng::Rng::for_run(seed ^ POLE_SALT, 0, r),
+                    )
+                })
+                .collect();
+            Some((hyps, disturbance_scale, trajectories))
         }
-    })?;
-    // The search reports the start's value too; keep the start when nothing beat it.
-    let (poles, width) = if best.value < start_width {
-        (best.poles, best.value)
-    } else {
-        let mut p = bank.poles.clone();
-        p.sort_by(|a, b| b.total_cmp(a));
-        (p, start_width)
     };
+    let mut trial = bank.clone();
+    let mut value_at = |poles: &[f64]| -> Option<f64> {
+        trial.poles = poles.to_vec();
+        match &cell {
+            None => design(plant, &trial, hyps, 1.0)
+                .ok()
+                .and_then(|d| widest_envelope(&d)),
+            Some((hyps, scale, trajectories)) => {
+                let d = design(plant, &trial, hyps, *scale).ok()?;
+                let (mut wrong, mut counted) = (0usize, 0usize);
+                for t in trajectories {
+                    let (c, w, _) = run_bank(plant, &d, t, false).tally();
+                    counted += c;
+                    wrong += w;
+                }
+                Some(wrong as f64 / counted.max(1) as f64)
+            }
+        }
+        .filter(|v| v.is_finite())
+    };
+    let start_value = value_at(&bank.poles);
+    let best =
+        dyndiag_observers::optimise_poles(&mut value_at, &bank.poles, range, opts).map_err(|source| {
+            OptimiseError::Search {
+                bank: bank.name.clone(),
+                source,
+            }
+        })?;
+    // Keep the start when nothing beat it.
+    let (poles, value) = match start_value {
+        Some(s) if best.value >= s => {
+            let mut p = bank.poles.clone();
+            p.sort_by(|a, b| b.total_cmp(a));
+            (p, s)
+        }
+        _ => (best.poles, best.value),
+    };
+    trial.poles = poles.clone();
+    let width = design(plant, &trial, hyps, 1.0)
+        .ok()
+        .and_then(|d| widest_envelope(&d))
+        .unwrap_or(f64::NAN);
     Ok(BankPoles {
         start: bank.poles.clone(),
         start_width,
+        start_value: start_value.unwrap_or(f64::INFINITY),
         poles,
         width,
-        evaluations: best.evaluations,
+        value,
+        evaluations: best.evaluations + 1,
     })
 }
 
