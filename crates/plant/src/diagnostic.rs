@@ -3,25 +3,13 @@
 //! Reading a plant file checks the whole file and returns every problem found at once (like a compiler)
 //! as [`Diagnostics`], each a [`Diagnostic`] that names the key at fault in the file's own terms
 //! (`model.F[1][3]`, `faults[0].deviations.Ke`, `banks[1].decision.rule`; array indices are 0-based).
+//!
+//! [`Location`] is that of `dyndiag-diagnostic`, shared with the graph readers.
 
 use std::fmt;
 
-/// A position in a source file: 1-based line and column (column counted in characters).
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Location {
-    /// The file's name as the caller gave it.
-    pub file: String,
-    /// 1-based line.
-    pub line: usize,
-    /// 1-based column, in characters.
-    pub column: usize,
-}
-
-impl fmt::Display for Location {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}:{}:{}", self.file, self.line, self.column)
-    }
-}
+pub(crate) use dyndiag_diagnostic::LineIndex;
+pub use dyndiag_diagnostic::Location;
 
 /// One problem found in a plant file.
 ///
@@ -41,14 +29,7 @@ pub struct Diagnostic {
 
 impl fmt::Display for Diagnostic {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        if let Some(loc) = &self.location {
-            write!(f, "{loc}: ")?;
-        }
-        write!(f, "error: ")?;
-        if !self.key.is_empty() {
-            write!(f, "{}: ", self.key)?;
-        }
-        write!(f, "{}", self.message)
+        dyndiag_diagnostic::write_diagnostic(f, self.location.as_ref(), &self.key, &self.message)
     }
 }
 
@@ -88,13 +69,7 @@ impl<'a> IntoIterator for &'a Diagnostics {
 
 impl fmt::Display for Diagnostics {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        for (i, d) in self.0.iter().enumerate() {
-            if i > 0 {
-                writeln!(f)?;
-            }
-            write!(f, "{d}")?;
-        }
-        Ok(())
+        dyndiag_diagnostic::write_lines(f, &self.0)
     }
 }
 
@@ -111,71 +86,9 @@ pub(crate) fn num(x: f64) -> String {
     }
 }
 
-/// Maps byte offsets of a text to 1-based (line, column) positions. Never panics: offsets are clamped.
-#[derive(Clone, Debug)]
-pub(crate) struct LineIndex<'a> {
-    file: &'a str,
-    text: &'a str,
-    line_starts: Vec<usize>,
-}
-
-impl<'a> LineIndex<'a> {
-    pub(crate) fn new(file: &'a str, text: &'a str) -> Self {
-        let mut line_starts = vec![0];
-        line_starts.extend(text.match_indices('\n').map(|(i, _)| i + 1));
-        LineIndex {
-            file,
-            text,
-            line_starts,
-        }
-    }
-
-    /// The location of byte `offset` (clamped to the text).
-    pub(crate) fn location(&self, offset: usize) -> Location {
-        let offset = offset.min(self.text.len());
-        let line = self.line_starts.partition_point(|&s| s <= offset).max(1);
-        let start = self.line_starts[line - 1];
-        let column = self
-            .text
-            .get(start..)
-            .map(|rest| {
-                rest.char_indices()
-                    .take_while(|(i, _)| start + i < offset)
-                    .count()
-            })
-            .unwrap_or(0)
-            + 1;
-        Location {
-            file: self.file.to_string(),
-            line,
-            column,
-        }
-    }
-
-    pub(crate) fn text(&self) -> &'a str {
-        self.text
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn positions() {
-        let text = "ab\ncdé\n\nx";
-        let idx = LineIndex::new("f.toml", text);
-        let lc = |o| {
-            let l = idx.location(o);
-            (l.line, l.column)
-        };
-        assert_eq!(lc(0), (1, 1));
-        assert_eq!(lc(1), (1, 2));
-        assert_eq!(lc(3), (2, 1));
-        assert_eq!(lc(7), (2, 4)); // after the two-byte é: columns count characters
-        assert_eq!(lc(9), (4, 1));
-        assert_eq!(lc(1000).0, 4);
-    }
 
     #[test]
     fn numbers() {
