@@ -5,32 +5,23 @@ use std::path::Path;
 
 use anyhow::{Context, Result, anyhow, bail};
 use dyndiag_parallel::chain::WordDims;
-use dyndiag_parallel::export::{ModelDoc, from_json, to_doc};
+use dyndiag_parallel::export::{ModelDoc, from_json};
 use dyndiag_parallel::fault::FaultKind;
 use dyndiag_parallel::localise::{localise, resolution};
-use dyndiag_parallel::synth::{ParallelModel, SynthOptions, synthesize};
+use dyndiag_parallel::pipeline::{self, Built};
+use dyndiag_parallel::synth::{ParallelModel, SynthOptions};
 use dyndiag_parallel::verify::{VerifyReport, verify};
 
 use crate::output::write_json;
 
-/// The parallel model of a graph with its verification.
-pub struct Synthesised {
-    pub model: ParallelModel,
-    pub report: VerifyReport,
-    pub doc: ModelDoc,
-}
-
-pub fn build(g: &dyndiag_graph::InformationGraph, dims: WordDims, seed: u64) -> Result<Synthesised> {
-    let cover = dyndiag_graph::min_path_cover(g);
+/// The parallel model of a graph over its minimum path cover, verified and exported.
+pub fn build(g: &dyndiag_graph::InformationGraph, dims: WordDims, seed: u64) -> Result<Built> {
     let opts = SynthOptions {
         dims,
         seed,
         ..SynthOptions::default()
     };
-    let model = synthesize(g, &cover.paths, &opts)?;
-    let report = verify(&model);
-    let doc = to_doc(&model, &report, Some(seed));
-    Ok(Synthesised { model, report, doc })
+    Ok(pipeline::build(g, &opts)?)
 }
 
 pub fn synth(graph: &Path, dims: WordDims, seed: u64, json: Option<&Path>) -> Result<()> {
@@ -40,7 +31,7 @@ pub fn synth(graph: &Path, dims: WordDims, seed: u64, json: Option<&Path>) -> Re
         let mut out = io::stdout().lock();
         print_chains(&mut out, &s)?;
         writeln!(out)?;
-        print_verification(&mut out, &s.report)?;
+        print_verification(&mut out, &s.verification)?;
         writeln!(out)?;
         print_resolution(&mut out, &s.model)?;
     }
@@ -50,7 +41,7 @@ pub fn synth(graph: &Path, dims: WordDims, seed: u64, json: Option<&Path>) -> Re
     Ok(())
 }
 
-pub fn print_chains(out: &mut impl Write, s: &Synthesised) -> io::Result<()> {
+pub fn print_chains(out: &mut impl Write, s: &Built) -> io::Result<()> {
     let m = &s.model;
     let d = &s.doc;
     writeln!(
@@ -66,7 +57,7 @@ pub fn print_chains(out: &mut impl Write, s: &Synthesised) -> io::Result<()> {
         "{:>5}  {:>5}  {:>8}  {:>5}  {:>4}  {:>4}  {:>6}  {:>5}  {:>7}  path",
         "chain", "links", "sessions", "state", "ctrl", "obs", "faults", "tests", "periods"
     )?;
-    for ((c, cd), counts) in m.chains.iter().zip(&d.chains).zip(&s.report.by_chain) {
+    for ((c, cd), counts) in m.chains.iter().zip(&d.chains).zip(&s.verification.by_chain) {
         let yes = |b: Option<bool>| if b == Some(true) { "yes" } else { "NO" };
         let path: Vec<&str> = c.path.iter().map(|&x| m.modules[x].as_str()).collect();
         writeln!(

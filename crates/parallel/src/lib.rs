@@ -14,5 +14,6 @@ pub mod chain;
 pub mod export;
 pub mod fault;
 pub mod localise;
+pub mod pipeline;
 pub mod synth;
 pub mod verify;

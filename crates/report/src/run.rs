@@ -1,13 +1,14 @@
 //! Running every level of a system.
 
 use dyndiag_campaign::{CampaignOptions, Results, evaluate};
-use dyndiag_graph::{InformationGraph, PathCover, min_path_cover};
+use dyndiag_graph::{InformationGraph, PathCover};
 use dyndiag_live::live::{LiveConfig, run_inproc};
 use dyndiag_parallel::chain::WordDims;
-use dyndiag_parallel::export::{ModelDoc, to_doc};
+use dyndiag_parallel::export::ModelDoc;
 use dyndiag_parallel::localise::{Resolution, resolution};
-use dyndiag_parallel::synth::{ParallelModel, SynthOptions, synthesize};
-use dyndiag_parallel::verify::{VerifyReport, verify};
+use dyndiag_parallel::pipeline::{Built, Stage, build_with_progress};
+use dyndiag_parallel::synth::{ParallelModel, SynthOptions};
+use dyndiag_parallel::verify::VerifyReport;
 use dyndiag_plant::Plant;
 
 use crate::system::{SystemError, SystemSpec, line_of};
@@ -81,9 +82,6 @@ pub fn run_system(
         dyndiag_graph::parse_toml(&g_file, &g_text)
     }
     .map_err(|d| err("computing.graph", g_at, d.to_string()))?;
-    progress("computational paths");
-    let cover = min_path_cover(&graph);
-    progress("parallel model: links, tests, references");
     let opts = SynthOptions {
         dims: WordDims {
             state: spec.computing.link_dim,
@@ -92,10 +90,19 @@ pub fn run_system(
         seed: spec.computing.seed,
         ..SynthOptions::default()
     };
-    let model = synthesize(&graph, &cover.paths, &opts).map_err(|e| err("computing", 0, e.to_string()))?;
-    progress("fault simulation of the whole fault class");
-    let verification = verify(&model);
-    let doc = to_doc(&model, &verification, Some(spec.computing.seed));
+    let Built {
+        cover,
+        model,
+        verification,
+        doc,
+    } = build_with_progress(&graph, &opts, &|stage| {
+        progress(match stage {
+            Stage::Cover => "computational paths",
+            Stage::Synthesis => "parallel model: links, tests, references",
+            Stage::Verification => "fault simulation of the whole fault class",
+        })
+    })
+    .map_err(|e| err("computing", 0, e.to_string()))?;
     let res = resolution(&model);
     let live = match &spec.computing.live {
         None => None,
