@@ -96,12 +96,14 @@ pub fn run(system: &Path, out: &Path) -> Result<()> {
             .map(|t| (path.display().to_string(), t))
             .map_err(|e| format!("cannot read {}: {e}", path.display()))
     };
+    let bar = crate::output::RunProgress::new();
     let o = run_system(
         &system.display().to_string(),
         &text,
         &resolve,
         Some(&udp_runner),
         &progress,
+        &|done, total| bar.update(done, total),
     )?;
     let report = write_all(&o, out)?;
     summary(&o, &report)
@@ -115,7 +117,15 @@ pub fn demo(out: &Path) -> Result<()> {
             .map(|f| (f.path.to_string(), f.text.to_string()))
             .ok_or_else(|| format!("{name}: not a built-in example file"))
     };
-    let o = run_system(sys.path, sys.text, &resolve, Some(&udp_runner), &progress)?;
+    let bar = crate::output::RunProgress::new();
+    let o = run_system(
+        sys.path,
+        sys.text,
+        &resolve,
+        Some(&udp_runner),
+        &progress,
+        &|done, total| bar.update(done, total),
+    )?;
     let report = write_all(&o, out)?;
     summary(&o, &report)
 }

@@ -426,7 +426,7 @@ fn evaluate_writes_results_csv_and_figure_identically_on_any_thread_count() {
     assert_eq!(va["format"], "dyndiag.evaluation.v2");
     assert_eq!(va["cells"], vb["cells"], "identical apart from timing");
     let cells = va["cells"].as_array().unwrap();
-    assert_eq!(cells.len(), 2 * 6, "two cells for each of the six banks");
+    assert_eq!(cells.len(), 2 * 7, "two cells for each of the seven banks");
     for c in cells {
         for key in [
             "latency",
@@ -507,7 +507,7 @@ fn design_optimise_narrows_the_envelopes_and_its_poles_reproduce_the_width() {
     let names: Vec<&str> = banks.iter().map(|b| b["bank"].as_str().unwrap()).collect();
     assert_eq!(
         names,
-        ["interval", "tang"],
+        ["interval", "tang", "tang-separating"],
         "the example's interval banks, in file order"
     );
     let plant = std::fs::read_to_string(repo_root().join("examples/auv/gravimeter.toml")).unwrap();
@@ -527,7 +527,10 @@ fn design_optimise_narrows_the_envelopes_and_its_poles_reproduce_the_width() {
             "slowest first, distinct: {poles:?}"
         );
         // Independent check: the plant file with these poles, designed by `dyndiag design`, predicts
-        // the reported width.
+        // the reported width (for the banks that take the file's common poles).
+        if b["bank"] == "tang-separating" {
+            continue;
+        }
         let kind = b["kind"].as_str().unwrap();
         let needle = format!("name = \"{}\"\nkind = \"{kind}\"\n", b["bank"].as_str().unwrap());
         assert_eq!(plant.matches(&needle).count(), 1, "{needle}");
@@ -567,4 +570,15 @@ fn design_optimise_narrows_the_envelopes_and_its_poles_reproduce_the_width() {
     assert!(stderr(&o).contains("LO < HI < 0"), "{}", stderr(&o));
     let o = dyndiag(&["design", "examples/auv/gravimeter.toml", "--pole-range", "-5,-1"]);
     assert_eq!(o.status.code(), Some(2), "--pole-range needs --optimise");
+    let o = dyndiag(&[
+        "design",
+        "examples/auv/gravimeter.toml",
+        "--optimise",
+        "--objective",
+        "decisions",
+        "--runs",
+        "0",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("--runs 0"), "{}", stderr(&o));
 }

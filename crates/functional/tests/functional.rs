@@ -352,3 +352,65 @@ fn a_band_model_keeps_its_advantage_under_a_mis_specified_spectrum() {
     );
     assert!(measured[0].0 < 0.1, "kalman-tracks, matched: {:?}", measured[0]);
 }
+
+/// Pole optimisation by decisions: the reported values are those of the documented runs (an
+/// independent re-computation from `POLE_SALT`'s stream), the search never ends worse than the
+/// file's poles, and the poles it returns design a working bank.
+#[test]
+fn poles_optimised_for_decisions_are_measured_on_their_own_runs() {
+    use dyndiag_functional::bank::{POLE_SALT, PoleObjective, optimise_bank_poles};
+    use dyndiag_observers::{NelderMeadOptions, PoleSearchOptions};
+    let mut p = gravimeter();
+    p.simulation.duration = 20.0;
+    let b = p.banks.iter().find(|b| b.name == "tang").unwrap().clone();
+    let (fault_size, scale, runs, seed) = (0.5, 1.0, 2, 7);
+    let objective = PoleObjective::Decisions {
+        fault_size,
+        disturbance_scale: scale,
+        runs,
+        seed,
+    };
+    let opts = PoleSearchOptions::default()
+        .with_nelder_mead(NelderMeadOptions::default().with_max_evals(40))
+        .with_perturbations(0)
+        .with_restarts(0);
+    let hyps = hypotheses(&p, None).unwrap();
+    let r = optimise_bank_poles(&p, &b, &hyps, &objective, (-400.0, -0.1), &opts).unwrap();
+    // Independent re-computation of the objective at given poles.
+    let cell = hypotheses(&p, Some(fault_size)).unwrap();
+    let sim = Simulator::new(&p, cell.clone());
+    let measure = |poles: &[f64]| {
+        let mut bank = b.clone();
+        bank.poles = poles.to_vec();
+        let d = design(&p, &bank, &cell, scale).unwrap();
+        let (mut wrong, mut counted) = (0, 0);
+        for run in 0..runs as u64 {
+            let traj = sim.run(
+                &p,
+                &RunSettings {
+                    fault: Some(0),
+                    disturbance_scale: scale,
+                    keep_states: false,
+                },
+                &mut Rng::for_run(seed ^ POLE_SALT, 0, run),
+            );
+            let (c, w, _) = run_bank(&p, &d, &traj, false).tally();
+            counted += c;
+            wrong += w;
+        }
+        wrong as f64 / counted as f64
+    };
+    assert_eq!(r.start_value, measure(&b.poles));
+    assert_eq!(r.value, measure(&r.poles));
+    assert!(r.value <= r.start_value, "{r:?}");
+    assert!(r.evaluations > 1 && r.evaluations <= 42, "{r:?}");
+    assert!(r.poles.iter().all(|x| *x < 0.0), "{r:?}");
+    assert!(r.poles.windows(2).all(|w| w[0] > w[1]), "slowest first: {r:?}");
+    // The width objective on the same bank: the reported width is the design's, and not wider
+    // than the file's poles give.
+    let w = optimise_bank_poles(&p, &b, &hyps, &PoleObjective::Width, (-400.0, -0.1), &opts).unwrap();
+    assert!(w.width <= w.start_width && w.value == w.width, "{w:?}");
+    // Banks without envelopes have nothing to optimise.
+    let lue = p.banks.iter().find(|b| b.name == "luenberger").unwrap();
+    assert!(optimise_bank_poles(&p, lue, &hyps, &PoleObjective::Width, (-400.0, -0.1), &opts).is_err());
+}

@@ -153,7 +153,7 @@ fn the_other_settings() {
     );
 
     // The paper's two banks, then the better banks of docs/better-banks.md.
-    assert_eq!(p.banks.len(), 6);
+    assert_eq!(p.banks.len(), 7);
     let (lb, ib) = (&p.banks[0], &p.banks[1]);
     assert_eq!(
         (lb.name.as_str(), lb.kind()),
@@ -163,6 +163,10 @@ fn the_other_settings() {
     for b in &p.banks {
         if b.kind() == BankKind::Kalman {
             assert!(b.poles.is_empty(), "a Kalman bank has no poles");
+        } else if b.name == "tang-separating" {
+            // Its own poles (from `dyndiag design --optimise --objective decisions`).
+            assert_eq!(b.poles, [-5.7597, -8.1772, -8.9461, -195.0291]);
+            assert_eq!(b.kind(), BankKind::TangInterval);
         } else {
             assert_eq!(b.poles, [-5.0, -20.0, -60.0, -200.0]);
         }

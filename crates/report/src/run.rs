@@ -57,13 +57,15 @@ pub type LiveRunner<'a> = &'a dyn Fn(
 
 /// Run every level of the system described by `text` (file name `file`); `resolve(name)` returns the
 /// file name and text of a file the description refers to. `udp` runs a live level with transport
-/// `udp` (the caller starts the processes). `progress` receives one line per stage.
+/// `udp` (the caller starts the processes). `progress` receives one line per stage, `runs` the
+/// campaigns' (done, total) runs as they finish (from the worker threads).
 pub fn run_system(
     file: &str,
     text: &str,
     resolve: Resolver<'_>,
     udp: Option<LiveRunner<'_>>,
     progress: &dyn Fn(&str),
+    runs: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Outcome, SystemError> {
     let spec = SystemSpec::parse(file, text)?;
     let err = |key: &str, at: usize, message: String| SystemError {
@@ -166,7 +168,7 @@ pub fn run_system(
             seed: u.seed,
             ..CampaignOptions::default()
         };
-        let results = evaluate(&plant, &opts, &|_, _| {})
+        let results = evaluate(&plant, &opts, runs)
             .map_err(|e| err(&key("plant"), u.plant.span().start, e.to_string()))?;
         units.push(UnitOutcome {
             host: host.clone(),

@@ -18,7 +18,16 @@ fn short_system() -> String {
 
 #[test]
 fn the_report_has_every_section_and_valid_inline_svg() {
-    let o = run_system("system.toml", &short_system(), &resolve, None, &|_| {}).unwrap();
+    let seen = std::sync::Mutex::new((0usize, 0usize));
+    let runs = |done: usize, total: usize| {
+        let mut s = seen.lock().unwrap();
+        *s = (s.0.max(done), total);
+    };
+    let o = run_system("system.toml", &short_system(), &resolve, None, &|_| {}, &runs).unwrap();
+    // The campaign reported its runs to the end: 4 evaluated, 50 fault-free and 20 tuning runs per
+    // cell of the 3 × 3 grid.
+    let (done, total) = *seen.lock().unwrap();
+    assert_eq!((done, total), (9 * (4 + 50 + 20), 9 * (4 + 50 + 20)));
     assert_eq!(o.doc.summary.missed, 0);
     let live = o.live.as_ref().unwrap();
     assert!(live.detected && live.false_alarms == 0);
@@ -70,7 +79,7 @@ fn check_pivots(r: &dyndiag_campaign::Results) {
     use dyndiag_report::tables::{false_alarms, latency, pct, wrong_decisions};
     let banks = r.banks();
     let grid = r.grid();
-    assert_eq!(banks.len(), 6);
+    assert_eq!(banks.len(), 7);
     assert_eq!(grid.len(), 9);
     let wrong = wrong_decisions(r);
     let lat = latency(r);
@@ -108,6 +117,7 @@ fn system_files_are_checked() {
         &resolve,
         None,
         &|_| {},
+        &|_, _| {},
     )
     .err()
     .unwrap();
@@ -116,7 +126,7 @@ fn system_files_are_checked() {
         "{e}"
     );
     let text = short_system().replace("host = \"GRAV_RX\"", "host = \"NOPE\"");
-    let e = run_system("s.toml", &text, &resolve, None, &|_| {})
+    let e = run_system("s.toml", &text, &resolve, None, &|_| {}, &|_, _| {})
         .err()
         .unwrap();
     assert_eq!(e.key, "units[0].host");
@@ -124,12 +134,12 @@ fn system_files_are_checked() {
     let line = text.lines().position(|l| l.contains("NOPE")).unwrap() + 1;
     assert_eq!(e.line, line);
     let text = short_system().replace("graph = \"software.toml\"", "graph = \"missing.toml\"");
-    let e = run_system("s.toml", &text, &resolve, None, &|_| {})
+    let e = run_system("s.toml", &text, &resolve, None, &|_| {}, &|_, _| {})
         .err()
         .unwrap();
     assert_eq!(e.key, "computing.graph");
     let text = short_system().replace("transport = \"inproc\"", "transport = \"udp\"");
-    let e = run_system("s.toml", &text, &resolve, None, &|_| {})
+    let e = run_system("s.toml", &text, &resolve, None, &|_| {}, &|_, _| {})
         .err()
         .unwrap();
     assert_eq!(e.key, "computing.live.transport");
