@@ -9,10 +9,10 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use dyndiag_observers::{
-    BoundingObserver, IntervalObserver, LuenbergerObserver, PointObserver, TangObserver, discretise,
-    place_observer,
+    BoundingObserver, IntervalObserver, KalmanFilter, LuenbergerObserver, PointObserver, TangObserver,
+    discretise, place_observer,
 };
-use nalgebra::{DVector, RowDVector, dmatrix, dvector};
+use nalgebra::{DMatrix, DVector, RowDVector, dmatrix, dvector};
 
 const BATCHES: usize = 9;
 const BATCH_TIME: Duration = Duration::from_millis(80);
@@ -78,6 +78,34 @@ fn main() {
     let mu: Vec<f64> = poles.iter().map(|p| (p * step).exp()).collect();
     let (lo0, hi0) = (DVector::from_element(4, -1.0), DVector::from_element(4, 1.0));
 
+    // The structure of a Kalman bank's augmented model: the plant (4 states) driven by 5 harmonic
+    // oscillators and a drift state (11 states, block diagonal); A is 74 % zeros. The same A with its
+    // zeros replaced by 1e-300 is full, so the filter takes the dense product: the baseline of the
+    // compressed-row product, in the same run.
+    let na = 15;
+    let mut aa = DMatrix::<f64>::zeros(na, na);
+    aa.view_mut((0, 0), (4, 4)).copy_from(&model.a);
+    for j in 4..na {
+        aa[(1, j)] = 0.01 * ((j as f64) * 0.7).sin();
+        aa[(3, j)] = 0.02 * ((j as f64) * 1.3).cos();
+    }
+    for (b, period) in [8.0, 5.0, 14.0, 6.0, 11.0].iter().enumerate() {
+        let w = std::f64::consts::TAU / period * step;
+        let i = 4 + 2 * b;
+        aa[(i, i)] = w.cos();
+        aa[(i, i + 1)] = w.sin();
+        aa[(i + 1, i)] = -w.sin();
+        aa[(i + 1, i + 1)] = w.cos();
+    }
+    aa[(na - 1, na - 1)] = 1.0;
+    let ba = DVector::from_fn(na, |i, _| if i < 4 { model.b[i] } else { 0.0 });
+    let ca = RowDVector::from_fn(na, |_, j| if j == 0 { 1.0 } else { 0.0 });
+    let qa = DMatrix::<f64>::identity(na, na) * 1e-6;
+    let dense_a = aa.map(|v| if v == 0.0 { 1e-300 } else { v });
+    let mut kal_sparse = KalmanFilter::new(&aa, &ba, &ca, &qa, 1e-8).expect("Kalman design");
+    let mut kal_dense = KalmanFilter::new(&dense_a, &ba, &ca, &qa, 1e-8).expect("Kalman design");
+    let (mut k4, mut k5) = (0usize, 0usize);
+
     println!("n = 4 (gravimeter-like plant, h = {step}, poles {poles:?})");
     println!("{:<34} {:>14} {:>14}", "operation", "median ns", "min ns");
     let mut cases: Vec<(&str, Case<'_>)> = vec![
@@ -106,6 +134,20 @@ fn main() {
                     tang.reset(&lo0, &hi0).unwrap();
                 }
                 black_box(tang.step(black_box(0.0), black_box(ys[k3])).unwrap());
+            }),
+        ),
+        (
+            "Kalman step, n = 15, sparse A",
+            Box::new(|| {
+                k4 = (k4 + 1) & 1023;
+                black_box(kal_sparse.step(black_box(0.0), black_box(ys[k4])).unwrap());
+            }),
+        ),
+        (
+            "Kalman step, n = 15, dense A",
+            Box::new(|| {
+                k5 = (k5 + 1) & 1023;
+                black_box(kal_dense.step(black_box(0.0), black_box(ys[k5])).unwrap());
             }),
         ),
         (

@@ -279,15 +279,19 @@ pub fn report_html(o: &Outcome) -> String {
             );
         }
         for t in [
-            tables::wrong_decisions(r),
-            tables::latency(r),
-            tables::false_alarms(r),
-        ] {
+            Some(tables::wrong_decisions(r)),
+            Some(tables::latency(r)),
+            Some(tables::false_alarms(r)),
+            tables::fault_free_undetermined(r),
+        ]
+        .into_iter()
+        .flatten()
+        {
             pivot_html(&mut h, &t);
         }
         let _ = write!(
             h,
-            "<p class=\"note\">{} runs per cell and {} fault-free runs, seed {}. Hover over a number for its interval and counts; the best of each column is highlighted.</p>",
+            "<p class=\"note\">{} runs per cell and {} fault-free runs, seed {}. Hover over a number for its interval and counts; the best of each column is highlighted (for false alarms: the fewest fault-free decisions other than “no fault”, undetermined ones included).</p>",
             r.runs,
             r.cells.first().map_or(0, |c| c.fault_free.runs),
             r.seed
@@ -376,10 +380,14 @@ pub fn report_md(o: &Outcome) -> String {
             );
         }
         for t in [
-            tables::wrong_decisions(r),
-            tables::latency(r),
-            tables::false_alarms(r),
-        ] {
+            Some(tables::wrong_decisions(r)),
+            Some(tables::latency(r)),
+            Some(tables::false_alarms(r)),
+            tables::fault_free_undetermined(r),
+        ]
+        .into_iter()
+        .flatten()
+        {
             pivot_md(&mut m, &t);
         }
         let _ = writeln!(

@@ -154,22 +154,17 @@ pub fn latency(r: &Results) -> Pivot {
     })
 }
 
-/// False alarms in the fault-free runs, % of decision instants, with the Wilson interval on hover and
-/// the share of undetermined decisions beside the rate when there are any.
+/// False alarms in the fault-free runs, % of decision instants, with the Wilson interval and the
+/// counts on hover. The best of a column is the bank with the fewest fault-free instants that did not
+/// decide "no fault" (false alarms and undetermined together), so that a bank that never decides is
+/// not the best.
 pub fn false_alarms(r: &Results) -> Pivot {
     pivot(r, "False alarms in fault-free runs, %", true, |c| {
         let f = &c.fault_free;
         (f.decisions > 0 && f.rate.is_finite()).then(|| {
             let undetermined = f.undetermined as f64 / f.decisions as f64;
-            // An undetermined decision is no alarm, but no correct decision either: shown beside the
-            // rate, and counted against the entry when the best of a column is chosen.
-            let text = if f.undetermined > 0 {
-                format!("{} ({} undet.)", pct(f.rate), pct(undetermined))
-            } else {
-                pct(f.rate)
-            };
             (
-                text,
+                pct(f.rate),
                 format!(
                     "95 %: {}–{} % ({} of {} decisions in {} fault-free runs, {} undetermined)",
                     pct(f.ci95[0]),
@@ -181,6 +176,24 @@ pub fn false_alarms(r: &Results) -> Pivot {
                 ),
                 ((f.rate + undetermined) * 1000.0).round(),
             )
+        })
+    })
+}
+
+/// Undetermined decisions in the fault-free runs, % of decision instants (`None` when no bank has
+/// any: then there is nothing to show).
+pub fn fault_free_undetermined(r: &Results) -> Option<Pivot> {
+    r.cells.iter().any(|c| c.fault_free.undetermined > 0).then(|| {
+        pivot(r, "Undetermined decisions in fault-free runs, %", false, |c| {
+            let f = &c.fault_free;
+            (f.decisions > 0).then(|| {
+                let u = f.undetermined as f64 / f.decisions as f64;
+                (
+                    pct(u),
+                    format!("{} of {} decisions", f.undetermined, f.decisions),
+                    u,
+                )
+            })
         })
     })
 }

@@ -76,7 +76,7 @@ fn the_report_has_every_section_and_valid_inline_svg() {
 /// The pivot tables hold every bank and cell, show the cell's own numbers, and mark as best exactly
 /// the lowest entries of a column.
 fn check_pivots(r: &dyndiag_campaign::Results) {
-    use dyndiag_report::tables::{false_alarms, latency, pct, wrong_decisions};
+    use dyndiag_report::tables::{false_alarms, fault_free_undetermined, latency, pct, wrong_decisions};
     let banks = r.banks();
     let grid = r.grid();
     assert_eq!(banks.len(), 7);
@@ -84,7 +84,9 @@ fn check_pivots(r: &dyndiag_campaign::Results) {
     let wrong = wrong_decisions(r);
     let lat = latency(r);
     let fa = false_alarms(r);
-    for t in [&wrong, &lat, &fa] {
+    // The guaranteed banks hesitate without a fault too: the table of undetermined decisions is shown.
+    let und = fault_free_undetermined(r).expect("interval banks have undetermined decisions");
+    for t in [&wrong, &lat, &fa, &und] {
         assert_eq!(t.columns, grid);
         assert_eq!(t.rows.len(), banks.len());
         assert_eq!(t.fault_groups(), vec![(0.1, 3), (0.5, 3), (1.0, 3)]);
@@ -103,8 +105,10 @@ fn check_pivots(r: &dyndiag_campaign::Results) {
             let l = lat.rows[i].1[j].as_ref().unwrap();
             assert_eq!(l.text == "—", c.latency.detected == 0, "{bank} {j} {l:?}");
             let f = fa.rows[i].1[j].as_ref().unwrap();
-            assert!(f.text.starts_with(&pct(c.fault_free.rate)), "{f:?}");
-            assert_eq!(f.text.contains("undet."), c.fault_free.undetermined > 0);
+            assert_eq!(f.text, pct(c.fault_free.rate), "{f:?}");
+            let u = und.rows[i].1[j].as_ref().unwrap();
+            let share = c.fault_free.undetermined as f64 / c.fault_free.decisions as f64;
+            assert_eq!(u.text, pct(share), "{u:?}");
         }
     }
 }
