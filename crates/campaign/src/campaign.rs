@@ -105,6 +105,13 @@ pub struct Latency {
     pub p90: f64,
 }
 
+impl Latency {
+    /// The mean latency, if any switch was detected.
+    pub fn measured_mean(&self) -> Option<f64> {
+        (self.detected > 0 && self.mean.is_finite()).then_some(self.mean)
+    }
+}
+
 /// Decisions of a bank in the fault-free runs of a cell.
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct FaultFree {
@@ -120,6 +127,18 @@ pub struct FaultFree {
     pub rate: f64,
     /// Wilson 95 % interval of `rate`.
     pub ci95: [f64; 2],
+}
+
+impl FaultFree {
+    /// The false-alarm rate, if there were fault-free decisions.
+    pub fn measured_rate(&self) -> Option<f64> {
+        (self.decisions > 0 && self.rate.is_finite()).then_some(self.rate)
+    }
+
+    /// The share of undetermined fault-free decisions, if there were any decisions.
+    pub fn undetermined_share(&self) -> Option<f64> {
+        (self.decisions > 0).then(|| self.undetermined as f64 / self.decisions as f64)
+    }
 }
 
 /// The campaign's protocol, written with the results so that they can be re-derived.

@@ -614,10 +614,15 @@ fn odd_options_and_single_points() {
     assert!(t.iter().any(|s| s == "10 %"));
 }
 
-/// Writes the six-bank comparison when `BANKS_SVG` names an output path.
+/// The six-bank comparison of the example is a valid document with one line per bank and level;
+/// written to the file `BANKS_SVG` names, if set (to look at it).
 #[test]
 fn example_output() {
+    let svg = banks_svg(&six_banks(), &CompareOptions::default());
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    let lines = doc.descendants().filter(|n| n.has_tag_name("polyline")).count();
+    assert_eq!(lines, 6 * 3);
     if let Some(path) = std::env::var_os("BANKS_SVG") {
-        std::fs::write(path, banks_svg(&six_banks(), &CompareOptions::default())).unwrap();
+        std::fs::write(path, svg).unwrap();
     }
 }

@@ -91,16 +91,14 @@ pub fn print_table(o: &mut impl Write, r: &Results) -> std::io::Result<()> {
         "false al."
     )?;
     for c in &r.cells {
-        let lat = if c.latency.detected > 0 && c.latency.mean.is_finite() {
-            format!("{:.2} s", c.latency.mean)
-        } else {
-            "—".to_string()
-        };
-        let fa = if c.fault_free.decisions > 0 && c.fault_free.rate.is_finite() {
-            format!("{:.1}%", c.fault_free.rate * 100.0)
-        } else {
-            "—".to_string()
-        };
+        let lat = c
+            .latency
+            .measured_mean()
+            .map_or("—".to_string(), |m| format!("{m:.2} s"));
+        let fa = c
+            .fault_free
+            .measured_rate()
+            .map_or("—".to_string(), |r| format!("{:.1}%", r * 100.0));
         writeln!(
             o,
             "{:<w$} {:>5.0}% {:>11.0}% {:>10} {:>8} {:>7.1}% {:>6.1}%–{:>6.1}% {:>9} {:>9}",

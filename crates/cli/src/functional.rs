@@ -310,13 +310,21 @@ pub enum Objective {
 
 /// Options of `dyndiag design --optimise`.
 pub struct OptimiseArgs {
+    /// The plant file.
     pub plant: PathBuf,
+    /// `[LO, HI]` of the poles searched.
     pub range: Vec<f64>,
+    /// What to minimise.
     pub objective: Objective,
+    /// The cell of `decisions`: fault size …
     pub fault_size: f64,
+    /// … and disturbance level.
     pub disturbance: f64,
+    /// Simulated runs of `decisions`.
     pub runs: usize,
+    /// Their seed.
     pub seed: u64,
+    /// JSON output (`-`: standard output, and no text).
     pub json: Option<PathBuf>,
 }
 
@@ -328,7 +336,10 @@ struct OptimisedBank {
     objective: String,
     start_poles: Vec<f64>,
     start_width: f64,
-    start_value: f64,
+    /// `null` when the objective cannot be evaluated at the file's poles.
+    start_value: Option<f64>,
+    /// The range searched (the one asked for, widened to contain the file's poles if needed).
+    range: [f64; 2],
     poles: Vec<f64>,
     width: f64,
     value: f64,
@@ -385,7 +396,13 @@ pub fn optimise_cmd(a: &OptimiseArgs) -> Result<()> {
     };
     let plant = load(&a.plant)?;
     let hyps = hypotheses(&plant, None)?;
-    let mut out = io::stdout().lock();
+    // With `--json -` standard output carries the JSON only.
+    let json_on_stdout = a.json.as_deref() == Some(Path::new("-"));
+    let mut out: Box<dyn Write> = if json_on_stdout {
+        Box::new(io::sink())
+    } else {
+        Box::new(io::stdout().lock())
+    };
     let mut done = Vec::new();
     writeln!(out)?;
     writeln!(out, "optimising: {what}")?;
@@ -411,7 +428,7 @@ pub fn optimise_cmd(a: &OptimiseArgs) -> Result<()> {
             writeln!(
                 out,
                 "  wrong decisions {:.1} % at the file's poles, {:.1} % at the optimised ones (widest envelope {:.3e}), after {} designs",
-                100.0 * r.start_value,
+                100.0 * r.start_value.unwrap_or(f64::NAN),
                 100.0 * r.value,
                 r.width,
                 r.evaluations
@@ -434,6 +451,7 @@ pub fn optimise_cmd(a: &OptimiseArgs) -> Result<()> {
             start_poles: r.start,
             start_width: r.start_width,
             start_value: r.start_value,
+            range: [r.range.0, r.range.1],
             poles: r.poles,
             width: r.width,
             value: r.value,
@@ -446,6 +464,7 @@ pub fn optimise_cmd(a: &OptimiseArgs) -> Result<()> {
             "\nno interval bank to optimise (only interval and tang-interval banks have envelopes)"
         )?;
     }
+    drop(out);
     if let Some(j) = &a.json {
         crate::output::write_json(j, &done)?;
     }

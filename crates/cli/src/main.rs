@@ -139,8 +139,9 @@ enum Command {
     /// Also per bank and cell: the decision latency after each fault switch and the false-alarm rate
     /// in fault-free runs; settings written "tune" are chosen on tuning runs of their own.
     ///
-    /// Writes DIR/results.json (dyndiag.evaluation.v2), DIR/results.csv and DIR/figure3.svg, atomically
-    /// at the end (an interrupted campaign leaves DIR as it was). Identical results for any --threads.
+    /// Writes DIR/results.json (dyndiag.evaluation.v2), DIR/results.csv, DIR/figure3.svg and
+    /// DIR/banks.svg, atomically at the end (an interrupted campaign leaves DIR as it was).
+    /// Identical results for any --threads.
     Evaluate {
         /// The plant file (TOML).
         plant: PathBuf,
@@ -174,8 +175,9 @@ enum Command {
     /// predicted steady-state envelope widths.
     ///
     /// With --optimise, also search for the poles of every interval bank (interval, tang-interval)
-    /// that minimise its widest predicted output envelope, and print them as a `poles = [...]` line
-    /// to paste into the plant file.
+    /// that minimise its widest predicted output envelope (--objective width) or its wrong
+    /// decisions on simulated runs of their own at one cell (--objective decisions), and print them
+    /// as a `poles = [...]` line to paste into the bank's table.
     Design {
         /// The plant file (TOML).
         plant: PathBuf,
@@ -183,7 +185,7 @@ enum Command {
         #[arg(long)]
         optimise: bool,
         /// Range of the poles searched, LO,HI with LO < HI < 0 (extended to contain the bank's own).
-        #[arg(long, value_name = "LO,HI", default_value = "-400,-0.1", value_parser = evaluate::parse_list, requires = "optimise")]
+        #[arg(long, value_name = "LO,HI", default_value = "-400,-0.1", value_parser = evaluate::parse_list, allow_hyphen_values = true, requires = "optimise")]
         pole_range: evaluate::List,
         /// What to minimise: `width` (the widest predicted envelope) or `decisions` (wrong decisions
         /// on simulated runs of their own at one cell: --fault-size, --disturbance, --runs, --seed).
@@ -349,22 +351,31 @@ fn main() -> ExitCode {
             runs,
             seed,
             json,
-        } => functional::design_cmd(&plant).and_then(|()| {
-            if optimise {
-                functional::optimise_cmd(&functional::OptimiseArgs {
-                    plant,
-                    range: pole_range.0,
-                    objective,
-                    fault_size,
-                    disturbance,
-                    runs,
-                    seed,
-                    json,
-                })
-            } else {
+        } => {
+            // With `--json -` standard output carries the JSON only.
+            let quiet = optimise && json.as_deref() == Some(std::path::Path::new("-"));
+            let printed = if quiet {
                 Ok(())
-            }
-        }),
+            } else {
+                functional::design_cmd(&plant)
+            };
+            printed.and_then(|()| {
+                if optimise {
+                    functional::optimise_cmd(&functional::OptimiseArgs {
+                        plant,
+                        range: pole_range.0,
+                        objective,
+                        fault_size,
+                        disturbance,
+                        runs,
+                        seed,
+                        json,
+                    })
+                } else {
+                    Ok(())
+                }
+            })
+        }
         Command::Evaluate {
             plant,
             runs,

@@ -492,17 +492,16 @@ fn run_a_system_file_and_report_errors_in_it() {
 #[test]
 fn design_optimise_narrows_the_envelopes_and_its_poles_reproduce_the_width() {
     let dir = tempfile::tempdir().unwrap();
-    let json = dir.path().join("poles.json");
+    // `--json -`: standard output carries the JSON only.
     let o = dyndiag(&[
         "design",
         "examples/auv/gravimeter.toml",
         "--optimise",
         "--json",
-        json.to_str().unwrap(),
+        "-",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stdout(&o).contains("poles = ["), "{}", stdout(&o));
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     let banks = v.as_array().unwrap();
     let names: Vec<&str> = banks.iter().map(|b| b["bank"].as_str().unwrap()).collect();
     assert_eq!(
@@ -568,17 +567,53 @@ fn design_optimise_narrows_the_envelopes_and_its_poles_reproduce_the_width() {
     ]);
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("LO < HI < 0"), "{}", stderr(&o));
-    let o = dyndiag(&["design", "examples/auv/gravimeter.toml", "--pole-range", "-5,-1"]);
-    assert_eq!(o.status.code(), Some(2), "--pole-range needs --optimise");
+    let o = dyndiag(&["design", "examples/auv/gravimeter.toml", "--pole-range=-5,-1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("--optimise"),
+        "--pole-range needs --optimise: {}",
+        stderr(&o)
+    );
+    // Negative bounds are values, not flags.
     let o = dyndiag(&[
         "design",
         "examples/auv/gravimeter.toml",
         "--optimise",
+        "--pole-range",
+        "-400,-0.1",
         "--objective",
         "decisions",
         "--runs",
         "0",
     ]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(stderr(&o).contains("--runs 0"), "{}", stderr(&o));
+    // The decisions objective end to end, on short runs.
+    let short = dir.path().join("short.toml");
+    assert_eq!(plant.matches("duration = 60.0 ").count(), 1);
+    std::fs::write(&short, plant.replace("duration = 60.0 ", "duration = 8.0 ")).unwrap();
+    let json = dir.path().join("decisions.json");
+    let o = dyndiag(&[
+        "design",
+        short.to_str().unwrap(),
+        "--optimise",
+        "--objective",
+        "decisions",
+        "--runs",
+        "1",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(
+        out.contains("wrong decisions") && out.contains("poles = ["),
+        "{out}"
+    );
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    for b in v.as_array().unwrap() {
+        let (start, value) = (b["start_value"].as_f64().unwrap(), b["value"].as_f64().unwrap());
+        assert!((0.0..=1.0).contains(&value) && value <= start, "{b}");
+        assert_eq!(b["range"], serde_json::json!([-400.0, -0.1]), "{b}");
+    }
 }

@@ -59,7 +59,7 @@ impl<'a> LineIndex<'a> {
     }
 
     /// The location of byte `offset` (clamped to the text; never panics). An offset inside a multi-byte
-    /// character is placed at that character.
+    /// character is placed just after that character.
     pub fn location(&self, offset: usize) -> Location {
         let offset = offset.min(self.text.len());
         let line = self.line_starts.partition_point(|&s| s <= offset).max(1);

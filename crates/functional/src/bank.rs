@@ -135,14 +135,19 @@ pub struct BankPoles {
     /// The widest steady-state output envelope over the hypotheses at the start poles (full width:
     /// lower to upper bound of the predicted output, noise included).
     pub start_width: f64,
-    /// The objective at the start poles (`+∞` if the design fails there).
-    pub start_value: f64,
+    /// The objective at the start poles (`None` if it cannot be evaluated there: for
+    /// [`PoleObjective::Decisions`], a design that fails at the cell's disturbance level or runs
+    /// without decision instants).
+    pub start_value: Option<f64>,
     /// The best poles found, slowest first.
     pub poles: Vec<f64>,
-    /// The widest steady-state output envelope at `poles`.
+    /// The widest steady-state output envelope at `poles` (NaN if the bank cannot be designed at
+    /// full disturbance there — possible for [`PoleObjective::Decisions`] at a lower level).
     pub width: f64,
     /// The objective at `poles`.
     pub value: f64,
+    /// The range searched: the one asked for, widened to contain the start if needed.
+    pub range: (f64, f64),
     /// Designs evaluated.
     pub evaluations: usize,
 }
@@ -178,14 +183,31 @@ pub enum OptimiseError {
 }
 
 /// The widest steady-state output envelope of an interval bank over its hypotheses, full width
-/// (`None` for banks without envelopes).
+/// (`None` for banks without envelopes, or when a width is not finite).
 fn widest_envelope(d: &BankDesign) -> Option<f64> {
-    match &d.observers {
-        Observers::Interval(obs) => Some(obs.iter().map(|o| o.steady_state().y).fold(0.0, f64::max)),
+    let widths: Vec<f64> = match &d.observers {
+        Observers::Interval(obs) => obs.iter().map(|o| o.steady_state().y).collect(),
         // The Tang observer reports a half-width.
-        Observers::Tang(obs) => Some(obs.iter().map(|o| 2.0 * o.steady_state().y).fold(0.0, f64::max)),
-        _ => None,
-    }
+        Observers::Tang(obs) => obs.iter().map(|o| 2.0 * o.steady_state().y).collect(),
+        _ => return None,
+    };
+    widths
+        .iter()
+        .all(|w| w.is_finite())
+        .then(|| widths.iter().copied().fold(0.0, f64::max))
+}
+
+/// The share of the runs' decision instants that are not the true state, undetermined ones counted
+/// as wrong whatever the bank's `undetermined` setting (so that poles which make a bank never decide
+/// cannot look good); `None` without any instant.
+fn wrong_share(runs: &[BankRun]) -> Option<f64> {
+    let total: usize = runs.iter().map(|r| r.decisions.len()).sum();
+    let wrong: usize = runs
+        .iter()
+        .flat_map(|r| &r.decisions)
+        .filter(|d| d.decided != Some(d.truth))
+        .count();
+    (total > 0).then(|| wrong as f64 / total as f64)
 }
 
 /// What [`optimise_bank_poles`] minimises.
@@ -197,8 +219,9 @@ pub enum PoleObjective {
     /// The share of wrong decisions of the bank on `runs` simulated runs of the plant at one cell
     /// of the campaign's grid (the fault switching as in the plant file, hypotheses at
     /// `fault_size`, disturbances at `disturbance_scale`), from a random stream of its own
-    /// ([`POLE_SALT`]) — never the runs a campaign evaluates. It measures how well the envelopes
-    /// *separate* the hypotheses, which a width alone does not.
+    /// ([`POLE_SALT`]) — never the runs a campaign evaluates. Undetermined decisions count as
+    /// wrong here whatever the bank's setting. It measures how well the envelopes *separate* the
+    /// hypotheses, which a width alone does not.
     Decisions {
         /// Fault size of the hypotheses (fraction of the nominal parameter).
         fault_size: f64,
@@ -226,13 +249,19 @@ pub const POLE_SALT: u64 = 0x9013_5EA2_C400_0003;
 /// ([`IntervalObserver::steady_state`], twice [`TangObserver::steady_state`]'s half-width) or its
 /// wrong decisions over the runs (simulated once, before the search: every candidate sees the
 /// same runs). The objective is minimised by [`dyndiag_observers::optimise_poles`] over real,
-/// distinct, negative poles in `range` (extended to contain the bank's own poles, which are the
-/// start); a failed design counts as infeasible. `width` and `start_width` are always the
+/// distinct, negative poles in `range` (`LO < HI < 0`; widened only if the bank's own poles, the
+/// start, lie outside it: to 1.5 times the fastest and half the slowest; the range used is
+/// returned); a failed design counts as infeasible. `width` and `start_width` are always the
 /// envelope widths; `value` and `start_value` the objective's.
 ///
+/// # Errors
+/// [`OptimiseError::NotInterval`] for a bank without envelopes, [`OptimiseError::Bank`] when the
+/// bank cannot be designed at its own poles, [`OptimiseError::Cell`] for a fault size the model
+/// refuses, [`OptimiseError::Search`] for a bad range or when no candidate is feasible.
+///
 /// # Guarantees
-/// The returned value is never above the start's (the start is evaluated first); the poles are
-/// admissible for the bank's kind (the design at them succeeded).
+/// The returned value is never above the start's when the start is feasible (it is evaluated
+/// first); the poles are admissible for the bank's kind (the design at them succeeded).
 ///
 /// # Complexity
 /// At most `(1 + perturbations)(1 + restarts) · max_evals + 1` evaluations, each a bank design
@@ -246,13 +275,35 @@ pub fn optimise_bank_poles(
     range: (f64, f64),
     opts: &dyndiag_observers::PoleSearchOptions,
 ) -> Result<BankPoles, OptimiseError> {
+    if !matches!(bank.decision, Decision::Interval(_) | Decision::TangInterval(_)) {
+        return Err(OptimiseError::NotInterval {
+            bank: bank.name.clone(),
+        });
+    }
+    let search_error = |source| OptimiseError::Search {
+        bank: bank.name.clone(),
+        source,
+    };
+    let (lo, hi) = range;
+    if !(lo.is_finite() && hi.is_finite() && lo < hi && hi < 0.0) {
+        return Err(search_error(dyndiag_observers::SearchError::BadRange {
+            lo,
+            hi,
+            detail: "expected finite LO < HI < 0".to_string(),
+        }));
+    }
     let start = design(plant, bank, hyps, 1.0)?;
     let start_width = widest_envelope(&start).ok_or_else(|| OptimiseError::NotInterval {
         bank: bank.name.clone(),
     })?;
+    // The start must lie in the range: widened, only when it does not, to 1.5 times the fastest
+    // pole and half the slowest.
     let slow = bank.poles.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let fast = bank.poles.iter().copied().fold(f64::INFINITY, f64::min);
-    let range = (range.0.min(fast * 1.5), range.1.max(slow * 0.5));
+    let range = (
+        if fast < lo { fast * 1.5 } else { lo },
+        if slow > hi { slow * 0.5 } else { hi },
+    );
     let cell = match objective {
         PoleObjective::Width => None,
         &PoleObjective::Decisions {
@@ -292,25 +343,18 @@ pub fn optimise_bank_poles(
                 .and_then(|d| widest_envelope(&d)),
             Some((hyps, scale, trajectories)) => {
                 let d = design(plant, &trial, hyps, *scale).ok()?;
-                let (mut wrong, mut counted) = (0usize, 0usize);
-                for t in trajectories {
-                    let (c, w, _) = run_bank(plant, &d, t, false).tally();
-                    counted += c;
-                    wrong += w;
-                }
-                Some(wrong as f64 / counted.max(1) as f64)
+                let runs: Vec<BankRun> = trajectories
+                    .iter()
+                    .map(|t| run_bank(plant, &d, t, false))
+                    .collect();
+                wrong_share(&runs)
             }
         }
         .filter(|v| v.is_finite())
     };
-    let start_value = value_at(&bank.poles);
     let best =
-        dyndiag_observers::optimise_poles(&mut value_at, &bank.poles, range, opts).map_err(|source| {
-            OptimiseError::Search {
-                bank: bank.name.clone(),
-                source,
-            }
-        })?;
+        dyndiag_observers::optimise_poles(&mut value_at, &bank.poles, range, opts).map_err(search_error)?;
+    let start_value = best.start_value;
     // Keep the start when nothing beat it.
     let (poles, value) = match start_value {
         Some(s) if best.value >= s => {
@@ -328,11 +372,12 @@ pub fn optimise_bank_poles(
     Ok(BankPoles {
         start: bank.poles.clone(),
         start_width,
-        start_value: start_value.unwrap_or(f64::INFINITY),
+        start_value,
         poles,
         width,
         value,
-        evaluations: best.evaluations + 1,
+        range,
+        evaluations: best.evaluations,
     })
 }
 

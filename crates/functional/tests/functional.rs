@@ -400,10 +400,10 @@ fn poles_optimised_for_decisions_are_measured_on_their_own_runs() {
         }
         wrong as f64 / counted as f64
     };
-    assert_eq!(r.start_value, measure(&b.poles));
+    assert_eq!(r.start_value, Some(measure(&b.poles)));
     assert_eq!(r.value, measure(&r.poles));
-    assert!(r.value <= r.start_value, "{r:?}");
-    assert!(r.evaluations > 1 && r.evaluations <= 42, "{r:?}");
+    assert!(r.value <= r.start_value.unwrap(), "{r:?}");
+    assert!(r.evaluations > 1 && r.evaluations <= 41, "{r:?}");
     assert!(r.poles.iter().all(|x| *x < 0.0), "{r:?}");
     assert!(r.poles.windows(2).all(|w| w[0] > w[1]), "slowest first: {r:?}");
     // The width objective on the same bank: the reported width is the design's, and not wider
@@ -412,5 +412,19 @@ fn poles_optimised_for_decisions_are_measured_on_their_own_runs() {
     assert!(w.width <= w.start_width && w.value == w.width, "{w:?}");
     // Banks without envelopes have nothing to optimise.
     let lue = p.banks.iter().find(|b| b.name == "luenberger").unwrap();
-    assert!(optimise_bank_poles(&p, lue, &hyps, &PoleObjective::Width, (-400.0, -0.1), &opts).is_err());
+    assert!(matches!(
+        optimise_bank_poles(&p, lue, &hyps, &PoleObjective::Width, (-400.0, -0.1), &opts),
+        Err(dyndiag_functional::bank::OptimiseError::NotInterval { .. })
+    ));
+    // Bad ranges are errors, not silently repaired.
+    for range in [(-0.1, -400.0), (f64::NAN, -1.0), (-10.0, 1.0)] {
+        assert!(matches!(
+            optimise_bank_poles(&p, &b, &hyps, &PoleObjective::Width, range, &opts),
+            Err(dyndiag_functional::bank::OptimiseError::Search { .. })
+        ));
+    }
+    // A range that holds the bank's poles is used as given; one that does not is widened.
+    assert_eq!(w.range, (-400.0, -0.1));
+    let narrow = optimise_bank_poles(&p, &b, &hyps, &PoleObjective::Width, (-100.0, -1.0), &opts).unwrap();
+    assert_eq!(narrow.range, (-300.0, -1.0));
 }

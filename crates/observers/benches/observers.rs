@@ -80,7 +80,7 @@ fn main() {
 
     // The structure of a Kalman bank's augmented model: the plant (4 states) driven by 5 harmonic
     // oscillators and a drift state (11 states, block diagonal); A is 74 % zeros. The same A with its
-    // zeros replaced by 1e-300 is full, so the filter takes the dense product: the baseline of the
+    // zeros replaced by 1e-30 is full, so the filter takes the dense product: the baseline of the
     // compressed-row product, in the same run.
     let na = 15;
     let mut aa = DMatrix::<f64>::zeros(na, na);
@@ -101,7 +101,7 @@ fn main() {
     let ba = DVector::from_fn(na, |i, _| if i < 4 { model.b[i] } else { 0.0 });
     let ca = RowDVector::from_fn(na, |_, j| if j == 0 { 1.0 } else { 0.0 });
     let qa = DMatrix::<f64>::identity(na, na) * 1e-6;
-    let dense_a = aa.map(|v| if v == 0.0 { 1e-300 } else { v });
+    let dense_a = aa.map(|v| if v == 0.0 { 1e-30 } else { v });
     let mut kal_sparse = KalmanFilter::new(&aa, &ba, &ca, &qa, 1e-8).expect("Kalman design");
     let mut kal_dense = KalmanFilter::new(&dense_a, &ba, &ca, &qa, 1e-8).expect("Kalman design");
     let (mut k4, mut k5) = (0usize, 0usize);

@@ -307,15 +307,15 @@ impl SparseRows {
     }
 }
 
-impl KalmanFilter {
-    /// Design the steady-state filter; the estimate starts at zero.
-    pub fn new(
+impl Design {
+    /// The steady-state design (no schedule).
+    fn steady(
         a: &DMatrix<f64>,
         b: &DVector<f64>,
         c: &RowDVector<f64>,
         q: &DMatrix<f64>,
         r: f64,
-    ) -> Result<KalmanFilter, KalmanError> {
+    ) -> Result<Design, KalmanError> {
         let n = a.nrows();
         if b.nrows() != n {
             return Err(KalmanError::Shape {
@@ -333,22 +333,41 @@ impl KalmanFilter {
         let p = filter_riccati(a, c, q, r)?;
         let s = (c * &p * c.transpose())[(0, 0)] + r;
         let k = a * &p * c.transpose() / s;
-        Ok(KalmanFilter {
-            d: std::sync::Arc::new(Design {
-                a: a.clone(),
-                b: b.clone(),
-                c: c.clone(),
-                k,
-                p,
-                s,
-                log_2pi_s: (std::f64::consts::TAU * s).ln(),
-                schedule: Vec::new(),
-                sparse_a: SparseRows::of(a),
-            }),
+        Ok(Design {
+            a: a.clone(),
+            b: b.clone(),
+            c: c.clone(),
+            k,
+            p,
+            s,
+            log_2pi_s: (std::f64::consts::TAU * s).ln(),
+            schedule: Vec::new(),
+            sparse_a: SparseRows::of(a),
+        })
+    }
+}
+
+impl KalmanFilter {
+    /// A filter of design `d`, its estimate at zero.
+    fn of(d: Design) -> KalmanFilter {
+        let n = d.a.nrows();
+        KalmanFilter {
+            d: std::sync::Arc::new(d),
             step: 0,
             x: DVector::zeros(n),
             scratch: DVector::zeros(n),
-        })
+        }
+    }
+
+    /// Design the steady-state filter; the estimate starts at zero.
+    pub fn new(
+        a: &DMatrix<f64>,
+        b: &DVector<f64>,
+        c: &RowDVector<f64>,
+        q: &DMatrix<f64>,
+        r: f64,
+    ) -> Result<KalmanFilter, KalmanError> {
+        Design::steady(a, b, c, q, r).map(KalmanFilter::of)
     }
 
     /// The optimal *time-varying* filter from a prior covariance `p0` of the initial state: the
@@ -367,7 +386,7 @@ impl KalmanFilter {
         p0: &DMatrix<f64>,
         max_steps: usize,
     ) -> Result<KalmanFilter, KalmanError> {
-        let mut f = KalmanFilter::new(a, b, c, q, r)?;
+        let mut d = Design::steady(a, b, c, q, r)?;
         let n = a.nrows();
         if p0.shape() != (n, n) {
             return Err(KalmanError::Shape {
@@ -382,7 +401,7 @@ impl KalmanFilter {
                 why: "non-finite entry",
             });
         }
-        let pss = f.d.p.clone();
+        let pss = d.p.clone();
         let scale = pss.amax().max(f64::MIN_POSITIVE);
         let mut p = (p0 + p0.transpose()) * 0.5;
         let mut schedule = Vec::new();
@@ -397,11 +416,8 @@ impl KalmanFilter {
             p = (&next + next.transpose()) * 0.5;
             schedule.push((k, s, (std::f64::consts::TAU * s).ln()));
         }
-        // The filter was just made: its design is not shared yet.
-        if let Some(d) = std::sync::Arc::get_mut(&mut f.d) {
-            d.schedule = schedule;
-        }
-        Ok(f)
+        d.schedule = schedule;
+        Ok(KalmanFilter::of(d))
     }
 
     /// The number of steps since the last reset (the position in the gain schedule).

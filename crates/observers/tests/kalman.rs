@@ -193,3 +193,61 @@ fn bad_arguments_are_errors_not_panics() {
     assert!(f.step(f64::NAN, 0.0).is_err());
     assert!(f.reset(&DVector::zeros(3)).is_err());
 }
+
+/// A mostly-zero `A` (block diagonal: a damped oscillator and two rotations, 6 states) is stepped
+/// through compressed rows: the estimates must equal the explicit recursion
+/// `x⁺ = A x + B u + K (y − C x)`, written out densely here, and copies must not share estimates.
+#[test]
+fn a_sparse_a_steps_as_the_explicit_recursion_and_copies_are_independent() {
+    let n = 6;
+    let mut a = DMatrix::<f64>::zeros(n, n);
+    a[(0, 0)] = 0.95;
+    a[(0, 1)] = 0.05;
+    a[(1, 0)] = -0.05;
+    a[(1, 1)] = 0.9;
+    for (i, w) in [(2usize, 0.1f64), (4, 0.3)] {
+        a[(i, i)] = w.cos();
+        a[(i, i + 1)] = w.sin();
+        a[(i + 1, i)] = -w.sin();
+        a[(i + 1, i + 1)] = w.cos();
+    }
+    a[(0, 2)] = 0.02;
+    a[(0, 4)] = 0.03;
+    assert!(
+        a.iter().filter(|v| **v == 0.0).count() * 2 > n * n,
+        "mostly zeros"
+    );
+    let b = DVector::from_vec(vec![0.1, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let c = RowDVector::from_vec(vec![1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let q = DMatrix::<f64>::identity(n, n) * 1e-4;
+    let mut f = KalmanFilter::new(&a, &b, &c, &q, 1e-3).unwrap();
+    let k = f.gain().clone();
+    let mut x = DVector::<f64>::zeros(n);
+    let mut copy = None;
+    for step in 0..200 {
+        let (u, y) = ((0.1 * step as f64).sin(), (0.07 * step as f64).cos());
+        let r = f.step(u, y).unwrap();
+        let r_ref = y - (&c * &x)[(0, 0)];
+        x = &a * &x + &b * u + &k * r_ref;
+        assert!((r - r_ref).abs() <= 1e-12 * (1.0 + r_ref.abs()), "step {step}");
+        for (e, w) in f.estimate().iter().zip(x.iter()) {
+            assert!(
+                (e - w).abs() <= 1e-12 * (1.0 + w.abs()),
+                "step {step}: {e} vs {w}"
+            );
+        }
+        if step == 100 {
+            copy = Some(f.clone());
+        }
+    }
+    // The copy stopped at step 100; stepping the original on did not move it.
+    let mut copy = copy.unwrap();
+    assert_eq!(copy.steps(), 101);
+    assert!((copy.estimate() - f.estimate()).amax() > 1e-6);
+    // Stepped on with the same data, it catches up exactly.
+    for step in 101..200 {
+        let (u, y) = ((0.1 * step as f64).sin(), (0.07 * step as f64).cos());
+        copy.step(u, y).unwrap();
+    }
+    assert_eq!(copy.estimate(), f.estimate());
+}

@@ -278,20 +278,12 @@ pub fn report_html(o: &Outcome) -> String {
                 }
             );
         }
-        for t in [
-            Some(tables::wrong_decisions(r)),
-            Some(tables::latency(r)),
-            Some(tables::false_alarms(r)),
-            tables::fault_free_undetermined(r),
-        ]
-        .into_iter()
-        .flatten()
-        {
+        for t in tables::all(r) {
             pivot_html(&mut h, &t);
         }
         let _ = write!(
             h,
-            "<p class=\"note\">{} runs per cell and {} fault-free runs, seed {}. Hover over a number for its interval and counts; the best of each column is highlighted (for false alarms: the fewest fault-free decisions other than “no fault”, undetermined ones included).</p>",
+            "<p class=\"note\">{} runs per cell and {} fault-free runs, seed {}. Hover over a number for its interval and counts. Highlighted: the fewest wrong decisions of a column, and the fewest fault-free decisions other than “no fault” (false alarms and undetermined ones together).</p>",
             r.runs,
             r.cells.first().map_or(0, |c| c.fault_free.runs),
             r.seed
@@ -379,20 +371,12 @@ pub fn report_md(o: &Outcome) -> String {
                 tables::pct(best.ci95[1])
             );
         }
-        for t in [
-            Some(tables::wrong_decisions(r)),
-            Some(tables::latency(r)),
-            Some(tables::false_alarms(r)),
-            tables::fault_free_undetermined(r),
-        ]
-        .into_iter()
-        .flatten()
-        {
+        for t in tables::all(r) {
             pivot_md(&mut m, &t);
         }
         let _ = writeln!(
             m,
-            "Columns are fault / disturbance; **bold** is the best of a column. {} runs per cell and {} fault-free runs, seed {}.\n",
+            "Columns are fault / disturbance. **Bold**: the fewest wrong decisions of a column, and the fewest fault-free decisions other than “no fault” (false alarms and undetermined ones together). {} runs per cell and {} fault-free runs, seed {}.\n",
             r.runs,
             r.cells.first().map_or(0, |c| c.fault_free.runs),
             r.seed
@@ -423,22 +407,16 @@ pub fn report_md(o: &Outcome) -> String {
 
 /// `0.26 / 0.45 s`, or `—` when no switch was detected.
 fn latency_text(c: &Cell) -> String {
-    let l = &c.latency;
-    if l.detected > 0 && l.mean.is_finite() {
-        format!("{:.2} / {:.2} s", l.mean, l.p90)
-    } else {
-        "—".into()
-    }
+    c.latency
+        .measured_mean()
+        .map_or("—".into(), |m| format!("{m:.2} / {:.2} s", c.latency.p90))
 }
 
 /// `4.7 %`, or `—` when there were no fault-free decisions.
 fn false_alarm_text(c: &Cell) -> String {
-    let f = &c.fault_free;
-    if f.decisions > 0 && f.rate.is_finite() {
-        format!("{} %", tables::pct(f.rate))
-    } else {
-        "—".into()
-    }
+    c.fault_free
+        .measured_rate()
+        .map_or("—".into(), |r| format!("{} %", tables::pct(r)))
 }
 
 /// A pivot table as HTML: a two-row header (fault groups, then disturbance levels), one row per bank.

@@ -10,7 +10,9 @@ pub struct Entry {
     pub text: String,
     /// Details shown on hover (interval, counts).
     pub tip: String,
-    /// Whether this is the best entry of its column (the lowest, for tables where lower is better).
+    /// Whether this is the best entry of its column, by the table's own measure (the lowest shown
+    /// number, except for false alarms: the fewest false alarms and undetermined decisions
+    /// together). Never set in tables without a best (latency, undetermined).
     pub best: bool,
 }
 
@@ -141,14 +143,14 @@ pub fn wrong_decisions(r: &Results) -> Pivot {
 pub fn latency(r: &Results) -> Pivot {
     pivot(r, "Decision latency after a fault switch (mean), s", false, |c| {
         let l = &c.latency;
-        (l.detected > 0 && l.mean.is_finite()).then(|| {
+        l.measured_mean().map(|mean| {
             (
-                format!("{:.2}", l.mean),
+                format!("{mean:.2}"),
                 format!(
                     "median {:.2} s, 90th percentile {:.2} s; {} of {} switches detected",
                     l.median, l.p90, l.detected, l.switches
                 ),
-                l.mean,
+                mean,
             )
         })
     })
@@ -161,10 +163,10 @@ pub fn latency(r: &Results) -> Pivot {
 pub fn false_alarms(r: &Results) -> Pivot {
     pivot(r, "False alarms in fault-free runs, %", true, |c| {
         let f = &c.fault_free;
-        (f.decisions > 0 && f.rate.is_finite()).then(|| {
-            let undetermined = f.undetermined as f64 / f.decisions as f64;
+        f.measured_rate().map(|rate| {
+            let undetermined = f.undetermined_share().unwrap_or(0.0);
             (
-                pct(f.rate),
+                pct(rate),
                 format!(
                     "95 %: {}–{} % ({} of {} decisions in {} fault-free runs, {} undetermined)",
                     pct(f.ci95[0]),
@@ -174,7 +176,7 @@ pub fn false_alarms(r: &Results) -> Pivot {
                     f.runs,
                     f.undetermined
                 ),
-                ((f.rate + undetermined) * 1000.0).round(),
+                ((rate + undetermined) * 1000.0).round(),
             )
         })
     })
@@ -186,8 +188,7 @@ pub fn fault_free_undetermined(r: &Results) -> Option<Pivot> {
     r.cells.iter().any(|c| c.fault_free.undetermined > 0).then(|| {
         pivot(r, "Undetermined decisions in fault-free runs, %", false, |c| {
             let f = &c.fault_free;
-            (f.decisions > 0).then(|| {
-                let u = f.undetermined as f64 / f.decisions as f64;
+            f.undetermined_share().map(|u| {
                 (
                     pct(u),
                     format!("{} of {} decisions", f.undetermined, f.decisions),
@@ -209,4 +210,12 @@ pub fn best_at_hardest(r: &Results) -> Option<(f64, f64, &Cell)> {
         .filter(|c| c.fault == f && c.disturbance == d && c.p_error.is_finite())
         .min_by(|a, b| a.p_error.total_cmp(&b.p_error))
         .map(|c| (f, d, c))
+}
+
+/// Every table of a campaign, in the report's order: wrong decisions, latency, false alarms, and the
+/// fault-free undetermined decisions when there are any.
+pub fn all(r: &Results) -> Vec<Pivot> {
+    let mut v = vec![wrong_decisions(r), latency(r), false_alarms(r)];
+    v.extend(fault_free_undetermined(r));
+    v
 }

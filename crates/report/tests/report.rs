@@ -106,6 +106,17 @@ fn check_pivots(r: &dyndiag_campaign::Results) {
             assert_eq!(l.text == "—", c.latency.detected == 0, "{bank} {j} {l:?}");
             let f = fa.rows[i].1[j].as_ref().unwrap();
             assert_eq!(f.text, pct(c.fault_free.rate), "{f:?}");
+            // Best false-alarm entry: the fewest fault-free decisions other than "no fault".
+            let not_quiet = |c: &dyndiag_campaign::Cell| {
+                let ff = &c.fault_free;
+                ((ff.false_alarms + ff.undetermined) as f64 / ff.decisions as f64 * 1000.0).round()
+            };
+            let quietest = banks
+                .iter()
+                .map(|b| not_quiet(r.cell(b, grid[j].0, grid[j].1).unwrap()))
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(f.best, not_quiet(c) == quietest, "{bank} {j} {f:?}");
+            assert!(!l.best, "latency has no best");
             let u = und.rows[i].1[j].as_ref().unwrap();
             let share = c.fault_free.undetermined as f64 / c.fault_free.decisions as f64;
             assert_eq!(u.text, pct(share), "{u:?}");
