@@ -14,8 +14,12 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-use crate::figure::{
-    PALETTE, Point, SANS, esc, hsl_hex, num, pct, qkey, text_width, trim_zeros, truncate, wrap_bold,
+use crate::figure::{PALETTE, Point, esc, num, pct, qkey, text_width, trim_zeros, truncate, wrap_bold};
+use crate::svg::{
+    AXIS_FONT, CAP_HALF, FaultAxis, LEGEND_FONT, LineStyle, Obs, TICK_FONT, TITLE_FONT, axis_titles,
+    begin_axes, begin_ci_bars, begin_legend, begin_legend_entry, begin_tick_labels, below_title,
+    close_marker, distinct, drawable, fault_labels, generated_colour, head, hline, legend_ci_sample,
+    legend_label, marker_attrs, no_data_note, polyline, positive_or, text, vlines, widest_tick_label,
 };
 
 /// Appearance of the comparison.
@@ -42,16 +46,12 @@ impl Default for CompareOptions {
     }
 }
 
-/// Caption of the x axis (below the panels).
-const X_TITLE: &str = "fault size (change of the diagnosed parameter)";
 /// Caption of the shared y axis.
 const Y_TITLE: &str = "probability of a wrong decision (log scale)";
+/// Accessible title of a comparison without a title.
+const UNTITLED: &str = "Error probability of every bank versus fault size";
 
-const TITLE_FONT: f64 = 15.0;
 const PANEL_FONT: f64 = 12.5;
-const AXIS_FONT: f64 = 12.5;
-const TICK_FONT: f64 = 11.5;
-const LEGEND_FONT: f64 = 11.5;
 const LEGEND_ROW: f64 = 20.0;
 const LEGEND_PAD: f64 = 10.0;
 const LEGEND_SAMPLE: f64 = 42.0;
@@ -59,7 +59,6 @@ const LEGEND_COL_GAP: f64 = 22.0;
 const LEGEND_LABEL_CHARS: usize = 40;
 const MARGIN: f64 = 16.0;
 const PANEL_GAP: f64 = 18.0;
-const CAP_HALF: f64 = 3.0;
 const LINE_WIDTH: f64 = 1.8;
 
 /// Ticks of the probability axis (a 1-2-5 sequence from 0.1 % to 100 %); the lowest drawn tick is
@@ -152,7 +151,19 @@ impl Shape {
 struct Style {
     colour: String,
     shape: Shape,
-    dash: &'static str,
+    /// The stroke-dasharray attribute of the bank's dash pattern (empty for a solid line).
+    dash: String,
+}
+
+impl Style {
+    /// Stroke of the bank's lines.
+    fn line(&self) -> LineStyle<'_> {
+        LineStyle {
+            colour: &self.colour,
+            width: LINE_WIDTH,
+            dash: &self.dash,
+        }
+    }
 }
 
 /// The style of the bank at position `i` in order of first appearance: colours and shapes go through
@@ -164,13 +175,12 @@ fn style(i: usize) -> Style {
     let colour = if round < n {
         PALETTE[pos % PALETTE.len()].to_string()
     } else {
-        let hue = (i as f64 * 137.507_764 + 20.0) % 360.0;
-        hsl_hex(hue, 0.70, if i.is_multiple_of(2) { 0.38 } else { 0.50 })
+        generated_colour(i)
     };
     Style {
         colour,
         shape: SHAPES[pos],
-        dash: DASHES[(pos + round) % DASHES.len()],
+        dash: dash_attr(DASHES[(pos + round) % DASHES.len()]),
     }
 }
 
@@ -188,13 +198,6 @@ fn pct_fixed(p: f64) -> String {
         _ => s,
     };
     format!("{s} %")
-}
-
-/// A finite observation of one line.
-struct Obs {
-    fault: f64,
-    p: f64,
-    ci: Option<(f64, f64)>,
 }
 
 /// One line: a bank at a disturbance level.
@@ -222,8 +225,7 @@ struct Data {
 
 impl Data {
     fn collect(points: &[Point]) -> Data {
-        let ok = |p: &Point| p.fault.is_finite() && p.disturbance.is_finite() && p.p_error.is_finite();
-        let valid: Vec<&Point> = points.iter().filter(|p| ok(p)).collect();
+        let valid = drawable(points);
 
         let mut banks: Vec<String> = Vec::new();
         let mut bank_index: BTreeMap<&str, usize> = BTreeMap::new();
@@ -235,14 +237,8 @@ impl Data {
             }
         }
 
-        let distinct = |vals: Vec<f64>| {
-            let mut v: Vec<(i64, f64)> = vals.into_iter().map(|x| (qkey(x), x)).collect();
-            v.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
-            v.dedup_by_key(|f| f.0);
-            v
-        };
-        let levels = distinct(valid.iter().map(|p| p.disturbance).collect());
-        let faults = distinct(valid.iter().map(|p| p.fault).collect());
+        let levels = distinct(valid.iter().map(|p| p.disturbance));
+        let faults = distinct(valid.iter().map(|p| p.fault));
 
         let mut groups: BTreeMap<(usize, usize), Vec<Obs>> = BTreeMap::new();
         let mut low = f64::INFINITY;
@@ -252,27 +248,19 @@ impl Data {
                 .binary_search_by_key(&qkey(p.disturbance), |l| l.0)
                 .unwrap_or(0);
             let bank = bank_index[p.bank.trim()];
-            let ci = if p.ci95.0.is_finite() && p.ci95.1.is_finite() {
-                Some((p.ci95.0.min(p.ci95.1), p.ci95.0.max(p.ci95.1)))
-            } else {
-                None
-            };
+            let ob = Obs::of(p);
             if p.p_error > 0.0 {
                 low = low.min(p.p_error);
             } else {
                 any_zero = true;
             }
             // A bar reaching zero is seen where its upper bound is above the lower end.
-            match ci {
+            match ob.ci {
                 Some((lo, _)) if lo > 0.0 => low = low.min(lo),
                 Some((_, hi)) if hi > 0.0 => low = low.min(hi),
                 _ => {}
             }
-            groups.entry((level, bank)).or_default().push(Obs {
-                fault: p.fault,
-                p: p.p_error,
-                ci,
-            });
+            groups.entry((level, bank)).or_default().push(ob);
         }
         let series: Vec<Series> = groups
             .into_iter()
@@ -329,7 +317,7 @@ struct Layout {
     ph: f64,
     panels: usize,
     /// Horizontal positions of the fault values: linear in the value or evenly spaced categories.
-    linear: Option<(f64, f64)>,
+    axis: FaultAxis,
     /// Lower end of the probability axis.
     ymin: f64,
     /// Ticks drawn, and whether each is labelled.
@@ -348,9 +336,8 @@ fn notes(any_zero: bool) -> Vec<&'static str> {
 
 impl Layout {
     fn new(data: &Data, opts: &CompareOptions) -> Layout {
-        let ok = |v: f64, d: f64| if v.is_finite() && v > 0.0 { v } else { d };
-        let pw = ok(opts.panel_width, 250.0).clamp(140.0, 4000.0);
-        let ph = ok(opts.panel_height, 300.0).clamp(140.0, 4000.0);
+        let pw = positive_or(opts.panel_width, 250.0).clamp(140.0, 4000.0);
+        let ph = positive_or(opts.panel_height, 300.0).clamp(140.0, 4000.0);
         let panels = data.levels.len().max(1);
 
         // Ticks from the lower end up; only decades are labelled when 1-2-5 labels would crowd.
@@ -366,10 +353,7 @@ impl Layout {
                 (t, !crowded || decade || t == ymin)
             })
             .collect();
-        let tick_w = ticks
-            .iter()
-            .map(|t| text_width(&pct(t.0), TICK_FONT))
-            .fold(0.0, f64::max);
+        let tick_w = widest_tick_label(ticks.iter().map(|t| t.0));
         let px = MARGIN + AXIS_FONT + 12.0 + tick_w + 8.0;
         let block_w = panels as f64 * pw + (panels - 1) as f64 * PANEL_GAP;
         let mut w = (px + block_w + MARGIN).max(320.0);
@@ -417,11 +401,7 @@ impl Layout {
         let lh = 2.0 * LEGEND_PAD + LEGEND_ROW * (rows + note_rows) as f64 + 6.0;
 
         let title = wrap_bold(&opts.title, TITLE_FONT, w - 2.0 * MARGIN);
-        let top = if title.is_empty() {
-            MARGIN
-        } else {
-            14.0 + TITLE_FONT * 1.3 * title.len() as f64 + 12.0
-        };
+        let top = below_title(title.len(), MARGIN, 12.0);
         let py = top + PANEL_FONT + 10.0;
         let below = 9.0 + TICK_FONT + 14.0 + AXIS_FONT + 16.0;
         let ly = py + ph + below;
@@ -431,7 +411,7 @@ impl Layout {
         let centre = px + block_w / 2.0;
         let lx = (centre - lw / 2.0).min(w - MARGIN - lw).max(MARGIN);
 
-        let mut lay = Layout {
+        Layout {
             w,
             h,
             title,
@@ -440,7 +420,7 @@ impl Layout {
             pw,
             ph,
             panels,
-            linear: None,
+            axis: FaultAxis::new(&data.faults, pw, 0.1),
             ymin,
             ticks,
             legend: Legend {
@@ -453,32 +433,7 @@ impl Layout {
                 notes: note_w,
                 notes_one_row,
             },
-        };
-        lay.linear = lay.choose_linear(&data.faults);
-        lay
-    }
-
-    /// A linear fault axis when neighbouring ticks stay far enough apart for their labels.
-    fn choose_linear(&self, faults: &[(i64, f64)]) -> Option<(f64, f64)> {
-        if faults.len() < 2 {
-            return None;
         }
-        let lo = faults[0].1;
-        let hi = faults[faults.len() - 1].1;
-        let pad = (hi - lo) * 0.1;
-        let (a, b) = (lo - pad, hi + pad);
-        if !(b - a).is_finite() || b - a <= 0.0 {
-            return None;
-        }
-        let widest = faults
-            .iter()
-            .map(|f| text_width(&pct(f.1), TICK_FONT))
-            .fold(0.0, f64::max);
-        let need = (widest + 10.0).max(40.0);
-        faults
-            .windows(2)
-            .all(|p| (p[1].1 - p[0].1) / (b - a) * self.pw >= need)
-            .then_some((a, b))
     }
 
     /// Left end of the plot area of panel `i`.
@@ -488,14 +443,7 @@ impl Layout {
 
     /// Horizontal offset of fault value `f` (one of the distinct faults) within a panel.
     fn x(&self, f: f64, faults: &[(i64, f64)]) -> f64 {
-        match self.linear {
-            Some((a, b)) => (f - a) / (b - a) * self.pw,
-            None => {
-                let n = faults.len().max(1) as f64;
-                let i = faults.binary_search_by_key(&qkey(f), |t| t.0).unwrap_or(0) as f64;
-                self.pw * (i + 0.5) / n
-            }
-        }
+        self.axis.x(f, faults)
     }
 
     /// Bottom edge of the plot areas.
@@ -512,12 +460,6 @@ impl Layout {
         let lmin = self.ymin.log10();
         let t = ((p.min(1.0).log10() - lmin) / -lmin).clamp(0.0, 1.0);
         self.py + self.ph * (1.0 - t)
-    }
-
-    /// Smallest horizontal distance between neighbouring fault ticks.
-    fn min_gap(&self, faults: &[(i64, f64)]) -> f64 {
-        let xs: Vec<f64> = faults.iter().map(|f| self.x(f.1, faults)).collect();
-        xs.windows(2).map(|p| p[1] - p[0]).fold(self.pw / 2.0, f64::min)
     }
 }
 
@@ -553,20 +495,7 @@ fn marker(out: &mut String, shape: Shape, x: f64, y: f64, class: &str, attrs: &s
     } else {
         "</path>"
     };
-    if tip.is_empty() {
-        out.push_str("/>");
-    } else {
-        let _ = write!(out, "><title>{}</title>{end}", esc(tip));
-    }
-}
-
-/// Attributes of a filled marker, or of an open one (for p = 0).
-fn marker_attrs(colour: &str, open: bool) -> String {
-    if open {
-        format!(" fill=\"#ffffff\" stroke=\"{colour}\" stroke-width=\"1.5\"")
-    } else {
-        format!(" fill=\"{colour}\" stroke=\"#ffffff\" stroke-width=\"0.8\"")
-    }
+    close_marker(out, end, tip);
 }
 
 /// The stroke-dasharray attribute of a dash pattern (empty for a solid line).
@@ -578,68 +507,16 @@ fn dash_attr(dash: &str) -> String {
     }
 }
 
-/// The document's opening: root element, accessible title, white background and the title lines.
-fn head(o: &mut String, lay_w: f64, lay_h: f64, title: &[String], opts: &CompareOptions) {
-    let _ = write!(
-        o,
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" \
-         viewBox=\"0 0 {w} {h}\" font-family=\"{SANS}\" role=\"img\">",
-        w = num(lay_w),
-        h = num(lay_h)
-    );
-    let heading = if opts.title.trim().is_empty() {
-        "Error probability of every bank versus fault size".to_string()
-    } else {
-        opts.title.split_whitespace().collect::<Vec<_>>().join(" ")
-    };
-    let _ = write!(o, "<title>{}</title>", esc(&heading));
-    let _ = write!(
-        o,
-        "<rect class=\"background\" x=\"0\" y=\"0\" width=\"{}\" height=\"{}\" fill=\"#ffffff\"/>",
-        num(lay_w),
-        num(lay_h)
-    );
-    if !title.is_empty() {
-        let _ = write!(
-            o,
-            "<text class=\"title\" x=\"{}\" text-anchor=\"middle\" font-size=\"{}\" \
-             font-weight=\"bold\" fill=\"#1a1a1a\">",
-            num(lay_w / 2.0),
-            num(TITLE_FONT)
-        );
-        for (i, line) in title.iter().enumerate() {
-            let _ = write!(
-                o,
-                "<tspan x=\"{}\" y=\"{}\">{}</tspan>",
-                num(lay_w / 2.0),
-                num(14.0 + TITLE_FONT * (1.0 + 1.3 * i as f64)),
-                esc(line)
-            );
-        }
-        o.push_str("</text>");
-    }
-}
-
 /// A small document saying "no data".
 fn no_data(opts: &CompareOptions) -> String {
     let w = 360.0;
     let title = wrap_bold(&opts.title, TITLE_FONT, w - 2.0 * MARGIN);
-    let top = if title.is_empty() {
-        MARGIN
-    } else {
-        14.0 + TITLE_FONT * 1.3 * title.len() as f64 + 12.0
-    };
+    let top = below_title(title.len(), MARGIN, 12.0);
     let h = (top + 60.0).ceil();
     let mut out = String::with_capacity(1024);
-    head(&mut out, w, h, &title, opts);
-    let _ = write!(
-        out,
-        "<text class=\"no-data\" x=\"{}\" y=\"{}\" text-anchor=\"middle\" font-size=\"{}\" \
-         font-style=\"italic\" fill=\"#777777\">no data</text></svg>",
-        num(w / 2.0),
-        num(top + 30.0),
-        num(AXIS_FONT + 1.0)
-    );
+    head(&mut out, w, h, &title, &opts.title, UNTITLED);
+    no_data_note(&mut out, w / 2.0, top + 30.0);
+    out.push_str("</svg>");
     out
 }
 
@@ -707,55 +584,37 @@ pub fn banks_svg(points: &[Point], opts: &CompareOptions) -> String {
     let lay = Layout::new(&data, opts);
     let mut out = String::with_capacity(8192 + 1200 * points.len());
     let o = &mut out;
-    head(o, lay.w, lay.h, &lay.title, opts);
+    head(o, lay.w, lay.h, &lay.title, &opts.title, UNTITLED);
 
     let (top, bottom) = (lay.py, lay.bottom());
     let styles: Vec<Style> = (0..data.banks.len()).map(style).collect();
     let nb = data.banks.len();
-    let dodge = (0.4 * lay.min_gap(&data.faults) / nb as f64).min(4.0);
+    let dodge = (0.4 * lay.axis.min_gap(&data.faults, 0.0) / nb as f64).min(4.0);
 
     // Shared y axis: tick labels left of the first panel, caption at the far left.
-    let _ = write!(
-        o,
-        "<g class=\"tick-labels y\" font-size=\"{}\" fill=\"#333333\" text-anchor=\"end\">",
-        num(TICK_FONT)
-    );
+    begin_tick_labels(o, "tick-labels y", " text-anchor=\"end\"");
     for &(t, labelled) in &lay.ticks {
         if labelled {
-            let _ = write!(
-                o,
-                "<text x=\"{}\" y=\"{}\">{}</text>",
-                num(lay.px - 8.0),
-                num(lay.y(t) + TICK_FONT * 0.35),
-                esc(&pct(t))
-            );
+            text(o, lay.px - 8.0, lay.y(t) + TICK_FONT * 0.35, "", &pct(t));
         }
     }
     o.push_str("</g>");
     let block_w = lay.panels as f64 * lay.pw + (lay.panels - 1) as f64 * PANEL_GAP;
-    let _ = write!(
+    axis_titles(
         o,
-        "<g class=\"axis-titles\" font-size=\"{}\" fill=\"#1a1a1a\" text-anchor=\"middle\">\
-         <text x=\"{}\" y=\"{}\">{}</text>\
-         <text x=\"{x}\" y=\"{y}\" transform=\"rotate(-90 {x} {y})\">{}</text></g>",
-        num(AXIS_FONT),
-        num(lay.px + block_w / 2.0),
-        num(bottom + 9.0 + TICK_FONT + 14.0 + AXIS_FONT),
-        esc(X_TITLE),
-        esc(Y_TITLE),
-        x = num(MARGIN + AXIS_FONT - 2.0),
-        y = num(top + lay.ph / 2.0),
+        lay.px + block_w / 2.0,
+        bottom,
+        MARGIN + AXIS_FONT - 2.0,
+        top + lay.ph / 2.0,
+        Y_TITLE,
     );
 
     let mut next = 0; // first series of the current panel
     for (pi, &(_, level)) in data.levels.iter().enumerate() {
         let left = lay.panel_x(pi);
         let right = left + lay.pw;
-        let _ = write!(
-            o,
-            "<g class=\"panel\" data-disturbance=\"{}\">",
-            esc(&trim_zeros(format!("{level:.6}")))
-        );
+        let level_attr = esc(&trim_zeros(format!("{level:.6}")));
+        let _ = write!(o, "<g class=\"panel\" data-disturbance=\"{level_attr}\">");
         let _ = write!(
             o,
             "<text class=\"panel-title\" x=\"{}\" y=\"{}\" text-anchor=\"middle\" font-size=\"{}\" \
@@ -765,87 +624,33 @@ pub fn banks_svg(points: &[Point], opts: &CompareOptions) -> String {
             num(PANEL_FONT),
             esc(&format!("disturbance {}", pct(level)))
         );
+        let fault_xs = || data.faults.iter().map(|f| left + lay.x(f.1, &data.faults));
 
         // Grid, frame and ticks.
         o.push_str("<g class=\"grid\" stroke=\"#e4e4e4\" stroke-width=\"1\" fill=\"none\">");
         for &(t, labelled) in &lay.ticks {
             if t < 1.0 && t > lay.ymin {
-                let _ = write!(
-                    o,
-                    "<line x1=\"{}\" y1=\"{y}\" x2=\"{}\" y2=\"{y}\"{}/>",
-                    num(left),
-                    num(right),
-                    if labelled { "" } else { " stroke-dasharray=\"2 3\"" },
-                    y = num(lay.y(t))
-                );
+                let dash = if labelled { "" } else { " stroke-dasharray=\"2 3\"" };
+                hline(o, left, right, lay.y(t), dash);
             }
         }
-        for f in &data.faults {
-            let x = num(left + lay.x(f.1, &data.faults));
-            let _ = write!(
-                o,
-                "<line x1=\"{x}\" y1=\"{}\" x2=\"{x}\" y2=\"{}\"/>",
-                num(top),
-                num(bottom)
-            );
-        }
+        vlines(o, fault_xs(), top, bottom);
         o.push_str("</g>");
-        let _ = write!(
-            o,
-            "<g class=\"axes\" stroke=\"#333333\" stroke-width=\"1\" fill=\"none\">\
-             <rect class=\"frame\" x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" stroke=\"#9a9a9a\"/>\
-             <path d=\"M{l} {t}V{b}H{r}\"/>",
+        let frame = format!(
+            "<rect class=\"frame\" x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" stroke=\"#9a9a9a\"/>",
             num(left),
             num(top),
             num(lay.pw),
-            num(lay.ph),
-            l = num(left),
-            t = num(top),
-            b = num(bottom),
-            r = num(right)
+            num(lay.ph)
         );
+        begin_axes(o, (left, top), (right, bottom), &frame);
         for &(t, _) in &lay.ticks {
-            let y = num(lay.y(t));
-            let _ = write!(
-                o,
-                "<line x1=\"{}\" y1=\"{y}\" x2=\"{}\" y2=\"{y}\"/>",
-                num(left - 4.0),
-                num(left)
-            );
+            hline(o, left - 4.0, left, lay.y(t), "");
         }
-        for f in &data.faults {
-            let x = num(left + lay.x(f.1, &data.faults));
-            let _ = write!(
-                o,
-                "<line x1=\"{x}\" y1=\"{}\" x2=\"{x}\" y2=\"{}\"/>",
-                num(bottom),
-                num(bottom + 5.0)
-            );
-        }
+        vlines(o, fault_xs(), bottom, bottom + 5.0);
         o.push_str("</g>");
-        let _ = write!(
-            o,
-            "<g class=\"tick-labels x\" font-size=\"{}\" fill=\"#333333\" text-anchor=\"middle\">",
-            num(TICK_FONT)
-        );
-        // Thin out fault labels that would collide.
-        let mut last_end = f64::NEG_INFINITY;
-        for f in &data.faults {
-            let x = left + lay.x(f.1, &data.faults);
-            let text = pct(f.1);
-            let half = text_width(&text, TICK_FONT) / 2.0;
-            if x - half < last_end + 6.0 {
-                continue;
-            }
-            last_end = x + half;
-            let _ = write!(
-                o,
-                "<text x=\"{}\" y=\"{}\">{}</text>",
-                num(x),
-                num(bottom + 9.0 + TICK_FONT),
-                esc(&text)
-            );
-        }
+        begin_tick_labels(o, "tick-labels x", " text-anchor=\"middle\"");
+        fault_labels(o, &data.faults, |f| left + lay.x(f, &data.faults), bottom, "");
         o.push_str("</g>");
 
         // The lines of this panel.
@@ -867,16 +672,10 @@ pub fn banks_svg(points: &[Point], opts: &CompareOptions) -> String {
             let pts = coords(s);
             let _ = write!(
                 o,
-                "<g class=\"series\" data-bank=\"{}\" data-disturbance=\"{}\">",
-                esc(name),
-                esc(&trim_zeros(format!("{level:.6}")))
+                "<g class=\"series\" data-bank=\"{}\" data-disturbance=\"{level_attr}\">",
+                esc(name)
             );
-            let _ = write!(
-                o,
-                "<g class=\"ci-bars\" stroke=\"{}\" stroke-width=\"1.1\" fill=\"none\" \
-                 stroke-opacity=\"0.85\">",
-                st.colour
-            );
+            begin_ci_bars(o, &st.colour);
             for (ob, &(x, _)) in s.obs.iter().zip(&pts) {
                 if let Some((lo, hi)) = ob.ci {
                     let (y1, y2) = (lay.y(hi), lay.y(lo));
@@ -892,29 +691,17 @@ pub fn banks_svg(points: &[Point], opts: &CompareOptions) -> String {
                 }
             }
             o.push_str("</g>");
-            let points: Vec<String> = pts
-                .iter()
-                .map(|&(x, y)| format!("{},{}", num(x), num(y)))
-                .collect();
-            let _ = write!(
-                o,
-                "<polyline class=\"line\" points=\"{}\" fill=\"none\" stroke=\"{}\" \
-                 stroke-width=\"{}\" stroke-linejoin=\"round\"{}><title>{}</title></polyline></g>",
-                points.join(" "),
-                st.colour,
-                num(LINE_WIDTH),
-                dash_attr(st.dash),
-                esc(&format!("{name}, disturbance {}", pct(level)))
-            );
+            let tip = format!("{name}, disturbance {}", pct(level));
+            polyline(o, "line", &pts, &st.line(), &tip);
+            o.push_str("</g>");
         }
         for s in here {
             let st = &styles[s.bank];
             let name = &data.banks[s.bank];
             let _ = write!(
                 o,
-                "<g class=\"series-markers\" data-bank=\"{}\" data-disturbance=\"{}\">",
-                esc(name),
-                esc(&trim_zeros(format!("{level:.6}")))
+                "<g class=\"series-markers\" data-bank=\"{}\" data-disturbance=\"{level_attr}\">",
+                esc(name)
             );
             for (ob, (x, y)) in s.obs.iter().zip(coords(s)) {
                 let ci = match ob.ci {
@@ -957,35 +744,14 @@ pub fn banks_svg(points: &[Point], opts: &CompareOptions) -> String {
 /// The shared legend: one entry per bank in columns, then the notes.
 fn legend(o: &mut String, lay: &Layout, data: &Data, styles: &[Style]) {
     let lg = &lay.legend;
-    let _ = write!(
-        o,
-        "<g class=\"legend\" font-size=\"{}\" fill=\"#1a1a1a\">\
-         <rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" rx=\"3\" fill=\"#ffffff\" \
-         stroke=\"#c8c8c8\" stroke-width=\"1\"/>",
-        num(LEGEND_FONT),
-        num(lg.x),
-        num(lg.y),
-        num(lg.w),
-        num(lg.h)
-    );
+    begin_legend(o, lg.x, lg.y, lg.w, lg.h);
     let row_y = |r: usize| lg.y + LEGEND_PAD + LEGEND_ROW * (r as f64 + 0.5);
     for (i, (name, st)) in data.banks.iter().zip(styles).enumerate() {
         let cols = lg.col_x.len();
         let sx = lg.x + LEGEND_PAD + lg.col_x[i % cols];
         let r = i / cols;
         let y = row_y(r);
-        let _ = write!(
-            o,
-            "<g class=\"legend-entry\"><title>{}</title><line class=\"legend-line\" x1=\"{}\" \
-             y1=\"{y}\" x2=\"{}\" y2=\"{y}\" stroke=\"{}\" stroke-width=\"{}\"{}/>",
-            esc(name),
-            num(sx),
-            num(sx + LEGEND_SAMPLE),
-            st.colour,
-            num(LINE_WIDTH),
-            dash_attr(st.dash),
-            y = num(y)
-        );
+        begin_legend_entry(o, name, sx, sx + LEGEND_SAMPLE, y, &st.line());
         marker(
             o,
             st.shape,
@@ -995,23 +761,22 @@ fn legend(o: &mut String, lay: &Layout, data: &Data, styles: &[Style]) {
             &marker_attrs(&st.colour, false),
             "",
         );
-        let _ = write!(
+        legend_label(
             o,
-            "<text x=\"{}\" y=\"{}\">{}</text></g>",
-            num(sx + LEGEND_SAMPLE + 8.0),
-            num(y + LEGEND_FONT * 0.35),
-            esc(&truncate(name, LEGEND_LABEL_CHARS))
+            sx + LEGEND_SAMPLE + 8.0,
+            y,
+            &truncate(name, LEGEND_LABEL_CHARS),
         );
     }
 
     // Notes below a separator.
     let sep = lg.y + LEGEND_PAD + LEGEND_ROW * lg.rows as f64 + 3.0;
-    let _ = write!(
+    hline(
         o,
-        "<line x1=\"{}\" y1=\"{s}\" x2=\"{}\" y2=\"{s}\" stroke=\"#e0e0e0\" stroke-width=\"1\"/>",
-        num(lg.x + LEGEND_PAD),
-        num(lg.x + lg.w - LEGEND_PAD),
-        s = num(sep)
+        lg.x + LEGEND_PAD,
+        lg.x + lg.w - LEGEND_PAD,
+        sep,
+        " stroke=\"#e0e0e0\" stroke-width=\"1\"",
     );
     let mut sx = lg.x + LEGEND_PAD;
     let mut r = lg.rows;
@@ -1024,16 +789,7 @@ fn legend(o: &mut String, lay: &Layout, data: &Data, styles: &[Style]) {
         let cx = sx + LEGEND_SAMPLE / 2.0;
         o.push_str("<g class=\"legend-note\">");
         if k == 0 {
-            let _ = write!(
-                o,
-                "<path d=\"M{a} {y1}H{c}M{x} {y1}V{y2}M{a} {y2}H{c}\" stroke=\"#555555\" \
-                 stroke-width=\"1.1\" fill=\"none\"/>",
-                a = num(cx - CAP_HALF),
-                c = num(cx + CAP_HALF),
-                x = num(cx),
-                y1 = num(y - 6.5),
-                y2 = num(y + 6.5)
-            );
+            legend_ci_sample(o, cx, y);
         } else {
             marker(
                 o,
@@ -1045,13 +801,7 @@ fn legend(o: &mut String, lay: &Layout, data: &Data, styles: &[Style]) {
                 "",
             );
         }
-        let _ = write!(
-            o,
-            "<text x=\"{}\" y=\"{}\">{}</text></g>",
-            num(sx + LEGEND_SAMPLE + 8.0),
-            num(y + LEGEND_FONT * 0.35),
-            esc(text)
-        );
+        legend_label(o, sx + LEGEND_SAMPLE + 8.0, y, text);
         sx += w + LEGEND_COL_GAP;
     }
     o.push_str("</g>");

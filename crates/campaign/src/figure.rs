@@ -10,6 +10,13 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
+use crate::svg::{
+    AXIS_FONT, FaultAxis, LEGEND_FONT, LineStyle, Obs, TICK_FONT, TITLE_FONT, axis_titles, begin_axes,
+    begin_ci_bars, begin_legend, begin_legend_entry, begin_tick_labels, below_title, capped_bar,
+    close_marker, distinct, drawable, fault_labels, generated_colour, head, hline, legend_ci_sample,
+    legend_label, marker_attrs, no_data_note, polyline, positive_or, text, vlines, widest_tick_label,
+};
+
 /// One evaluated cell of a campaign: the error probability of one observer bank at one fault size and
 /// one disturbance level.
 #[derive(Clone, Debug, PartialEq)]
@@ -53,8 +60,6 @@ impl Default for FigureOptions {
 
 pub(crate) const SANS: &str = "system-ui,-apple-system,'Segoe UI',Helvetica,Arial,'DejaVu Sans',sans-serif";
 
-/// Caption of the x axis.
-const X_TITLE: &str = "fault size (change of the diagnosed parameter)";
 /// Caption of the y axis.
 const Y_TITLE: &str = "probability of a wrong decision";
 
@@ -69,17 +74,12 @@ pub(crate) const PALETTE: [&str; 7] = [
     "#332288", // indigo
 ];
 
-const TITLE_FONT: f64 = 15.0;
-const AXIS_FONT: f64 = 12.5;
-const TICK_FONT: f64 = 11.5;
-const LEGEND_FONT: f64 = 11.5;
 const LEGEND_ROW: f64 = 19.0;
 const LEGEND_PAD: f64 = 10.0;
 const LEGEND_SAMPLE: f64 = 34.0;
 const LEGEND_LABEL_CHARS: usize = 44;
 const MIN_PLOT_W: f64 = 300.0;
 const MIN_PLOT_H: f64 = 220.0;
-const CAP_HALF: f64 = 3.0;
 
 /// Line style and marker of a bank kind.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -125,13 +125,15 @@ impl Kind {
             _ => 1.8,
         }
     }
-}
 
-/// A finite observation of one series.
-struct Obs {
-    fault: f64,
-    p: f64,
-    ci: Option<(f64, f64)>,
+    /// Stroke of the line in `colour`.
+    fn line(self, colour: &str) -> LineStyle<'_> {
+        LineStyle {
+            colour,
+            width: self.width(),
+            dash: self.dash(),
+        }
+    }
 }
 
 /// One line: a bank at a disturbance level.
@@ -160,30 +162,19 @@ pub(crate) fn qkey(v: f64) -> i64 {
 
 impl Data {
     fn collect(points: &[Point]) -> Data {
-        let ok = |p: &Point| p.fault.is_finite() && p.disturbance.is_finite() && p.p_error.is_finite();
-        let valid: Vec<&Point> = points.iter().filter(|p| ok(p)).collect();
-
-        let mut level_keys: Vec<i64> = valid.iter().map(|p| qkey(p.disturbance)).collect();
-        level_keys.sort_unstable();
-        level_keys.dedup();
-
-        let mut faults: Vec<(i64, f64)> = valid.iter().map(|p| (qkey(p.fault), p.fault)).collect();
-        faults.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
-        faults.dedup_by_key(|f| f.0);
+        let valid = drawable(points);
+        let levels = distinct(valid.iter().map(|p| p.disturbance));
+        let faults = distinct(valid.iter().map(|p| p.fault));
 
         let mut groups: BTreeMap<(Kind, String, String, i64), Series> = BTreeMap::new();
         let mut upper: f64 = 0.0;
         for p in valid {
             let kind = Kind::parse(&p.kind);
             let dkey = qkey(p.disturbance);
-            let level = level_keys.binary_search(&dkey).unwrap_or(0);
-            let ci = if p.ci95.0.is_finite() && p.ci95.1.is_finite() {
-                Some((p.ci95.0.min(p.ci95.1), p.ci95.0.max(p.ci95.1)))
-            } else {
-                None
-            };
-            upper = upper.max(p.p_error);
-            if let Some((_, hi)) = ci {
+            let level = levels.binary_search_by_key(&dkey, |l| l.0).unwrap_or(0);
+            let ob = Obs::of(p);
+            upper = upper.max(ob.p);
+            if let Some((_, hi)) = ob.ci {
                 upper = upper.max(hi);
             }
             let key = (kind, p.bank.clone(), p.kind.trim().to_string(), dkey);
@@ -195,11 +186,7 @@ impl Data {
                 level,
                 obs: Vec::new(),
             });
-            s.obs.push(Obs {
-                fault: p.fault,
-                p: p.p_error,
-                ci,
-            });
+            s.obs.push(ob);
         }
         let mut series: Vec<Series> = groups.into_values().collect();
         for s in &mut series {
@@ -219,14 +206,7 @@ fn level_colour(i: usize) -> String {
         return (*c).to_string();
     }
     // Beyond the palette: hues spaced by the golden angle, dark enough for white paper.
-    let k = (i - PALETTE.len()) as f64;
-    let hue = (k * 137.507_764 + 20.0) % 360.0;
-    let light = if (i - PALETTE.len()).is_multiple_of(2) {
-        0.38
-    } else {
-        0.50
-    };
-    hsl_hex(hue, 0.70, light)
+    generated_colour(i - PALETTE.len())
 }
 
 pub(crate) fn hsl_hex(h: f64, s: f64, l: f64) -> String {
@@ -370,22 +350,19 @@ struct Layout {
     lw: f64,
     lh: f64,
     /// Horizontal positions of the fault values: linear in the value or evenly spaced categories.
-    linear: Option<(f64, f64)>,
+    axis: FaultAxis,
     ymax: f64,
     ystep: f64,
 }
 
 impl Layout {
     fn new(data: &Data, opts: &FigureOptions) -> Layout {
-        let ok = |v: f64, d: f64| if v.is_finite() && v > 0.0 { v } else { d };
-        let min_w = ok(opts.width, 760.0).clamp(320.0, 20_000.0);
-        let min_h = ok(opts.height, 480.0).clamp(240.0, 20_000.0);
+        let min_w = positive_or(opts.width, 760.0).clamp(320.0, 20_000.0);
+        let min_h = positive_or(opts.height, 480.0).clamp(240.0, 20_000.0);
 
         let ymax = data.ymax;
         let ystep = if ymax > 0.5 + 1e-9 { 0.1 } else { 0.05 };
-        let tick_w = (0..=((ymax / ystep).round() as usize))
-            .map(|i| text_width(&pct(i as f64 * ystep), TICK_FONT))
-            .fold(0.0, f64::max);
+        let tick_w = widest_tick_label((0..=((ymax / ystep).round() as usize)).map(|i| i as f64 * ystep));
         let px = 14.0 + AXIS_FONT + 12.0 + tick_w + 8.0;
         let right = 16.0;
         let bottom = 14.0 + TICK_FONT + 14.0 + AXIS_FONT + 12.0;
@@ -409,15 +386,11 @@ impl Layout {
         let pw = w - px - gap - lw - right;
 
         let title = wrap_bold(&opts.title, TITLE_FONT, w - 32.0);
-        let py = if title.is_empty() {
-            20.0
-        } else {
-            14.0 + TITLE_FONT * 1.3 * title.len() as f64 + 14.0
-        };
+        let py = below_title(title.len(), 20.0, 14.0);
         let h = min_h.max(py + MIN_PLOT_H.max(lh) + bottom).ceil();
         let ph = h - py - bottom;
 
-        let mut lay = Layout {
+        Layout {
             w,
             h,
             px,
@@ -429,47 +402,15 @@ impl Layout {
             ly: py,
             lw,
             lh,
-            linear: None,
+            axis: FaultAxis::new(&data.faults, pw, 0.08),
             ymax,
             ystep,
-        };
-        lay.linear = lay.choose_linear(&data.faults);
-        lay
-    }
-
-    /// A linear fault axis when neighbouring ticks stay far enough apart for their labels.
-    fn choose_linear(&self, faults: &[(i64, f64)]) -> Option<(f64, f64)> {
-        if faults.len() < 2 {
-            return None;
         }
-        let lo = faults[0].1;
-        let hi = faults[faults.len() - 1].1;
-        let pad = (hi - lo) * 0.08;
-        let (a, b) = (lo - pad, hi + pad);
-        if !(b - a).is_finite() || b - a <= 0.0 {
-            return None;
-        }
-        let widest = faults
-            .iter()
-            .map(|f| text_width(&pct(f.1), TICK_FONT))
-            .fold(0.0, f64::max);
-        let need = (widest + 10.0).max(40.0);
-        let ok = faults
-            .windows(2)
-            .all(|p| (p[1].1 - p[0].1) / (b - a) * self.pw >= need);
-        ok.then_some((a, b))
     }
 
     /// Horizontal position of fault value `f` (one of the distinct faults).
     fn x(&self, f: f64, faults: &[(i64, f64)]) -> f64 {
-        match self.linear {
-            Some((a, b)) => self.px + (f - a) / (b - a) * self.pw,
-            None => {
-                let n = faults.len().max(1) as f64;
-                let i = faults.binary_search_by_key(&qkey(f), |t| t.0).unwrap_or(0) as f64;
-                self.px + self.pw * (i + 0.5) / n
-            }
-        }
+        self.px + self.axis.x(f, faults)
     }
 
     /// Vertical position of probability `p`, clamped to the plot area.
@@ -477,26 +418,10 @@ impl Layout {
         let t = (p / self.ymax).clamp(0.0, 1.0);
         self.py + self.ph * (1.0 - t)
     }
-
-    /// Smallest horizontal distance between neighbouring fault ticks.
-    fn min_gap(&self, faults: &[(i64, f64)]) -> f64 {
-        let xs: Vec<f64> = faults.iter().map(|f| self.x(f.1, faults)).collect();
-        xs.windows(2).map(|p| p[1] - p[0]).fold(self.pw / 2.0, f64::min)
-    }
 }
 
 /// Marker of a kind centred at (`x`, `y`), with extra attributes `attrs` and an optional tooltip.
 fn marker(out: &mut String, kind: Kind, x: f64, y: f64, class: &str, attrs: &str, tip: &str) {
-    let tip = if tip.is_empty() {
-        String::new()
-    } else {
-        format!("<title>{}</title>", esc(tip))
-    };
-    let close = if tip.is_empty() {
-        "/>".to_string()
-    } else {
-        format!(">{tip}")
-    };
     let (shape, end) = match kind {
         Kind::Interval => (
             format!(
@@ -534,10 +459,7 @@ fn marker(out: &mut String, kind: Kind, x: f64, y: f64, class: &str, attrs: &str
     };
     out.push_str(&shape);
     out.push_str(attrs);
-    out.push_str(&close);
-    if !tip.is_empty() {
-        out.push_str(end);
-    }
+    close_marker(out, end, tip);
 }
 
 /// Draw the paper's Figure 3 from campaign cells as a self-contained SVG document.
@@ -586,170 +508,75 @@ pub fn figure3_svg(points: &[Point], opts: &FigureOptions) -> String {
     let mut out = String::with_capacity(8192 + 1500 * points.len());
     let o = &mut out;
 
-    let _ = write!(
+    // Opening and title.
+    head(
         o,
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" \
-         viewBox=\"0 0 {w} {h}\" font-family=\"{SANS}\" role=\"img\">",
-        w = num(lay.w),
-        h = num(lay.h)
+        lay.w,
+        lay.h,
+        &lay.title,
+        &opts.title,
+        "Error probability versus fault size",
     );
-    let heading = if opts.title.trim().is_empty() {
-        "Error probability versus fault size".to_string()
-    } else {
-        opts.title.split_whitespace().collect::<Vec<_>>().join(" ")
-    };
-    let _ = write!(o, "<title>{}</title>", esc(&heading));
-    let _ = write!(
-        o,
-        "<rect class=\"background\" x=\"0\" y=\"0\" width=\"{}\" height=\"{}\" fill=\"#ffffff\"/>",
-        num(lay.w),
-        num(lay.h)
-    );
-
-    // Title.
-    if !lay.title.is_empty() {
-        let _ = write!(
-            o,
-            "<text class=\"title\" x=\"{}\" text-anchor=\"middle\" font-size=\"{}\" \
-             font-weight=\"bold\" fill=\"#1a1a1a\">",
-            num(lay.w / 2.0),
-            num(TITLE_FONT)
-        );
-        for (i, line) in lay.title.iter().enumerate() {
-            let _ = write!(
-                o,
-                "<tspan x=\"{}\" y=\"{}\">{}</tspan>",
-                num(lay.w / 2.0),
-                num(14.0 + TITLE_FONT * (1.0 + 1.3 * i as f64)),
-                esc(line)
-            );
-        }
-        o.push_str("</text>");
-    }
 
     let (left, top, right, bottom) = (lay.px, lay.py, lay.px + lay.pw, lay.py + lay.ph);
+    let fault_xs = || data.faults.iter().map(|f| lay.x(f.1, &data.faults));
 
     // Grid.
     let nticks = (lay.ymax / lay.ystep).round() as usize;
     o.push_str("<g class=\"grid\" stroke=\"#e4e4e4\" stroke-width=\"1\" fill=\"none\">");
     for i in 1..=nticks {
-        let y = lay.y(i as f64 * lay.ystep);
-        let _ = write!(
-            o,
-            "<line x1=\"{}\" y1=\"{y}\" x2=\"{}\" y2=\"{y}\"/>",
-            num(left),
-            num(right),
-            y = num(y)
-        );
+        hline(o, left, right, lay.y(i as f64 * lay.ystep), "");
     }
-    for f in &data.faults {
-        let x = lay.x(f.1, &data.faults);
-        let _ = write!(
-            o,
-            "<line x1=\"{x}\" y1=\"{}\" x2=\"{x}\" y2=\"{}\"/>",
-            num(top),
-            num(bottom),
-            x = num(x)
-        );
-    }
+    vlines(o, fault_xs(), top, bottom);
     o.push_str("</g>");
 
     // Axes, ticks and tick labels.
-    let _ = write!(
-        o,
-        "<g class=\"axes\" stroke=\"#333333\" stroke-width=\"1\" fill=\"none\">\
-         <path d=\"M{l} {t}V{b}H{r}\"/>",
-        l = num(left),
-        t = num(top),
-        b = num(bottom),
-        r = num(right)
-    );
+    begin_axes(o, (left, top), (right, bottom), "");
     for i in 0..=nticks {
-        let y = num(lay.y(i as f64 * lay.ystep));
-        let _ = write!(
-            o,
-            "<line x1=\"{}\" y1=\"{y}\" x2=\"{}\" y2=\"{y}\"/>",
-            num(left - 5.0),
-            num(left)
-        );
+        hline(o, left - 5.0, left, lay.y(i as f64 * lay.ystep), "");
     }
-    for f in &data.faults {
-        let x = num(lay.x(f.1, &data.faults));
-        let _ = write!(
-            o,
-            "<line x1=\"{x}\" y1=\"{}\" x2=\"{x}\" y2=\"{}\"/>",
-            num(bottom),
-            num(bottom + 5.0)
-        );
-    }
+    vlines(o, fault_xs(), bottom, bottom + 5.0);
     o.push_str("</g>");
 
-    let _ = write!(
-        o,
-        "<g class=\"tick-labels\" font-size=\"{}\" fill=\"#333333\">",
-        num(TICK_FONT)
-    );
+    begin_tick_labels(o, "tick-labels", "");
     for i in 0..=nticks {
         let v = i as f64 * lay.ystep;
-        let _ = write!(
+        text(
             o,
-            "<text x=\"{}\" y=\"{}\" text-anchor=\"end\">{}</text>",
-            num(left - 8.0),
-            num(lay.y(v) + TICK_FONT * 0.35),
-            esc(&pct(v))
+            left - 8.0,
+            lay.y(v) + TICK_FONT * 0.35,
+            " text-anchor=\"end\"",
+            &pct(v),
         );
     }
-    // Thin out fault labels that would collide.
-    let mut last_end = f64::NEG_INFINITY;
-    for f in &data.faults {
-        let x = lay.x(f.1, &data.faults);
-        let text = pct(f.1);
-        let half = text_width(&text, TICK_FONT) / 2.0;
-        if x - half < last_end + 6.0 {
-            continue;
-        }
-        last_end = x + half;
-        let _ = write!(
-            o,
-            "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>",
-            num(x),
-            num(bottom + 9.0 + TICK_FONT),
-            esc(&text)
-        );
-    }
+    fault_labels(
+        o,
+        &data.faults,
+        |f| lay.x(f, &data.faults),
+        bottom,
+        " text-anchor=\"middle\"",
+    );
     o.push_str("</g>");
 
     // Axis titles.
-    let _ = write!(
+    axis_titles(
         o,
-        "<g class=\"axis-titles\" font-size=\"{}\" fill=\"#1a1a1a\" text-anchor=\"middle\">\
-         <text x=\"{}\" y=\"{}\">{}</text>\
-         <text x=\"{x}\" y=\"{y}\" transform=\"rotate(-90 {x} {y})\">{}</text></g>",
-        num(AXIS_FONT),
-        num(left + lay.pw / 2.0),
-        num(bottom + 9.0 + TICK_FONT + 14.0 + AXIS_FONT),
-        esc(X_TITLE),
-        esc(Y_TITLE),
-        x = num(14.0 + AXIS_FONT),
-        y = num(top + lay.ph / 2.0),
+        left + lay.pw / 2.0,
+        bottom,
+        14.0 + AXIS_FONT,
+        top + lay.ph / 2.0,
+        Y_TITLE,
     );
 
     if data.series.is_empty() {
-        let _ = write!(
-            o,
-            "<text class=\"no-data\" x=\"{}\" y=\"{}\" text-anchor=\"middle\" font-size=\"{}\" \
-             font-style=\"italic\" fill=\"#777777\">no data</text>",
-            num(left + lay.pw / 2.0),
-            num(top + lay.ph / 2.0),
-            num(AXIS_FONT + 1.0)
-        );
+        no_data_note(o, left + lay.pw / 2.0, top + lay.ph / 2.0);
         o.push_str("</svg>");
         return out;
     }
 
     // Data: confidence bars under lines under markers, series by series.
     let n = data.series.len();
-    let dodge = (0.35 * lay.min_gap(&data.faults) / n as f64).min(5.0);
+    let dodge = (0.35 * lay.axis.min_gap(&data.faults, lay.px) / n as f64).min(5.0);
     o.push_str("<g class=\"data\">");
     for (si, s) in data.series.iter().enumerate() {
         let colour = level_colour(s.level);
@@ -768,42 +595,22 @@ pub fn figure3_svg(points: &[Point], opts: &FigureOptions) -> String {
             .map(|ob| (lay.x(ob.fault, &data.faults) + shift, lay.y(ob.p)))
             .collect();
 
-        let _ = write!(
-            o,
-            "<g class=\"ci-bars\" stroke=\"{colour}\" stroke-width=\"1.1\" fill=\"none\" stroke-opacity=\"0.85\">"
-        );
+        begin_ci_bars(o, &colour);
         for (ob, &(x, _)) in s.obs.iter().zip(&pts) {
             if let Some((lo, hi)) = ob.ci {
-                let (y1, y2) = (lay.y(hi), lay.y(lo));
                 let _ = write!(
                     o,
-                    "<path class=\"ci\" d=\"M{a} {y1}H{c}M{x} {y1}V{y2}M{a} {y2}H{c}\"/>",
-                    a = num(x - CAP_HALF),
-                    c = num(x + CAP_HALF),
-                    x = num(x),
-                    y1 = num(y1),
-                    y2 = num(y2)
+                    "<path class=\"ci\" d=\"{}\"/>",
+                    capped_bar(x, lay.y(hi), lay.y(lo))
                 );
             }
         }
         o.push_str("</g>");
 
-        let coords: Vec<String> = pts
-            .iter()
-            .map(|&(x, y)| format!("{},{}", num(x), num(y)))
-            .collect();
-        let _ = write!(
-            o,
-            "<polyline class=\"line {}\" points=\"{}\" fill=\"none\" stroke=\"{colour}\" \
-             stroke-width=\"{}\" stroke-linejoin=\"round\"{}><title>{}</title></polyline>",
-            s.kind.class(),
-            coords.join(" "),
-            num(s.kind.width()),
-            s.kind.dash(),
-            esc(&name)
-        );
+        let line = s.kind.line(&colour);
+        polyline(o, &format!("line {}", s.kind.class()), &pts, &line, &name);
 
-        let attrs = format!(" fill=\"{colour}\" stroke=\"#ffffff\" stroke-width=\"0.8\"");
+        let attrs = marker_attrs(&colour, false);
         for (ob, &(x, y)) in s.obs.iter().zip(&pts) {
             let ci = match ob.ci {
                 Some((lo, hi)) => format!(" (95 % CI {} to {})", pct(lo), pct(hi)),
@@ -817,17 +624,7 @@ pub fn figure3_svg(points: &[Point], opts: &FigureOptions) -> String {
     o.push_str("</g>");
 
     // Legend.
-    let _ = write!(
-        o,
-        "<g class=\"legend\" font-size=\"{}\" fill=\"#1a1a1a\">\
-         <rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" rx=\"3\" fill=\"#ffffff\" \
-         stroke=\"#c8c8c8\" stroke-width=\"1\"/>",
-        num(LEGEND_FONT),
-        num(lay.lx),
-        num(lay.ly),
-        num(lay.lw),
-        num(lay.lh)
-    );
+    begin_legend(o, lay.lx, lay.ly, lay.lw, lay.lh);
     let sx = lay.lx + LEGEND_PAD;
     let tx = sx + LEGEND_SAMPLE + 8.0;
     let row_y = |i: usize| lay.ly + LEGEND_PAD + LEGEND_ROW * (i as f64 + 0.5);
@@ -836,55 +633,31 @@ pub fn figure3_svg(points: &[Point], opts: &FigureOptions) -> String {
         let y = row_y(i);
         let full = label(s);
         let shown = truncate(&full, LEGEND_LABEL_CHARS);
-        let _ = write!(
-            o,
-            "<g class=\"legend-entry\"><title>{}</title><line class=\"legend-line\" x1=\"{}\" y1=\"{y}\" \
-             x2=\"{}\" y2=\"{y}\" stroke=\"{colour}\" stroke-width=\"{}\"{}/>",
-            esc(&full),
-            num(sx),
-            num(sx + LEGEND_SAMPLE),
-            num(s.kind.width()),
-            s.kind.dash(),
-            y = num(y)
-        );
-        let attrs = format!(" fill=\"{colour}\" stroke=\"#ffffff\" stroke-width=\"0.8\"");
+        begin_legend_entry(o, &full, sx, sx + LEGEND_SAMPLE, y, &s.kind.line(&colour));
         marker(
             o,
             s.kind,
             sx + LEGEND_SAMPLE / 2.0,
             y,
             "legend-marker",
-            &attrs,
+            &marker_attrs(&colour, false),
             "",
         );
-        let _ = write!(
-            o,
-            "<text x=\"{}\" y=\"{}\">{}</text></g>",
-            num(tx),
-            num(y + LEGEND_FONT * 0.35),
-            esc(&shown)
-        );
+        legend_label(o, tx, y, &shown);
     }
     // Explanation of the bars, below a separator.
     let sep = lay.ly + LEGEND_PAD + LEGEND_ROW * n as f64 + 3.0;
     let y = row_y(n) + 6.0;
-    let cx = sx + LEGEND_SAMPLE / 2.0;
-    let _ = write!(
+    o.push_str("<g class=\"legend-ci\">");
+    hline(
         o,
-        "<g class=\"legend-ci\"><line x1=\"{}\" y1=\"{s}\" x2=\"{}\" y2=\"{s}\" stroke=\"#e0e0e0\" \
-         stroke-width=\"1\"/><path d=\"M{a} {y1}H{c}M{x} {y1}V{y2}M{a} {y2}H{c}\" stroke=\"#555555\" \
-         stroke-width=\"1.1\" fill=\"none\"/><text x=\"{}\" y=\"{}\">95 % confidence interval</text></g>",
-        num(lay.lx + LEGEND_PAD),
-        num(lay.lx + lay.lw - LEGEND_PAD),
-        num(tx),
-        num(y + LEGEND_FONT * 0.35),
-        s = num(sep),
-        a = num(cx - CAP_HALF),
-        c = num(cx + CAP_HALF),
-        x = num(cx),
-        y1 = num(y - 6.5),
-        y2 = num(y + 6.5)
+        lay.lx + LEGEND_PAD,
+        lay.lx + lay.lw - LEGEND_PAD,
+        sep,
+        " stroke=\"#e0e0e0\" stroke-width=\"1\"",
     );
+    legend_ci_sample(o, sx + LEGEND_SAMPLE / 2.0, y);
+    legend_label(o, tx, y, "95 % confidence interval");
     o.push_str("</g></svg>");
     out
 }

@@ -6,5 +6,6 @@
 pub mod campaign;
 pub mod compare;
 pub mod figure;
+mod svg;
 
 pub use campaign::{CampaignOptions, Cell, Results, evaluate, to_csv, wilson};
