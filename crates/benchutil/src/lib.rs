@@ -1,5 +1,5 @@
 //! Helpers shared by the benchmarks: a counting global allocator that measures the peak heap memory of
-//! a piece of work.
+//! a piece of work, and a plain timing loop ([`ns_per_call`]).
 //!
 //! ```ignore
 //! #[global_allocator]
@@ -9,6 +9,7 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
 
 static LIVE: AtomicUsize = AtomicUsize::new(0);
 static PEAK: AtomicUsize = AtomicUsize::new(0);
@@ -46,4 +47,35 @@ pub fn peak_heap<T>(f: impl FnOnce() -> T) -> (T, usize) {
 /// Bytes as MiB.
 pub fn mib(bytes: usize) -> f64 {
     bytes as f64 / (1024.0 * 1024.0)
+}
+
+/// Nanoseconds per call of `f`: (median, minimum) over `batches` batches of about `batch_time`
+/// each. The batch size is calibrated first (doubling until a quarter of `batch_time` is reached,
+/// then ×4), so fast and slow operations are timed over comparable spans. Cost: about
+/// `(batches + 1) · batch_time` of running `f`.
+pub fn ns_per_call(mut f: impl FnMut(), batches: usize, batch_time: Duration) -> (f64, f64) {
+    let batches = batches.max(1);
+    let mut iters: u64 = 1;
+    loop {
+        let t = Instant::now();
+        for _ in 0..iters {
+            f();
+        }
+        if t.elapsed() >= batch_time / 4 || iters >= 1 << 30 {
+            break;
+        }
+        iters *= 2;
+    }
+    iters *= 4;
+    let mut per_call: Vec<f64> = (0..batches)
+        .map(|_| {
+            let t = Instant::now();
+            for _ in 0..iters {
+                f();
+            }
+            t.elapsed().as_nanos() as f64 / iters as f64
+        })
+        .collect();
+    per_call.sort_by(f64::total_cmp);
+    (per_call[batches / 2], per_call[0])
 }

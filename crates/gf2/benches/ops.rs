@@ -6,7 +6,7 @@
 //! once as a smoke test.
 
 use std::hint::black_box;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use dyndiag_gf2::{BitMatrix, BitVec};
 
@@ -28,32 +28,9 @@ type Case<'a> = Box<dyn FnMut() + 'a>;
 const BATCHES: usize = 7;
 const BATCH_TIME: Duration = Duration::from_millis(60);
 
-/// Returns (median, min) nanoseconds per call of `f`.
-fn measure(mut f: impl FnMut()) -> (f64, f64) {
-    // Calibrate the batch size.
-    let mut iters: u64 = 1;
-    loop {
-        let t = Instant::now();
-        for _ in 0..iters {
-            f();
-        }
-        if t.elapsed() >= BATCH_TIME / 4 || iters >= 1 << 30 {
-            break;
-        }
-        iters *= 2;
-    }
-    iters *= 4;
-    let mut per_op: Vec<f64> = (0..BATCHES)
-        .map(|_| {
-            let t = Instant::now();
-            for _ in 0..iters {
-                f();
-            }
-            t.elapsed().as_nanos() as f64 / iters as f64
-        })
-        .collect();
-    per_op.sort_by(f64::total_cmp);
-    (per_op[BATCHES / 2], per_op[0])
+/// (median, min) nanoseconds per call of `f`.
+fn measure(f: impl FnMut()) -> (f64, f64) {
+    dyndiag_benchutil::ns_per_call(f, BATCHES, BATCH_TIME)
 }
 
 fn main() {

@@ -6,7 +6,7 @@
 //! test.
 
 use std::hint::black_box;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use dyndiag_observers::{
     BoundingObserver, IntervalObserver, KalmanFilter, LuenbergerObserver, PointObserver, TangObserver,
@@ -17,31 +17,9 @@ use nalgebra::{DMatrix, DVector, RowDVector, dmatrix, dvector};
 const BATCHES: usize = 9;
 const BATCH_TIME: Duration = Duration::from_millis(80);
 
-/// Returns (median, min) nanoseconds per call of `f`.
-fn measure(mut f: impl FnMut()) -> (f64, f64) {
-    let mut iters: u64 = 1;
-    loop {
-        let t = Instant::now();
-        for _ in 0..iters {
-            f();
-        }
-        if t.elapsed() >= BATCH_TIME / 4 || iters >= 1 << 30 {
-            break;
-        }
-        iters *= 2;
-    }
-    iters *= 4;
-    let mut per_call: Vec<f64> = (0..BATCHES)
-        .map(|_| {
-            let t = Instant::now();
-            for _ in 0..iters {
-                f();
-            }
-            t.elapsed().as_nanos() as f64 / iters as f64
-        })
-        .collect();
-    per_call.sort_by(f64::total_cmp);
-    (per_call[BATCHES / 2], per_call[0])
+/// (median, min) nanoseconds per call of `f`.
+fn measure(f: impl FnMut()) -> (f64, f64) {
+    dyndiag_benchutil::ns_per_call(f, BATCHES, BATCH_TIME)
 }
 
 type Case<'a> = Box<dyn FnMut() + 'a>;
@@ -79,9 +57,9 @@ fn main() {
     let (lo0, hi0) = (DVector::from_element(4, -1.0), DVector::from_element(4, 1.0));
 
     // The structure of a Kalman bank's augmented model: the plant (4 states) driven by 5 harmonic
-    // oscillators and a drift state (11 states, block diagonal); A is 74 % zeros. The same A with its
-    // zeros replaced by 1e-30 is full, so the filter takes the dense product: the baseline of the
-    // compressed-row product, in the same run.
+    // oscillators and a drift state (11 states, block diagonal); A is 74 % zeros (the example's
+    // own: 72.9 %). The same A with its zeros replaced by 1e-30 is full, so the filter takes the
+    // dense product: the baseline of the compressed-row product, in the same run.
     let na = 15;
     let mut aa = DMatrix::<f64>::zeros(na, na);
     aa.view_mut((0, 0), (4, 4)).copy_from(&model.a);
