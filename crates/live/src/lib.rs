@@ -18,3 +18,4 @@ pub mod node;
 pub mod plan;
 pub mod process;
 pub mod report;
+pub mod secure;
