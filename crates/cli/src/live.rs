@@ -21,7 +21,9 @@ pub struct LiveArgs {
     pub json: Option<PathBuf>,
     pub dims: WordDims,
     pub jitter_us: u64,
-    pub response_timeout_ms: u64,
+    pub stall_timeout_ms: u64,
+    pub key_file: Option<PathBuf>,
+    pub ports_file: Option<PathBuf>,
     pub no_model: bool,
 }
 
@@ -47,11 +49,18 @@ pub fn live(a: &LiveArgs) -> Result<()> {
         .iter()
         .map(|s| parse(s, &model.modules, &model.edges))
         .collect::<Result<Vec<_>, _>>()?;
+    let key = match &a.key_file {
+        Some(f) => Some(dyndiag_live::secure::Key::from_file(f).map_err(|e| anyhow!(e))?),
+        None => None,
+    };
+    if key.is_some() && a.transport != "udp" {
+        bail!("--key-file: only the udp transport authenticates datagrams");
+    }
     let cfg = LiveConfig {
         periods: a.periods,
         seed: a.seed,
         jitter_us: a.jitter_us,
-        response_timeout_ms: a.response_timeout_ms,
+        stall_timeout_ms: a.stall_timeout_ms,
         model: !a.no_model,
         ..LiveConfig::default()
     };
@@ -61,7 +70,12 @@ pub fn live(a: &LiveArgs) -> Result<()> {
         "udp" => {
             let exe = std::env::current_exe()?;
             let work = std::env::temp_dir();
-            dyndiag_live::process::run_udp(&model, &specs, &cfg, &exe, &work).map_err(|e| anyhow!(e))?
+            let opts = dyndiag_live::process::UdpOptions {
+                key: key.clone(),
+                ports_file: a.ports_file.clone(),
+            };
+            dyndiag_live::process::run_udp_with(&model, &specs, &cfg, &exe, &work, &opts)
+                .map_err(|e| anyhow!(e))?
         }
         other => bail!("--transport {other:?}: expected udp, inproc or lockstep"),
     };
@@ -75,30 +89,39 @@ pub fn live(a: &LiveArgs) -> Result<()> {
 }
 
 pub fn print_report(out: &mut impl Write, r: &Report) -> io::Result<()> {
+    writeln!(out, "verdict: {}", r.verdict)?;
     writeln!(
         out,
-        "live run ({}): {} periods, {} exchanges in {:.2} s ({:.0} exchanges/s), parallel model {}",
+        "live run ({}): {} periods, {} exchanges in {:.2} s ({:.0} exchanges/s), parallel model {}, full test cycle {} periods",
         r.transport,
         r.periods,
         r.exchanges,
         r.seconds,
         r.exchanges as f64 / r.seconds.max(1e-9),
-        if r.model { "on" } else { "off" }
+        if r.model { "on" } else { "off" },
+        r.full_test_cycle
     )?;
-    writeln!(out, "full test cycle: {} periods", r.full_test_cycle)?;
-    if r.faults_injected.is_empty() {
-        writeln!(out, "no fault injected")?;
-    } else {
+    writeln!(
+        out,
+        "responses: {} checked, {} wrong, {} not checked (voided by an outage)",
+        r.responses_checked, r.addressing_failures, r.responses_voided
+    )?;
+    if !r.faults_injected.is_empty() {
         writeln!(out, "injected: {}", r.faults_injected.join(", "))?;
-    }
-    match (r.detected, r.first_detection_period) {
-        (true, Some(p)) => writeln!(
-            out,
-            "detected in period {p} ({} periods after the fault started)",
-            r.detection_latency.unwrap_or(0)
-        )?,
-        (true, None) => writeln!(out, "detected: a module stopped responding")?,
-        _ => writeln!(out, "no fault detected")?,
+        match (r.first_detection_period, r.detection_latency) {
+            (Some(p), Some(d)) => writeln!(
+                out,
+                "first evidence in period {p}, {d} periods after the fault started"
+            )?,
+            _ => writeln!(out, "no evidence of the injected fault")?,
+        }
+        if r.false_alarms > 0 {
+            writeln!(
+                out,
+                "wrong responses before the fault started (false alarms): {}",
+                r.false_alarms
+            )?;
+        }
     }
     if !r.suspects.is_empty() {
         let s: Vec<String> = r.suspects.iter().map(|[a, b]| format!("{a}->{b}")).collect();
@@ -107,8 +130,30 @@ pub fn print_report(out: &mut impl Write, r: &Report) -> io::Result<()> {
     if !r.suspect_modules.is_empty() {
         writeln!(out, "suspected modules: {}", r.suspect_modules.join(", "))?;
     }
-    for (m, p) in &r.not_responding {
-        writeln!(out, "module {m} stopped responding (reported in period {p})")?;
+    for o in &r.outages {
+        let until = o.until.map_or("never re-admitted".to_string(), |u| {
+            format!("re-admitted at period {u}")
+        });
+        writeln!(
+            out,
+            "outage: {} ({}) from period {}, {until}",
+            o.module, o.cause, o.from
+        )?;
     }
-    writeln!(out, "false alarms: {}", r.false_alarms)
+    for o in &r.observations {
+        writeln!(
+            out,
+            "observed: {} {}->{} from {} in {} periods ({}..{})",
+            o.kind, o.exchange[0], o.exchange[1], o.sender, o.count, o.periods[0], o.periods[1]
+        )?;
+    }
+    let j = r.rejected;
+    if j.forged + j.replayed + j.malformed > 0 {
+        writeln!(
+            out,
+            "rejected datagrams: {} forged, {} replayed, {} malformed",
+            j.forged, j.replayed, j.malformed
+        )?;
+    }
+    Ok(())
 }

@@ -210,8 +210,9 @@ enum Command {
     /// Run a live system with the parallel model built in: every module a process (udp) or thread
     /// (inproc) exchanging real messages with test words, the diagnostic tool checking responses online.
     ///
-    /// Fault specs: lost:A->B, misroute:A->B:C, duplicate:A->B, wrong-source:A->B:C, crash:A, each with an
-    /// optional @P (from period P). Exits 0 whether or not a fault was found.
+    /// Fault specs: lost:A->B, misroute:A->B:C, duplicate:A->B, wrong-source:A->B:C, crash:A, stall:A,
+    /// each with an optional @P (from period P). The first line printed is the verdict. Exits 0 whether
+    /// or not a fault was found.
     Live {
         /// An information graph (its model is synthesised) or a model file (.json).
         graph: PathBuf,
@@ -239,9 +240,17 @@ enum Command {
         /// Largest random delay before each send, in microseconds.
         #[arg(long, default_value_t = 200)]
         jitter_us: u64,
-        /// The DT closes a period whose responses are not all in after this many milliseconds.
-        #[arg(long, default_value_t = 2000)]
-        response_timeout_ms: u64,
+        /// A module that holds a period up although all its inputs were sent to it is declared down
+        /// after this many milliseconds (the protocol's only timeout: it voids tests, never alarms).
+        #[arg(long, default_value_t = 1000, alias = "response-timeout-ms")]
+        stall_timeout_ms: u64,
+        /// Read the run's authentication key (64 hex digits) from FILE, which only its owner may
+        /// read; default: a fresh random key per run, handed to the processes on their standard input.
+        #[arg(long, value_name = "FILE")]
+        key_file: Option<PathBuf>,
+        /// Write the address book of the UDP run (ports, session) to FILE once known.
+        #[arg(long, value_name = "FILE", hide = true)]
+        ports_file: Option<PathBuf>,
         /// Run the regular traffic only, without the parallel model (for overhead measurements).
         #[arg(long)]
         no_model: bool,
@@ -305,7 +314,9 @@ fn main() -> ExitCode {
             link_dim,
             word_bits,
             jitter_us,
-            response_timeout_ms,
+            stall_timeout_ms,
+            key_file,
+            ports_file,
             no_model,
         } => live::live(&live::LiveArgs {
             input: graph,
@@ -319,7 +330,9 @@ fn main() -> ExitCode {
                 word: word_bits,
             },
             jitter_us,
-            response_timeout_ms,
+            stall_timeout_ms,
+            key_file,
+            ports_file,
             no_model,
         }),
         Command::Simulate {

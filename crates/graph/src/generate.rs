@@ -106,3 +106,93 @@ pub fn layered(p: &Layered) -> InformationGraph {
     InformationGraph::from_indices(names, inputs, outputs, edges)
         .expect("layered graphs put every module on an input→output walk")
 }
+
+/// Parameters of [`tangled`].
+#[derive(Clone, Debug)]
+pub struct Tangled {
+    /// Number of modules (at least 2).
+    pub modules: usize,
+    /// Number of input modules (at least 1).
+    pub inputs: usize,
+    /// Number of output modules (at least 1); they are chosen among all modules, inputs included.
+    pub outputs: usize,
+    /// Random edges added between any two distinct modules (feedback loops, outputs feeding others).
+    pub extra_edges: usize,
+    /// Seed of the SplitMix64 source.
+    pub seed: u64,
+}
+
+/// An information graph with the shapes real control software has and layered graphs lack: outputs
+/// that also send to other modules, outputs inside feedback loops, modules that are both input and
+/// output, and random back edges. Every module is reached from an input (each module after the inputs
+/// receives from an earlier one) and reaches an output (a module that does not gets an edge to one),
+/// so every edge lies on an input→output walk; every output sends to at least one other module.
+///
+/// # Complexity
+/// O(V · (V + E)) time (the co-reachability repair), O(V + E) memory; meant for test families of
+/// small graphs.
+pub fn tangled(p: &Tangled) -> InformationGraph {
+    let n = p.modules.max(2);
+    let k_in = p.inputs.clamp(1, n - 1);
+    let k_out = p.outputs.clamp(1, n);
+    let mut rng = SplitMix64(p.seed);
+    let mut edges: Vec<(ModuleId, ModuleId)> = Vec::new();
+    for m in k_in..n {
+        edges.push((rng.below(m), m));
+    }
+    let mut outputs: Vec<ModuleId> = Vec::with_capacity(k_out);
+    while outputs.len() < k_out {
+        let m = rng.below(n);
+        if !outputs.contains(&m) {
+            outputs.push(m);
+        }
+    }
+    outputs.sort_unstable();
+    for &o in &outputs {
+        let mut t = rng.below(n - 1);
+        if t >= o {
+            t += 1;
+        }
+        edges.push((o, t));
+    }
+    for _ in 0..p.extra_edges {
+        let a = rng.below(n);
+        let mut b = rng.below(n - 1);
+        if b >= a {
+            b += 1;
+        }
+        edges.push((a, b));
+    }
+    // Every module must reach an output: repair those that do not with an edge to a random output.
+    loop {
+        let mut reach = vec![false; n];
+        for &o in &outputs {
+            reach[o] = true;
+        }
+        let mut changed = true;
+        while changed {
+            changed = false;
+            for &(a, b) in &edges {
+                if reach[b] && !reach[a] {
+                    reach[a] = true;
+                    changed = true;
+                }
+            }
+        }
+        let Some(m) = (0..n).find(|&m| !reach[m]) else {
+            break;
+        };
+        let o = outputs[rng.below(outputs.len())];
+        let o = if o == m {
+            outputs.iter().copied().find(|&x| x != m).unwrap_or((m + 1) % n)
+        } else {
+            o
+        };
+        edges.push((m, o));
+    }
+    edges.sort_unstable();
+    edges.dedup();
+    let names = (0..n).map(|i| format!("M{i}")).collect();
+    InformationGraph::from_indices(names, (0..k_in).collect(), outputs, edges)
+        .expect("tangled graphs put every module on an input→output walk")
+}

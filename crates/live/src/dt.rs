@@ -1,22 +1,23 @@
-//! The diagnostic tool (DT) at run time: schedules the tests of every chain back to back, injects their
-//! words with the input data, checks every response against its reference as it arrives, and turns
+//! The diagnostic tool (DT) at run time: licenses periods, injects every chain's test words with the
+//! input data, checks every response against its reference as it arrives, decides which modules are
+//! down (the one decision that depends on time, and whose consequences are never an alarm), and turns
 //! failures into a syndrome and a localisation.
 //!
-//! # Starting tests from a known state in a system that never stops
-//! The first word of every test carries a *reset marker* in its slot. Each link that receives a marked
-//! word zeroes its state before the update and passes the marker on with its next outgoing word, so the
-//! marker travels with the test's first wave through the whole chain, and from that wave on the chain
-//! runs from the zero state exactly as the model's references assume. No period is lost: tests follow
-//! each other without gaps, and the previous test's last wave has left each link before the marker
-//! reaches it (waves never overtake one another, see [`crate::plan`]).
+//! The semantics and the argument that a fault-free run cannot raise an addressing alarm are in
+//! `docs/runtime.md`. In brief: a module fires a period only on causal evidence (the frames of its
+//! senders, or the DT's announcement that a sender is down), so in a run where no module is declared
+//! down every module applies exactly the words of the lock-step schedule, whose responses are the
+//! model's references; when a module *is* declared down, every wave it may have disturbed is voided
+//! (not compared), and the chains through it restart their tests from the zero state when it comes
+//! back (an [`Event::Epoch`]).
 
 use std::collections::{BTreeMap, BTreeSet};
 
 use dyndiag_parallel::localise::{edge_signatures, localise, module_signatures};
 use dyndiag_parallel::synth::ParallelModel;
 
-use crate::msg::{Kind, Msg};
-use crate::plan::{Peer, Plan};
+use crate::msg::{Cause, Clock, DT_EDGE, Event, Frame, Item, Msg, Obs, ObsKind};
+use crate::plan::{Peer, Plan, epoch_of};
 
 /// A failed response.
 #[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -27,29 +28,81 @@ pub struct Failure {
     pub wave: u64,
     /// The period in which the DT noticed.
     pub period: u64,
-    /// `"mismatch"` or `"missing"`.
+    /// `"mismatch"` (a wrong word) or `"missing"` (a frame without the response).
     pub what: String,
 }
+
+/// A period during which a module was not waited for.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Outage {
+    /// The module.
+    pub module: usize,
+    /// Its first period not waited for.
+    pub from: u64,
+    /// Its first period waited for again (`None`: never re-admitted).
+    pub until: Option<u64>,
+    /// `"silent"`, `"exited"` or `"starved"`.
+    pub cause: String,
+    /// The DT's last opened period when it decided.
+    pub decided_in: u64,
+}
+
+/// Observations of one kind on one exchange: how many, the first and last sender periods.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct ObsSummary {
+    /// How many periods.
+    pub count: u64,
+    /// The first.
+    pub first: u64,
+    /// The last.
+    pub last: u64,
+}
+
+/// The most distinct (kind, exchange, sender) observation keys kept; further ones are counted only.
+const OBS_KEYS: usize = 4096;
 
 /// The DT's state.
 pub struct Dt {
     plan: Plan,
-    /// Per chain: (test index, offset) for each position of its test cycle, and the words.
-    cycle: Vec<Vec<(u64, u64, bool)>>, // (input word, reference word, reset)
-    /// Per module: the next period whose response is expected (responses come in period order).
-    expected: Vec<u64>,
-    /// Last period each module was heard of.
-    pub heard: Vec<Option<u64>>,
-    /// Every failure seen.
+    /// Per chain, per position of its test cycle: (input word, reference word, begins a test).
+    cycle: Vec<Vec<(u64, u64, bool)>>,
+    /// Per chain: the waves at which its test cycle restarted (ascending).
+    epochs: Vec<Vec<u64>>,
+    /// Per module: the next period whose frame the DT expects from it.
+    pub heard: Vec<u64>,
+    down: Vec<Option<(u64, Cause)>>,
+    /// Every outage, in the order decided.
+    pub outages: Vec<Outage>,
+    /// Per chain: the start of the current run of voided waves (a module on it is down).
+    void_from: Vec<Option<u64>>,
+    /// Per chain: closed runs of voided waves `[from, until)`.
+    pub voided: Vec<Vec<(u64, u64)>>,
+    /// Per module: chains through it.
+    chains_of: Vec<Vec<usize>>,
+    /// Every failure seen (addressing evidence: compared responses that were wrong or absent).
     pub failures: Vec<Failure>,
     /// Chains that failed at least once.
     pub failed: BTreeSet<usize>,
-    /// Modules reported as not responding, with the period of the report.
-    pub silent: BTreeMap<usize, u64>,
+    /// What modules observed about their exchanges, and what the DT observed about responses.
+    pub observations: BTreeMap<(ObsKind, u32, u32), ObsSummary>,
+    /// Observations beyond [`OBS_KEYS`] distinct keys (counted, not kept).
+    pub observations_dropped: u64,
+    /// Responses compared with their references.
+    pub checked: u64,
+    /// Responses not compared (their wave was voided).
+    pub skipped: u64,
+    /// Frames from modules while they were down (discarded).
+    pub late_frames: u64,
+    /// Messages from modules the DT could not use (a second frame of a period, a frame out of order).
+    pub malformed: u64,
+    /// Periods opened (`0..open`).
+    pub open: u64,
+    /// Periods closed: every module that is not down has sent its frame of each.
+    pub closed: u64,
+    events: Vec<Event>,
+    readmit: BTreeSet<usize>,
     outputs: Vec<usize>,
     inputs: Vec<usize>,
-    /// Modules declared dead (silent, and not merely waiting for a dead module).
-    pub dead: BTreeSet<usize>,
     /// Whether responses are checked (off when the system runs without the parallel model).
     pub checking: bool,
 }
@@ -57,7 +110,7 @@ pub struct Dt {
 impl Dt {
     /// A DT for the model's tests (tests of each chain run back to back, cyclically).
     pub fn new(model: &ParallelModel, plan: &Plan) -> Self {
-        let cycle = model
+        let cycle: Vec<Vec<(u64, u64, bool)>> = model
             .tests
             .iter()
             .map(|tests| {
@@ -75,37 +128,56 @@ impl Dt {
                     .collect()
             })
             .collect();
+        let n = plan.modules.len();
+        let mut chains_of = vec![Vec::new(); n];
+        for c in &model.chains {
+            for &m in &c.path {
+                if chains_of[m].last() != Some(&c.id) {
+                    chains_of[m].push(c.id);
+                }
+            }
+        }
+        for v in &mut chains_of {
+            v.sort_unstable();
+            v.dedup();
+        }
+        let chains = cycle.len();
         Dt {
             plan: plan.clone(),
             cycle,
-            expected: vec![0; plan.modules.len()],
-            heard: vec![None; plan.modules.len()],
+            epochs: vec![Vec::new(); chains],
+            heard: vec![0; n],
+            down: vec![None; n],
+            outages: Vec::new(),
+            void_from: vec![None; chains],
+            voided: vec![Vec::new(); chains],
+            chains_of,
             failures: Vec::new(),
             failed: BTreeSet::new(),
-            silent: BTreeMap::new(),
+            observations: BTreeMap::new(),
+            observations_dropped: 0,
+            checked: 0,
+            skipped: 0,
+            late_frames: 0,
+            malformed: 0,
+            open: 0,
+            closed: 0,
+            events: Vec::new(),
+            readmit: BTreeSet::new(),
             outputs: model.outputs.clone(),
             inputs: model.inputs.clone(),
-            dead: BTreeSet::new(),
             checking: true,
         }
-    }
-
-    /// How many periods each module has fired, as far as the DT has heard (`u64::MAX`: declared dead).
-    pub fn frontier(&self) -> Vec<u64> {
-        (0..self.heard.len())
-            .map(|m| {
-                if self.dead.contains(&m) {
-                    u64::MAX
-                } else {
-                    self.heard[m].map_or(0, |h| h + 1)
-                }
-            })
-            .collect()
     }
 
     /// The output modules.
     pub fn outputs(&self) -> &[usize] {
         &self.outputs
+    }
+
+    /// Whether module `m` is currently not waited for.
+    pub fn is_down(&self, m: usize) -> bool {
+        self.down[m].is_some()
     }
 
     /// The length of one full test cycle in periods: the longest chain cycle plus its delay.
@@ -120,12 +192,28 @@ impl Dt {
 
     fn word(&self, chain: usize, wave: u64) -> Option<(u64, u64, bool)> {
         let c = &self.cycle[chain];
-        (!c.is_empty()).then(|| c[(wave % c.len() as u64) as usize])
+        if c.is_empty() {
+            return None;
+        }
+        let e = epoch_of(&self.epochs[chain], wave);
+        Some(c[((wave - e) % c.len() as u64) as usize])
     }
 
-    /// The input messages of period `p`: external data plus each chain's test word for wave `p`.
-    pub fn inputs(&self, p: u64) -> Vec<Msg> {
-        self.inputs
+    /// Open the next period: the clock every module must have before firing it (with the decisions
+    /// taken since the last clock, re-admissions included) and the input frames. O(modules + chains).
+    pub fn open_next(&mut self) -> (Clock, Vec<(Peer, Frame)>) {
+        let p = self.open;
+        if !self.readmit.is_empty() {
+            let back: Vec<usize> = std::mem::take(&mut self.readmit).into_iter().collect();
+            self.bring_up(&back, p);
+        }
+        self.open += 1;
+        let clock = Clock {
+            open: self.open,
+            events: std::mem::take(&mut self.events),
+        };
+        let inputs = self
+            .inputs
             .iter()
             .map(|&m| {
                 let port = self.plan.nodes[m]
@@ -142,50 +230,129 @@ impl Dt {
                         }
                     }
                 }
-                Msg {
-                    kind: Kind::Data,
-                    from: Peer::Dt,
-                    to: Peer::Module(m),
-                    edge: u32::MAX,
-                    period: p,
+                let item = Item {
+                    edge: DT_EDGE,
                     payload: (p as f64 * 0.1).sin(),
                     words,
                     resets,
-                }
+                };
+                (
+                    Peer::Module(m),
+                    Frame {
+                        period: p,
+                        items: vec![item],
+                        obs: Vec::new(),
+                    },
+                )
             })
-            .collect()
+            .collect();
+        (clock, inputs)
     }
 
-    /// Take in a response or a heartbeat.
-    pub fn receive(&mut self, msg: &Msg) {
-        let Peer::Module(m) = msg.from else { return };
+    /// Decisions taken since the last clock that do not wait for the next period (a module declared
+    /// down), as a clock of the periods already open; `None` if there are none.
+    pub fn pending_clock(&mut self) -> Option<Clock> {
+        (!self.events.is_empty()).then(|| Clock {
+            open: self.open,
+            events: std::mem::take(&mut self.events),
+        })
+    }
+
+    fn observe(&mut self, o: Obs) {
+        let key = (o.kind, o.edge, o.from);
+        if !self.observations.contains_key(&key) && self.observations.len() >= OBS_KEYS {
+            self.observations_dropped += 1;
+            return;
+        }
+        let s = self.observations.entry(key).or_insert(ObsSummary {
+            count: 0,
+            first: o.period,
+            last: o.period,
+        });
+        s.count += 1;
+        s.first = s.first.min(o.period);
+        s.last = s.last.max(o.period);
+    }
+
+    fn is_void(&self, chain: usize, wave: u64) -> bool {
+        self.void_from[chain].is_some_and(|f| wave >= f)
+            || self.voided[chain].iter().any(|&(f, u)| f <= wave && wave < u)
+    }
+
+    /// Take in a message from `from` (authenticated by the transport). O(chains of the sender).
+    pub fn receive(&mut self, from: Peer, msg: Msg) {
+        if let (Peer::Supervisor, Msg::Exited { module }) = (from, &msg) {
+            self.exited(*module as usize);
+            return;
+        }
+        let Peer::Module(m) = from else { return };
         if m >= self.heard.len() {
             return;
         }
-        self.heard[m] = Some(self.heard[m].map_or(msg.period, |h| h.max(msg.period)));
-        if !self.checking || msg.kind != Kind::Data || msg.edge != u32::MAX || !self.outputs.contains(&m) {
+        match msg {
+            Msg::Frame(f) => self.frame(m, f),
+            Msg::Hello { .. } if self.down[m].is_some_and(|(_, c)| c != Cause::Starved) => {
+                self.readmit.insert(m);
+            }
+            _ => {}
+        }
+    }
+
+    /// The supervisor's (or thread runner's) news that module `m` has exited.
+    pub fn exited(&mut self, m: usize) {
+        if m < self.down.len() && self.down[m].is_none() {
+            self.declare_down(m, Cause::Exited);
+        }
+        self.readmit.remove(&m);
+    }
+
+    fn frame(&mut self, m: usize, f: Frame) {
+        if self.down[m].is_some() {
+            self.late_frames += 1;
             return;
         }
-        if msg.period < self.expected[m] {
-            return; // a repeated response (duplicated final exchange) carries no new information
+        if f.period != self.heard[m] {
+            // Frames to the DT travel in order, one per period, from a re-admission's period on.
+            self.malformed += 1;
+            return;
         }
-        // A module fires and responds in period order: periods it skipped will never be answered.
-        for p in self.expected[m]..msg.period {
-            self.missing(m, p);
+        self.heard[m] = f.period + 1;
+        for o in &f.obs {
+            self.observe(*o);
         }
-        self.expected[m] = msg.period + 1;
+        if !self.checking || !self.outputs.contains(&m) {
+            return;
+        }
+        let responses: Vec<&Item> = f.items.iter().filter(|i| i.edge == DT_EDGE).collect();
+        if responses.len() > 1 {
+            self.observe(Obs {
+                kind: ObsKind::Extra,
+                edge: DT_EDGE,
+                from: m as u32,
+                period: f.period,
+            });
+        }
         for j in 0..self.plan.chains.len() {
             let c = &self.plan.chains[j];
-            if c.output.0 != m || msg.period < c.delay as u64 {
+            if c.output.0 != m || f.period < c.delay as u64 {
                 continue;
             }
-            let wave = msg.period - c.delay as u64;
+            let (slot, wave) = (c.output.1, f.period - c.delay as u64);
             let Some((_, expected, _)) = self.word(j, wave) else {
                 continue;
             };
-            let actual = msg.words.get(c.output.1).copied();
-            if actual != Some(expected) {
-                self.fail(j, wave, msg.period, "mismatch");
+            if self.is_void(j, wave) {
+                self.skipped += 1;
+                continue;
+            }
+            self.checked += 1;
+            if responses.is_empty() {
+                self.fail(j, wave, f.period, "missing");
+            } else if responses
+                .iter()
+                .any(|r| r.words.get(slot).copied() != Some(expected))
+            {
+                self.fail(j, wave, f.period, "mismatch");
             }
         }
     }
@@ -200,41 +367,149 @@ impl Dt {
         });
     }
 
-    fn missing(&mut self, m: usize, p: u64) {
-        for j in 0..self.plan.chains.len() {
-            let c = &self.plan.chains[j];
-            if c.output.0 == m && p >= c.delay as u64 {
-                self.fail(j, p - c.delay as u64, p, "missing");
+    /// Modules that hold up the oldest open period although every input they need has been sent to
+    /// them: not down, its frame of the period not received, and every module feeding it is down or has
+    /// sent its frame of the period the exchange needs. A live module waiting only for its inputs is
+    /// never among them. O(modules + edges).
+    pub fn holding_up(&self) -> Vec<usize> {
+        let p = self.closed;
+        if p >= self.open {
+            return Vec::new();
+        }
+        (0..self.heard.len())
+            .filter(|&m| self.down[m].is_none() && self.heard[m] <= p)
+            .filter(|&m| {
+                self.plan.nodes[m].ins.iter().all(|port| match port.peer {
+                    Peer::Dt | Peer::Supervisor => true,
+                    Peer::Module(a) => {
+                        let fp = if port.back { p.checked_sub(1) } else { Some(p) };
+                        fp.is_none_or(|fp| self.down[a].is_some() || self.heard[a] > fp)
+                    }
+                })
+            })
+            .collect()
+    }
+
+    /// Stop waiting for module `m` (from its next period), for `cause`. Every chain through it, and
+    /// through the modules this starves, is voided from the first wave it could have disturbed.
+    pub fn declare_down(&mut self, m: usize, cause: Cause) {
+        if self.down[m].is_some() {
+            return;
+        }
+        let mut todo = vec![(m, cause)];
+        while let Some((x, cause)) = todo.pop() {
+            if self.down[x].is_some() {
+                continue;
+            }
+            let from = self.heard[x];
+            self.down[x] = Some((from, cause));
+            self.outages.push(Outage {
+                module: x,
+                from,
+                until: None,
+                cause: match cause {
+                    Cause::Silent => "silent",
+                    Cause::Exited => "exited",
+                    Cause::Starved => "starved",
+                }
+                .into(),
+                decided_in: self.open.saturating_sub(1),
+            });
+            self.events.push(Event::Down {
+                module: x as u32,
+                from,
+                cause,
+            });
+            for &j in &self.chains_of[x] {
+                let start = from.saturating_sub(self.plan.chains[j].delay as u64);
+                self.void_from[j] = Some(self.void_from[j].map_or(start, |v| v.min(start)));
+            }
+            // Modules whose every forward input is now down cannot fire: starved.
+            for y in 0..self.heard.len() {
+                if self.down[y].is_none() && self.starved(y) {
+                    todo.push((y, Cause::Starved));
+                }
             }
         }
     }
 
-    /// Called when period `p` is closed. A module not heard of for `silence` periods is reported as not
-    /// responding, unless it is waiting for an input from a module that is itself behind (then the cause
-    /// is upstream); a silent module that waits for nobody is declared dead, so that the others stop
-    /// waiting for it and the system keeps running. A crashed or hung module is thus reported within
-    /// `silence` periods of its last sign of life. (Responses are checked as they arrive, whenever that
-    /// is; a response that never comes is noticed when the module's next one does.)
-    pub fn close_period(&mut self, p: u64, silence: u64) {
-        let fired = self.frontier();
-        for m in 0..self.heard.len() {
-            if self.dead.contains(&m) || fired[m] + silence > p + 1 {
-                continue;
+    fn starved(&self, y: usize) -> bool {
+        let fwd: Vec<Peer> = self.plan.nodes[y]
+            .ins
+            .iter()
+            .filter(|p| !p.back)
+            .map(|p| p.peer)
+            .collect();
+        !fwd.is_empty()
+            && fwd
+                .iter()
+                .all(|p| matches!(p, Peer::Module(a) if self.down[*a].is_some()))
+    }
+
+    /// Re-admit modules at period `r` (not yet opened): they and the modules no longer starved are
+    /// waited for again from `r`, and every chain through them that has no module down any more
+    /// restarts its tests at wave `r`.
+    fn bring_up(&mut self, ms: &[usize], r: u64) {
+        let mut up: Vec<usize> = ms.iter().copied().filter(|&m| self.down[m].is_some()).collect();
+        let mut k = 0;
+        while k < up.len() {
+            let x = up[k];
+            k += 1;
+            self.down[x] = None;
+            self.heard[x] = r;
+            if let Some(o) = self
+                .outages
+                .iter_mut()
+                .rev()
+                .find(|o| o.module == x && o.until.is_none())
+            {
+                o.until = Some(r);
             }
-            // Period `fired[m]` is next for m: is some sender behind it?
-            let next = fired[m];
-            let waiting = self.plan.nodes[m].ins.iter().any(|port| match port.peer {
-                Peer::Module(a) => {
-                    let needed = if port.back { next } else { next + 1 };
-                    !(port.back && next == 0) && fired[a] < needed
-                }
-                Peer::Dt => false,
+            self.events.push(Event::Up {
+                module: x as u32,
+                from: r,
             });
-            if !waiting {
-                self.dead.insert(m);
-                self.silent.insert(m, p);
+            for y in 0..self.heard.len() {
+                if self.down[y].is_some_and(|(_, c)| c == Cause::Starved)
+                    && !self.starved(y)
+                    && !up.contains(&y)
+                {
+                    up.push(y);
+                }
             }
         }
+        let chains: BTreeSet<usize> = up
+            .iter()
+            .flat_map(|&x| self.chains_of[x].iter().copied())
+            .collect();
+        for j in chains {
+            let clear = self.plan_chain_modules(j).all(|x| self.down[x].is_none());
+            if let (true, Some(f)) = (clear, self.void_from[j]) {
+                self.void_from[j] = None;
+                self.voided[j].push((f, r));
+                self.epochs[j].push(r);
+                self.events.push(Event::Epoch {
+                    chain: j as u32,
+                    wave: r,
+                });
+            }
+        }
+    }
+
+    fn plan_chain_modules(&self, j: usize) -> impl Iterator<Item = usize> + '_ {
+        (0..self.chains_of.len()).filter(move |&m| self.chains_of[m].binary_search(&j).is_ok())
+    }
+
+    /// Close every period whose frames have all arrived from the modules that are not down; returns
+    /// whether any closed. O(modules) per period closed.
+    pub fn close_ready(&mut self) -> bool {
+        let before = self.closed;
+        while self.closed < self.open
+            && (0..self.heard.len()).all(|m| self.down[m].is_some() || self.heard[m] > self.closed)
+        {
+            self.closed += 1;
+        }
+        self.closed > before
     }
 
     /// The first period in which a failure was noticed.
@@ -247,13 +522,23 @@ impl Dt {
         self.failures.iter().filter(|f| f.period < p).count()
     }
 
+    /// Modules declared down at some time (and never for being starved).
+    pub fn silent(&self) -> BTreeMap<usize, u64> {
+        let mut out = BTreeMap::new();
+        for o in self.outages.iter().filter(|o| o.cause != "starved") {
+            out.entry(o.module).or_insert(o.decided_in);
+        }
+        out
+    }
+
     /// Suspects for the syndrome (the failed chains): the exchanges that fail exactly these chains; if
     /// none, the exchanges whose chains all failed, with the largest signature (the best single
-    /// explanation); and the modules that fail exactly these chains, or the silent ones.
+    /// explanation); and the modules that fail exactly these chains, or were declared down.
     pub fn suspects(&self, model: &ParallelModel) -> (Vec<(usize, usize)>, Vec<usize>) {
         let failed: Vec<usize> = self.failed.iter().copied().collect();
+        let silent = self.silent();
         if failed.is_empty() {
-            return (Vec::new(), self.silent.keys().copied().collect());
+            return (Vec::new(), silent.keys().copied().collect());
         }
         let l = localise(model, &failed);
         let mut edges = l.edges.clone();
@@ -276,7 +561,7 @@ impl Dt {
                 .filter(|&m| sigs[m].len() == set.len())
                 .collect();
         }
-        for &m in self.silent.keys() {
+        for &m in silent.keys() {
             if !modules.contains(&m) {
                 modules.push(m);
             }

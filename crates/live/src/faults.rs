@@ -1,5 +1,6 @@
 //! Fault injection specifications: `lost:A->B`, `misroute:A->B:C`, `duplicate:A->B`,
-//! `wrong-source:A->B:C`, `crash:A`, each with an optional `@P` (active from period P; default 0).
+//! `wrong-source:A->B:C`, `crash:A`, `stall:A`, each with an optional `@P` (active from period P;
+//! default 0).
 
 use std::fmt;
 
@@ -10,11 +11,11 @@ use crate::node::NodeFaults;
 pub struct FaultSpec {
     /// As written.
     pub text: String,
-    /// The kind: `lost`, `misroute`, `duplicate`, `wrong-source`, `crash`.
+    /// The kind: `lost`, `misroute`, `duplicate`, `wrong-source`, `crash`, `stall`.
     pub kind: String,
     /// The exchange `(A, B)` (none for `crash`).
     pub edge: Option<(usize, usize)>,
-    /// The third module (`C`) of `misroute` / `wrong-source`, or the crashing module.
+    /// The third module (`C`) of `misroute` / `wrong-source`, or the crashing or stalling module.
     pub other: Option<usize>,
     /// First period of the fault.
     pub from: u64,
@@ -76,18 +77,15 @@ pub fn parse(text: &str, modules: &[String], edges: &[(usize, usize)]) -> Result
                 .ok_or_else(|| err("expected A->B:C".into()))?;
             let e = edge(ab)?;
             let c = module(c)?;
-            if (kind == "misroute" && c == e.1)
-                || (kind == "wrong-source" && c == e.0)
-                || c == e.0 && c == e.1
-            {
+            if (kind == "misroute" && c == e.1) || (kind == "wrong-source" && (c == e.0 || c == e.1)) {
                 return Err(err("the third module must differ from the exchange's own".into()));
             }
             (Some(e), Some(c))
         }
-        "crash" => (None, Some(module(rest)?)),
+        "crash" | "stall" => (None, Some(module(rest)?)),
         _ => {
             return Err(err(format!(
-                "unknown kind {kind:?} (lost, misroute, duplicate, wrong-source, crash)"
+                "unknown kind {kind:?} (lost, misroute, duplicate, wrong-source, crash, stall)"
             )));
         }
     };
@@ -100,9 +98,12 @@ pub fn parse(text: &str, modules: &[String], edges: &[(usize, usize)]) -> Result
     })
 }
 
-/// Distribute specs to the modules that enact them.
-pub fn node_faults(specs: &[FaultSpec], modules: usize, edges: &[(usize, usize)]) -> Vec<NodeFaults> {
-    let mut out = vec![NodeFaults::default(); modules];
+/// Distribute specs to the modules that enact them. A wrong source's impostor that fires after the
+/// victim in the firing order is read one period late (as over a back edge), so that the fault never
+/// makes the victim wait for its own output.
+pub fn node_faults(specs: &[FaultSpec], plan: &crate::plan::Plan) -> Vec<NodeFaults> {
+    let edges = &plan.edges;
+    let mut out = vec![NodeFaults::default(); plan.modules.len()];
     let id = |e: (usize, usize)| edges.iter().position(|&x| x == e).expect("validated edge");
     for s in specs {
         match (s.kind.as_str(), s.edge, s.other) {
@@ -110,10 +111,12 @@ pub fn node_faults(specs: &[FaultSpec], modules: usize, edges: &[(usize, usize)]
             ("duplicate", Some(e), _) => out[e.0].duplicate.push((id(e), s.from)),
             ("misroute", Some(e), Some(c)) => out[e.0].misroute.push((id(e), c, s.from)),
             ("wrong-source", Some(e), Some(c)) => {
-                out[e.1].take_from.push((id(e), c, s.from));
+                let lag = plan.rank[c] >= plan.rank[e.1];
+                out[e.1].take_from.push((id(e), c, s.from, lag));
                 out[c].impersonate.push((id(e), e.1, s.from));
             }
             ("crash", None, Some(m)) => out[m].crash = Some(s.from),
+            ("stall", None, Some(m)) => out[m].stall = Some(s.from),
             _ => {}
         }
     }

@@ -1,10 +1,17 @@
-//! A software module at run time: its regular computation and the embedded parallel-model core.
+//! A software module at run time: its regular computation, the embedded parallel-model core, and the
+//! causal firing rule of `docs/runtime.md`.
+//!
+//! A module fires period `P` when the DT has opened `P` and, for every in-exchange, it holds the
+//! sender's *frame* of the period the exchange needs (`P`, or `P − 1` on a back edge) — or the DT has
+//! announced that the sender is down for that period. A frame is sent every period to every
+//! out-neighbour, empty if nothing is sent, so a missing message is known to be missing without a
+//! timeout. Nothing here depends on time.
 
 use std::collections::BTreeMap;
 
 use dyndiag_embed::{Core, Image, Layout};
 
-use crate::msg::{Kind, Msg};
+use crate::msg::{Clock, DT_EDGE, Event, Frame, Item, NodeStats, Obs, ObsKind};
 use crate::plan::{NodePlan, Peer};
 
 /// Injected misbehaviour of this module's exchanges (see [`crate::faults`]).
@@ -16,19 +23,36 @@ pub struct NodeFaults {
     pub misroute: Vec<(usize, usize, u64)>,
     /// Out-edges whose messages are sent twice, from a period on.
     pub duplicate: Vec<(usize, u64)>,
-    /// In-edges whose messages are replaced by the data of another module: `(edge, impostor, from)`;
-    /// the impostor sends a copy of its own first out-message labelled as this edge, and this module
-    /// ignores the real sender's.
-    pub take_from: Vec<(usize, usize, u64)>,
+    /// In-edges whose messages are replaced by the data of another module: `(edge, impostor, from,
+    /// lag)`; the impostor sends a copy of its own first out-message labelled as this edge, and this
+    /// module ignores the real sender's; with `lag` it reads the impostor's frame of the period before
+    /// (the impostor fires later in the firing order).
+    pub take_from: Vec<(usize, usize, u64, bool)>,
     /// Edges this module must forge as impostor: `(edge, victim module, from)`.
     pub impersonate: Vec<(usize, usize, u64)>,
     /// Stop working (crash) at this period.
     pub crash: Option<u64>,
+    /// Stall before firing this period, until the DT has declared the module down; then resume.
+    pub stall: Option<u64>,
 }
 
 fn active(list: &[(usize, u64)], edge: usize, period: u64) -> bool {
     list.iter().any(|&(e, p)| e == edge && period >= p)
 }
+
+/// A received frame and which of its items some in-exchange used.
+struct Held {
+    items: Vec<Item>,
+    used: Vec<bool>,
+}
+
+/// The most frames a module holds at once beyond those of its exchanges' pipelines; a faulty or
+/// hostile sender cannot make it hold more (the excess is dropped and counted as malformed).
+const HELD_SLACK: usize = 1024;
+
+/// How many periods back an in-exchange can read: one over a back edge, one more for an impostor
+/// that fires after its victim (a wrong-source fault, [`NodeFaults::take_from`]).
+const LOOKBACK: u64 = 2;
 
 /// The run-time state of one module.
 pub struct Node {
@@ -39,23 +63,43 @@ pub struct Node {
     state: Vec<u64>,
     model_on: bool,
     faults: NodeFaults,
-    /// Messages waiting for their firing: (in-port, period) → messages.
-    pending: BTreeMap<(usize, u64), Vec<Msg>>,
+    /// Frames received and not done with: (sender, sender's period) → items.
+    frames: BTreeMap<(Peer, u64), Held>,
     /// The next period to fire.
     pub next: u64,
-    /// Messages received for periods already fired (discarded).
-    pub late: u64,
-    /// Messages that match no in-edge (discarded).
-    pub unexpected: u64,
+    /// Periods opened by the DT (`0..open`).
+    open: u64,
+    /// Per sender: intervals `[from, until)` of its periods not waited for (announced by the DT).
+    down: BTreeMap<usize, Vec<(u64, u64)>>,
+    /// Declared down by the DT: fires nothing until an `Up` for itself.
+    pub halted: bool,
+    stalled: bool,
+    /// Per hosted chain: the waves at which its test cycle restarted.
+    epochs: BTreeMap<usize, Vec<u64>>,
+    /// Observations for the next frame to the DT.
+    obs: Vec<Obs>,
+    /// Counters.
+    pub stats: NodeStats,
+}
+
+/// What a module does after taking a clock.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Reply {
+    /// Nothing to say.
+    None,
+    /// Tell the DT it is alive (it was declared down while it was not): [`crate::msg::Msg::Hello`].
+    Hello(u64),
 }
 
 impl Node {
     /// A module from its plan; `model_on = false` runs the regular computation only (for overhead
-    /// measurements).
+    /// measurements). Panics only if `plan.image` is not a valid module image ([`crate::plan::Plan`]
+    /// builds valid ones).
     pub fn new(id: usize, plan: NodePlan, model_on: bool, faults: NodeFaults) -> Self {
         let image = Image::parse(&plan.image).expect("images built by Plan are valid");
         let layout = image.layout();
         let state = vec![0; image.state_words()];
+        let epochs = plan.links.iter().map(|&(j, _)| (j, Vec::new())).collect();
         Node {
             id,
             plan,
@@ -63,10 +107,15 @@ impl Node {
             state,
             model_on,
             faults,
-            pending: BTreeMap::new(),
+            frames: BTreeMap::new(),
             next: 0,
-            late: 0,
-            unexpected: 0,
+            open: 0,
+            down: BTreeMap::new(),
+            halted: false,
+            stalled: false,
+            epochs,
+            obs: Vec::new(),
+            stats: NodeStats::default(),
         }
     }
 
@@ -75,150 +124,256 @@ impl Node {
         self.faults.crash.is_some_and(|c| p >= c)
     }
 
-    /// Take in a message; returns the period it is for, if it was accepted.
-    pub fn receive(&mut self, msg: Msg) -> Option<u64> {
-        if msg.kind != Kind::Data {
-            return None;
-        }
-        let port = self.plan.ins.iter().position(|p| match p.edge {
-            Some(e) => msg.edge == e as u32,
-            None => msg.edge == u32::MAX && msg.from == Peer::Dt,
+    /// Whether the module is holding back (an injected stall) until it is declared down.
+    pub fn stalling(&self) -> bool {
+        !self.stalled && self.faults.stall.is_some_and(|s| self.next >= s) && !self.halted
+    }
+
+    /// The sender and period of the frame in-exchange `k` needs for period `p` (`None`: nothing needed:
+    /// a back edge in period 0).
+    fn source(&self, k: usize, p: u64) -> Option<(Peer, u64)> {
+        let port = &self.plan.ins[k];
+        let fp = if port.back { p.checked_sub(1)? } else { p };
+        let Some(e) = port.edge else {
+            return Some((Peer::Dt, fp));
+        };
+        // The impostor's frame of the period it is read from (one earlier with `lag`), once it forges.
+        let forged = self.faults.take_from.iter().find_map(|&(fe, imp, from, lag)| {
+            let ip = if lag { fp.checked_sub(1)? } else { fp };
+            (fe == e && ip >= from).then_some((Peer::Module(imp), ip))
         });
-        // Traffic labelled with an exchange this module does not have (misaddressed) is discarded.
-        let Some(port) = port else {
-            self.unexpected += 1;
-            return None;
-        };
-        let expected = self.plan.ins[port].peer;
-        let impostor = self.plan.ins[port]
-            .edge
-            .and_then(|e| {
-                self.faults
-                    .take_from
-                    .iter()
-                    .find(|&&(fe, _, from)| fe == e && msg.period >= from)
-            })
-            .map(|&(_, imp, _)| Peer::Module(imp));
-        let accepted = match impostor {
-            Some(imp) => msg.from == imp,
-            None => msg.from == expected,
-        };
-        if !accepted {
-            self.unexpected += 1;
-            return None;
-        }
-        let period = if self.plan.ins[port].back {
-            msg.period + 1
-        } else {
-            msg.period
-        };
-        if period < self.next {
-            self.late += 1;
-            return None;
-        }
-        self.pending.entry((port, period)).or_default().push(msg);
-        Some(period)
+        Some(forged.unwrap_or((port.peer, fp)))
     }
 
-    /// Whether any message is waiting for a period not yet fired.
-    pub fn has_pending(&self) -> bool {
-        !self.pending.is_empty()
+    /// Whether `sender`'s frame of period `fp` is waited for (the DT always is).
+    fn waited(&self, sender: Peer, fp: u64) -> bool {
+        match sender {
+            Peer::Dt | Peer::Supervisor => true,
+            Peer::Module(a) => !self
+                .down
+                .get(&a)
+                .is_some_and(|iv| iv.iter().any(|&(f, u)| f <= fp && fp < u)),
+        }
     }
 
-    /// Whether every in-edge has delivered what period `self.next` needs, or will never deliver it:
-    /// `fired[a]` is how many periods module `a` has fired (from the DT's clock). A module that has fired
-    /// period `P` has sent its period-`P` messages before its heartbeat reached the DT, and so before
-    /// the DT's clock reaches this module (FIFO delivery), so a message it has not delivered by then is
-    /// lost. Slow but working senders are always waited for: no timeout, no false alarm.
-    pub fn ready(&self, fired: &[u64]) -> bool {
-        let p = self.next;
-        self.plan.ins.iter().enumerate().all(|(k, port)| {
-            if self.pending.contains_key(&(k, p)) {
-                return true;
+    fn needed(&self, sender: Peer, fp: u64) -> bool {
+        (fp..=fp + LOOKBACK)
+            .filter(|&p| p >= self.next)
+            .any(|p| (0..self.plan.ins.len()).any(|k| self.source(k, p) == Some((sender, fp))))
+    }
+
+    /// Take in a frame from `sender` (authenticated by the transport). O(log frames + in-exchanges).
+    pub fn receive(&mut self, sender: Peer, frame: Frame) {
+        self.stats.exchanges += frame.items.len() as u64;
+        let fp = frame.period;
+        let key = (sender, fp);
+        if self.frames.contains_key(&key) {
+            // One frame per sender and period: a second one is not the protocol.
+            self.stats.malformed += 1;
+            return;
+        }
+        if !self.needed(sender, fp) && fp < self.next {
+            let source = (0..self.plan.ins.len())
+                .any(|k| (fp..=fp + LOOKBACK).any(|q| self.source(k, q).is_some_and(|(s, _)| s == sender)));
+            if !source {
+                // From a module this one does not read: misaddressed traffic.
+                let used = vec![false; frame.items.len()];
+                self.misaddressed(key, &frame.items, &used);
+                return;
             }
-            let needed = if port.back { p } else { p + 1 }; // periods the sender must have fired
-            match port.peer {
-                _ if port.back && p == 0 => true,
-                Peer::Module(a) => fired.get(a).is_some_and(|&f| f >= needed),
-                Peer::Dt => false,
+            // For a period already fired: its sender was not waited for (declared down).
+            self.stats.late += 1;
+            if let Peer::Module(a) = sender {
+                self.obs.push(Obs {
+                    kind: ObsKind::Late,
+                    edge: frame.items.first().map_or(DT_EDGE, |i| i.edge),
+                    from: a as u32,
+                    period: fp,
+                });
             }
+            return;
+        }
+        if self.frames.len() >= HELD_SLACK + 4 * (self.plan.ins.len() + 1) {
+            self.stats.malformed += 1;
+            return;
+        }
+        let used = vec![false; frame.items.len()];
+        self.frames.insert(
+            key,
+            Held {
+                items: frame.items,
+                used,
+            },
+        );
+    }
+
+    /// Apply a clock of the DT. Events are applied in order; O(events · log).
+    pub fn clock(&mut self, c: &Clock) -> Reply {
+        self.open = self.open.max(c.open);
+        let mut reply = Reply::None;
+        let me = self.id as u32;
+        for &ev in &c.events {
+            match ev {
+                Event::Down { module, cause, .. } if module == me => {
+                    self.halted = true;
+                    if cause != crate::msg::Cause::Starved {
+                        reply = Reply::Hello(self.next);
+                    }
+                }
+                Event::Down { module, from, .. } => {
+                    self.down
+                        .entry(module as usize)
+                        .or_default()
+                        .push((from, u64::MAX));
+                }
+                Event::Up { module, from } if module == me => {
+                    self.halted = false;
+                    if self.faults.stall.is_some_and(|st| self.next >= st) {
+                        self.stalled = true; // the injected stall is over
+                    }
+                    self.next = self.next.max(from);
+                }
+                Event::Up { module, from } => {
+                    if let Some(iv) = self.down.get_mut(&(module as usize)) {
+                        if let Some(last) = iv.last_mut() {
+                            if last.1 == u64::MAX {
+                                last.1 = from;
+                            }
+                        }
+                    }
+                }
+                Event::Epoch { chain, wave } => {
+                    if let Some(e) = self.epochs.get_mut(&(chain as usize)) {
+                        e.push(wave);
+                    }
+                }
+            }
+        }
+        if self.halted {
+            // Frames of periods before the DT's open one can never be needed again: a re-admission
+            // starts at a period not yet opened.
+            let keep = self.open.saturating_sub(LOOKBACK);
+            self.frames.retain(|&(_, fp), _| fp >= keep);
+        }
+        reply
+    }
+
+    /// Whether period `self.next` can be fired: opened, not halted, and every in-exchange has the frame
+    /// it needs or its sender is not waited for. O(in-exchanges · log).
+    pub fn ready(&self) -> bool {
+        if self.halted || self.next >= self.open || self.stalling() {
+            return false;
+        }
+        (0..self.plan.ins.len()).all(|k| match self.source(k, self.next) {
+            None => true,
+            Some((s, fp)) => self.frames.contains_key(&(s, fp)) || !self.waited(s, fp),
         })
     }
 
-    /// Fire period `self.next`: apply what arrived (missing messages are simply absent), compute, and
-    /// return the messages to send.
-    pub fn fire(&mut self) -> Vec<Msg> {
+    fn links_epochs(&self, l: usize) -> &[u64] {
+        self.epochs
+            .get(&self.plan.links[l].0)
+            .map_or(&[][..], |v| v.as_slice())
+    }
+
+    /// Fire period `self.next`: apply what arrived, compute, and return the frames to send — one per
+    /// out-neighbour and per other addressee, the DT's (responses and observations) last. O(exchanges
+    /// · slots · d).
+    pub fn fire(&mut self) -> Vec<(Peer, Frame)> {
         let p = self.next;
         self.next += 1;
         let image = Image::with_layout(&self.plan.image, self.layout).expect("own image");
-        let mut core = Core::resume(image, &mut self.state).expect("own state");
+        let mut state = std::mem::take(&mut self.state);
+        let mut core = Core::resume(image, &mut state).expect("own state");
         let mut sum = 0.0;
         let mut count = 0.0;
         let mut updated = vec![false; self.plan.links.len()];
         for k in 0..self.plan.ins.len() {
-            for (copy, mut msg) in self
-                .pending
-                .remove(&(k, p))
-                .unwrap_or_default()
-                .into_iter()
-                .enumerate()
-            {
-                sum += msg.payload;
+            let Some((s, fp)) = self.source(k, p) else {
+                continue;
+            };
+            let label = self.plan.ins[k].edge.map_or(DT_EDGE, |e| e as u32);
+            let waited = self.waited(s, fp);
+            let Some(mut held) = self.frames.remove(&(s, fp)) else {
+                continue; // not waited for: the sender is down
+            };
+            let mut copies = 0;
+            for (it, used) in held.items.iter().zip(held.used.iter_mut()) {
+                if it.edge != label {
+                    continue;
+                }
+                *used = true;
+                sum += it.payload;
                 count += 1.0;
                 if self.model_on {
-                    // Genuine messages always fit; a forged one is cut or padded to the exchange's slots.
-                    msg.words.resize(self.plan.ins[k].slots, 0);
-                    msg.resets.resize(self.plan.ins[k].slots, false);
-                    if copy > 0 {
+                    // Genuine items always fit; another is cut or padded to the exchange's slots.
+                    let slots = self.plan.ins[k].slots;
+                    let mut words = it.words.clone();
+                    let mut resets = it.resets.clone();
+                    words.resize(slots, 0);
+                    resets.resize(slots, false);
+                    if copies > 0 {
                         // A repeated exchange is the same session executed again: the state is not
-                        // zeroed a second time (the model's duplicated session from the zero state).
-                        msg.resets.iter_mut().for_each(|r| *r = false);
-                    } else if let Ok(slots) = core.image().in_slots(k) {
+                        // zeroed a second time (the model's duplicated session).
+                        resets.iter_mut().for_each(|r| *r = false);
+                    } else if let Ok(ls) = core.image().in_slots(k) {
                         // Zero the links whose test begins with this wave, by the schedule.
-                        for (r, &l) in msg.resets.iter_mut().zip(slots) {
-                            *r |= self.plan.schedule[l as usize].resets_at(p);
-                            updated[l as usize] = true;
+                        for (r, &l) in resets.iter_mut().zip(ls) {
+                            let l = l as usize;
+                            *r |= self.plan.schedule[l].resets_at(p, self.links_epochs(l));
+                            updated[l] = true;
                         }
                     }
-                    let _ = core.receive(k, &msg.words, &msg.resets);
+                    let _ = core.receive(k, &words, &resets);
+                }
+                copies += 1;
+            }
+            self.frames.insert((s, fp), held);
+            if let (Peer::Module(a), true) = (s, waited) {
+                let kind = match copies {
+                    0 => Some(ObsKind::Absent),
+                    1 => None,
+                    _ => Some(ObsKind::Extra),
+                };
+                if let Some(kind) = kind {
+                    self.obs.push(Obs {
+                        kind,
+                        edge: label,
+                        from: a as u32,
+                        period: fp,
+                    });
                 }
             }
         }
         // A link whose test begins now but whose word did not come starts from zero all the same.
         if self.model_on {
-            for (l, sched) in self.plan.schedule.iter().enumerate() {
-                if !updated[l] && sched.resets_at(p) {
+            for (l, &done) in updated.iter().enumerate() {
+                if !done && self.plan.schedule[l].resets_at(p, self.links_epochs(l)) {
                     let _ = core.zero(l);
                 }
             }
         }
-        // Drop anything left for earlier periods (arrived for a period that was fired without it).
-        self.pending.retain(|&(_, q), _| q > p);
         // The regular computation: a weighted mean of the inputs, as a stand-in for the module's algorithm.
         let payload = if count > 0.0 {
             0.5 * sum / count + self.id as f64
         } else {
             self.id as f64
         };
-        let mut out = Vec::with_capacity(self.plan.outs.len() + 1);
+        let mut sent: Vec<(Peer, Item)> = Vec::with_capacity(self.plan.outs.len() + 1);
         for (k, port) in self.plan.outs.iter().enumerate() {
             let mut words = vec![0u64; if self.model_on { port.slots } else { 0 }];
             let mut resets = vec![false; words.len()];
             if self.model_on {
                 let _ = core.send(k, &mut words, &mut resets);
             }
-            let msg = Msg {
-                kind: Kind::Data,
-                from: Peer::Module(self.id),
-                to: port.peer,
-                edge: port.edge.map_or(u32::MAX, |e| e as u32),
-                period: p,
+            let item = Item {
+                edge: port.edge.map_or(DT_EDGE, |e| e as u32),
                 payload,
                 words,
                 resets,
             };
             let Some(e) = port.edge else {
-                out.push(msg);
+                sent.push((port.peer, item));
                 continue;
             };
             if active(&self.faults.lost, e, p) {
@@ -230,40 +385,95 @@ impl Node {
                 .iter()
                 .find(|&&(fe, _, from)| fe == e && p >= from)
             {
-                out.push(Msg {
-                    to: Peer::Module(c),
-                    ..msg
-                });
+                sent.push((Peer::Module(c), item));
                 continue;
             }
             if active(&self.faults.duplicate, e, p) {
-                out.push(msg.clone());
+                sent.push((port.peer, item.clone()));
             }
-            out.push(msg);
+            sent.push((port.peer, item));
         }
-        // Forge messages for wrong-source faults: a copy of our first out-message, relabelled.
+        self.state = state;
+        // Forge items for wrong-source faults: a copy of our first out-item, relabelled.
         for &(e, victim, from) in &self.faults.impersonate {
             if p >= from {
-                if let Some(first) = out.first().cloned() {
-                    out.push(Msg {
-                        to: Peer::Module(victim),
-                        edge: e as u32,
-                        ..first
-                    });
+                if let Some((_, first)) = sent.first().cloned() {
+                    sent.push((
+                        Peer::Module(victim),
+                        Item {
+                            edge: e as u32,
+                            ..first
+                        },
+                    ));
                 }
             }
         }
-        // The heartbeat goes last: the DT must not hear of the firing before the data is on its way.
-        out.push(Msg {
-            kind: Kind::Heartbeat,
-            from: Peer::Module(self.id),
-            to: Peer::Dt,
-            edge: u32::MAX,
-            period: p,
-            payload: 0.0,
-            words: Vec::new(),
-            resets: Vec::new(),
-        });
-        out
+        self.retire(p);
+        // One frame per addressee: every out-neighbour gets one, empty or not; the DT's goes last.
+        let mut frames: Vec<(Peer, Frame)> = Vec::new();
+        let mut add = |to: Peer, item: Option<Item>| {
+            let i = match frames.iter().position(|(t, _)| *t == to) {
+                Some(i) => i,
+                None => {
+                    frames.push((
+                        to,
+                        Frame {
+                            period: p,
+                            items: Vec::new(),
+                            obs: Vec::new(),
+                        },
+                    ));
+                    frames.len() - 1
+                }
+            };
+            frames[i].1.items.extend(item);
+        };
+        for port in &self.plan.outs {
+            if port.peer != Peer::Dt {
+                add(port.peer, None);
+            }
+        }
+        for (to, item) in sent {
+            add(to, Some(item));
+        }
+        let mut dt_frame = match frames.iter().position(|(t, _)| *t == Peer::Dt) {
+            Some(i) => frames.remove(i).1,
+            None => Frame {
+                period: p,
+                items: Vec::new(),
+                obs: Vec::new(),
+            },
+        };
+        dt_frame.obs = std::mem::take(&mut self.obs);
+        frames.push((Peer::Dt, dt_frame));
+        frames
+    }
+
+    /// Drop the frames no period after `p` can need (those of periods before `p + 1 − LOOKBACK`),
+    /// reporting items no in-exchange used as misaddressed. O(frames held).
+    fn retire(&mut self, p: u64) {
+        let old: Vec<(Peer, u64)> = self
+            .frames
+            .keys()
+            .filter(|k| k.1 + LOOKBACK <= p)
+            .copied()
+            .collect();
+        for key in old {
+            if let (Some(h), Peer::Module(_)) = (self.frames.remove(&key), key.0) {
+                self.misaddressed(key, &h.items, &h.used);
+            }
+        }
+    }
+
+    fn misaddressed(&mut self, (s, fp): (Peer, u64), items: &[Item], used: &[bool]) {
+        let Peer::Module(a) = s else { return };
+        for (it, _) in items.iter().zip(used).filter(|(_, u)| !**u) {
+            self.obs.push(Obs {
+                kind: ObsKind::Misaddressed,
+                edge: it.edge,
+                from: a as u32,
+                period: fp,
+            });
+        }
     }
 }

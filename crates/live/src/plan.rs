@@ -23,12 +23,14 @@ use dyndiag_gf2::BitMatrix;
 use dyndiag_parallel::synth::ParallelModel;
 
 /// A peer of an exchange: a module or the diagnostic tool.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
 pub enum Peer {
     /// Module `m`.
     Module(usize),
     /// The diagnostic tool.
     Dt,
+    /// The supervisor of a multi-process run (it tells the DT when a module's process exits).
+    Supervisor,
 }
 
 /// One incoming or outgoing exchange of a module, in the module's local numbering.
@@ -77,9 +79,24 @@ pub struct LinkSchedule {
 }
 
 impl LinkSchedule {
-    /// Whether the link must be zeroed before the update it applies in period `p`.
-    pub fn resets_at(&self, p: u64) -> bool {
-        self.cycle > 0 && p >= self.delay && self.starts.contains(&((p - self.delay) % self.cycle))
+    /// Whether the link must be zeroed before the update it applies in period `p`, the chain's test
+    /// cycle having (re)started at the waves `epochs` (ascending; the cycle starts at wave 0 unless an
+    /// epoch says otherwise). O(log epochs + tests).
+    pub fn resets_at(&self, p: u64, epochs: &[u64]) -> bool {
+        if self.cycle == 0 || p < self.delay {
+            return false;
+        }
+        let w = p - self.delay;
+        let e = epoch_of(epochs, w);
+        self.starts.contains(&((w - e) % self.cycle))
+    }
+}
+
+/// The epoch in force at wave `w`: the last of `epochs` (ascending) at or before `w`, else 0.
+pub fn epoch_of(epochs: &[u64], w: u64) -> u64 {
+    match epochs.partition_point(|&e| e <= w) {
+        0 => 0,
+        k => epochs[k - 1],
     }
 }
 

@@ -1,15 +1,19 @@
-//! The UDP transport with one OS process per module and one for the DT, on 127.0.0.1.
+//! The UDP transport with one OS process per module and one for the DT.
 //!
-//! The supervisor (the `dyndiag live` process) writes a session file, starts the DT and every module as
-//! child processes of the same executable (`dyndiag __live-dt SESSION`, `dyndiag __live-node SESSION M`),
-//! collects the UDP port each child bound (a `PORT n` line on its standard output), sends every child the
-//! address book (one JSON line on its standard input), and waits for the DT's report (a JSON line). A
-//! module that crashes simply exits; the rest of the system keeps running.
+//! The supervisor (the `dyndiag live` process) writes a session file (the model, the faults, the
+//! settings; no secret), starts the DT and every module as child processes of the same executable
+//! (`dyndiag __live-dt SESSION`, `dyndiag __live-node SESSION M`), and gives each, on its standard
+//! input, the run's key and session number (never on a command line or in a file); each child binds an
+//! authenticated endpoint ([`crate::secure`]) and reports its UDP port (a `PORT n` line on its standard
+//! output); the supervisor then sends every child the address book (one JSON line), watches the
+//! children, tells the DT at once when a module's process exits (an authenticated `Exited` message),
+//! and waits for the DT's report (a JSON line).
 
 use std::io::{BufRead, BufReader, Write};
-use std::path::Path;
+use std::net::{Ipv4Addr, SocketAddr};
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use dyndiag_parallel::export::{from_json, to_doc};
@@ -18,12 +22,14 @@ use dyndiag_parallel::verify::verify;
 
 use crate::dt::Dt;
 use crate::faults::{FaultSpec, node_faults, parse};
-use crate::live::{LiveConfig, Traffic, Udp, dt_loop, node_loop, udp_report};
+use crate::live::{LiveConfig, Transport, dt_loop, node_loop};
+use crate::msg::{Msg, NodeStats};
 use crate::node::Node;
-use crate::plan::Plan;
-use crate::report::Report;
+use crate::plan::{Peer, Plan};
+use crate::report::{Report, Traffic};
+use crate::secure::{self, Endpoint, Key, PeerId};
 
-/// What every child reads.
+/// What every child reads from the session file.
 #[derive(serde::Serialize, serde::Deserialize)]
 struct Session {
     model: serde_json::Value,
@@ -31,11 +37,99 @@ struct Session {
     config: LiveConfig,
 }
 
-/// The address book sent to every child.
+/// The first line a child reads on its standard input.
 #[derive(serde::Serialize, serde::Deserialize)]
-struct Addresses {
-    modules: Vec<u16>,
-    dt: u16,
+struct Secret {
+    key: String,
+    session: u64,
+}
+
+/// The address book sent to every child, and written to `--ports-file`.
+#[derive(serde::Serialize, serde::Deserialize)]
+pub struct Addresses {
+    /// UDP port of each module.
+    pub modules: Vec<u16>,
+    /// UDP port of the DT.
+    pub dt: u16,
+    /// UDP port of the supervisor.
+    pub supervisor: u16,
+    /// The run's session number.
+    pub session: u64,
+}
+
+fn peer_id(p: Peer) -> PeerId {
+    match p {
+        Peer::Module(m) => m as PeerId,
+        Peer::Dt => secure::DT,
+        Peer::Supervisor => secure::SUPERVISOR,
+    }
+}
+
+fn peer_of(id: PeerId) -> Peer {
+    match id {
+        secure::DT => Peer::Dt,
+        secure::SUPERVISOR => Peer::Supervisor,
+        m => Peer::Module(m as usize),
+    }
+}
+
+/// The live system's messages over an authenticated, reliable UDP endpoint.
+pub struct Udp {
+    ep: Endpoint,
+    buf: Vec<u8>,
+    undecodable: u64,
+}
+
+impl Udp {
+    /// An endpoint of peer `me` on an ephemeral port of 127.0.0.1.
+    pub fn bind(key: Key, session: u64, me: Peer) -> std::io::Result<Self> {
+        let addr = SocketAddr::from((Ipv4Addr::LOCALHOST, 0));
+        Ok(Udp {
+            ep: Endpoint::bind(key, session, peer_id(me), addr)?,
+            buf: Vec::new(),
+            undecodable: 0,
+        })
+    }
+
+    /// The bound port.
+    pub fn port(&self) -> u16 {
+        self.ep.local_addr().map(|a| a.port()).unwrap_or(0)
+    }
+
+    /// Every peer of the run at its port of 127.0.0.1.
+    pub fn set_book(&mut self, a: &Addresses) {
+        let at = |p: u16| SocketAddr::from((Ipv4Addr::LOCALHOST, p));
+        let mut peers: Vec<(PeerId, SocketAddr)> = a
+            .modules
+            .iter()
+            .enumerate()
+            .map(|(m, &p)| (m as PeerId, at(p)))
+            .collect();
+        peers.push((secure::DT, at(a.dt)));
+        peers.push((secure::SUPERVISOR, at(a.supervisor)));
+        self.ep.set_peers(peers);
+    }
+}
+
+impl Transport for Udp {
+    fn send(&mut self, to: Peer, msg: &Msg) {
+        msg.encode(&mut self.buf);
+        let _ = self.ep.send(peer_id(to), &self.buf);
+    }
+    fn recv(&mut self, timeout: Duration) -> Option<(Peer, Msg)> {
+        let (from, body) = self.ep.recv(timeout)?;
+        match Msg::decode(&body) {
+            Some(m) => Some((peer_of(from), m)),
+            None => {
+                self.undecodable += 1;
+                None
+            }
+        }
+    }
+    fn rejected(&self) -> (u64, u64, u64) {
+        let s = self.ep.stats();
+        (s.forged, s.replayed, s.malformed + self.undecodable)
+    }
 }
 
 fn load(session: &Path) -> Result<(ParallelModel, Vec<FaultSpec>, LiveConfig), String> {
@@ -51,18 +145,26 @@ fn load(session: &Path) -> Result<(ParallelModel, Vec<FaultSpec>, LiveConfig), S
     Ok((model, specs, s.config))
 }
 
-fn handshake(udp: &mut Udp) -> Result<(), String> {
-    println!("PORT {}", udp.port());
-    std::io::stdout().flush().map_err(|e| e.to_string())?;
+fn read_line(what: &str) -> Result<String, String> {
     let mut line = String::new();
     std::io::stdin()
         .lock()
         .read_line(&mut line)
-        .map_err(|e| e.to_string())?;
-    let a: Addresses = serde_json::from_str(&line).map_err(|e| format!("address book: {e}"))?;
-    udp.ports = a.modules;
-    udp.dt_port = a.dt;
-    Ok(())
+        .map_err(|e| format!("{what}: {e}"))?;
+    Ok(line)
+}
+
+/// Read the secret, bind, report the port, read the address book.
+fn handshake(me: Peer) -> Result<Udp, String> {
+    let s: Secret = serde_json::from_str(&read_line("key")?).map_err(|e| format!("key line: {e}"))?;
+    let key = Key::from_hex(&s.key)?;
+    let mut udp = Udp::bind(key, s.session, me).map_err(|e| e.to_string())?;
+    println!("PORT {}", udp.port());
+    std::io::stdout().flush().map_err(|e| e.to_string())?;
+    let a: Addresses =
+        serde_json::from_str(&read_line("address book")?).map_err(|e| format!("address book: {e}"))?;
+    udp.set_book(&a);
+    Ok(udp)
 }
 
 /// The body of a module process.
@@ -72,26 +174,27 @@ pub fn node_process(session: &Path, module: usize) -> Result<(), String> {
         return Err(format!("no module {module}"));
     }
     let plan = Plan::new(&model);
-    let faults = node_faults(&specs, model.modules.len(), &model.edges);
-    let mut udp = Udp::bind().map_err(|e| e.to_string())?;
-    handshake(&mut udp)?;
+    let faults = node_faults(&specs, &plan);
+    let mut udp = handshake(Peer::Module(module))?;
     let node = Node::new(
         module,
         plan.nodes[module].clone(),
         cfg.model,
         faults[module].clone(),
     );
-    let crash = faults[module].crash;
-    let (exchanges, late) = (AtomicU64::new(0), AtomicU64::new(0));
-    node_loop(node, &mut udp, &cfg, &exchanges, &late);
-    if crash.is_some() {
+    let (stats, end) = node_loop(node, &mut udp, &cfg);
+    if end == crate::live::End::Crashed {
         // The injected crash: the process dies without a word.
         std::process::exit(99);
     }
+    // Stay a little so that the endpoint acknowledges the DT's last messages, then report.
+    let until = Instant::now() + Duration::from_millis(50);
+    while Instant::now() < until {
+        let _ = udp.recv(Duration::from_millis(5));
+    }
     println!(
-        "EXCHANGES {} LATE {}",
-        exchanges.load(Ordering::Relaxed),
-        late.load(Ordering::Relaxed)
+        "STATS {}",
+        serde_json::to_string(&stats).map_err(|e| e.to_string())?
     );
     Ok(())
 }
@@ -101,18 +204,25 @@ pub fn dt_process(session: &Path) -> Result<(), String> {
     let t0 = Instant::now();
     let (model, specs, cfg) = load(session)?;
     let plan = Plan::new(&model);
-    let mut udp = Udp::bind().map_err(|e| e.to_string())?;
-    handshake(&mut udp)?;
+    let mut udp = handshake(Peer::Dt)?;
     let mut dt = Dt::new(&model, &plan);
     dt.checking = cfg.model;
-    let exchanges = AtomicU64::new(0);
-    dt_loop(&mut dt, &mut udp, model.modules.len(), &cfg, &exchanges);
+    let items = dt_loop(&mut dt, &mut udp, model.modules.len(), &cfg, &mut || Vec::new());
+    // Let the Stop messages be acknowledged (retransmitted if lost).
+    let until = Instant::now() + Duration::from_millis(100);
+    while Instant::now() < until {
+        let _ = udp.recv(Duration::from_millis(5));
+    }
+    let (forged, replayed, malformed) = udp.rejected();
     let traffic = Traffic {
-        exchanges: exchanges.load(Ordering::Relaxed),
-        late: 0,
+        exchanges: items,
+        forged,
+        replayed,
+        malformed,
         seconds: t0.elapsed().as_secs_f64(),
+        ..Traffic::default()
     };
-    let r = udp_report(&dt, &model, &specs, &cfg, traffic);
+    let r = Report::new("udp", &dt, &model, &specs, &cfg, traffic);
     println!("{}", serde_json::to_string(&r).map_err(|e| e.to_string())?);
     Ok(())
 }
@@ -130,8 +240,18 @@ fn read_port(child: &mut Child) -> Result<(u16, BufReader<std::process::ChildStd
     Ok((port, reader))
 }
 
-/// Run the system as OS processes over UDP. `exe` is the `dyndiag` executable (children are started as
-/// `exe __live-dt` / `exe __live-node`); `work` is a folder for the session file.
+/// Where the supervisor's run keeps its files and secrets.
+#[derive(Clone, Debug, Default)]
+pub struct UdpOptions {
+    /// The run's key (a fresh random one if `None`).
+    pub key: Option<Key>,
+    /// Write the address book here once known (for tools that talk to the system, and tests).
+    pub ports_file: Option<PathBuf>,
+}
+
+/// Run the system as OS processes over authenticated UDP. `exe` is the `dyndiag` executable
+/// (children are started as `exe __live-dt` / `exe __live-node`); `work` is a folder for the session
+/// file.
 pub fn run_udp(
     model: &ParallelModel,
     specs: &[FaultSpec],
@@ -139,6 +259,27 @@ pub fn run_udp(
     exe: &Path,
     work: &Path,
 ) -> Result<Report, String> {
+    run_udp_with(model, specs, cfg, exe, work, &UdpOptions::default())
+}
+
+/// [`run_udp`] with a given key and an address-book file.
+pub fn run_udp_with(
+    model: &ParallelModel,
+    specs: &[FaultSpec],
+    cfg: &LiveConfig,
+    exe: &Path,
+    work: &Path,
+    opts: &UdpOptions,
+) -> Result<Report, String> {
+    let key = match &opts.key {
+        Some(k) => k.clone(),
+        None => Key::generate().map_err(|e| format!("cannot draw a key: {e}"))?,
+    };
+    let session_no = {
+        let mut b = [0u8; 8];
+        getrandom::fill(&mut b).map_err(|e| format!("cannot draw a session number: {e}"))?;
+        u64::from_le_bytes(b)
+    };
     let session = work.join(format!("live-session-{}.json", std::process::id()));
     let doc = to_doc(model, &verify(model), None);
     let s = Session {
@@ -158,38 +299,84 @@ pub fn run_udp(
             .map_err(|e| format!("cannot start {}: {e}", exe.display()))
     };
     let sess = session.display().to_string();
-    let mut dt = spawn(&["__live-dt".into(), sess.clone()])?;
-    let mut nodes: Vec<Child> = Vec::new();
-    for m in 0..model.modules.len() {
-        nodes.push(spawn(&["__live-node".into(), sess.clone(), m.to_string()])?);
-    }
+    let mut children: Vec<Child> = Vec::new();
     let result = (|| {
-        let (dt_port, mut dt_out) = read_port(&mut dt)?;
+        children.push(spawn(&["__live-dt".into(), sess.clone()])?);
+        for m in 0..model.modules.len() {
+            children.push(spawn(&["__live-node".into(), sess.clone(), m.to_string()])?);
+        }
+        let secret = serde_json::to_string(&Secret {
+            key: key.to_hex(),
+            session: session_no,
+        })
+        .map_err(|e| e.to_string())?
+            + "\n";
+        for child in children.iter_mut() {
+            if let Some(stdin) = child.stdin.as_mut() {
+                stdin.write_all(secret.as_bytes()).map_err(|e| e.to_string())?;
+                stdin.flush().map_err(|e| e.to_string())?;
+            }
+        }
+        let mut me = Udp::bind(key.clone(), session_no, Peer::Supervisor).map_err(|e| e.to_string())?;
         let mut ports = Vec::new();
         let mut outs = Vec::new();
-        for child in &mut nodes {
+        for child in &mut children {
             let (p, r) = read_port(child)?;
             ports.push(p);
             outs.push(r);
         }
-        let book = serde_json::to_string(&Addresses {
-            modules: ports,
-            dt: dt_port,
-        })
-        .map_err(|e| e.to_string())?
-            + "\n";
-        for child in nodes.iter_mut().chain(std::iter::once(&mut dt)) {
+        let book = Addresses {
+            dt: ports[0],
+            modules: ports[1..].to_vec(),
+            supervisor: me.port(),
+            session: session_no,
+        };
+        me.set_book(&book);
+        let line = serde_json::to_string(&book).map_err(|e| e.to_string())? + "\n";
+        if let Some(f) = &opts.ports_file {
+            std::fs::write(f, &line).map_err(|e| format!("{}: {e}", f.display()))?;
+        }
+        for child in children.iter_mut() {
             if let Some(stdin) = child.stdin.as_mut() {
-                stdin.write_all(book.as_bytes()).map_err(|e| e.to_string())?;
+                stdin.write_all(line.as_bytes()).map_err(|e| e.to_string())?;
+                stdin.flush().map_err(|e| e.to_string())?;
             }
         }
-        let mut line = String::new();
-        dt_out.read_line(&mut line).map_err(|e| e.to_string())?;
+        // The DT's report arrives on its standard output; meanwhile, watch the modules.
+        let mut outs = outs.into_iter();
+        let mut dt_out = outs.next().ok_or("no DT")?;
+        let (tx, rx) = mpsc::channel();
+        std::thread::spawn(move || {
+            let mut line = String::new();
+            let _ = dt_out.read_line(&mut line);
+            let _ = tx.send(line);
+        });
+        let mut reported = vec![false; model.modules.len()];
+        let line = loop {
+            if let Ok(line) = rx.try_recv() {
+                break line;
+            }
+            if let Ok(Some(st)) = children[0].try_wait() {
+                // The DT ended; its last words may still be on the way.
+                match rx.recv_timeout(Duration::from_secs(1)) {
+                    Ok(line) => break line,
+                    Err(_) => return Err(format!("the DT process ended ({st}) without a report")),
+                }
+            }
+            for m in 0..model.modules.len() {
+                if !reported[m] && matches!(children[m + 1].try_wait(), Ok(Some(_))) {
+                    reported[m] = true;
+                    me.send(Peer::Dt, &Msg::Exited { module: m as u32 });
+                }
+            }
+            // Drive the endpoint (acknowledgements, retransmissions).
+            let _ = me.recv(Duration::from_millis(5));
+        };
         let mut report: Report = serde_json::from_str(&line)
             .map_err(|e| format!("the DT process did not report ({e}; said {line:?})"))?;
-        // Collect the modules' exchange counts; stragglers are stopped after a grace period.
+        // Collect the modules' counters; stragglers are stopped after a grace period.
         let deadline = Instant::now() + Duration::from_secs(5);
-        for (child, mut out) in nodes.iter_mut().zip(outs) {
+        for (child, mut out) in children[1..].iter_mut().zip(outs) {
             while Instant::now() < deadline {
                 if let Ok(Some(_)) = child.try_wait() {
                     break;
@@ -201,18 +388,25 @@ pub fn run_udp(
             let mut rest = String::new();
             let _ = std::io::Read::read_to_string(&mut out, &mut rest);
             for l in rest.lines() {
-                let mut it = l.split_whitespace();
-                if it.next() == Some("EXCHANGES") {
-                    report.exchanges += it.next().and_then(|x| x.parse::<u64>().ok()).unwrap_or(0);
-                    if it.next() == Some("LATE") {
-                        report.late_messages += it.next().and_then(|x| x.parse::<u64>().ok()).unwrap_or(0);
-                    }
+                if let Some(s) = l
+                    .strip_prefix("STATS ")
+                    .and_then(|j| serde_json::from_str::<NodeStats>(j).ok())
+                {
+                    report.exchanges += s.exchanges;
+                    report.late_messages += s.late;
+                    report.rejected.forged += s.forged;
+                    report.rejected.replayed += s.replayed;
+                    report.rejected.malformed += s.malformed;
                 }
             }
         }
+        let (f, r, m) = me.rejected();
+        report.rejected.forged += f;
+        report.rejected.replayed += r;
+        report.rejected.malformed += m;
         Ok(report)
     })();
-    for child in nodes.iter_mut().chain(std::iter::once(&mut dt)) {
+    for child in children.iter_mut() {
         let _ = child.kill();
         let _ = child.wait();
     }

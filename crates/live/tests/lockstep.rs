@@ -1,16 +1,21 @@
-//! The wave schedule reproduces the model: no false alarms, every addressing fault detected within one
-//! full test cycle with the faulty exchange among the suspects (deterministic lock-step runs).
+//! The run-time protocol on families of graphs: no false alarm fault-free (lock step and threads, with
+//! and without random delays), every exchange fault detected within one full test cycle with the faulty
+//! exchange named, crashes and stalls handled, on the AUV example, the smallest troublesome case (an
+//! output that also feeds another module) and generated graphs whose outputs feed other modules inside
+//! feedback loops.
 
+use dyndiag_graph::InformationGraph;
+use dyndiag_graph::generate::{Tangled, tangled};
 use dyndiag_live::faults::parse;
 use dyndiag_live::live::{LiveConfig, run_inproc, run_lockstep};
+use dyndiag_live::report::Report;
 use dyndiag_parallel::chain::WordDims;
 use dyndiag_parallel::synth::{ParallelModel, SynthOptions, synthesize};
 
-fn model(dims: WordDims) -> ParallelModel {
-    let g = dyndiag_examples::auv_software();
-    let cover = dyndiag_graph::min_path_cover(&g);
+fn model_of(g: &InformationGraph, dims: WordDims) -> ParallelModel {
+    let cover = dyndiag_graph::min_path_cover(g);
     synthesize(
-        &g,
+        g,
         &cover.paths,
         &SynthOptions {
             dims,
@@ -20,137 +25,339 @@ fn model(dims: WordDims) -> ParallelModel {
     .unwrap()
 }
 
-fn name(m: &ParallelModel, e: (usize, usize)) -> (String, String) {
-    (m.modules[e.0].clone(), m.modules[e.1].clone())
+fn auv(dims: WordDims) -> ParallelModel {
+    model_of(&dyndiag_examples::auv_software(), dims)
+}
+
+/// A → B with A both input and output: the smallest graph with an output that also feeds a module.
+fn smallest() -> ParallelModel {
+    let g = InformationGraph::new(&["A"], &["A", "B"], &[("A", "B")]).unwrap();
+    model_of(&g, WordDims { state: 1, word: 1 })
+}
+
+/// Small generated graphs with outputs feeding other modules and feedback loops.
+fn family() -> Vec<ParallelModel> {
+    (0..12u64)
+        .map(|seed| {
+            let n = 2 + (seed as usize % 7);
+            tangled(&Tangled {
+                modules: n,
+                inputs: 1 + seed as usize % 2,
+                outputs: 1 + seed as usize % 3,
+                extra_edges: n / 2 + seed as usize % 3,
+                seed,
+            })
+        })
+        .map(|g| model_of(&g, WordDims { state: 2, word: 1 }))
+        .collect()
+}
+
+fn clean(r: &Report, what: &str) {
+    assert_eq!(r.false_alarms, 0, "{what}: {:?}", r.failures);
+    assert_eq!(r.addressing_failures, 0, "{what}: {:?}", r.failures);
+    assert!(r.observations.is_empty(), "{what}: {:?}", r.observations);
+    assert!(r.outages.is_empty(), "{what}: {:?}", r.outages);
+    assert!(!r.detected, "{what}");
+    assert!(r.verdict.starts_with("no fault"), "{what}: {}", r.verdict);
+    assert!(r.responses_checked > 0, "{what}");
 }
 
 #[test]
-fn fault_free_runs_have_no_false_alarms() {
+fn the_generated_family_has_the_shapes_that_broke() {
+    let fam = family();
+    let feeding_outputs = fam
+        .iter()
+        .filter(|m| m.outputs.iter().any(|&o| m.edges.iter().any(|&(a, _)| a == o)))
+        .count();
+    assert_eq!(feeding_outputs, fam.len(), "every output sends to another module");
+    let with_loops = fam
+        .iter()
+        .filter(|m| dyndiag_live::plan::Plan::new(m).back.iter().any(|&b| b))
+        .count();
+    assert!(
+        with_loops >= fam.len() / 2,
+        "{with_loops} of {} have loops",
+        fam.len()
+    );
+}
+
+#[test]
+fn fault_free_runs_have_no_false_alarms_in_lock_step() {
+    let mut models = vec![smallest()];
     for dims in [
         WordDims { state: 1, word: 1 },
         WordDims { state: 2, word: 1 },
         WordDims { state: 4, word: 2 },
     ] {
-        let m = model(dims);
+        models.push(auv(dims));
+    }
+    models.extend(family());
+    for (i, m) in models.iter().enumerate() {
         let r = run_lockstep(
-            &m,
+            m,
             &[],
             &LiveConfig {
                 periods: 300,
                 ..LiveConfig::default()
             },
         );
-        assert_eq!(r.false_alarms, 0, "{:?}", r.failures);
-        assert!(!r.detected);
-        assert!(r.exchanges > 300 * m.edges.len() as u64);
+        clean(&r, &format!("model {i}"));
+        assert!(r.exchanges >= 300 * m.edges.len() as u64);
     }
 }
 
 #[test]
-fn every_exchange_fault_is_detected_within_one_cycle_and_localised() {
-    let m = model(WordDims { state: 1, word: 1 });
-    let cfg = LiveConfig {
-        periods: 0,
-        ..LiveConfig::default()
-    };
-    let start = 17;
-    for &(a, b) in &m.edges {
-        let (na, nb) = name(&m, (a, b));
-        // The impostor: a module other than the exchange's own (and, for wrong-source, one that sends).
-        let third = (0..m.modules.len())
-            .find(|&c| c != a && c != b && m.edges.iter().any(|e| e.0 == c))
-            .unwrap();
-        let nc = &m.modules[third];
-        for spec in [
-            format!("lost:{na}->{nb}@{start}"),
-            format!("duplicate:{na}->{nb}@{start}"),
-            format!("misroute:{na}->{nb}:{nc}@{start}"),
-            format!("wrong-source:{na}->{nb}:{nc}@{start}"),
-        ] {
-            let s = parse(&spec, &m.modules, &m.edges).unwrap();
-            let probe = run_lockstep(
-                &m,
+fn fault_free_threads_have_no_false_alarms_whatever_the_delays() {
+    let mut models = vec![smallest(), auv(WordDims { state: 1, word: 1 })];
+    models.extend(family());
+    for (i, m) in models.iter().enumerate() {
+        for jitter_us in [0, 150] {
+            let r = run_inproc(
+                m,
                 &[],
                 &LiveConfig {
-                    periods: 1,
-                    ..cfg.clone()
+                    periods: if jitter_us == 0 { 400 } else { 60 },
+                    jitter_us,
+                    seed: i as u64,
+                    ..LiveConfig::default()
                 },
             );
-            let periods = start + 2 * probe.full_test_cycle + 2;
-            let r = run_lockstep(
+            clean(&r, &format!("model {i}, jitter {jitter_us}"));
+        }
+    }
+}
+
+/// The suspects name the exchange, or an observation does.
+fn named(r: &Report, a: &str, b: &str) -> bool {
+    r.suspects.iter().any(|s| s[0] == a && s[1] == b)
+        || r.observations
+            .iter()
+            .any(|o| o.exchange[0] == a && o.exchange[1] == b)
+}
+
+fn specs_for(m: &ParallelModel, e: (usize, usize), start: u64) -> Vec<String> {
+    let (na, nb) = (&m.modules[e.0], &m.modules[e.1]);
+    let mut out = vec![
+        format!("lost:{na}->{nb}@{start}"),
+        format!("duplicate:{na}->{nb}@{start}"),
+    ];
+    // A third module: other than the exchange's own, and for a wrong source one that sends.
+    if let Some(c) = (0..m.modules.len()).find(|&c| c != e.0 && c != e.1) {
+        out.push(format!("misroute:{na}->{nb}:{}@{start}", m.modules[c]));
+    }
+    if let Some(c) = (0..m.modules.len()).find(|&c| c != e.0 && c != e.1 && m.edges.iter().any(|x| x.0 == c))
+    {
+        out.push(format!("wrong-source:{na}->{nb}:{}@{start}", m.modules[c]));
+    }
+    out
+}
+
+/// Detected within one full test cycle of the start, no false alarm, the exchange named (`by_tests`:
+/// among the suspects of the failed chains' syndrome, not only in an observation).
+fn check_detected(m: &ParallelModel, spec: &str, r: &Report, start: u64, by_tests: bool) {
+    let s = parse(spec, &m.modules, &m.edges).unwrap();
+    let (a, b) = s.edge.unwrap();
+    assert_eq!(r.false_alarms, 0, "{spec}: {:?}", r.failures);
+    assert!(r.detected, "{spec}: {}", r.verdict);
+    assert!(r.verdict.starts_with("FAULT"), "{spec}: {}", r.verdict);
+    let latency = r.detection_latency.unwrap();
+    assert!(
+        latency <= r.full_test_cycle,
+        "{spec}: {latency} > {}",
+        r.full_test_cycle
+    );
+    assert!(
+        named(r, &m.modules[a], &m.modules[b]),
+        "{spec}: {:?} {:?}",
+        r.suspects,
+        r.observations
+    );
+    assert!(r.first_detection_period.unwrap() >= start);
+    if by_tests {
+        assert!(
+            r.suspects
+                .iter()
+                .any(|s| s[0] == m.modules[a] && s[1] == m.modules[b]),
+            "{spec}: {:?}",
+            r.suspects
+        );
+    }
+}
+
+#[test]
+fn every_exchange_fault_is_detected_within_one_cycle_and_named_in_lock_step() {
+    let mut models = vec![auv(WordDims { state: 1, word: 1 }), smallest()];
+    models.extend(family());
+    let start = 17;
+    for (i, m) in models.iter().enumerate() {
+        let probe = run_lockstep(
+            m,
+            &[],
+            &LiveConfig {
+                periods: 1,
+                ..LiveConfig::default()
+            },
+        );
+        let periods = start + 2 * probe.full_test_cycle + 2;
+        for &e in &m.edges {
+            for spec in specs_for(m, e, start) {
+                let s = parse(&spec, &m.modules, &m.edges).unwrap();
+                let r = run_lockstep(
+                    m,
+                    &[s],
+                    &LiveConfig {
+                        periods,
+                        ..LiveConfig::default()
+                    },
+                );
+                check_detected(m, &spec, &r, start, i == 0);
+            }
+        }
+    }
+}
+
+#[test]
+fn every_fault_kind_is_detected_and_named_on_threads() {
+    let m = auv(WordDims { state: 1, word: 1 });
+    let start = 20;
+    let probe = run_lockstep(
+        &m,
+        &[],
+        &LiveConfig {
+            periods: 1,
+            ..LiveConfig::default()
+        },
+    );
+    let periods = start + 2 * probe.full_test_cycle + 2;
+    // A sample of exchanges: an output that feeds others, an exchange inside the loop, an input's.
+    for (a, b) in [
+        ("KF", "NAV_SOL"),
+        ("KF", "SINS_CORR"),
+        ("SONAR_NAV", "KF"),
+        ("IMU", "DSP_REC"),
+    ] {
+        let e = (
+            m.modules.iter().position(|x| x == a).unwrap(),
+            m.modules.iter().position(|x| x == b).unwrap(),
+        );
+        for spec in specs_for(&m, e, start) {
+            let s = parse(&spec, &m.modules, &m.edges).unwrap();
+            let r = run_inproc(
                 &m,
                 &[s],
                 &LiveConfig {
                     periods,
-                    ..cfg.clone()
+                    jitter_us: 50,
+                    ..LiveConfig::default()
                 },
             );
-            assert_eq!(r.false_alarms, 0, "{spec}");
-            assert!(r.detected, "{spec}");
-            assert!(
-                r.detection_latency.unwrap() <= r.full_test_cycle,
-                "{spec}: {:?}",
-                r.detection_latency
-            );
-            assert!(
-                r.suspects.iter().any(|s| s[0] == na && s[1] == nb),
-                "{spec}: {:?}",
-                r.suspects
-            );
+            check_detected(&m, &spec, &r, start, true);
         }
     }
 }
 
 #[test]
 fn a_crashed_module_is_reported_and_the_rest_runs_on() {
-    let m = model(WordDims { state: 1, word: 1 });
-    let s = parse("crash:KF@20", &m.modules, &m.edges).unwrap();
-    let cfg = LiveConfig {
-        periods: 80,
-        ..LiveConfig::default()
-    };
-    let r = run_lockstep(&m, &[s], &cfg);
-    assert!(r.detected);
-    let bound = 20 + cfg.silence;
-    assert!(
-        r.not_responding.iter().any(|(n, p)| n == "KF" && *p <= bound),
-        "{:?}",
-        r.not_responding
-    );
-    assert!(
-        r.suspect_modules.contains(&"KF".to_string()),
-        "{:?}",
-        r.suspect_modules
-    );
-    // Chains that do not pass KF keep passing their tests.
-    assert!(r.failed_chains.len() < m.chains.len());
+    let m = auv(WordDims { state: 1, word: 1 });
+    for module in ["KF", "DSP_DELIV", "SONAR_RX"] {
+        let spec = format!("crash:{module}@20");
+        let s = parse(&spec, &m.modules, &m.edges).unwrap();
+        let cfg = LiveConfig {
+            periods: 80,
+            ..LiveConfig::default()
+        };
+        for r in [
+            run_lockstep(&m, std::slice::from_ref(&s), &cfg),
+            run_inproc(&m, std::slice::from_ref(&s), &cfg),
+        ] {
+            assert!(r.detected, "{spec}: {}", r.verdict);
+            assert!(
+                r.not_responding
+                    .iter()
+                    .any(|(n, p)| n == module && *p <= 20 + cfg.window),
+                "{spec}: {:?}",
+                r.not_responding
+            );
+            assert!(r.suspect_modules.contains(&module.to_string()), "{spec}");
+            assert!(
+                r.verdict.contains(&format!("module {module} exited")),
+                "{spec}: {}",
+                r.verdict
+            );
+            // No addressing alarm: the chains through the dead module are not compared any more.
+            assert_eq!(r.addressing_failures, 0, "{spec}: {:?}", r.failures);
+            if !m
+                .outputs
+                .contains(&m.modules.iter().position(|x| x == module).unwrap())
+            {
+                assert!(r.responses_voided > 0, "{spec}");
+            }
+            // Chains that avoid the module keep being checked to the end.
+            assert!(r.responses_checked > 60 * (m.chains.len() as u64 / 3), "{spec}");
+        }
+    }
+    // An input whose only successor it feeds forward: the successor is starved and stops.
+    let s = parse("crash:GNSS_RX@10", &m.modules, &m.edges).unwrap();
+    for r in [
+        run_lockstep(&m, std::slice::from_ref(&s), &LiveConfig::default()),
+        run_inproc(&m, std::slice::from_ref(&s), &LiveConfig::default()),
+    ] {
+        assert!(
+            r.outages
+                .iter()
+                .any(|o| o.module == "GNSS_QC" && o.cause == "starved"),
+            "{:?}",
+            r.outages
+        );
+        assert_eq!(r.addressing_failures, 0, "{:?}", r.failures);
+    }
 }
 
 #[test]
-fn threads_with_random_delays_agree() {
-    let m = model(WordDims { state: 1, word: 1 });
-    let cfg = LiveConfig {
-        periods: 150,
-        jitter_us: 100,
-        response_timeout_ms: 200,
-        ..LiveConfig::default()
-    };
-    let r = run_inproc(
-        &m,
-        &[],
-        &LiveConfig {
-            response_timeout_ms: 2000,
-            ..cfg.clone()
-        },
-    );
-    assert_eq!(r.false_alarms, 0, "{:?}", r.failures);
-    let s = parse("lost:KF->NAV_SOL@40", &m.modules, &m.edges).unwrap();
-    let r = run_inproc(&m, &[s], &cfg);
-    assert!(r.detected, "{r:?}");
-    assert!(
-        r.suspects.iter().any(|s| s[0] == "KF" && s[1] == "NAV_SOL"),
-        "{:?}",
-        r.suspects
-    );
-    assert!(r.detection_latency.unwrap() <= r.full_test_cycle);
+fn a_stalled_module_is_readmitted_and_reported_as_a_timing_fault_not_as_mismatches() {
+    let mut models = vec![auv(WordDims { state: 1, word: 1 })];
+    models.extend(family().into_iter().take(6));
+    for m in &models {
+        for module in [m.outputs[0], m.inputs[0], m.modules.len() / 2] {
+            let spec = format!("stall:{}@15", m.modules[module]);
+            let s = parse(&spec, &m.modules, &m.edges).unwrap();
+            for r in [
+                run_lockstep(
+                    m,
+                    std::slice::from_ref(&s),
+                    &LiveConfig {
+                        periods: 120,
+                        ..LiveConfig::default()
+                    },
+                ),
+                run_inproc(
+                    m,
+                    std::slice::from_ref(&s),
+                    &LiveConfig {
+                        periods: 120,
+                        stall_timeout_ms: 100,
+                        jitter_us: 20,
+                        ..LiveConfig::default()
+                    },
+                ),
+            ] {
+                assert_eq!(
+                    r.addressing_failures, 0,
+                    "{} {spec}: {:?}",
+                    r.transport, r.failures
+                );
+                let o = r
+                    .outages
+                    .iter()
+                    .find(|o| o.module == m.modules[module])
+                    .unwrap_or_else(|| panic!("{spec}: {:?}", r.outages));
+                assert_eq!(o.cause, "silent");
+                let back = o.until.expect("re-admitted");
+                assert!(r.verdict.contains("timing fault"), "{}", r.verdict);
+                // After the re-admission the chains are checked again.
+                assert!(back < 120 - r.full_test_cycle, "{spec}: back at {back}");
+                assert!(r.responses_checked > 0);
+            }
+        }
+    }
 }

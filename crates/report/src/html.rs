@@ -212,7 +212,8 @@ pub fn report_html(o: &Outcome) -> String {
         });
         let _ = write!(
             h,
-            "<h3>Live run: the parallel model built into the running system</h3><p>{} transport, {} periods, {} exchanges, injected: {}. {} Suspected exchanges: {}. False alarms: {}.</p><div class=\"fig\">{}</div>",
+            "<h3>Live run: the parallel model built into the running system</h3><p><b>Verdict:</b> {}</p><p>{} transport, {} periods, {} exchanges, injected: {}. {} Suspected exchanges: {}. Wrong responses before the fault started (false alarms): {}.</p><div class=\"fig\">{}</div>",
+            esc(&l.verdict),
             esc(&l.transport),
             l.periods,
             l.exchanges,
@@ -226,7 +227,7 @@ pub fn report_html(o: &Outcome) -> String {
                     "Detected in period {p}, {d} periods after the fault started (one full test cycle is {} periods).",
                     l.full_test_cycle
                 ),
-                (true, _, _) => "Detected: a module stopped responding.".to_string(),
+                (true, _, _) => "Detected.".to_string(),
                 _ => "No fault detected.".to_string(),
             },
             esc(&l
@@ -344,8 +345,9 @@ pub fn report_md(o: &Outcome) -> String {
     if let Some(l) = &o.live {
         let _ = writeln!(
             m,
-            "Live run ({}): {} periods, {} exchanges, injected {}, detected {} (period {:?}, latency {:?}), suspects {:?}, false alarms {}.\n",
+            "Live run ({}): verdict: {}. {} periods, {} exchanges, injected {}, detected {} (period {:?}, latency {:?}), suspects {:?}, false alarms {}.\n",
             l.transport,
+            l.verdict,
             l.periods,
             l.exchanges,
             l.faults_injected.join(", "),

@@ -120,7 +120,6 @@ pub fn run_system(
                 periods: l.periods,
                 seed: spec.computing.seed,
                 jitter_us: l.jitter_us,
-                response_timeout_ms: 50,
                 ..LiveConfig::default()
             };
             Some(match l.transport.as_str() {
