@@ -185,6 +185,67 @@ fn a_killed_module_process_is_reported_and_the_run_ends_even_an_output() {
 }
 
 #[test]
+fn a_frozen_module_process_is_readmitted_when_it_resumes_and_no_alarm_is_raised() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("live.json");
+    let mut child = spawn_udp(
+        &[
+            "--periods",
+            "3000",
+            "--jitter-us",
+            "100",
+            "--stall-timeout-ms",
+            "300",
+        ],
+        &json,
+    );
+    // 3 = SINS_NAV, inside the correction loop.
+    let started = Instant::now();
+    let mut pid = None;
+    while pid.is_none() && started.elapsed() < Duration::from_secs(20) {
+        std::thread::sleep(Duration::from_millis(100));
+        pid = module_process(&child, "3");
+    }
+    let pid = pid.expect("found the module process");
+    std::thread::sleep(Duration::from_millis(300));
+    assert!(
+        Command::new("kill")
+            .args(["-STOP", &pid])
+            .status()
+            .unwrap()
+            .success()
+    );
+    std::thread::sleep(Duration::from_millis(1500));
+    assert!(
+        Command::new("kill")
+            .args(["-CONT", &pid])
+            .status()
+            .unwrap()
+            .success()
+    );
+    assert!(child.wait().unwrap().success());
+    let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let o = r["outages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|o| o["module"] == "SINS_NAV")
+        .unwrap_or_else(|| panic!("{r}"))
+        .clone();
+    assert_eq!(o["cause"], "silent", "{r}");
+    assert!(o["until"].as_u64().is_some(), "re-admitted: {r}");
+    assert_eq!(r["addressing_failures"], 0, "{r}");
+    assert!(
+        r["verdict"]
+            .as_str()
+            .unwrap()
+            .contains("timing fault: module SINS_NAV"),
+        "{r}"
+    );
+    assert!(r["responses_voided"].as_u64().unwrap() > 0, "{r}");
+}
+
+#[test]
 fn forged_replayed_and_malformed_datagrams_are_rejected_counted_and_never_acted_on() {
     let dir = tempfile::tempdir().unwrap();
     let key_file = dir.path().join("key");

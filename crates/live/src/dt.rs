@@ -61,6 +61,9 @@ pub struct ObsSummary {
 /// The most distinct (kind, exchange, sender) observation keys kept; further ones are counted only.
 const OBS_KEYS: usize = 4096;
 
+/// The most failures kept in detail; further ones are counted per period only.
+pub const FAILURES_KEPT: usize = 1024;
+
 /// The DT's state.
 pub struct Dt {
     plan: Plan,
@@ -79,8 +82,11 @@ pub struct Dt {
     pub voided: Vec<Vec<(u64, u64)>>,
     /// Per module: chains through it.
     chains_of: Vec<Vec<usize>>,
-    /// Every failure seen (addressing evidence: compared responses that were wrong or absent).
+    /// The first failures seen (addressing evidence: compared responses that were wrong or absent),
+    /// at most [`FAILURES_KEPT`].
     pub failures: Vec<Failure>,
+    /// Failures per period in which the DT noticed them (all of them, also beyond those kept).
+    pub failures_per_period: BTreeMap<u64, u64>,
     /// Chains that failed at least once.
     pub failed: BTreeSet<usize>,
     /// What modules observed about their exchanges, and what the DT observed about responses.
@@ -153,6 +159,7 @@ impl Dt {
             voided: vec![Vec::new(); chains],
             chains_of,
             failures: Vec::new(),
+            failures_per_period: BTreeMap::new(),
             failed: BTreeSet::new(),
             observations: BTreeMap::new(),
             observations_dropped: 0,
@@ -359,12 +366,15 @@ impl Dt {
 
     fn fail(&mut self, chain: usize, wave: u64, period: u64, what: &'static str) {
         self.failed.insert(chain);
-        self.failures.push(Failure {
-            chain,
-            wave,
-            period,
-            what: what.to_string(),
-        });
+        *self.failures_per_period.entry(period).or_default() += 1;
+        if self.failures.len() < FAILURES_KEPT {
+            self.failures.push(Failure {
+                chain,
+                wave,
+                period,
+                what: what.to_string(),
+            });
+        }
     }
 
     /// Modules that hold up the oldest open period although every input they need has been sent to
@@ -514,12 +524,17 @@ impl Dt {
 
     /// The first period in which a failure was noticed.
     pub fn first_detection(&self) -> Option<u64> {
-        self.failures.iter().map(|f| f.period).min()
+        self.failures_per_period.keys().next().copied()
+    }
+
+    /// All failures noticed.
+    pub fn failure_count(&self) -> usize {
+        self.failures_per_period.values().sum::<u64>() as usize
     }
 
     /// Failures noticed before period `p` (false alarms if no fault was active before `p`).
     pub fn failures_before(&self, p: u64) -> usize {
-        self.failures.iter().filter(|f| f.period < p).count()
+        self.failures_per_period.range(..p).map(|(_, &c)| c).sum::<u64>() as usize
     }
 
     /// Modules declared down at some time (and never for being starved).

@@ -151,6 +151,8 @@ pub fn dt_loop<T: Transport>(
 ) -> u64 {
     let stall = Duration::from_millis(cfg.stall_timeout_ms);
     let mut holding_since: BTreeMap<usize, Instant> = BTreeMap::new();
+    let look = (stall / 20).clamp(Duration::from_millis(1), Duration::from_millis(20));
+    let (mut last_close, mut last_look) = (Instant::now(), Instant::now());
     let mut exchanges = 0u64;
     let broadcast = |net: &mut T, msg: &Msg| {
         for m in 0..modules {
@@ -174,21 +176,32 @@ pub fn dt_loop<T: Transport>(
         for m in exited() {
             dt.exited(m);
         }
-        dt.close_ready();
+        if dt.close_ready() {
+            last_close = Instant::now();
+            holding_since.clear();
+        }
+        // Who holds the system up is looked at only when no period has closed for a while (the scan is
+        // O(modules + edges)); the stall clock of a module starts when it is first seen holding up.
         let now = Instant::now();
-        let holding = dt.holding_up();
-        holding_since.retain(|m, _| holding.contains(m));
-        for m in holding {
-            let since = *holding_since.entry(m).or_insert(now);
-            if now.duration_since(since) >= stall {
-                dt.declare_down(m, Cause::Silent);
-                holding_since.remove(&m);
+        if now.duration_since(last_close) >= look && now.duration_since(last_look) >= look {
+            last_look = now;
+            let holding = dt.holding_up();
+            holding_since.retain(|m, _| holding.contains(m));
+            for m in holding {
+                let since = *holding_since.entry(m).or_insert(now);
+                if now.duration_since(since) >= stall {
+                    dt.declare_down(m, Cause::Silent);
+                    holding_since.remove(&m);
+                }
             }
         }
         if let Some(c) = dt.pending_clock() {
             broadcast(net, &Msg::Clock(c));
         }
-        dt.close_ready();
+        if dt.close_ready() {
+            last_close = Instant::now();
+            holding_since.clear();
+        }
     }
     broadcast(net, &Msg::Stop);
     exchanges

@@ -46,8 +46,8 @@ struct Held {
     used: Vec<bool>,
 }
 
-/// The most frames a module holds at once beyond those of its exchanges' pipelines; a faulty or
-/// hostile sender cannot make it hold more (the excess is dropped and counted as malformed).
+/// The most frames a module holds at once beyond those of its exchanges' pipelines; a faulty sender
+/// cannot make it hold more (the excess is dropped and counted as late).
 const HELD_SLACK: usize = 1024;
 
 /// How many periods back an in-exchange can read: one over a back edge, one more for an impostor
@@ -194,7 +194,9 @@ impl Node {
             return;
         }
         if self.frames.len() >= HELD_SLACK + 4 * (self.plan.ins.len() + 1) {
-            self.stats.malformed += 1;
+            // Far more than the pipeline holds: the module is far behind (it was stopped) and will be
+            // re-admitted at a later period, or a sender misbehaves. Dropped, counted as late.
+            self.stats.late += 1;
             return;
         }
         let used = vec![false; frame.items.len()];
@@ -249,6 +251,12 @@ impl Node {
                 }
             }
         }
+        // Outages that ended before anything still to be fired can look back to are forgotten.
+        let horizon = self.next.saturating_sub(LOOKBACK);
+        for iv in self.down.values_mut() {
+            iv.retain(|&(_, until)| until > horizon);
+        }
+        self.down.retain(|_, iv| !iv.is_empty());
         if self.halted {
             // Frames of periods before the DT's open one can never be needed again: a re-admission
             // starts at a period not yet opened.

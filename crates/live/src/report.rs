@@ -189,7 +189,7 @@ impl Report {
         let start = specs.iter().map(|s| s.from).min();
         let false_alarms = dt.failures_before(start.unwrap_or(u64::MAX));
         let first = start.and_then(|s| {
-            let f = dt.failures.iter().map(|f| f.period);
+            let f = dt.failures_per_period.keys().copied();
             let o = dt
                 .outages
                 .iter()
@@ -222,7 +222,7 @@ impl Report {
             suspect_modules: modules.iter().map(|&m| name(m as u32)).collect(),
             not_responding: dt.silent().iter().map(|(&m, &p)| (name(m as u32), p)).collect(),
             false_alarms,
-            addressing_failures: dt.failures.len(),
+            addressing_failures: dt.failure_count(),
             responses_checked: dt.checked,
             responses_voided: dt.skipped,
             failed_chains: dt.failed.iter().copied().collect(),
