@@ -40,6 +40,7 @@ fn main() {
     println!("| transport | model | exchanges | seconds | exchanges/s |");
     println!("|---|---|---:|---:|---:|");
     let mut rows = Vec::new();
+    let mut noise = Vec::new();
     for transport in ["inproc", "udp"] {
         // Alternate off/on three times and keep the median of each, to spread machine noise.
         let mut off = Vec::new();
@@ -50,6 +51,9 @@ fn main() {
         }
         off.sort_by(|a, b| a.1.total_cmp(&b.1));
         on.sort_by(|a, b| a.1.total_cmp(&b.1));
+        // Run-to-run noise: the spread of the three runs of one configuration, relative to its median.
+        let spread = |v: &[(u64, f64)]| 100.0 * (v[2].1 - v[0].1) / v[1].1;
+        noise.push((transport, spread(&off), spread(&on)));
         let (off, on) = (off[1], on[1]);
         for (label, (ex, s)) in [("off", off), ("on", on)] {
             println!("| {transport} | {label} | {ex} | {s:.3} | {:.0} |", ex as f64 / s);
@@ -57,13 +61,13 @@ fn main() {
         rows.push((transport, off, on));
     }
     println!();
-    println!("| transport | overhead | ns per exchange |");
-    println!("|---|---:|---:|");
-    for (transport, off, on) in rows {
+    println!("| transport | overhead | ns per exchange | spread of 3 runs, off | spread of 3 runs, on |");
+    println!("|---|---:|---:|---:|---:|");
+    for ((transport, off, on), (_, s_off, s_on)) in rows.into_iter().zip(noise) {
         let per_off = off.1 / off.0 as f64;
         let per_on = on.1 / on.0 as f64;
         println!(
-            "| {transport} | {:+.1} % | {:+.0} |",
+            "| {transport} | {:+.1} % | {:+.0} | {s_off:.1} % | {s_on:.1} % |",
             100.0 * (per_on / per_off - 1.0),
             (per_on - per_off) * 1e9
         );

@@ -313,6 +313,127 @@ pub fn run_lockstep(model: &ParallelModel, specs: &[FaultSpec], cfg: &LiveConfig
     Report::new("lockstep", &dt, model, specs, cfg, traffic)
 }
 
+/// Run the system on one thread under an adversarial scheduler: at every step one action is taken,
+/// chosen at random among all that are possible — deliver the oldest message of any (sender, receiver)
+/// pair (so per-pair order holds and no other order does: any delay of any message relative to any
+/// other pair's), let any ready module fire, or let the DT open a period. Only when nothing at all can
+/// happen does a module that holds up the oldest period get declared down (quiescence stands in for the
+/// stall timeout; exits are reported to the DT as delayed messages too). Deterministic for a seed; the
+/// tests run it over many seeds to force orders the threads and processes rarely produce.
+pub fn run_adversarial(model: &ParallelModel, specs: &[FaultSpec], cfg: &LiveConfig) -> Report {
+    let t0 = Instant::now();
+    let plan = Plan::new(model);
+    let faults = crate::faults::node_faults(specs, &plan);
+    let n = model.modules.len();
+    let mut nodes: Vec<Node> = (0..n)
+        .map(|m| Node::new(m, plan.nodes[m].clone(), cfg.model, faults[m].clone()))
+        .collect();
+    let mut crashed = vec![false; n];
+    let mut dt = Dt::new(model, &plan);
+    dt.checking = cfg.model;
+    let mut rng = SplitMix64(cfg.seed ^ 0xA5A5_5A5A_0F0F_F0F0);
+    let mut queues: BTreeMap<(Peer, Peer), VecDeque<Msg>> = BTreeMap::new();
+    let mut exchanges = 0u64;
+    let push = |q: &mut BTreeMap<(Peer, Peer), VecDeque<Msg>>, from: Peer, to: Peer, m: Msg| {
+        q.entry((from, to)).or_default().push_back(m);
+    };
+    let mut stuck = 0;
+    while dt.closed < cfg.periods {
+        // Every possible action: 0..k deliveries, then firings, then opening a period.
+        let heads: Vec<(Peer, Peer)> = queues
+            .iter()
+            .filter(|(_, v)| !v.is_empty())
+            .map(|(&k, _)| k)
+            .collect();
+        let ready: Vec<usize> = (0..n).filter(|&m| !crashed[m] && nodes[m].ready()).collect();
+        let can_open = dt.open < cfg.periods && dt.open < dt.closed + cfg.window;
+        let total = heads.len() + ready.len() + usize::from(can_open);
+        if total == 0 {
+            if dt.close_ready() {
+                continue;
+            }
+            let holding = dt.holding_up();
+            for &m in &holding {
+                dt.declare_down(m, Cause::Silent);
+            }
+            match dt.pending_clock() {
+                Some(c) => {
+                    for m in 0..n {
+                        push(&mut queues, Peer::Dt, Peer::Module(m), Msg::Clock(c.clone()));
+                    }
+                    stuck = 0;
+                }
+                None => {
+                    stuck += 1;
+                    if stuck > 2 {
+                        break; // cannot happen (see run_lockstep); never hang
+                    }
+                }
+            }
+            continue;
+        }
+        let pick = rng.below(total);
+        if pick < heads.len() {
+            let (from, to) = heads[pick];
+            let Some(msg) = queues.get_mut(&(from, to)).and_then(|q| q.pop_front()) else {
+                continue;
+            };
+            if let Msg::Frame(f) = &msg {
+                exchanges += f.items.len() as u64;
+            }
+            match to {
+                Peer::Module(x) if crashed[x] => {}
+                Peer::Module(x) => match msg {
+                    Msg::Clock(c) => {
+                        if let Reply::Hello(next) = nodes[x].clock(&c) {
+                            push(&mut queues, to, Peer::Dt, Msg::Hello { next });
+                        }
+                    }
+                    Msg::Frame(f) => nodes[x].receive(from, f),
+                    _ => {}
+                },
+                Peer::Dt => dt.receive(from, msg),
+                Peer::Supervisor => {}
+            }
+        } else if pick < heads.len() + ready.len() {
+            let m = ready[pick - heads.len()];
+            if nodes[m].crashed(nodes[m].next) {
+                crashed[m] = true;
+                let notice = Msg::Exited { module: m as u32 };
+                push(&mut queues, Peer::Supervisor, Peer::Dt, notice);
+            } else {
+                for (to, f) in nodes[m].fire() {
+                    push(&mut queues, Peer::Module(m), to, Msg::Frame(f));
+                }
+            }
+        } else {
+            let (clock, inputs) = dt.open_next();
+            for m in 0..n {
+                push(&mut queues, Peer::Dt, Peer::Module(m), Msg::Clock(clock.clone()));
+            }
+            for (to, f) in inputs {
+                push(&mut queues, Peer::Dt, to, Msg::Frame(f));
+            }
+        }
+        if dt.close_ready() {
+            stuck = 0;
+        }
+        if let Some(c) = dt.pending_clock() {
+            for m in 0..n {
+                push(&mut queues, Peer::Dt, Peer::Module(m), Msg::Clock(c.clone()));
+            }
+        }
+    }
+    let late = nodes.iter().map(|n| n.stats.late).sum();
+    let traffic = Traffic {
+        exchanges,
+        late,
+        seconds: t0.elapsed().as_secs_f64(),
+        ..Traffic::default()
+    };
+    Report::new("adversarial", &dt, model, specs, cfg, traffic)
+}
+
 /// Announces a module's thread has ended (normally or not) unless disarmed: the thread runner's
 /// equivalent of a supervisor seeing a process exit.
 struct ExitGuard {

@@ -7,7 +7,7 @@
 use dyndiag_graph::InformationGraph;
 use dyndiag_graph::generate::{Tangled, tangled};
 use dyndiag_live::faults::parse;
-use dyndiag_live::live::{LiveConfig, run_inproc, run_lockstep};
+use dyndiag_live::live::{LiveConfig, run_adversarial, run_inproc, run_lockstep};
 use dyndiag_live::report::Report;
 use dyndiag_parallel::chain::WordDims;
 use dyndiag_parallel::synth::{ParallelModel, SynthOptions, synthesize};
@@ -358,6 +358,75 @@ fn a_stalled_module_is_readmitted_and_reported_as_a_timing_fault_not_as_mismatch
                 assert!(back < 120 - r.full_test_cycle, "{spec}: back at {back}");
                 assert!(r.responses_checked > 0);
             }
+        }
+    }
+}
+
+#[test]
+fn adversarial_orders_raise_no_false_alarm_and_still_detect_every_fault_kind() {
+    let mut models = vec![smallest(), auv(WordDims { state: 1, word: 1 })];
+    models.extend(family());
+    for (i, m) in models.iter().enumerate() {
+        for seed in 0..24u64 {
+            let r = run_adversarial(
+                m,
+                &[],
+                &LiveConfig {
+                    periods: 80,
+                    seed: seed * 7919 + i as u64,
+                    window: 1 + seed % 8,
+                    ..LiveConfig::default()
+                },
+            );
+            clean(&r, &format!("model {i}, adversarial seed {seed}"));
+        }
+        let start = 9;
+        let probe = run_lockstep(
+            m,
+            &[],
+            &LiveConfig {
+                periods: 1,
+                ..LiveConfig::default()
+            },
+        );
+        let periods = start + 2 * probe.full_test_cycle + 2;
+        // Two exchanges per graph, every kind, two schedules each.
+        for &e in m.edges.iter().step_by(m.edges.len().div_ceil(2).max(1)) {
+            for spec in specs_for(m, e, start) {
+                for seed in 0..2u64 {
+                    let s = parse(&spec, &m.modules, &m.edges).unwrap();
+                    let r = run_adversarial(
+                        m,
+                        &[s],
+                        &LiveConfig {
+                            periods,
+                            seed,
+                            ..LiveConfig::default()
+                        },
+                    );
+                    check_detected(m, &spec, &r, start, i == 1);
+                }
+            }
+        }
+        // A crash and a stall of some module: reported, no addressing alarm.
+        let victim = &m.modules[m.modules.len() / 2];
+        for (kind, cause) in [("crash", "exited"), ("stall", "silent")] {
+            let s = parse(&format!("{kind}:{victim}@{start}"), &m.modules, &m.edges).unwrap();
+            let r = run_adversarial(
+                m,
+                &[s],
+                &LiveConfig {
+                    periods: 60,
+                    seed: 3,
+                    ..LiveConfig::default()
+                },
+            );
+            assert_eq!(r.addressing_failures, 0, "{kind} {victim}: {:?}", r.failures);
+            assert!(
+                r.outages.iter().any(|o| &o.module == victim && o.cause == cause),
+                "{kind} {victim}: {:?}",
+                r.outages
+            );
         }
     }
 }
