@@ -35,6 +35,9 @@ fn run(transport: &str, model: bool, periods: u64) -> (u64, f64) {
     )
 }
 
+/// Repetitions of each configuration (odd: the median is one of them).
+const REPS: usize = 7;
+
 fn main() {
     let periods = 5000;
     println!("| transport | model | exchanges | seconds | exchanges/s |");
@@ -42,26 +45,29 @@ fn main() {
     let mut rows = Vec::new();
     let mut noise = Vec::new();
     for transport in ["inproc", "udp"] {
-        // Alternate off/on three times and keep the median of each, to spread machine noise.
+        // Alternate off/on REPS times and keep the median of each, to spread machine noise.
         let mut off = Vec::new();
         let mut on = Vec::new();
-        for _ in 0..3 {
+        for _ in 0..REPS {
             off.push(run(transport, false, periods));
             on.push(run(transport, true, periods));
         }
         off.sort_by(|a, b| a.1.total_cmp(&b.1));
         on.sort_by(|a, b| a.1.total_cmp(&b.1));
-        // Run-to-run noise: the spread of the three runs of one configuration, relative to its median.
-        let spread = |v: &[(u64, f64)]| 100.0 * (v[2].1 - v[0].1) / v[1].1;
+        // Run-to-run noise: the spread (max − min) of the runs of one configuration, relative to its
+        // median.
+        let spread = |v: &[(u64, f64)]| 100.0 * (v[REPS - 1].1 - v[0].1) / v[REPS / 2].1;
         noise.push((transport, spread(&off), spread(&on)));
-        let (off, on) = (off[1], on[1]);
+        let (off, on) = (off[REPS / 2], on[REPS / 2]);
         for (label, (ex, s)) in [("off", off), ("on", on)] {
             println!("| {transport} | {label} | {ex} | {s:.3} | {:.0} |", ex as f64 / s);
         }
         rows.push((transport, off, on));
     }
     println!();
-    println!("| transport | overhead | ns per exchange | spread of 3 runs, off | spread of 3 runs, on |");
+    println!(
+        "| transport | overhead | ns per exchange | spread of {REPS} runs, off | spread of {REPS} runs, on |"
+    );
     println!("|---|---:|---:|---:|---:|");
     for ((transport, off, on), (_, s_off, s_on)) in rows.into_iter().zip(noise) {
         let per_off = off.1 / off.0 as f64;
