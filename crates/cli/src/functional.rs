@@ -1,6 +1,5 @@
 //! `dyndiag simulate` and `dyndiag design`: functional diagnosis of a plant with banks of observers.
 
-use std::fmt::Write as _;
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
@@ -10,7 +9,7 @@ use dyndiag_functional::rng::Rng;
 use dyndiag_functional::scenario::{RunSettings, Simulator, fault_by_name, hypotheses};
 use dyndiag_plant::Plant;
 
-use crate::output::write_atomic;
+use crate::output::write_with;
 
 fn load(path: &Path) -> Result<Plant> {
     Plant::load(path).map_err(|d| anyhow!("{d}"))
@@ -111,49 +110,46 @@ pub fn simulate(a: &SimulateArgs) -> Result<()> {
             format!("{}.decision", d.bank.name)
         });
     }
-    let mut csv = header.join(",");
-    csv.push('\n');
-    let name = |i: Option<usize>| i.map_or("undetermined".to_string(), |i| hyps[i].name.clone());
-    for k in 0..traj.t.len() {
-        let mut row = format!("{},{},{}", traj.t[k], traj.u[k], traj.y[k]);
-        for v in traj.x[k].iter() {
-            let _ = write!(row, ",{v}");
-        }
-        let _ = write!(row, ",{}", hyps[traj.truth[k]].name);
-        for (d, run) in designs.iter().zip(&runs) {
-            let tr = run.trace.as_ref().expect("traced");
-            for i in 0..hyps.len() {
-                match d.observers {
-                    Observers::Luenberger(_) => {
-                        for v in tr.estimates[k][i].iter() {
-                            let _ = write!(row, ",{v}");
+    // The CSV, written row by row as it is produced (a long run is never held as text).
+    write_with(&a.csv, |w| {
+        writeln!(w, "{}", header.join(","))?;
+        for k in 0..traj.t.len() {
+            write!(w, "{},{},{}", traj.t[k], traj.u[k], traj.y[k])?;
+            for v in traj.x[k].iter() {
+                write!(w, ",{v}")?;
+            }
+            write!(w, ",{}", hyps[traj.truth[k]].name)?;
+            for (d, run) in designs.iter().zip(&runs) {
+                let tr = run.trace.as_ref().expect("traced");
+                for i in 0..hyps.len() {
+                    match d.observers {
+                        Observers::Luenberger(_) => {
+                            for v in tr.estimates[k][i].iter() {
+                                write!(w, ",{v}")?;
+                            }
+                            write!(w, ",{}", tr.residuals[k][i])?;
                         }
-                        let _ = write!(row, ",{}", tr.residuals[k][i]);
-                    }
-                    Observers::Interval(_) | Observers::Tang(_) => {
-                        let (lo, hi) = &tr.bounds[k][i];
-                        for v in lo.iter().chain(hi.iter()) {
-                            let _ = write!(row, ",{v}");
+                        Observers::Interval(_) | Observers::Tang(_) => {
+                            let (lo, hi) = &tr.bounds[k][i];
+                            for v in lo.iter().chain(hi.iter()) {
+                                write!(w, ",{v}")?;
+                            }
+                            write!(w, ",{}", u8::from(tr.consistent[k][i]))?;
                         }
-                        let _ = write!(row, ",{}", u8::from(tr.consistent[k][i]));
+                        Observers::Kalman(_) => {}
                     }
-                    Observers::Kalman(_) => {}
+                }
+                // Empty before the bank's first decision.
+                w.write_all(b",")?;
+                if !(tr.decision[k].is_none() && k < first_decision(run)) {
+                    let decision = tr.decision[k].map_or("undetermined", |i| hyps[i].name.as_str());
+                    w.write_all(decision.as_bytes())?;
                 }
             }
-            let _ = write!(
-                row,
-                ",{}",
-                if tr.decision[k].is_none() && k < first_decision(run) {
-                    String::new()
-                } else {
-                    name(tr.decision[k])
-                }
-            );
+            writeln!(w)?;
         }
-        csv.push_str(&row);
-        csv.push('\n');
-    }
-    write_atomic(&a.csv, csv.as_bytes())?;
+        Ok(())
+    })?;
     let mut out = io::stdout().lock();
     writeln!(
         out,

@@ -1,108 +1,16 @@
-//! Writing results: atomically (nothing already written is lost on failure) and to standard output.
+//! Every file dyndiag writes goes through this module, so that no command loses a user's file.
+//!
+//! **One file** ([`write_with`], [`write_atomic`], [`write_json`]): `-` is standard output (so is a
+//! path that is the same file as standard output, e.g. `/dev/stdout`); an existing file that is not
+//! a regular file (a character or block device such as `/dev/null`, a FIFO) is opened and written in
+//! place, never replaced; a regular file, or a path where nothing is yet, is written into a
+//! temporary file in its own folder, flushed to disk and renamed over it, keeping the mode (and,
+//! where allowed, the owner) of the file it replaces. A symlink is followed to its end: its target
+//! is replaced and the link kept; a dangling link gets its target created. The bytes are written as
+//! they are produced, through a buffer.
 
-use std::fs;
-use std::io::{self, Write};
-use std::path::Path;
+mod file;
+mod progress;
 
-use anyhow::{Context, Result};
-
-/// Write `bytes` to `path` atomically: into a temporary file in the same folder, flushed to disk, then
-/// renamed over `path`. A crash or error leaves either the old file or the new one, never a half-written
-/// file. `-` means standard output.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    if path == Path::new("-") {
-        let mut out = io::stdout().lock();
-        out.write_all(bytes)?;
-        return Ok(out.flush()?);
-    }
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let name = path
-        .file_name()
-        .with_context(|| format!("{}: not a file name", path.display()))?;
-    let tmp = dir.join(format!(".{}.tmp-{}", name.to_string_lossy(), std::process::id()));
-    let result = (|| -> io::Result<()> {
-        let mut f = fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        fs::rename(&tmp, path)
-    })();
-    if let Err(e) = result {
-        let _ = fs::remove_file(&tmp);
-        return Err(e).with_context(|| format!("cannot write {}", path.display()));
-    }
-    Ok(())
-}
-
-/// Serialise `value` as pretty JSON (with a final newline) and write it atomically to `path`.
-pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
-    let mut text = serde_json::to_string_pretty(value)?;
-    text.push('\n');
-    write_atomic(path, text.as_bytes())
-}
-
-/// A progress bar of Monte Carlo runs on standard error, drawn only when it is a terminal (so logs
-/// and pipes stay clean): `[#####     ] 120/540 runs, 48 runs/s, 9 s left`, redrawn at most every
-/// 1 % of the work. The clock starts at the first report of a campaign (earlier stages do not
-/// count towards the rate), and a new total (the next unit's campaign) starts a new bar. Safe to
-/// call from the campaign's worker threads.
-pub struct RunProgress {
-    tty: bool,
-    /// (start of the current bar, its total, runs done when last drawn).
-    state: std::sync::Mutex<Option<(std::time::Instant, usize, usize)>>,
-}
-
-impl Default for RunProgress {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-impl RunProgress {
-    /// A bar, drawn from the first update.
-    pub fn new() -> Self {
-        use std::io::IsTerminal;
-        RunProgress {
-            tty: io::stderr().is_terminal(),
-            state: std::sync::Mutex::new(None),
-        }
-    }
-
-    /// `done` of `total` runs finished.
-    pub fn update(&self, done: usize, total: usize) {
-        if !self.tty || total == 0 {
-            return;
-        }
-        let Ok(mut state) = self.state.lock() else {
-            return;
-        };
-        let (t0, _, last) = match *state {
-            Some((t0, t, last)) if t == total && done >= last => (t0, t, last),
-            // A new campaign: a new bar.
-            _ => (std::time::Instant::now(), total, 0),
-        };
-        let step = (total / 100).max(1);
-        if done == total || done >= last + step || done < step {
-            let frac = done as f64 / total as f64;
-            let width = 40;
-            let filled = ((frac * width as f64) as usize).min(width);
-            let rate = done as f64 / t0.elapsed().as_secs_f64().max(1e-9);
-            let eta = total.saturating_sub(done) as f64 / rate.max(1e-9);
-            let mut e = io::stderr().lock();
-            let _ = write!(
-                e,
-                "\r[{}{}] {done}/{total} runs, {rate:.0} runs/s, {eta:.0} s left ",
-                "#".repeat(filled),
-                " ".repeat(width - filled)
-            );
-            if done == total {
-                let _ = writeln!(e);
-            }
-            *state = Some((t0, total, done));
-        } else {
-            *state = Some((t0, total, last));
-        }
-    }
-}
+pub use file::{write_atomic, write_json, write_with};
+pub use progress::RunProgress;
