@@ -8,7 +8,7 @@ use dyndiag_graph::export::PathsDocument;
 use dyndiag_graph::scc::strongly_connected_components;
 use dyndiag_graph::{InformationGraph, PathCover, min_path_cover};
 
-use crate::output::write_json;
+use crate::output::{files, refuse_same_files, write_json};
 
 fn load_graph(path: &Path) -> Result<InformationGraph> {
     dyndiag_graph::load(path).map_err(|d| anyhow!("{d}"))
@@ -73,6 +73,7 @@ fn print_cover(out: &mut impl Write, g: &InformationGraph, cover: &PathCover) ->
 }
 
 pub fn paths(path: &Path, json: Option<&Path>) -> Result<()> {
+    refuse_same_files(&[path], &files(&[json]))?;
     let g = load_graph(path)?;
     let cover = min_path_cover(&g);
     if json != Some(Path::new("-")) {

@@ -9,7 +9,7 @@ use dyndiag_functional::rng::Rng;
 use dyndiag_functional::scenario::{RunSettings, Simulator, fault_by_name, hypotheses};
 use dyndiag_plant::Plant;
 
-use crate::output::write_with;
+use crate::output::{Out, refuse_same_files, write_with};
 
 fn load(path: &Path) -> Result<Plant> {
     Plant::load(path).map_err(|d| anyhow!("{d}"))
@@ -28,6 +28,7 @@ pub struct SimulateArgs {
 }
 
 pub fn simulate(a: &SimulateArgs) -> Result<()> {
+    refuse_same_files(&[&a.plant], &[Out::File(&a.csv)])?;
     let mut plant = load(&a.plant)?;
     if let Some(d) = a.duration {
         if !(d.is_finite() && d > plant.simulation.sample_time) {

@@ -9,7 +9,7 @@ use dyndiag_live::live::{LiveConfig, run_inproc, run_lockstep};
 use dyndiag_live::report::Report;
 use dyndiag_parallel::chain::WordDims;
 
-use crate::output::write_json;
+use crate::output::{files, refuse_same_files, write_json};
 
 /// Options of `dyndiag live`.
 pub struct LiveArgs {
@@ -43,6 +43,11 @@ fn model_of(input: &Path, dims: WordDims, seed: u64) -> Result<dyndiag_parallel:
 }
 
 pub fn live(a: &LiveArgs) -> Result<()> {
+    let inputs: Vec<&Path> = [Some(a.input.as_path()), a.key_file.as_deref()]
+        .into_iter()
+        .flatten()
+        .collect();
+    refuse_same_files(&inputs, &files(&[a.json.as_deref(), a.ports_file.as_deref()]))?;
     let model = model_of(&a.input, a.dims, a.seed)?;
     let specs = a
         .inject

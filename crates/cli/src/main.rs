@@ -367,10 +367,11 @@ fn main() -> ExitCode {
         } => {
             // With `--json -` standard output carries the JSON only.
             let quiet = optimise && json.as_deref() == Some(std::path::Path::new("-"));
+            let guarded = output::refuse_same_files(&[&plant], &output::files(&[json.as_deref()]));
             let printed = if quiet {
-                Ok(())
+                guarded
             } else {
-                functional::design_cmd(&plant)
+                guarded.and_then(|()| functional::design_cmd(&plant))
             };
             printed.and_then(|()| {
                 if optimise {

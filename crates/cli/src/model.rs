@@ -12,7 +12,7 @@ use dyndiag_parallel::pipeline::{self, Built};
 use dyndiag_parallel::synth::{ParallelModel, SynthOptions};
 use dyndiag_parallel::verify::{VerifyReport, verify};
 
-use crate::output::write_json;
+use crate::output::{files, refuse_same_files, write_atomic, write_json};
 
 /// The parallel model of a graph over its minimum path cover, verified and exported.
 pub fn build(g: &dyndiag_graph::InformationGraph, dims: WordDims, seed: u64) -> Result<Built> {
@@ -25,6 +25,7 @@ pub fn build(g: &dyndiag_graph::InformationGraph, dims: WordDims, seed: u64) -> 
 }
 
 pub fn synth(graph: &Path, dims: WordDims, seed: u64, json: Option<&Path>) -> Result<()> {
+    refuse_same_files(&[graph], &files(&[json]))?;
     let g = dyndiag_graph::load(graph).map_err(|d| anyhow!("{d}"))?;
     let s = build(&g, dims, seed)?;
     if json != Some(Path::new("-")) {
@@ -155,6 +156,7 @@ fn load_model(path: &Path) -> Result<(ModelDoc, ParallelModel)> {
 }
 
 pub fn verify_cmd(path: &Path, json: Option<&Path>) -> Result<()> {
+    refuse_same_files(&[path], &files(&[json]))?;
     let (doc, model) = load_model(path)?;
     let report = verify(&model);
     let summary = dyndiag_parallel::export::summary(&model, &report);
@@ -215,6 +217,7 @@ pub fn parse_failed(s: &str) -> Result<ChainIds, String> {
 }
 
 pub fn localise_cmd(path: &Path, failed: Option<&[usize]>, json: Option<&Path>) -> Result<()> {
+    refuse_same_files(&[path], &files(&[json]))?;
     let (_, model) = load_model(path)?;
     let Some(failed) = failed else {
         print_resolution(&mut io::stdout().lock(), &model)?;
@@ -278,6 +281,7 @@ pub fn render_cmd(input: &Path, svg: Option<&Path>, dot: Option<&Path>) -> Resul
     if svg.is_none() && dot.is_none() {
         bail!("nothing to write: give --svg FILE and/or --dot FILE");
     }
+    refuse_same_files(&[input], &files(&[svg, dot]))?;
     let is_model = input.extension().and_then(|e| e.to_str()) == Some("json");
     let (g, paths) = if is_model {
         let (_, model) = load_model(input)?;
@@ -297,10 +301,10 @@ pub fn render_cmd(input: &Path, svg: Option<&Path>, dot: Option<&Path>) -> Resul
     };
     if let Some(file) = svg {
         let text = dyndiag_render::graph_svg(&g, &paths, &dyndiag_render::RenderOptions::default());
-        crate::output::write_atomic(file, text.as_bytes())?;
+        write_atomic(file, text.as_bytes())?;
     }
     if let Some(file) = dot {
-        crate::output::write_atomic(file, dyndiag_render::graph_dot(&g, &paths).as_bytes())?;
+        write_atomic(file, dyndiag_render::graph_dot(&g, &paths).as_bytes())?;
     }
     Ok(())
 }
