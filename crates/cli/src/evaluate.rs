@@ -3,12 +3,12 @@
 use std::io::Write;
 use std::path::Path;
 
-use anyhow::{Context, Result, anyhow};
+use anyhow::{Result, anyhow};
 use dyndiag_campaign::compare::{CompareOptions, banks_svg};
 use dyndiag_campaign::figure::{FigureOptions, figure3_svg, paper_points, points};
 use dyndiag_campaign::{CampaignOptions, Results, evaluate, to_csv};
 
-use crate::output::{write_atomic, write_json};
+use crate::output::{Out, OutDir, Staged, refuse_same_files};
 
 /// A comma-separated list of numbers, as given on the command line.
 #[derive(Clone, Debug)]
@@ -25,13 +25,17 @@ pub fn parse_list(s: &str) -> Result<List, String> {
 }
 
 pub fn run(plant_path: &Path, opts: &CampaignOptions, out: &Path) -> Result<()> {
+    let dir = OutDir::plan(out, &result_names(""))?;
+    refuse_same_files(&[plant_path], &[Out::Dir(&dir)])?;
     let plant = dyndiag_plant::Plant::load(plant_path).map_err(|d| anyhow!("{d}"))?;
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let bar = crate::output::RunProgress::new();
     let progress = |done: usize, total: usize| bar.update(done, total);
     let results = evaluate(&plant, opts, &progress)?;
-    // Everything is written atomically at the end: an interrupted campaign leaves DIR as it was.
-    write_results(out, "", &results)?;
+    // Everything is written at the end, into a staging folder swapped in whole: an interrupted
+    // campaign or a failed write leaves DIR as it was.
+    let mut staged = dir.stage()?;
+    write_results(&mut staged, "", &results)?;
+    staged.commit()?;
     let mut o = std::io::stdout().lock();
     print_table(&mut o, &results)?;
     writeln!(
@@ -51,19 +55,27 @@ pub fn run(plant_path: &Path, opts: &CampaignOptions, out: &Path) -> Result<()> 
     Ok(())
 }
 
-/// Write a campaign's files into `out`, each atomically: `results{suffix}.json`, `.csv`, the paper's
-/// Figure 3 (`figure3{suffix}.svg`, the paper's kinds of bank) and the comparison of every bank
-/// (`banks{suffix}.svg`).
-pub fn write_results(out: &Path, suffix: &str, results: &Results) -> Result<()> {
-    write_json(&out.join(format!("results{suffix}.json")), results)?;
-    write_atomic(
-        &out.join(format!("results{suffix}.csv")),
-        to_csv(results).as_bytes(),
-    )?;
+/// The files of a campaign in an output folder, in the order [`write_results`] writes them.
+pub fn result_names(suffix: &str) -> [String; 4] {
+    [
+        format!("results{suffix}.json"),
+        format!("results{suffix}.csv"),
+        format!("figure3{suffix}.svg"),
+        format!("banks{suffix}.svg"),
+    ]
+}
+
+/// Write a campaign's files into a staged output folder: `results{suffix}.json`, `.csv`, the
+/// paper's Figure 3 (`figure3{suffix}.svg`, the paper's kinds of bank) and the comparison of every
+/// bank (`banks{suffix}.svg`).
+pub fn write_results(out: &mut Staged<'_>, suffix: &str, results: &Results) -> Result<()> {
+    let [json, csv, figure3, banks] = result_names(suffix);
+    out.write_json(&json, results)?;
+    out.write_bytes(&csv, to_csv(results).as_bytes())?;
     let svg = figure3_svg(&paper_points(results), &FigureOptions::default());
-    write_atomic(&out.join(format!("figure3{suffix}.svg")), svg.as_bytes())?;
+    out.write_bytes(&figure3, svg.as_bytes())?;
     let svg = banks_svg(&points(results), &CompareOptions::default());
-    write_atomic(&out.join(format!("banks{suffix}.svg")), svg.as_bytes())?;
+    out.write_bytes(&banks, svg.as_bytes())?;
     Ok(())
 }
 

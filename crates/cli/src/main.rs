@@ -140,7 +140,8 @@ enum Command {
     /// in fault-free runs; settings written "tune" are chosen on tuning runs of their own.
     ///
     /// Writes DIR/results.json (dyndiag.evaluation.v2), DIR/results.csv, DIR/figure3.svg and
-    /// DIR/banks.svg, atomically at the end (an interrupted campaign leaves DIR as it was).
+    /// DIR/banks.svg at the end, into a staging folder swapped in whole for DIR (an interrupted
+    /// campaign or a failed write leaves DIR as it was; other files in DIR are kept).
     /// Identical results for any --threads.
     Evaluate {
         /// The plant file (TOML).
@@ -167,7 +168,8 @@ enum Command {
         /// Disturbance levels (scales of the harmonic amplitudes).
         #[arg(long, default_value = "0.1,0.5,1.0", value_parser = evaluate::parse_list)]
         disturbances: evaluate::List,
-        /// Output folder.
+        /// Output folder, replaced as a whole once every file is written; files of yours in it are
+        /// kept (docs/outputs.md).
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
     },
@@ -263,17 +265,21 @@ enum Command {
     /// parallel model (paths, tests, fault simulation, localisation), a live run with a fault injected,
     /// and the observer-bank campaign of every dynamic unit; then write the report.
     ///
-    /// Writes DIR/report.html (self-contained), DIR/report.md and the JSON and SVG files of every step.
+    /// Writes DIR/report.html (self-contained), DIR/report.md and the JSON and SVG files of every step,
+    /// at the end, into a staging folder swapped in whole for DIR (a failure leaves DIR as it was;
+    /// other files in DIR are kept).
     Run {
         /// The system file (TOML).
         system: PathBuf,
-        /// Output folder.
+        /// Output folder, replaced as a whole once every file is written; files of yours in it are
+        /// kept (docs/outputs.md).
         #[arg(long, value_name = "DIR", default_value = "dyndiag-report")]
         out: PathBuf,
     },
     /// Run dyndiag on the built-in AUV navigation example (no arguments needed).
     Demo {
-        /// Folder for the files the demo writes.
+        /// Folder for the files the demo writes, replaced as a whole once every file is written;
+        /// files of yours in it are kept (docs/outputs.md).
         #[arg(long, value_name = "DIR", default_value = "dyndiag-demo")]
         out: PathBuf,
     },

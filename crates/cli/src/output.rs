@@ -14,11 +14,17 @@
 //!   (and, where allowed, the owner) of the file it replaces. A symlink is followed to its end: its
 //!   target is replaced and the link kept; a dangling link gets its target created. The bytes are
 //!   written as they are produced, through a buffer.
+//! - **A folder** (`--out DIR`, [`OutDir`]): checked before any work, written after it into a
+//!   fresh staging folder `.DIR.staging-PID` next to DIR, and swapped in whole by
+//!   [`Staged::commit`]. A failure before the swap leaves DIR as it was. Files already in DIR that
+//!   the command does not write are kept (hard-linked into the new DIR).
 
+mod dir;
 mod file;
 mod guard;
 mod progress;
 
+pub use dir::{OutDir, Staged};
 pub use file::{write_atomic, write_json, write_with};
 pub use guard::{Out, files, refuse_same_files};
 pub use progress::RunProgress;

@@ -6,8 +6,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use dyndiag_report::html::{report_html, report_md};
 use dyndiag_report::run::{Outcome, run_system};
+use dyndiag_report::system::SystemSpec;
 
-use crate::output::{write_atomic, write_json};
+use crate::output::{Out, OutDir, refuse_same_files};
 
 fn udp_runner(
     model: &dyndiag_parallel::synth::ParallelModel,
@@ -22,35 +23,73 @@ fn progress(stage: &str) {
     let _ = writeln!(std::io::stderr(), "dyndiag: {stage} …");
 }
 
-/// Write every file of an outcome into `out`; returns the report's path.
-fn write_all(o: &Outcome, out: &Path) -> Result<PathBuf> {
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    write_json(
-        &out.join("paths.json"),
+/// A unit's suffix in the names of its files: none for a single unit, `-I` for unit I of several.
+fn unit_suffix(i: usize, units: usize) -> String {
+    if units == 1 {
+        String::new()
+    } else {
+        format!("-{i}")
+    }
+}
+
+/// The files `run` writes into its folder for a system described by `spec`, in order.
+fn planned_names(spec: &SystemSpec) -> Vec<String> {
+    let mut names: Vec<String> = ["paths.json", "model.json", "figure2.svg"]
+        .map(String::from)
+        .into();
+    if spec.computing.live.is_some() {
+        names.push("live.json".into());
+    }
+    for i in 0..spec.units.len() {
+        names.extend(crate::evaluate::result_names(&unit_suffix(i, spec.units.len())));
+    }
+    names.extend(["report.md", "report.html"].map(String::from));
+    names
+}
+
+/// Check the output folder of a system (and that it is none of the system's files) before any
+/// work. `spec` is `None` when the system file does not parse (the run then stops at that error,
+/// before writing anything).
+fn plan_output(system: Option<&Path>, spec: Option<&SystemSpec>, out: &Path) -> Result<OutDir> {
+    let dir = OutDir::plan(out, &spec.map(planned_names).unwrap_or_default())?;
+    let mut inputs: Vec<PathBuf> = Vec::new();
+    if let Some(system) = system {
+        let folder = system.parent().map(Path::to_path_buf).unwrap_or_default();
+        inputs.push(system.to_path_buf());
+        if let Some(spec) = spec {
+            inputs.push(folder.join(spec.computing.graph.get_ref()));
+            inputs.extend(spec.units.iter().map(|u| folder.join(u.plant.get_ref())));
+        }
+    }
+    let inputs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
+    refuse_same_files(&inputs, &[Out::Dir(&dir)])?;
+    Ok(dir)
+}
+
+/// Write every file of an outcome into the folder, swapped in whole; returns the report's path.
+fn write_all(o: &Outcome, dir: &OutDir) -> Result<PathBuf> {
+    let mut out = dir.stage()?;
+    out.write_json(
+        "paths.json",
         &dyndiag_graph::export::PathsDocument::new(&o.graph, &o.cover),
     )?;
-    write_json(&out.join("model.json"), &o.doc)?;
+    out.write_json("model.json", &o.doc)?;
     let svg = dyndiag_render::graph_svg(
         &o.graph,
         &o.cover.paths,
         &dyndiag_render::RenderOptions::default(),
     );
-    write_atomic(&out.join("figure2.svg"), svg.as_bytes())?;
+    out.write_bytes("figure2.svg", svg.as_bytes())?;
     if let Some(l) = &o.live {
-        write_json(&out.join("live.json"), l)?;
+        out.write_json("live.json", l)?;
     }
     for (i, u) in o.units.iter().enumerate() {
-        let suffix = if o.units.len() == 1 {
-            String::new()
-        } else {
-            format!("-{i}")
-        };
-        crate::evaluate::write_results(out, &suffix, &u.results)?;
+        crate::evaluate::write_results(&mut out, &unit_suffix(i, o.units.len()), &u.results)?;
     }
-    write_atomic(&out.join("report.md"), report_md(o).as_bytes())?;
-    let report = out.join("report.html");
-    write_atomic(&report, report_html(o).as_bytes())?;
-    Ok(report)
+    out.write_bytes("report.md", report_md(o).as_bytes())?;
+    out.write_bytes("report.html", report_html(o).as_bytes())?;
+    out.commit()?;
+    Ok(dir.path().join("report.html"))
 }
 
 fn summary(o: &Outcome, report: &Path) -> Result<()> {
@@ -89,6 +128,8 @@ fn summary(o: &Outcome, report: &Path) -> Result<()> {
 pub fn run(system: &Path, out: &Path) -> Result<()> {
     let text =
         std::fs::read_to_string(system).with_context(|| format!("cannot read {}", system.display()))?;
+    let spec = SystemSpec::parse(&system.display().to_string(), &text).ok();
+    let out = plan_output(Some(system), spec.as_ref(), out)?;
     let dir = system.parent().map(Path::to_path_buf).unwrap_or_default();
     let resolve = |name: &str| -> Result<(String, String), String> {
         let path = dir.join(name);
@@ -105,13 +146,15 @@ pub fn run(system: &Path, out: &Path) -> Result<()> {
         &progress,
         &|done, total| bar.update(done, total),
     )?;
-    let report = write_all(&o, out)?;
+    let report = write_all(&o, &out)?;
     summary(&o, &report)
 }
 
 /// `dyndiag demo`: `run` on the built-in AUV system.
 pub fn demo(out: &Path) -> Result<()> {
     let sys = dyndiag_examples::AUV_SYSTEM;
+    let spec = SystemSpec::parse(sys.path, sys.text).ok();
+    let out = plan_output(None, spec.as_ref(), out)?;
     let resolve = |name: &str| -> Result<(String, String), String> {
         dyndiag_examples::builtin(name)
             .map(|f| (f.path.to_string(), f.text.to_string()))
@@ -126,6 +169,6 @@ pub fn demo(out: &Path) -> Result<()> {
         &progress,
         &|done, total| bar.update(done, total),
     )?;
-    let report = write_all(&o, out)?;
+    let report = write_all(&o, &out)?;
     summary(&o, &report)
 }

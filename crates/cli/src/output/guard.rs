@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 
+use super::dir::OutDir;
 use super::file::{is_stdout, parent_of, resolve_links, stdout_meta};
 
 /// One output of a command.
@@ -14,6 +15,8 @@ use super::file::{is_stdout, parent_of, resolve_links, stdout_meta};
 pub enum Out<'a> {
     /// A file (`-`: standard output).
     File(&'a Path),
+    /// The files a command writes into a folder.
+    Dir(&'a OutDir),
 }
 
 /// The file outputs a command was given (those not given are left out).
@@ -126,6 +129,7 @@ pub fn refuse_same_files(inputs: &[&Path], outputs: &[Out<'_>]) -> Result<()> {
     for o in outputs {
         match o {
             Out::File(p) => planned.push(file_output(p)?),
+            Out::Dir(d) => planned.extend(d.planned()?),
         }
     }
     for input in inputs {
