@@ -9,7 +9,7 @@ use dyndiag_live::live::{LiveConfig, run_inproc, run_lockstep};
 use dyndiag_live::report::Report;
 use dyndiag_parallel::chain::WordDims;
 
-use crate::output::{files, refuse_same_files, write_json};
+use crate::output::{files, refuse_same_files, write_atomic, write_json};
 
 /// Options of `dyndiag live`.
 pub struct LiveArgs {
@@ -78,6 +78,7 @@ pub fn live(a: &LiveArgs) -> Result<()> {
             let opts = dyndiag_live::process::UdpOptions {
                 key: key.clone(),
                 ports_file: a.ports_file.clone(),
+                write_file: Some(|path, bytes| write_atomic(path, bytes).map_err(|e| format!("{e:#}"))),
             };
             dyndiag_live::process::run_udp_with(&model, &specs, &cfg, &exe, &work, &opts)
                 .map_err(|e| anyhow!(e))?

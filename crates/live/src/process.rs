@@ -240,6 +240,9 @@ fn read_port(child: &mut Child) -> Result<(u16, BufReader<std::process::ChildStd
     Ok((port, reader))
 }
 
+/// Writes the bytes as the file at the path, or says why not.
+pub type WriteFile = fn(&Path, &[u8]) -> Result<(), String>;
+
 /// Where the supervisor's run keeps its files and secrets.
 #[derive(Clone, Debug, Default)]
 pub struct UdpOptions {
@@ -247,6 +250,9 @@ pub struct UdpOptions {
     pub key: Option<Key>,
     /// Write the address book here once known (for tools that talk to the system, and tests).
     pub ports_file: Option<PathBuf>,
+    /// How to write `ports_file` (default: `std::fs::write`); a caller with rules of its own for
+    /// the files it writes (atomic replacement, devices and FIFOs written in place) passes them here.
+    pub write_file: Option<WriteFile>,
 }
 
 /// Run the system as OS processes over authenticated UDP. `exe` is the `dyndiag` executable
@@ -334,7 +340,10 @@ pub fn run_udp_with(
         me.set_book(&book);
         let line = serde_json::to_string(&book).map_err(|e| e.to_string())? + "\n";
         if let Some(f) = &opts.ports_file {
-            std::fs::write(f, &line).map_err(|e| format!("{}: {e}", f.display()))?;
+            match opts.write_file {
+                Some(write) => write(f, line.as_bytes())?,
+                None => std::fs::write(f, &line).map_err(|e| format!("{}: {e}", f.display()))?,
+            }
         }
         for child in children.iter_mut() {
             if let Some(stdin) = child.stdin.as_mut() {
