@@ -64,6 +64,31 @@ const OBS_KEYS: usize = 4096;
 /// The most failures kept in detail; further ones are counted per period only.
 pub const FAILURES_KEPT: usize = 1024;
 
+/// Add the run `[f, u)` to disjoint runs in order, merging it with every run it overlaps or touches.
+/// O(runs).
+fn merge_run(runs: &mut Vec<(u64, u64)>, (mut f, mut u): (u64, u64)) {
+    let mut out = Vec::with_capacity(runs.len() + 1);
+    let mut placed = false;
+    for &(a, b) in runs.iter() {
+        if b < f {
+            out.push((a, b));
+        } else if u < a {
+            if !placed {
+                out.push((f, u));
+                placed = true;
+            }
+            out.push((a, b));
+        } else {
+            f = f.min(a);
+            u = u.max(b);
+        }
+    }
+    if !placed {
+        out.push((f, u));
+    }
+    *runs = out;
+}
+
 /// The DT's state.
 pub struct Dt {
     plan: Plan,
@@ -281,9 +306,11 @@ impl Dt {
         s.last = s.last.max(o.period);
     }
 
+    /// O(log outages): the closed runs of a chain are disjoint and in order (merged when pushed).
     fn is_void(&self, chain: usize, wave: u64) -> bool {
-        self.void_from[chain].is_some_and(|f| wave >= f)
-            || self.voided[chain].iter().any(|&(f, u)| f <= wave && wave < u)
+        let runs = &self.voided[chain];
+        let k = runs.partition_point(|&(f, _)| f <= wave);
+        self.void_from[chain].is_some_and(|f| wave >= f) || (k > 0 && wave < runs[k - 1].1)
     }
 
     /// Take in a message from `from` (authenticated by the transport). O(chains of the sender).
@@ -379,14 +406,18 @@ impl Dt {
 
     /// Modules that hold up the oldest open period although every input they need has been sent to
     /// them: not down, its frame of the period not received, and every module feeding it is down or has
-    /// sent its frame of the period the exchange needs. A live module waiting only for its inputs is
-    /// never among them. O(modules + edges).
+    /// sent its frame of the period the exchange needs; in firing order. A live module waiting only for
+    /// its inputs is never among them, and the first one waits for nobody (`docs/runtime.md`, step 4),
+    /// so runners declare only the first down and look again. O(modules + edges).
     pub fn holding_up(&self) -> Vec<usize> {
         let p = self.closed;
         if p >= self.open {
             return Vec::new();
         }
-        (0..self.heard.len())
+        let mut order: Vec<usize> = (0..self.heard.len()).collect();
+        order.sort_by_key(|&m| self.plan.rank[m]);
+        order
+            .into_iter()
             .filter(|&m| self.down[m].is_none() && self.heard[m] <= p)
             .filter(|&m| {
                 self.plan.nodes[m].ins.iter().all(|port| match port.peer {
@@ -496,7 +527,7 @@ impl Dt {
             let clear = self.plan_chain_modules(j).all(|x| self.down[x].is_none());
             if let (true, Some(f)) = (clear, self.void_from[j]) {
                 self.void_from[j] = None;
-                self.voided[j].push((f, r));
+                merge_run(&mut self.voided[j], (f, r));
                 self.epochs[j].push(r);
                 self.events.push(Event::Epoch {
                     chain: j as u32,
@@ -582,5 +613,20 @@ impl Dt {
             }
         }
         (edges.into_iter().map(|e| model.edges[e]).collect(), modules)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::merge_run;
+
+    #[test]
+    fn runs_merge_into_disjoint_ordered_runs() {
+        let mut runs = Vec::new();
+        for r in [(24, 26), (10, 12), (21, 27), (30, 31), (12, 13), (0, 1), (26, 30)] {
+            merge_run(&mut runs, r);
+            assert!(runs.windows(2).all(|w| w[0].1 < w[1].0), "{runs:?}");
+        }
+        assert_eq!(runs, vec![(0, 1), (10, 13), (21, 31)]);
     }
 }

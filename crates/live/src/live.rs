@@ -16,6 +16,9 @@ use crate::node::{Node, Reply};
 use crate::plan::{Peer, Plan};
 use crate::report::{Report, Traffic};
 
+/// The largest pipelining window: periods the DT may open beyond the last closed one.
+pub const MAX_WINDOW: u64 = 256;
+
 /// Settings of a live run.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct LiveConfig {
@@ -25,7 +28,7 @@ pub struct LiveConfig {
     pub seed: u64,
     /// Largest random delay before each send, in microseconds (0: none).
     pub jitter_us: u64,
-    /// Periods the DT may open ahead of the last closed one (pipelining).
+    /// Periods the DT may open ahead of the last closed one (pipelining; taken in `1..=MAX_WINDOW`).
     pub window: u64,
     /// A module that holds up a period although every input it needs has been sent to it is declared
     /// down after this long (ms). The only timeout of the protocol: its consequence is an outage and
@@ -160,7 +163,7 @@ pub fn dt_loop<T: Transport>(
         }
     };
     while dt.closed < cfg.periods {
-        while dt.open < cfg.periods && dt.open < dt.closed + cfg.window {
+        while dt.open < cfg.periods && dt.open < dt.closed + cfg.window.clamp(1, MAX_WINDOW) {
             let (clock, inputs) = dt.open_next();
             broadcast(net, &Msg::Clock(clock));
             for (to, f) in inputs {
@@ -187,9 +190,15 @@ pub fn dt_loop<T: Transport>(
             last_look = now;
             let holding = dt.holding_up();
             holding_since.retain(|m, _| holding.contains(m));
-            for m in holding {
-                let since = *holding_since.entry(m).or_insert(now);
-                if now.duration_since(since) >= stall {
+            for &m in &holding {
+                holding_since.entry(m).or_insert(now);
+            }
+            // Only the first in firing order, who waits for nobody, once its own clock has run out.
+            if let Some(&m) = holding.first() {
+                if holding_since
+                    .get(&m)
+                    .is_some_and(|&t| now.duration_since(t) >= stall)
+                {
                     dt.declare_down(m, Cause::Silent);
                     holding_since.remove(&m);
                 }
@@ -286,9 +295,9 @@ pub fn run_lockstep(model: &ParallelModel, specs: &[FaultSpec], cfg: &LiveConfig
             stuck = 0;
             continue;
         }
-        // Quiescent and the period not closed: whoever holds it up is declared down.
+        // Quiescent and the period not closed: the first module holding it up is declared down.
         let holding = dt.holding_up();
-        for &m in &holding {
+        if let Some(&m) = holding.first() {
             dt.declare_down(m, Cause::Silent);
         }
         if holding.is_empty() {
@@ -321,6 +330,20 @@ pub fn run_lockstep(model: &ParallelModel, specs: &[FaultSpec], cfg: &LiveConfig
 /// stall timeout; exits are reported to the DT as delayed messages too). Deterministic for a seed; the
 /// tests run it over many seeds to force orders the threads and processes rarely produce.
 pub fn run_adversarial(model: &ParallelModel, specs: &[FaultSpec], cfg: &LiveConfig) -> Report {
+    run_adversarial_with(model, specs, cfg, 0)
+}
+
+/// [`run_adversarial`] where, besides, the DT's only timeout fires too early: at every step, with
+/// probability `early_per_mille`/1000, a module that is not down — the first holding up the oldest
+/// period, or any module at all — is declared down at once, while its frames may be in flight. This
+/// exercises the voiding argument (`docs/runtime.md`, step 3): such runs may have outages and late
+/// observations, never an addressing failure.
+pub fn run_adversarial_with(
+    model: &ParallelModel,
+    specs: &[FaultSpec],
+    cfg: &LiveConfig,
+    early_per_mille: u32,
+) -> Report {
     let t0 = Instant::now();
     let plan = Plan::new(model);
     let faults = crate::faults::node_faults(specs, &plan);
@@ -346,14 +369,14 @@ pub fn run_adversarial(model: &ParallelModel, specs: &[FaultSpec], cfg: &LiveCon
             .map(|(&k, _)| k)
             .collect();
         let ready: Vec<usize> = (0..n).filter(|&m| !crashed[m] && nodes[m].ready()).collect();
-        let can_open = dt.open < cfg.periods && dt.open < dt.closed + cfg.window;
+        let can_open = dt.open < cfg.periods && dt.open < dt.closed + cfg.window.clamp(1, MAX_WINDOW);
         let total = heads.len() + ready.len() + usize::from(can_open);
         if total == 0 {
             if dt.close_ready() {
                 continue;
             }
             let holding = dt.holding_up();
-            for &m in &holding {
+            if let Some(&m) = holding.first() {
                 dt.declare_down(m, Cause::Silent);
             }
             match dt.pending_clock() {
@@ -371,6 +394,16 @@ pub fn run_adversarial(model: &ParallelModel, specs: &[FaultSpec], cfg: &LiveCon
                 }
             }
             continue;
+        }
+        if early_per_mille > 0 && rng.below(1000) < early_per_mille as usize {
+            let victim = if rng.chance(0.5) {
+                dt.holding_up().first().copied()
+            } else {
+                Some(rng.below(n)).filter(|&m| !dt.is_down(m))
+            };
+            if let Some(m) = victim {
+                dt.declare_down(m, Cause::Silent);
+            }
         }
         let pick = rng.below(total);
         if pick < heads.len() {

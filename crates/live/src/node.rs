@@ -46,9 +46,20 @@ struct Held {
     used: Vec<bool>,
 }
 
-/// The most frames a module holds at once beyond those of its exchanges' pipelines; a faulty sender
-/// cannot make it hold more (the excess is dropped and counted as late).
-const HELD_SLACK: usize = 1024;
+/// How far beyond the latest period the DT opened a frame may be: the DT opens at most
+/// [`crate::live::MAX_WINDOW`] periods ahead of the last closed one, and a module's clock lags the
+/// DT's by less than that; a frame further ahead is malformed.
+const FUTURE: u64 = 4 * crate::live::MAX_WINDOW;
+
+/// The most frames a module holds at once from one sender (more than the [`FUTURE`] horizon and the
+/// look-back allow, so never a needed one); a faulty sender cannot make it hold more (its excess is
+/// dropped and counted as late), and cannot crowd out the frames of other senders.
+const HELD_PER_SENDER: usize = 2 * FUTURE as usize + 64;
+
+/// Periods this module skipped when re-admitted, remembered so that frames of them arriving later are
+/// dropped silently (the most recent ones; older ones can no longer arrive in practice and would only
+/// be counted as late).
+const SKIPS_KEPT: usize = 16;
 
 /// How many periods back an in-exchange can read: one over a back edge, one more for an impostor
 /// that fires after its victim (a wrong-source fault, [`NodeFaults::take_from`]).
@@ -74,6 +85,10 @@ pub struct Node {
     /// Declared down by the DT: fires nothing until an `Up` for itself.
     pub halted: bool,
     stalled: bool,
+    /// Whether the injected stall was under way when the module was declared down.
+    was_stalling: bool,
+    /// Periods `[from, until)` this module skipped when it was re-admitted.
+    skipped: Vec<(u64, u64)>,
     /// Per hosted chain: the waves at which its test cycle restarted.
     epochs: BTreeMap<usize, Vec<u64>>,
     /// Observations for the next frame to the DT.
@@ -113,6 +128,8 @@ impl Node {
             down: BTreeMap::new(),
             halted: false,
             stalled: false,
+            was_stalling: false,
+            skipped: Vec::new(),
             epochs,
             obs: Vec::new(),
             stats: NodeStats::default(),
@@ -157,7 +174,7 @@ impl Node {
     }
 
     fn needed(&self, sender: Peer, fp: u64) -> bool {
-        (fp..=fp + LOOKBACK)
+        (fp..=fp.saturating_add(LOOKBACK))
             .filter(|&p| p >= self.next)
             .any(|p| (0..self.plan.ins.len()).any(|k| self.source(k, p) == Some((sender, fp))))
     }
@@ -172,30 +189,54 @@ impl Node {
             self.stats.malformed += 1;
             return;
         }
+        if fp > self.open.saturating_add(FUTURE) {
+            // No sender can be that far ahead of the DT's clock: not the protocol.
+            self.stats.malformed += 1;
+            return;
+        }
         if !self.needed(sender, fp) && fp < self.next {
-            let source = (0..self.plan.ins.len())
-                .any(|k| (fp..=fp + LOOKBACK).any(|q| self.source(k, q).is_some_and(|(s, _)| s == sender)));
+            if self.skipped.iter().any(|&(f, u)| f <= fp && fp < u) {
+                // For a period this module skipped when it was re-admitted: nothing to report.
+                self.stats.late += 1;
+                return;
+            }
+            let source = (0..self.plan.ins.len()).any(|k| {
+                (fp..=fp.saturating_add(LOOKBACK))
+                    .any(|q| self.source(k, q).is_some_and(|(s, _)| s == sender))
+            });
             if !source {
                 // From a module this one does not read: misaddressed traffic.
                 let used = vec![false; frame.items.len()];
                 self.misaddressed(key, &frame.items, &used);
                 return;
             }
-            // For a period already fired: its sender was not waited for (declared down).
+            // For a period already fired. Reported as late when the DT had declared its sender down
+            // (the protocol's meaning of late); otherwise only counted.
             self.stats.late += 1;
-            if let Peer::Module(a) = sender {
+            if let (Peer::Module(a), false) = (sender, self.waited(sender, fp)) {
+                let edge = self
+                    .plan
+                    .ins
+                    .iter()
+                    .find(|p| p.peer == sender)
+                    .and_then(|p| p.edge)
+                    .map_or_else(|| frame.items.first().map_or(DT_EDGE, |i| i.edge), |e| e as u32);
                 self.obs.push(Obs {
                     kind: ObsKind::Late,
-                    edge: frame.items.first().map_or(DT_EDGE, |i| i.edge),
+                    edge,
                     from: a as u32,
                     period: fp,
                 });
             }
             return;
         }
-        if self.frames.len() >= HELD_SLACK + 4 * (self.plan.ins.len() + 1) {
-            // Far more than the pipeline holds: the module is far behind (it was stopped) and will be
-            // re-admitted at a later period, or a sender misbehaves. Dropped, counted as late.
+        let held = self
+            .frames
+            .range((sender, 0)..=(sender, u64::MAX))
+            .take(HELD_PER_SENDER)
+            .count();
+        if held >= HELD_PER_SENDER {
+            // Far more than the pipeline holds: the sender misbehaves. Dropped, counted as late.
             self.stats.late += 1;
             return;
         }
@@ -217,6 +258,11 @@ impl Node {
         for &ev in &c.events {
             match ev {
                 Event::Down { module, cause, .. } if module == me => {
+                    // An injected stall lasts until the module is declared down for it (silent), not
+                    // for being starved.
+                    if cause != crate::msg::Cause::Starved {
+                        self.was_stalling = self.stalling();
+                    }
                     self.halted = true;
                     if cause != crate::msg::Cause::Starved {
                         reply = Reply::Hello(self.next);
@@ -230,10 +276,28 @@ impl Node {
                 }
                 Event::Up { module, from } if module == me => {
                     self.halted = false;
-                    if self.faults.stall.is_some_and(|st| self.next >= st) {
+                    if std::mem::take(&mut self.was_stalling) {
                         self.stalled = true; // the injected stall is over
                     }
-                    self.next = self.next.max(from);
+                    if from > self.next {
+                        self.skipped.push((self.next, from));
+                        if self.skipped.len() > SKIPS_KEPT {
+                            self.skipped.remove(0);
+                        }
+                        self.next = from;
+                        // What was held for the skipped periods is dropped without a word: the DT
+                        // voided those waves, and nothing in them was misaddressed.
+                        let stale: Vec<(Peer, u64)> = self
+                            .frames
+                            .keys()
+                            .filter(|&&(s, fp)| fp < from && !self.needed(s, fp))
+                            .copied()
+                            .collect();
+                        for k in stale {
+                            self.frames.remove(&k);
+                            self.stats.late += 1;
+                        }
+                    }
                 }
                 Event::Up { module, from } => {
                     if let Some(iv) = self.down.get_mut(&(module as usize)) {
@@ -441,6 +505,13 @@ impl Node {
                 add(port.peer, None);
             }
         }
+        // An impostor addresses its victim every period, forged item or not: the frame is the
+        // victim's evidence (a wrong source never makes it wait).
+        for &(_, victim, from) in &self.faults.impersonate {
+            if p >= from {
+                add(Peer::Module(victim), None);
+            }
+        }
         for (to, item) in sent {
             add(to, Some(item));
         }
@@ -463,7 +534,7 @@ impl Node {
         let old: Vec<(Peer, u64)> = self
             .frames
             .keys()
-            .filter(|k| k.1 + LOOKBACK <= p)
+            .filter(|k| k.1.saturating_add(LOOKBACK) <= p)
             .copied()
             .collect();
         for key in old {

@@ -80,8 +80,11 @@ pub struct Report {
     /// The one-line verdict: `no fault: …` or `FAULT: …` (addressing faults, module outages, exchange
     /// anomalies).
     pub verdict: String,
-    /// Periods run.
+    /// Periods asked for.
     pub periods: u64,
+    /// Periods closed (every module not down delivered its frame of each); less than `periods` only
+    /// if the run ended early.
+    pub periods_completed: u64,
     /// Data exchanges delivered between modules (and between modules and the DT).
     pub exchanges: u64,
     /// The faults injected, as given.
@@ -212,6 +215,7 @@ impl Report {
             transport: transport.into(),
             verdict: String::new(),
             periods: cfg.periods,
+            periods_completed: dt.closed,
             exchanges: t.exchanges,
             faults_injected: specs.iter().map(|s| s.text.clone()).collect(),
             detected: first.is_some(),
@@ -314,6 +318,15 @@ pub fn verdict(r: &Report) -> String {
             kinds.push(format!("{} more", r.observations.len() - 4));
         }
         parts.push(format!("exchange anomalies: {}", kinds.join(", ")));
+    }
+    if r.periods_completed < r.periods {
+        parts.insert(
+            0,
+            format!(
+                "the run ended early, after {} of {} periods",
+                r.periods_completed, r.periods
+            ),
+        );
     }
     if parts.is_empty() {
         if !r.model {

@@ -6,8 +6,12 @@
 
 use dyndiag_graph::InformationGraph;
 use dyndiag_graph::generate::{Tangled, tangled};
+use dyndiag_live::faults::FaultSpec;
 use dyndiag_live::faults::parse;
-use dyndiag_live::live::{LiveConfig, run_adversarial, run_inproc, run_lockstep};
+use dyndiag_live::live::{LiveConfig, run_adversarial, run_adversarial_with, run_inproc, run_lockstep};
+use dyndiag_live::msg::{Clock, Frame, Item};
+use dyndiag_live::node::Node;
+use dyndiag_live::plan::{Peer, Plan};
 use dyndiag_live::report::Report;
 use dyndiag_parallel::chain::WordDims;
 use dyndiag_parallel::synth::{ParallelModel, SynthOptions, synthesize};
@@ -428,5 +432,192 @@ fn adversarial_orders_raise_no_false_alarm_and_still_detect_every_fault_kind() {
                 r.outages
             );
         }
+    }
+}
+
+fn graph(inputs: &[&str], outputs: &[&str], edges: &[(&str, &str)]) -> ParallelModel {
+    model_of(
+        &InformationGraph::new(inputs, outputs, edges).unwrap(),
+        WordDims { state: 1, word: 1 },
+    )
+}
+
+fn spec(m: &ParallelModel, s: &str) -> FaultSpec {
+    parse(s, &m.modules, &m.edges).unwrap()
+}
+
+#[test]
+fn premature_timeouts_void_tests_and_never_raise_an_addressing_alarm() {
+    let mut models = vec![smallest(), auv(WordDims { state: 1, word: 1 })];
+    models.extend(family());
+    let mut outages = 0;
+    for (i, m) in models.iter().enumerate() {
+        for seed in 0..40u64 {
+            let r = run_adversarial_with(
+                m,
+                &[],
+                &LiveConfig {
+                    periods: 80,
+                    seed: seed * 31 + i as u64,
+                    window: 1 + seed % 6,
+                    ..LiveConfig::default()
+                },
+                [2, 5, 20][seed as usize % 3],
+            );
+            assert_eq!(
+                r.addressing_failures, 0,
+                "model {i} seed {seed}: {:?}",
+                r.failures
+            );
+            assert!(
+                r.observations.iter().all(|o| o.kind == "late"),
+                "model {i} seed {seed}: only late frames of modules declared down: {:?}",
+                r.observations
+            );
+            assert_eq!(r.periods_completed, 80);
+            outages += r.outages.len();
+        }
+    }
+    assert!(outages > 100, "the sweep declared modules down ({outages})");
+}
+
+#[test]
+fn a_stall_names_no_innocent_exchange() {
+    let m = graph(&["A"], &["A", "B"], &[("A", "B")]);
+    let r = run_lockstep(
+        &m,
+        &[spec(&m, "stall:B@7")],
+        &LiveConfig {
+            periods: 40,
+            ..LiveConfig::default()
+        },
+    );
+    assert!(r.observations.is_empty(), "{:?}", r.observations);
+    assert!(r.verdict.contains("timing fault: module B"), "{}", r.verdict);
+    // A lost exchange and a stall of its receiver: the late frame (if any) names the exchange.
+    let specs = [spec(&m, "lost:A->B@0"), spec(&m, "stall:B@5")];
+    for seed in 0..20 {
+        let r = run_adversarial(
+            &m,
+            &specs,
+            &LiveConfig {
+                periods: 30,
+                seed,
+                ..LiveConfig::default()
+            },
+        );
+        for o in r.observations.iter().filter(|o| o.kind == "late") {
+            assert_eq!(o.exchange, ["A".to_string(), "B".to_string()], "{o:?}");
+        }
+        assert!(
+            r.observations.iter().all(|o| o.kind != "misaddressed"),
+            "{:?}",
+            r.observations
+        );
+    }
+}
+
+#[test]
+fn a_wrong_source_whose_impostor_sends_nothing_makes_nobody_wait() {
+    let m = graph(&["A", "C"], &["B", "D"], &[("A", "B"), ("C", "D")]);
+    let specs = [spec(&m, "wrong-source:A->B:C@5"), spec(&m, "lost:C->D@5")];
+    let r = run_lockstep(
+        &m,
+        &specs,
+        &LiveConfig {
+            periods: 30,
+            ..LiveConfig::default()
+        },
+    );
+    assert!(r.outages.is_empty(), "{}", r.verdict);
+    assert!(named(&r, "A", "B") && named(&r, "C", "D"), "{}", r.verdict);
+    // The impostor stalls: only it is declared down, not its victim.
+    let specs = [spec(&m, "wrong-source:A->B:C@3"), spec(&m, "stall:C@10")];
+    let r = run_lockstep(
+        &m,
+        &specs,
+        &LiveConfig {
+            periods: 30,
+            ..LiveConfig::default()
+        },
+    );
+    assert!(r.outages.iter().all(|o| o.module != "B"), "{:?}", r.outages);
+}
+
+#[test]
+fn a_stall_that_begins_while_starved_still_happens() {
+    let m = graph(&["A"], &["B"], &[("A", "B")]);
+    let specs = [spec(&m, "stall:A@5"), spec(&m, "stall:B@5")];
+    let r = run_lockstep(
+        &m,
+        &specs,
+        &LiveConfig {
+            periods: 40,
+            ..LiveConfig::default()
+        },
+    );
+    assert!(
+        r.outages.iter().any(|o| o.module == "B" && o.cause == "silent"),
+        "{:?}",
+        r.outages
+    );
+    assert_eq!(r.addressing_failures, 0);
+}
+
+#[test]
+fn hostile_frames_neither_panic_nor_crowd_out_other_senders() {
+    let m = graph(&["A", "C"], &["B"], &[("A", "B"), ("C", "B")]);
+    let plan = Plan::new(&m);
+    let id = |n: &str| m.modules.iter().position(|x| x == n).unwrap();
+    let (a, b, c) = (id("A"), id("B"), id("C"));
+    let mut node = Node::new(b, plan.nodes[b].clone(), true, Default::default());
+    node.clock(&Clock {
+        open: 1,
+        events: vec![],
+    });
+    let edge = |x: usize| m.edges.iter().position(|&e| e == (x, b)).unwrap() as u32;
+    let slots = |x: usize| {
+        plan.nodes[b]
+            .ins
+            .iter()
+            .find(|p| p.peer == Peer::Module(x))
+            .unwrap()
+            .slots
+    };
+    let frame = |x: usize, p: u64| Frame {
+        period: p,
+        items: vec![Item {
+            edge: edge(x),
+            payload: 0.0,
+            words: vec![0; slots(x)],
+            resets: vec![false; slots(x)],
+        }],
+        obs: vec![],
+    };
+    node.receive(Peer::Module(c), frame(c, u64::MAX));
+    node.receive(Peer::Module(c), frame(c, u64::MAX - 1));
+    for p in 1000..4000 {
+        node.receive(Peer::Module(c), frame(c, p));
+    }
+    node.receive(Peer::Module(c), frame(c, 0));
+    node.receive(Peer::Module(a), frame(a, 0));
+    assert!(node.ready(), "both frames of period 0 are held");
+    assert!(
+        node.stats.malformed >= 2,
+        "frames far beyond the open periods are malformed"
+    );
+}
+
+#[test]
+fn a_zero_window_still_runs() {
+    let m = graph(&["A"], &["B"], &[("A", "B")]);
+    let cfg = LiveConfig {
+        periods: 50,
+        window: 0,
+        ..LiveConfig::default()
+    };
+    for r in [run_adversarial(&m, &[], &cfg), run_inproc(&m, &[], &cfg)] {
+        assert_eq!(r.periods_completed, 50);
+        clean(&r, &r.transport.clone());
     }
 }
