@@ -67,6 +67,7 @@ pub mod bank;
 pub mod diagnostic;
 pub mod expr;
 pub mod fault;
+pub mod limits;
 pub mod model;
 mod parse;
 mod read;
@@ -119,6 +120,98 @@ pub struct Plant {
     pub default_poles: Option<Vec<f64>>,
     /// The banks of observers, in file order.
     pub banks: Vec<Bank>,
+    /// Where the parts of the plant were written, for errors found after reading.
+    source: SourceMap,
+}
+
+/// Where the parts of a plant were written (for errors found after the file was read: a bank that
+/// cannot be designed, a fault size that the deviations do not allow). Two readings of the same plant
+/// compare equal wherever their parts are written: locations take no part in comparisons.
+#[derive(Clone, Debug, Default)]
+pub struct SourceMap {
+    file: String,
+    banks: Vec<Option<Location>>,
+    faults: Vec<Option<Location>>,
+    deviations: Vec<Vec<Option<Location>>>,
+    duration: Option<Location>,
+}
+
+impl SourceMap {
+    pub(crate) fn new(
+        file: String,
+        banks: Vec<Option<Location>>,
+        faults: Vec<Option<Location>>,
+        deviations: Vec<Vec<Option<Location>>>,
+        duration: Option<Location>,
+    ) -> Self {
+        SourceMap {
+            file,
+            banks,
+            faults,
+            deviations,
+            duration,
+        }
+    }
+}
+
+impl PartialEq for SourceMap {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+/// A key of a plant file and where it is: displayed `file:line:column: key` (or `file: key` when the
+/// location is not known), the start of a diagnostic about it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct KeyAt {
+    /// The file's name.
+    pub file: String,
+    /// Where the key is, when known.
+    pub location: Option<Location>,
+    /// The key path, `banks[1]`, `faults[0].deviations.Ke`.
+    pub key: String,
+}
+
+impl KeyAt {
+    /// A diagnostic about this key: `file:line:column: error: key: message`.
+    pub fn error(&self, message: impl std::fmt::Display) -> String {
+        match &self.location {
+            Some(l) => format!("{l}: error: {}: {message}", self.key),
+            None => format!("{}: error: {}: {message}", self.file, self.key),
+        }
+    }
+}
+
+impl std::fmt::Display for KeyAt {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match &self.location {
+            Some(l) => write!(f, "{l}: {}", self.key),
+            None => write!(f, "{}: {}", self.file, self.key),
+        }
+    }
+}
+
+/// A fault size that a hypothesis's deviations do not allow: a negative relative deviation at size
+/// s ≥ 1 would make its parameter zero (s = 1) or reverse its sign (s > 1).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error(
+    "at fault size {size} the deviation \"{deviation}\" of {parameter} ({at}) of fault hypothesis \"{fault}\" becomes {percent} %, which makes {parameter} = {value}; a negative relative deviation needs a size below 1"
+)]
+pub struct FaultSizeError {
+    /// The size asked for.
+    pub size: f64,
+    /// The fault hypothesis.
+    pub fault: String,
+    /// The parameter.
+    pub parameter: String,
+    /// The deviation as written.
+    pub deviation: String,
+    /// The relative change at this size, in percent (−100 or less).
+    pub percent: String,
+    /// The parameter's value at this size.
+    pub value: String,
+    /// Where the deviation is written.
+    pub at: KeyAt,
 }
 
 impl Plant {
@@ -154,6 +247,77 @@ impl Plant {
             }])
         })?;
         Plant::from_toml(&file, &text)
+    }
+
+    /// The name of the file the plant was read from (as given to [`Plant::from_toml`]).
+    pub fn file(&self) -> &str {
+        &self.source.file
+    }
+
+    fn key_at(&self, location: Option<&Option<Location>>, key: String) -> KeyAt {
+        KeyAt {
+            file: self.source.file.clone(),
+            location: location.cloned().flatten(),
+            key,
+        }
+    }
+
+    /// Where bank `i` is written (its `name`), as `file:line:column: banks[i]`.
+    pub fn bank_at(&self, i: usize) -> KeyAt {
+        self.key_at(self.source.banks.get(i), format!("banks[{i}]"))
+    }
+
+    /// Where the bank named `name` is written; the file alone when there is no such bank.
+    pub fn bank_named_at(&self, name: &str) -> KeyAt {
+        match self.banks.iter().position(|b| b.name == name) {
+            Some(i) => self.bank_at(i),
+            None => self.key_at(None, "banks".into()),
+        }
+    }
+
+    /// Where fault hypothesis `i` is written (its `name`), as `file:line:column: faults[i]`.
+    pub fn fault_at(&self, i: usize) -> KeyAt {
+        self.key_at(self.source.faults.get(i), format!("faults[{i}]"))
+    }
+
+    /// Where `simulation.duration` is written.
+    pub fn duration_at(&self) -> KeyAt {
+        self.key_at(Some(&self.source.duration), "simulation.duration".into())
+    }
+
+    /// Whether every fault hypothesis can be run at relative size `size` (see [`Plant::parameters_with`]):
+    /// a negative relative deviation at size ≥ 1 would make its parameter zero or reverse its sign,
+    /// which is not the fault the file describes (and usually makes the plant unobservable). Sizes
+    /// that are not finite and positive are the caller's to refuse.
+    pub fn check_fault_size(&self, size: f64) -> Result<(), FaultSizeError> {
+        for (i, f) in self.faults.iter().enumerate() {
+            for (j, (name, dev)) in f.deviations.iter().enumerate() {
+                let Deviation::Relative { percent } = *dev else {
+                    continue;
+                };
+                if percent.is_sign_negative() && size >= 1.0 {
+                    let nominal = self
+                        .parameters
+                        .iter()
+                        .find(|(n, _)| n == name)
+                        .map_or(f64::NAN, |(_, v)| *v);
+                    let at = self.key_at(
+                        self.source.deviations.get(i).and_then(|d| d.get(j)),
+                        format!("faults[{i}].deviations.{name}"),
+                    );
+                    return Err(FaultSizeError {
+                        size,
+                        fault: f.name.clone(),
+                        parameter: name.clone(),
+                        deviation: dev.to_string(),
+                        percent: diagnostic::num(-100.0 * size),
+                        value: diagnostic::num(dev.apply(nominal, Some(size))),
+                        at,
+                    });
+                }
+            }
+        }
+        Ok(())
     }
 
     /// The state dimension n.

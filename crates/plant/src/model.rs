@@ -41,6 +41,9 @@ pub enum EvalError {
     /// A parameter given twice.
     #[error("the parameter `{0}` is given twice")]
     DuplicateParameter(String),
+    /// A fault size the deviations do not allow ([`crate::Plant::check_fault_size`]).
+    #[error("{0}")]
+    FaultSize(crate::FaultSizeError),
 }
 
 fn list(parameters: &[(String, f64)]) -> String {

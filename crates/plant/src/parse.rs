@@ -11,12 +11,10 @@ use crate::bank::{
 use crate::diagnostic::{Diagnostic, Diagnostics, LineIndex, num};
 use crate::expr::{CONSTANTS, Expr, FUNCTIONS, is_parameter_name, suggest};
 use crate::fault::{Deviation, FaultHypothesis, SWITCHING_KINDS, Switching, Timing};
+use crate::limits::{MAX_HARMONICS, MAX_STATES};
 use crate::model::{Entry, Model};
 use crate::read::{Cx, Tbl, Val, entries_in_order, index, join};
 use crate::signal::{Disturbance, Harmonic, INPUT_KINDS, InitialBox, InputSignal, Noise, Simulation};
-
-/// The most samples one run may have (duration / sample_time).
-pub(crate) const MAX_SAMPLES: f64 = 1e8;
 
 const TOP_KEYS: &[&str] = &[
     "name",
@@ -96,7 +94,7 @@ pub(crate) fn parse(file: &str, text: &str) -> Result<Plant, Diagnostics> {
         .get("states")
         .and_then(|v| v.get_ref().as_array())
         .map(|a| a.len())
-        .filter(|n| *n > 0);
+        .filter(|n| (1..=MAX_STATES).contains(n));
     let states = cx.required(top, "states").and_then(|v| read_states(&mut cx, v));
     let parameters = match top.table.get("parameters") {
         Some(v) => read_parameters(&mut cx, v),
@@ -156,6 +154,7 @@ pub(crate) fn parse(file: &str, text: &str) -> Result<Plant, Diagnostics> {
             simulation: known.simulation.clone()?,
             default_poles: default_poles?.map(|p| p.0),
             banks: banks?,
+            source: source_map(&cx, root.get_ref()),
         })
     })();
     if let (Some(plant), true) = (&assembled, cx.diags.is_empty()) {
@@ -179,6 +178,39 @@ pub(crate) fn parse(file: &str, text: &str) -> Result<Plant, Diagnostics> {
             Err(Diagnostics(diags))
         }
     }
+}
+
+/// Where the faults, their deviations, the banks and the duration are written.
+fn source_map(cx: &Cx<'_>, root: &DeTable<'_>) -> crate::SourceMap {
+    let at = |v: Option<&Val<'_>>| v.map(|v| cx.idx.location(v.span().start));
+    let tables = |key: &str| -> Vec<&DeTable<'_>> {
+        root.get(key)
+            .and_then(|v| v.get_ref().as_array())
+            .map(|a| a.iter().filter_map(|t| t.get_ref().as_table()).collect())
+            .unwrap_or_default()
+    };
+    let faults = tables("faults");
+    crate::SourceMap::new(
+        cx.idx.file().to_string(),
+        tables("banks").iter().map(|t| at(t.get("name"))).collect(),
+        faults.iter().map(|t| at(t.get("name"))).collect(),
+        faults
+            .iter()
+            .map(|t| {
+                let Some(d) = t.get("deviations").and_then(|d| d.get_ref().as_table()) else {
+                    return Vec::new();
+                };
+                entries_in_order(d)
+                    .into_iter()
+                    .map(|(k, _)| Some(cx.idx.location(k.span().start)))
+                    .collect()
+            })
+            .collect(),
+        at(root
+            .get("simulation")
+            .and_then(|s| s.get_ref().as_table())
+            .and_then(|s| s.get("duration"))),
+    )
 }
 
 fn sort(diags: &mut [Diagnostic]) {
@@ -282,6 +314,17 @@ fn read_states(cx: &mut Cx<'_>, v: &Val<'_>) -> Option<Vec<String>> {
         cx.error(v.span().start, "states", "there must be at least one state");
         return None;
     }
+    if items.len() > MAX_STATES {
+        cx.error(
+            v.span().start,
+            "states",
+            format!(
+                "{} states, more than the limit of {MAX_STATES} (the observers' and the simulator's dense matrices; docs/plant-format.md)",
+                items.len()
+            ),
+        );
+        return None;
+    }
     let mut names = Vec::new();
     let mut ok = true;
     for (i, item) in items.iter().enumerate() {
@@ -355,16 +398,8 @@ fn read_simulation(cx: &mut Cx<'_>, v: &Val<'_>) -> Option<Simulation> {
             );
             return None;
         }
-        if x / h > MAX_SAMPLES {
-            cx.error(
-                d.span().start,
-                "simulation.duration",
-                format!(
-                    "a run would have more than {MAX_SAMPLES:e} samples ({} s at {} s)",
-                    num(x),
-                    num(h)
-                ),
-            );
+        if let Err(message) = Simulation::check_samples(x, h) {
+            cx.error(d.span().start, "simulation.duration", message);
             return None;
         }
         Some(x)
@@ -413,6 +448,37 @@ fn read_disturbances(cx: &mut Cx<'_>, v: &Val<'_>, known: &mut Known) -> Option<
     }
     let before = cx.diags.len();
     check_unique(cx, &names, "disturbance channel");
+    // The limit on all channels together: reported at the first harmonic past it.
+    let mut seen = 0usize;
+    'count: for (i, item) in items.iter().enumerate() {
+        let Some(hs) = item
+            .get_ref()
+            .as_table()
+            .and_then(|t| t.get("harmonics"))
+            .and_then(|h| h.get_ref().as_array())
+        else {
+            continue;
+        };
+        for (j, h) in hs.iter().enumerate() {
+            seen += 1;
+            if seen > MAX_HARMONICS {
+                let total: usize = items
+                    .iter()
+                    .filter_map(|it| it.get_ref().as_table()?.get("harmonics")?.get_ref().as_array())
+                    .map(|a| a.len())
+                    .sum();
+                cx.error(
+                    h.span().start,
+                    index(&join(&index("disturbances", i), "harmonics"), j),
+                    format!(
+                        "the disturbances have {total} harmonics in all, more than the limit of {MAX_HARMONICS} (each is two states of the simulator's and the Kalman banks' dense matrices; docs/plant-format.md)"
+                    ),
+                );
+                ok = false;
+                break 'count;
+            }
+        }
+    }
     (ok && before == cx.diags.len()).then_some(out)
 }
 

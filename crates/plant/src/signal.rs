@@ -9,6 +9,8 @@ use std::f64::consts::TAU;
 
 use nalgebra::DVector;
 
+use crate::limits::MAX_SAMPLES;
+
 /// The known input signals, as written in `[input] kind = ...`.
 pub const INPUT_KINDS: &[&str] = &["constant", "sine", "square", "step"];
 
@@ -262,7 +264,54 @@ impl Simulation {
     /// The number of samples of a run, t = 0, h, 2h, ... up to the duration: ⌊duration / h⌋ + 1 (a
     /// quotient within 1e-12 below an integer counts as that integer: 60 s / 0.01 s gives 6001).
     pub fn samples(&self) -> usize {
-        (self.duration / self.sample_time * (1.0 + 1e-12)).floor() as usize + 1
+        Self::samples_of(self.duration, self.sample_time) as usize
+    }
+
+    /// The number of samples of a run of `duration` seconds at sample time `h`, as a float (so that
+    /// any duration can be checked against [`MAX_SAMPLES`] without overflow).
+    pub fn samples_of(duration: f64, h: f64) -> f64 {
+        (duration / h * (1.0 + 1e-12)).floor() + 1.0
+    }
+
+    /// Whether a run of `duration` seconds at sample time `h` (both finite, `duration > h > 0`) has at
+    /// most [`MAX_SAMPLES`] samples; the error says how many it would have and the longest duration
+    /// allowed at this sample time.
+    pub fn check_samples(duration: f64, h: f64) -> Result<(), String> {
+        let samples = Self::samples_of(duration, h);
+        if samples.is_finite() && samples <= MAX_SAMPLES as f64 {
+            return Ok(());
+        }
+        Err(format!(
+            "a run of {} s at the sample time {} s would have {} samples, more than the limit of {MAX_SAMPLES} (at most {} s at this sample time; docs/plant-format.md)",
+            crate::diagnostic::num(duration),
+            crate::diagnostic::num(h),
+            if samples < 1e12 {
+                format!("{samples}")
+            } else {
+                format!("{samples:.3e}")
+            },
+            crate::diagnostic::num((MAX_SAMPLES - 1) as f64 * h)
+        ))
+    }
+
+    /// This time grid with another duration, checked as the reader checks `simulation.duration`
+    /// (longer than the sample time, at most [`MAX_SAMPLES`] samples).
+    pub fn with_duration(&self, duration: f64) -> Result<Simulation, String> {
+        if !duration.is_finite() {
+            return Err(format!("the duration must be finite, not {duration}"));
+        }
+        if duration <= self.sample_time {
+            return Err(format!(
+                "the duration ({} s) must be longer than the sample time ({} s)",
+                crate::diagnostic::num(duration),
+                crate::diagnostic::num(self.sample_time)
+            ));
+        }
+        Self::check_samples(duration, self.sample_time)?;
+        Ok(Simulation {
+            sample_time: self.sample_time,
+            duration,
+        })
     }
 
     /// The Nyquist frequency 1/(2h), Hz.
