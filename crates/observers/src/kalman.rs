@@ -347,6 +347,16 @@ impl Design {
     }
 }
 
+/// The most memory the time-varying gains of one filter ([`KalmanFilter::with_prior`]) may take: 8 MiB.
+///
+/// Derivation: the gains do not depend on the data, so they are computed once per filter and kept (one
+/// `n`-vector and two numbers per step, `8 n + 40` bytes). Without a bound that is a gain per sample of
+/// the longest run (10⁷ samples in a plant file: 1.7 GB for n = 15), for every hypothesis of every bank
+/// of every cell a campaign holds at once. At 8 MiB per filter, even a campaign of 9 cells with 3 Kalman
+/// banks of 8 hypotheses each holds under 2 GB of gains; past the bound the filter uses the steady-state
+/// gain, which the time-varying one approaches geometrically.
+pub const MAX_SCHEDULE_BYTES: usize = 8 << 20;
+
 impl KalmanFilter {
     /// A filter of design `d`, its estimate at zero.
     fn of(d: Design) -> KalmanFilter {
@@ -375,6 +385,8 @@ impl KalmanFilter {
     /// `P_{k+1} = A P_k Aᵀ + Q − K_k S_k K_kᵀ` are precomputed (they do not depend on the data) until
     /// `P_k` is within `1e-6` (relative) of the steady state or for at most `max_steps` steps; from
     /// then on the steady-state gain is used. [`reset`](PointObserver::reset) restarts the schedule.
+    /// The schedule also stops after [`MAX_SCHEDULE_BYTES`] of gains (`8 n + 40` bytes a step), so that
+    /// a long run does not hold a gain per sample: for n = 15 that is 52 428 steps.
     ///
     /// Complexity: design `O((steps + 40) n³)`, memory `O(steps · n)`; each step `O(n²)`.
     pub fn with_prior(
@@ -405,7 +417,8 @@ impl KalmanFilter {
         let scale = pss.amax().max(f64::MIN_POSITIVE);
         let mut p = (p0 + p0.transpose()) * 0.5;
         let mut schedule = Vec::new();
-        for _ in 0..max_steps {
+        let per_step = 8 * n + 40;
+        for _ in 0..max_steps.min(MAX_SCHEDULE_BYTES / per_step) {
             if (&p - &pss).amax() <= 1e-6 * scale {
                 break;
             }
@@ -418,6 +431,12 @@ impl KalmanFilter {
         }
         d.schedule = schedule;
         Ok(KalmanFilter::of(d))
+    }
+
+    /// The number of time-varying gains precomputed by [`KalmanFilter::with_prior`] (0 for a
+    /// steady-state filter).
+    pub fn schedule_len(&self) -> usize {
+        self.d.schedule.len()
     }
 
     /// The number of steps since the last reset (the position in the gain schedule).

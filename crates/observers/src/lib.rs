@@ -65,7 +65,7 @@ mod util;
 pub use discretise::{Discrete, DiscretiseOptions, MAX_SCALED_NORM, Majorant, discretise, discretise_with};
 pub use error::{DesignError, DiscretiseError, InputError, PlacementError, RankError, Route, SearchError};
 pub use interval::{IntervalObserver, IntervalOptions, SteadyState};
-pub use kalman::{KalmanError, KalmanFilter, filter_riccati, riccati_residual, van_loan};
+pub use kalman::{KalmanError, KalmanFilter, MAX_SCHEDULE_BYTES, filter_riccati, riccati_residual, van_loan};
 pub use luenberger::LuenbergerObserver;
 pub use nalgebra::Complex;
 pub use optimise::{
@@ -77,5 +77,5 @@ pub use rank::{
     controllability_matrix, controllability_rank, default_rank_tolerance, is_controllable, is_observable,
     observability_matrix, observability_rank,
 };
-pub use tang::{TANG_TAIL_NORM, TangObserver, TangOptions, TangSteadyState};
+pub use tang::{MAX_HORIZON_BYTES, TANG_TAIL_NORM, TangObserver, TangOptions, TangSteadyState};
 pub use traits::{BoundingObserver, Consistency, PointObserver};

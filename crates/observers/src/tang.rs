@@ -31,7 +31,9 @@ pub struct TangOptions {
     /// the output. The tail is always added rigorously; `τ` only trades memory and design time
     /// against how much of the bound comes from the (slightly pessimistic) tail estimate.
     pub horizon_tol: f64,
-    /// Largest accepted horizon (default 20 000). The observer stores `K (n² + 2n + 1)` numbers.
+    /// Largest accepted horizon (default 20 000). The observer stores `K (n² + 2n + 1)` numbers,
+    /// and never more than [`MAX_HORIZON_BYTES`] of them: the horizon is also at most
+    /// `MAX_HORIZON_BYTES / (8 (n² + 2n + 1))` (20 000 up to n = 6, 248 at n = 64).
     pub max_horizon: usize,
     /// Options of the pole placement (default: the better-conditioned route, eigenvalue check with
     /// relative tolerance `10⁻⁴`). The bounds do not rest on the eigenvalues being placed exactly:
@@ -39,6 +41,14 @@ pub struct TangOptions {
     /// do not decay is rejected through the horizon; the check only guards the design's intent.
     pub placement: PlacementOptions,
 }
+
+/// The most memory the stored sums of one Tang observer may take: 8 MiB.
+///
+/// Derivation: the observer keeps `K (n² + 2n + 1)` numbers for its horizon `K`, and a campaign holds
+/// one observer per hypothesis, bank and cell at once; at the default horizon limit of 20 000 steps
+/// a plant of 64 states would need 676 MB per observer. 8 MiB leaves the default limit unchanged up
+/// to n = 6 and keeps a campaign of 9 cells with two Tang banks of 8 hypotheses under 1.2 GB.
+pub const MAX_HORIZON_BYTES: usize = 8 << 20;
 
 impl Default for TangOptions {
     fn default() -> Self {
@@ -424,7 +434,11 @@ impl TangObserver {
         let mut pl = DVector::<f64>::zeros(n);
         let mut tmp = DVector::<f64>::zeros(n);
         let mut horizon = None;
-        for j in 0..=options.max_horizon {
+        let max_horizon = options
+            .max_horizon
+            .min(MAX_HORIZON_BYTES / (8 * (n * n + 2 * n + 1)))
+            .max(1);
+        for j in 0..=max_horizon {
             let p = &p_dd.hi;
             let p_abs = p.abs();
             let hp = h * p;
@@ -445,7 +459,7 @@ impl TangObserver {
                     break;
                 }
             }
-            if j == options.max_horizon {
+            if j == max_horizon {
                 break;
             }
             pow.extend_from_slice(p_abs.as_slice());
@@ -466,7 +480,7 @@ impl TangObserver {
         let p = p_dd.hi;
         let Some(horizon) = horizon else {
             return Err(DesignError::HorizonTooLong {
-                max: options.max_horizon,
+                max: max_horizon,
                 norm: norm_inf(&p.abs()),
             });
         };
@@ -500,7 +514,7 @@ impl TangObserver {
         let carry_norm = norm_inf(&carry) * infl;
         if carry_norm.is_nan() || carry_norm >= 1.0 {
             return Err(DesignError::HorizonTooLong {
-                max: options.max_horizon,
+                max: max_horizon,
                 norm: carry_norm,
             });
         }
