@@ -56,6 +56,18 @@ pub enum BankError {
     },
 }
 
+impl BankError {
+    /// The bank that could not be built.
+    pub fn bank(&self) -> &str {
+        match self {
+            BankError::Discretise { bank, .. }
+            | BankError::Unsupported { bank }
+            | BankError::Kalman { bank, .. }
+            | BankError::Design { bank, .. } => bank,
+        }
+    }
+}
+
 /// The observers of a bank.
 #[derive(Clone, Debug)]
 pub enum Observers {
@@ -172,6 +184,30 @@ pub enum OptimiseError {
     /// The bank cannot be designed at its own poles.
     #[error("{0}")]
     Bank(#[from] BankError),
+    /// The decisions objective would hold more runs than fit in memory ([`max_optimise_runs`]).
+    #[error(
+        "{runs} runs of {samples} samples would hold {} GB ({OPTIMISE_BYTES_PER_RUN_SAMPLE} B per run and sample), more than the budget of {} GiB: at most {max} runs for this plant",
+        gb(*runs as u64 * *samples as u64 * OPTIMISE_BYTES_PER_RUN_SAMPLE),
+        dyndiag_plant::limits::MEMORY_BUDGET >> 30
+    )]
+    TooManyRuns {
+        /// Runs asked for.
+        runs: usize,
+        /// Samples per run.
+        samples: usize,
+        /// The most runs allowed.
+        max: usize,
+    },
+    /// A simulated run of the decisions objective diverged (the plant is unstable over the run).
+    #[error("bank {bank:?}: run {run} diverged: {detail}")]
+    Diverged {
+        /// Bank.
+        bank: String,
+        /// The run.
+        run: usize,
+        /// Where (`x1 = inf at sample 512 (t = 5.12 s)`).
+        detail: String,
+    },
     /// The search failed (bad range, no feasible poles).
     #[error("bank {bank:?}: {source}")]
     Search {
@@ -180,6 +216,24 @@ pub enum OptimiseError {
         /// Cause.
         source: dyndiag_observers::SearchError,
     },
+}
+
+/// What [`optimise_bank_poles`] with the decisions objective holds per run and sample: the run's
+/// trajectory (32 B: time, input, output, true hypothesis) kept for every evaluation, and during an
+/// evaluation the bank's decision records (at most 32 B per sample).
+pub const OPTIMISE_BYTES_PER_RUN_SAMPLE: u64 = 64;
+
+/// The most runs the decisions objective of [`optimise_bank_poles`] may simulate for `plant`: those
+/// that fit in [`dyndiag_plant::limits::MEMORY_BUDGET`] at [`OPTIMISE_BYTES_PER_RUN_SAMPLE`] (1.3 · 10⁸
+/// run-samples: 22 000 runs of the gravimeter's 6001 samples).
+pub fn max_optimise_runs(plant: &Plant) -> usize {
+    let samples = plant.simulation.samples().max(1) as u64;
+    (dyndiag_plant::limits::MEMORY_BUDGET / (OPTIMISE_BYTES_PER_RUN_SAMPLE * samples)) as usize
+}
+
+/// `bytes` in GB, one decimal.
+pub(crate) fn gb(bytes: u64) -> String {
+    format!("{:.1}", bytes as f64 / 1e9)
 }
 
 /// The widest steady-state output envelope of an interval bank over its hypotheses, full width
@@ -312,6 +366,14 @@ pub fn optimise_bank_poles(
             runs,
             seed,
         } => {
+            let max = max_optimise_runs(plant);
+            if runs > max {
+                return Err(OptimiseError::TooManyRuns {
+                    runs,
+                    samples: plant.simulation.samples(),
+                    max,
+                });
+            }
             let hyps =
                 crate::scenario::hypotheses(plant, Some(fault_size)).map_err(|e| OptimiseError::Cell {
                     bank: bank.name.clone(),
@@ -331,6 +393,17 @@ pub fn optimise_bank_poles(
                     )
                 })
                 .collect();
+            if let Some((run, d)) = trajectories
+                .iter()
+                .enumerate()
+                .find_map(|(r, t)| t.diverged.as_ref().map(|d| (r, d)))
+            {
+                return Err(OptimiseError::Diverged {
+                    bank: bank.name.clone(),
+                    run,
+                    detail: d.describe(),
+                });
+            }
             Some((hyps, disturbance_scale, trajectories))
         }
     };
@@ -379,6 +452,37 @@ pub fn optimise_bank_poles(
         range,
         evaluations: best.evaluations,
     })
+}
+
+/// The disturbance model of a Kalman bank's settings.
+fn kalman_model(k: &dyndiag_plant::KalmanDecision) -> DisturbanceModel {
+    match k.disturbance {
+        KalmanDisturbance::Harmonics { drift } => DisturbanceModel::Harmonics { drift },
+        KalmanDisturbance::Band { band, order } => DisturbanceModel::Band { band, order },
+    }
+}
+
+/// An upper bound of the memory, in bytes, that [`design`] of `bank` over `hypotheses` hypotheses
+/// holds, computed without designing: per hypothesis the discretised model and the observer's
+/// matrices (a few dozen n × n), plus a Tang observer's stored sums (at most
+/// [`dyndiag_observers::MAX_HORIZON_BYTES`]) or a Kalman filter's dense matrices of the augmented
+/// dimension N ([`crate::stochastic::augmented_dim`], ten N × N) and its gain schedule (at most
+/// [`dyndiag_observers::MAX_SCHEDULE_BYTES`], and at most a gain per sample).
+pub fn design_bytes_bound(plant: &Plant, bank: &Bank, hypotheses: usize) -> u64 {
+    let n = plant.n() as u64;
+    let m = plant.m() as u64;
+    let samples = plant.simulation.samples() as u64;
+    let base = 8 * (32 * n * n + 8 * n * m + 64 * n) + 4096;
+    let extra = match &bank.decision {
+        Decision::TangInterval(_) => dyndiag_observers::MAX_HORIZON_BYTES as u64,
+        Decision::Kalman(k) => {
+            let big = crate::stochastic::augmented_dim(plant, &kalman_model(k)) as u64 + 1;
+            let schedule = (dyndiag_observers::MAX_SCHEDULE_BYTES as u64).min(samples * (8 * big + 40));
+            10 * 8 * big * big + schedule
+        }
+        _ => 0,
+    };
+    hypotheses as u64 * (base + extra)
 }
 
 /// Build bank `bank` for the hypotheses: discretise each hypothesis exactly and design its observer at
@@ -439,10 +543,7 @@ pub fn design(
                 .collect::<Result<_, _>>()?,
         ),
         Decision::Kalman(k) => {
-            let model = match k.disturbance {
-                KalmanDisturbance::Harmonics { drift } => DisturbanceModel::Harmonics { drift },
-                KalmanDisturbance::Band { band, order } => DisturbanceModel::Band { band, order },
-            };
+            let model = kalman_model(k);
             let samples = (plant.simulation.duration / h).round() as usize + 1;
             Observers::Kalman(
                 KalmanBank::design(plant, hyps, &model, disturbance_scale, samples).map_err(

@@ -29,7 +29,15 @@ pub struct Hypothesis {
 
 /// The hypotheses of a plant: nominal first, then every fault (relative deviations at `size`, or as
 /// written when `size` is `None`).
+///
+/// A size at which a negative relative deviation would make its parameter zero or reverse its sign is
+/// refused ([`Plant::check_fault_size`], [`dyndiag_plant::EvalError::FaultSize`]).
 pub fn hypotheses(plant: &Plant, size: Option<f64>) -> Result<Vec<Hypothesis>, dyndiag_plant::EvalError> {
+    if let Some(s) = size {
+        plant
+            .check_fault_size(s)
+            .map_err(dyndiag_plant::EvalError::FaultSize)?;
+    }
     let mut out = vec![Hypothesis {
         name: "nominal".into(),
         fault: None,
@@ -113,6 +121,45 @@ pub struct Trajectory {
     pub noise_outside: usize,
     /// The disturbance bound of each channel in this run (amplitude sums times the scale).
     pub d_bound: Vec<f64>,
+    /// Where the run diverged, if it did: the simulation stops at the first sample whose state or
+    /// output is not finite or exceeds [`MAX_STATE_MAGNITUDE`] (the vectors end just before it).
+    pub diverged: Option<Divergence>,
+}
+
+/// The largest magnitude a simulated state or output may reach: 10¹⁵⁰.
+///
+/// Beyond it the observers' arithmetic is no longer meaningful: the squares of residuals, the products
+/// of covariances and states overflow `f64` (≈ 1.8·10³⁰⁸), and a value of 10³⁰⁰ in a result is noise.
+/// A run that gets there has diverged: the model is unstable over the run's duration.
+pub const MAX_STATE_MAGNITUDE: f64 = 1e150;
+
+/// The first sample of a run at which the state or output left the finite range ([`MAX_STATE_MAGNITUDE`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Divergence {
+    /// The sample's index.
+    pub sample: usize,
+    /// Its time, s.
+    pub time: f64,
+    /// The state (`x0`, `x1`, … as in the CSV) or `y`.
+    pub what: String,
+    /// Its value there.
+    pub value: f64,
+    /// The true hypothesis at that sample (index into the hypotheses).
+    pub truth: usize,
+}
+
+impl Divergence {
+    /// `x2 = inf at sample 512 (t = 5.12 s)`.
+    pub fn describe(&self) -> String {
+        format!(
+            "{} = {:e} at sample {} (t = {} s)",
+            self.what, self.value, self.sample, self.time
+        )
+    }
+}
+
+fn out_of_range(v: f64) -> bool {
+    !(v.abs() <= MAX_STATE_MAGNITUDE)
 }
 
 /// The settings of a run that a campaign varies.
@@ -157,6 +204,8 @@ impl Simulator {
 
     /// Simulate one run. What is drawn, in order: the harmonic phases not given in the file (channel by
     /// channel), the fault's switching, the initial state, then per sample one normal deviate of noise.
+    /// A run whose state or output leaves the finite range ([`MAX_STATE_MAGNITUDE`]) stops there and
+    /// says so in [`Trajectory::diverged`]; callers must not use such a run as a complete one.
     pub fn run(&self, plant: &Plant, s: &RunSettings, rng: &mut Rng) -> Trajectory {
         let mut uni = || rng.uniform();
         let realised: Vec<_> = plant
@@ -190,6 +239,7 @@ impl Simulator {
                 .iter()
                 .map(|d| d.bound() * s.disturbance_scale)
                 .collect(),
+            diverged: None,
         };
         let mut xi = DVector::zeros(2 * self.harm.len());
         let mut next = DVector::zeros(x.len());
@@ -210,9 +260,25 @@ impl Simulator {
             } else if v.abs() > bound {
                 out.noise_outside += 1;
             }
+            let y = (hrow * &x)[0] + v;
+            let bad = x
+                .iter()
+                .position(|&xi| out_of_range(xi))
+                .map(|i| (format!("x{i}"), x[i]))
+                .or_else(|| out_of_range(y).then(|| ("y".to_string(), y)));
+            if let Some((what, value)) = bad {
+                out.diverged = Some(Divergence {
+                    sample: k,
+                    time: t,
+                    what,
+                    value,
+                    truth,
+                });
+                break;
+            }
             out.t.push(t);
             out.u.push(u);
-            out.y.push((hrow * &x)[0] + v);
+            out.y.push(y);
             if s.keep_states {
                 out.x.push(x.clone());
             }

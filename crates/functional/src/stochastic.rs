@@ -155,6 +155,22 @@ fn generator(model: &DisturbanceModel, d: &dyndiag_plant::Disturbance, scale: f6
     }
 }
 
+/// The dimension of the augmented models of [`augmented_model`]: the plant's states, every channel's
+/// generator (two states per harmonic for [`DisturbanceModel::Harmonics`], at least one; two per
+/// resonator for [`DisturbanceModel::Band`]) and the coloured noise. Computed without building them
+/// (for memory estimates).
+pub fn augmented_dim(plant: &Plant, model: &DisturbanceModel) -> usize {
+    let generators: usize = plant
+        .disturbances
+        .iter()
+        .map(|d| match *model {
+            DisturbanceModel::Band { order, .. } => 2 * order.max(1),
+            DisturbanceModel::Harmonics { .. } => (2 * d.harmonics.len()).max(1),
+        })
+        .sum();
+    plant.n() + generators + 1
+}
+
 /// Build hypothesis `hy`'s augmented model (module doc) for disturbance level `scale`.
 /// Complexity `O(N³)` for the augmented dimension `N`.
 pub fn augmented_model(
