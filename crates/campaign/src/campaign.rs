@@ -224,6 +224,248 @@ pub struct Timing {
     pub tuning_runs: usize,
 }
 
+/// Why a campaign could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum CampaignError {
+    /// The plant has no fault hypothesis to evaluate.
+    #[error("the plant has no fault hypothesis")]
+    NoFault,
+    /// The plant has no bank.
+    #[error("the plant has no bank of observers")]
+    NoBank,
+    /// A fault size or disturbance level out of range.
+    #[error("{0}")]
+    Grid(String),
+    /// An option out of range: `option` is the field of [`CampaignOptions`] (`runs`, `faults`, …), so
+    /// that a command line or a system file can name its own flag or key.
+    #[error("{option} {value}: {message}")]
+    BadOption {
+        /// The field of [`CampaignOptions`].
+        option: &'static str,
+        /// The value given, as written back.
+        value: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// The campaign would hold more memory than its budget.
+    #[error("{0}")]
+    TooLarge(MemoryEstimate),
+    /// A simulated run left the finite range: the plant is unstable over the run.
+    #[error(
+        "{kind} run {run} of the cell at fault size {fault} and disturbance level {disturbance} diverged: {detail}; the plant is unstable over the run's duration"
+    )]
+    Diverged {
+        /// `evaluated`, `fault-free` or `tuning`.
+        kind: &'static str,
+        /// The run within its cell.
+        run: usize,
+        /// The cell's fault size.
+        fault: f64,
+        /// The cell's disturbance level.
+        disturbance: f64,
+        /// Where (`x1 = 1e151 at sample 700 (t = 7 s)`).
+        detail: String,
+    },
+    /// Evaluating the model failed.
+    #[error("{0}")]
+    Model(#[from] dyndiag_plant::EvalError),
+    /// A bank could not be designed.
+    #[error("{0}")]
+    Bank(#[from] BankError),
+}
+
+/// The most runs of each kind per cell (evaluated, fault-free, tuning): 10⁶.
+///
+/// Derivation: a campaign keeps, per evaluated run and bank, the run's counts of wrong and counted
+/// decisions (8 bytes, for the run-level interval `ci95_runs`); everything else is summed as the
+/// runs finish. 10⁶ runs × 9 cells × 7 banks (the example's grid and banks) are 504 MB; larger
+/// products are refused by the memory estimate ([`plan`]). 10⁶ runs of the example's 7 banks take
+/// about 3 hours per cell on one core.
+pub const MAX_RUNS: usize = 1_000_000;
+
+/// Bytes kept per evaluated run and bank (see [`MAX_RUNS`]).
+const BYTES_PER_RUN_AND_BANK: u64 = 8;
+
+/// What a campaign will hold, by part, in bytes (upper bounds, see [`plan`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct MemoryEstimate {
+    /// Cells of the grid.
+    pub cells: usize,
+    /// The designs of every bank of every cell and the cells' simulators.
+    pub designs: u64,
+    /// The per-run counts of the evaluated runs and the per-cell sums.
+    pub tallies: u64,
+    /// One worker: one run (samples × [`dyndiag_plant::limits::RUN_BYTES_PER_SAMPLE`]) and one copy of a
+    /// bank's design.
+    pub per_worker: u64,
+    /// Samples per run.
+    pub samples: usize,
+    /// The workers that fit (at least 1 when the campaign fits).
+    pub workers: usize,
+    /// The budget, [`dyndiag_plant::limits::MEMORY_BUDGET`].
+    pub budget: u64,
+}
+
+impl MemoryEstimate {
+    /// Designs, tallies and the workers together.
+    pub fn total(&self) -> u64 {
+        self.designs + self.tallies + self.workers.max(1) as u64 * self.per_worker
+    }
+}
+
+fn gb(bytes: u64) -> String {
+    format!("{:.2} GB", bytes as f64 / 1e9)
+}
+
+impl std::fmt::Display for MemoryEstimate {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "the campaign would hold about {} (the designs of {} cells: {}; the per-run counts: {}; one worker with a run of {} samples: {}), more than the budget of {} GiB; use fewer cells, runs, banks or hypotheses, or shorter runs",
+            gb(self.designs + self.tallies + self.per_worker),
+            self.cells,
+            gb(self.designs),
+            gb(self.tallies),
+            self.samples,
+            gb(self.per_worker),
+            self.budget >> 30
+        )
+    }
+}
+
+/// A campaign's options checked and its memory planned: what [`evaluate`] will hold, and how many
+/// workers it will run.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Plan {
+    /// The estimate.
+    pub memory: MemoryEstimate,
+    /// Worker threads: `threads`, at most one per run, and no more than fit in the budget.
+    pub workers: usize,
+}
+
+fn option_error(
+    option: &'static str,
+    value: impl std::fmt::Display,
+    message: impl Into<String>,
+) -> CampaignError {
+    CampaignError::BadOption {
+        option,
+        value: value.to_string(),
+        message: message.into(),
+    }
+}
+
+/// Check a campaign's options against the plant and plan its memory, before anything is designed or
+/// simulated: at least one fault hypothesis and one bank; fault sizes finite, positive and allowed by
+/// the deviations ([`Plant::check_fault_size`]); disturbance levels finite and non-negative; both lists
+/// non-empty; at least one evaluated run and at most [`MAX_RUNS`] of each kind; and an estimate of the
+/// memory — every cell's designs ([`dyndiag_functional::bank::design_bytes_bound`]), the per-run counts,
+/// and per worker one run and one design — within [`dyndiag_plant::limits::MEMORY_BUDGET`]. The workers
+/// are as many as asked for, and no more than fit.
+pub fn plan(plant: &Plant, opts: &CampaignOptions) -> Result<Plan, CampaignError> {
+    if plant.faults.is_empty() {
+        return Err(CampaignError::NoFault);
+    }
+    if plant.banks.is_empty() {
+        return Err(CampaignError::NoBank);
+    }
+    if opts.faults.is_empty() {
+        return Err(option_error(
+            "faults",
+            "(none)",
+            "the grid needs at least one fault size",
+        ));
+    }
+    if opts.disturbances.is_empty() {
+        return Err(option_error(
+            "disturbances",
+            "(none)",
+            "the grid needs at least one disturbance level",
+        ));
+    }
+    for &f in &opts.faults {
+        if !(f.is_finite() && f > 0.0) {
+            return Err(option_error("faults", f, "a fault size must be finite and > 0"));
+        }
+        plant
+            .check_fault_size(f)
+            .map_err(|e| option_error("faults", f, e.to_string()))?;
+    }
+    for &d in &opts.disturbances {
+        if !(d.is_finite() && d >= 0.0) {
+            return Err(option_error(
+                "disturbances",
+                d,
+                "a disturbance level must be finite and >= 0",
+            ));
+        }
+    }
+    if opts.runs == 0 {
+        return Err(option_error("runs", 0, "at least one run per cell"));
+    }
+    for (option, value) in [
+        ("runs", opts.runs),
+        ("fault_free_runs", opts.fault_free_runs),
+        ("tuning_runs", opts.tuning_runs),
+    ] {
+        if value > MAX_RUNS {
+            return Err(option_error(
+                option,
+                value,
+                format!("more than the limit of {MAX_RUNS} runs per cell"),
+            ));
+        }
+    }
+    let cells = opts.faults.len() * opts.disturbances.len();
+    let hyps = plant.faults.len() + 1;
+    let nb = plant.banks.len();
+    let (n, harmonics) = (
+        plant.n() as u64,
+        plant
+            .disturbances
+            .iter()
+            .map(|d| d.harmonics.len())
+            .sum::<usize>() as u64,
+    );
+    let per_cell: u64 = plant
+        .banks
+        .iter()
+        .map(|b| dyndiag_functional::bank::design_bytes_bound(plant, b, hyps))
+        .sum::<u64>()
+        + hyps as u64 * 8 * (n * n + n + 2 * n * harmonics + 64);
+    let designs = per_cell.saturating_mul(cells as u64);
+    let tallies = (cells as u64)
+        .saturating_mul(opts.runs as u64)
+        .saturating_mul(nb as u64 * BYTES_PER_RUN_AND_BANK)
+        .saturating_add(cells as u64 * nb as u64 * 4096);
+    let samples = plant.simulation.samples();
+    let per_worker = samples as u64 * dyndiag_plant::limits::RUN_BYTES_PER_SAMPLE
+        + plant
+            .banks
+            .iter()
+            .map(|b| dyndiag_functional::bank::design_bytes_bound(plant, b, hyps))
+            .max()
+            .unwrap_or(0);
+    let budget = dyndiag_plant::limits::MEMORY_BUDGET;
+    let room = budget.saturating_sub(designs.saturating_add(tallies));
+    let fit = (room / per_worker.max(1)) as usize;
+    let runs_total = cells * (opts.runs + opts.fault_free_runs + opts.tuning_runs);
+    let workers = opts.threads.max(1).min(runs_total.max(1)).min(fit);
+    let memory = MemoryEstimate {
+        cells,
+        designs,
+        tallies,
+        per_worker,
+        samples,
+        workers,
+        budget,
+    };
+    if fit == 0 {
+        return Err(CampaignError::TooLarge(memory));
+    }
+    Ok(Plan { memory, workers })
+}
+
 /// Run `work(item)` for every item in `0..total` on `threads` threads.
 fn parallel(total: usize, threads: usize, work: &(dyn Fn(usize) + Sync)) {
     let next = AtomicUsize::new(0);
@@ -240,26 +482,6 @@ fn parallel(total: usize, threads: usize, work: &(dyn Fn(usize) + Sync)) {
             });
         }
     });
-}
-
-/// Why a campaign could not run.
-#[derive(Debug, thiserror::Error)]
-pub enum CampaignError {
-    /// The plant has no fault hypothesis to evaluate.
-    #[error("the plant has no fault hypothesis")]
-    NoFault,
-    /// The plant has no bank.
-    #[error("the plant has no bank of observers")]
-    NoBank,
-    /// A fault size or disturbance level out of range.
-    #[error("{0}")]
-    Grid(String),
-    /// Evaluating the model failed.
-    #[error("{0}")]
-    Model(#[from] dyndiag_plant::EvalError),
-    /// A bank could not be designed.
-    #[error("{0}")]
-    Bank(#[from] BankError),
 }
 
 /// The Wilson score interval at 95 % for `k` successes in `n` trials.
@@ -288,13 +510,20 @@ struct Tally {
     switches: u64,
 }
 
-/// Per tuning run: per tuned setting, per candidate, (wrong, counted) decisions.
-type TuneTally = Vec<Vec<(u64, u64)>>;
-/// Per evaluated run: per bank, the tally and the latencies.
-type RunTally = (Vec<Tally>, Vec<Vec<f64>>);
+/// The sums of one bank in one cell, as the runs finish (integers: the order does not matter).
+#[derive(Default)]
+struct Sums {
+    /// Evaluated runs.
+    fault: Tally,
+    /// Fault-free runs (errors: decisions of a fault).
+    free: Tally,
+    /// Latencies of the detected switches, in samples → how many.
+    latencies: std::collections::BTreeMap<usize, u64>,
+}
 
-/// The latencies (s) of the switches of one run that were detected, and the number of switches.
-fn latencies(run: &BankRun, traj: &Trajectory, h: f64) -> (u64, Vec<f64>) {
+/// The latencies (in samples) of the switches of one run that were detected, and the number of
+/// switches.
+fn latencies(run: &BankRun, traj: &Trajectory) -> (u64, Vec<usize>) {
     let Some(first) = run.decisions.first().map(|d| d.k) else {
         return (0, Vec::new());
     };
@@ -315,7 +544,7 @@ fn latencies(run: &BankRun, traj: &Trajectory, h: f64) -> (u64, Vec<f64>) {
                 break; // the next switch came first
             }
             if d.decided == Some(new) {
-                out.push((d.k - k) as f64 * h);
+                out.push(d.k - k);
                 break;
             }
         }
@@ -323,12 +552,63 @@ fn latencies(run: &BankRun, traj: &Trajectory, h: f64) -> (u64, Vec<f64>) {
     (switches, out)
 }
 
-fn quantile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
+/// The value of rank `round((count − 1) q)` of a histogram (value → count), in seconds.
+fn quantile(hist: &std::collections::BTreeMap<usize, u64>, count: u64, q: f64, h: f64) -> f64 {
+    if count == 0 {
         return f64::NAN;
     }
-    let i = ((sorted.len() - 1) as f64 * q).round() as usize;
-    sorted[i]
+    let rank = ((count - 1) as f64 * q).round() as u64;
+    let mut seen = 0;
+    for (&k, &c) in hist {
+        seen += c;
+        if seen > rank {
+            return k as f64 * h;
+        }
+    }
+    f64::NAN
+}
+
+/// The first diverged run (lowest work item) seen by the workers; items past it are skipped, so that
+/// the run reported does not depend on the threads.
+struct FirstDivergence {
+    item: AtomicUsize,
+    detail: Mutex<Option<(usize, String)>>,
+}
+
+impl FirstDivergence {
+    fn new() -> Self {
+        FirstDivergence {
+            item: AtomicUsize::new(usize::MAX),
+            detail: Mutex::new(None),
+        }
+    }
+
+    fn skip(&self, item: usize) -> bool {
+        item > self.item.load(Ordering::Relaxed)
+    }
+
+    fn record(
+        &self,
+        item: usize,
+        traj: &Trajectory,
+        hyps: &[dyndiag_functional::scenario::Hypothesis],
+    ) -> bool {
+        let Some(d) = &traj.diverged else {
+            return false;
+        };
+        self.item.fetch_min(item, Ordering::Relaxed);
+        if let Ok(mut slot) = self.detail.lock() {
+            if slot.as_ref().is_none_or(|(i, _)| item < *i) {
+                let truth = hyps.get(d.truth).map_or("?", |h| h.name.as_str());
+                *slot = Some((item, format!("{} under hypothesis {truth:?}", d.describe())));
+            }
+        }
+        true
+    }
+
+    fn take(self) -> Option<(usize, String)> {
+        self.detail.into_inner().ok().flatten()
+    }
 }
 
 /// Run a campaign. `progress(done, total)` is called as runs complete (from worker threads).
@@ -343,34 +623,17 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 /// is evaluated by every bank (common random numbers: the banks are compared on the same runs). The
 /// results are sums of integers in a fixed order, so they are identical for any number of threads.
 ///
+/// The options are checked and the memory planned first ([`plan`]); a run that diverges (its state
+/// leaves the finite range) ends the campaign with [`CampaignError::Diverged`].
+///
 /// Complexity: cells × runs × (samples · (n² + banks · hypotheses · n²)).
 pub fn evaluate(
     plant: &Plant,
     opts: &CampaignOptions,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Results, CampaignError> {
-    if plant.faults.is_empty() {
-        return Err(CampaignError::NoFault);
-    }
-    if plant.banks.is_empty() {
-        return Err(CampaignError::NoBank);
-    }
-    for &f in &opts.faults {
-        if !(f.is_finite() && f > 0.0) {
-            return Err(CampaignError::Grid(format!(
-                "fault size {f}: must be finite and > 0"
-            )));
-        }
-    }
-    for &d in &opts.disturbances {
-        if !(d.is_finite() && d >= 0.0) {
-            return Err(CampaignError::Grid(format!(
-                "disturbance level {d}: must be finite and >= 0"
-            )));
-        }
-    }
+    let plan = plan(plant, opts)?;
     let t0 = Instant::now();
-    let h = plant.simulation.sample_time;
     // Per cell: the simulator (hypotheses at the cell's fault size) and every bank's design.
     let mut cells: Vec<(f64, f64, Simulator, Vec<BankDesign>)> = Vec::new();
     for &f in &opts.faults {
@@ -391,6 +654,14 @@ pub fn evaluate(
         disturbance_scale: d,
         keep_states: false,
     };
+    let grid: Vec<(f64, f64)> = cells.iter().map(|c| (c.0, c.1)).collect();
+    let diverged = |kind: &'static str, c: usize, run: usize, detail: String| CampaignError::Diverged {
+        kind,
+        run,
+        fault: grid[c].0,
+        disturbance: grid[c].1,
+        detail,
+    };
     // Tuning: every candidate of every "tune" setting on runs of their own stream.
     let tunable: Vec<(usize, &'static [f64])> = plant
         .banks
@@ -404,14 +675,30 @@ pub fn evaluate(
     let free_total = cells.len() * opts.fault_free_runs;
     let total = tune_total + fault_total + free_total;
     let done = AtomicUsize::new(0);
-    let threads = opts.threads.max(1).min(total.max(1));
-    // (cell, tunable index, candidate) → (errors, decisions), summed per run in a fixed order.
-    let tune_tallies: Vec<Mutex<TuneTally>> = (0..tune_total).map(|_| Mutex::new(Vec::new())).collect();
+    let threads = plan.workers;
+    // (cell, tunable index, candidate) → (errors, decisions), summed as the runs finish.
+    let tune_sums: Vec<Mutex<Vec<Vec<(u64, u64)>>>> = (0..cells.len())
+        .map(|_| {
+            Mutex::new(
+                tunable
+                    .iter()
+                    .map(|&(_, grid)| vec![(0, 0); grid.len()])
+                    .collect(),
+            )
+        })
+        .collect();
+    let first = FirstDivergence::new();
     parallel(tune_total, threads, &|item| {
+        if first.skip(item) {
+            return;
+        }
         let (c, r) = (item / tune_runs, item % tune_runs);
         let (_, d, sim, designs) = &cells[c];
         let mut rng = Rng::for_run(opts.seed ^ TUNING_SALT, c as u64, r as u64);
         let traj = sim.run(plant, &fault_settings(*d), &mut rng);
+        if first.record(item, &traj, sim.hypotheses()) {
+            return;
+        }
         let out: Vec<Vec<(u64, u64)>> = tunable
             .iter()
             .map(|&(b, grid)| {
@@ -424,26 +711,25 @@ pub fn evaluate(
                     .collect()
             })
             .collect();
-        if let Ok(mut slot) = tune_tallies[item].lock() {
-            *slot = out;
+        if let Ok(mut sums) = tune_sums[c].lock() {
+            for (acc, row) in sums.iter_mut().zip(&out) {
+                for (a, x) in acc.iter_mut().zip(row) {
+                    a.0 += x.0;
+                    a.1 += x.1;
+                }
+            }
         }
         progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
     });
-    let tune_tallies: Vec<TuneTally> = tune_tallies
-        .into_iter()
-        .map(|m| m.into_inner().unwrap_or_default())
-        .collect();
+    if let Some((item, detail)) = first.take() {
+        return Err(diverged("tuning", item / tune_runs, item % tune_runs, detail));
+    }
     for (c, cell) in cells.iter_mut().enumerate().filter(|_| tune_runs > 0) {
+        let sums = std::mem::take(&mut *tune_sums[c].lock().unwrap_or_else(|p| p.into_inner()));
         for (ti, &(b, grid)) in tunable.iter().enumerate() {
             let mut best = (f64::INFINITY, grid[0]);
             for (gi, &v) in grid.iter().enumerate() {
-                let (mut e, mut n) = (0u64, 0u64);
-                for r in 0..tune_runs {
-                    if let Some(x) = tune_tallies[c * tune_runs + r].get(ti).and_then(|g| g.get(gi)) {
-                        e += x.0;
-                        n += x.1;
-                    }
-                }
+                let (e, n) = sums.get(ti).and_then(|g| g.get(gi)).copied().unwrap_or((0, 0));
                 let p = if n > 0 { e as f64 / n as f64 } else { f64::INFINITY };
                 if p < best.0 {
                     best = (p, v);
@@ -452,11 +738,19 @@ pub fn evaluate(
             cell.3[b] = cell.3[b].clone().with_tuned(best.1);
         }
     }
-    // The evaluated runs: fault runs, then fault-free runs.
-    let tallies: Vec<Mutex<RunTally>> = (0..fault_total + free_total)
-        .map(|_| Mutex::new((vec![Tally::default(); nb], vec![Vec::new(); nb])))
+    // The evaluated runs: fault runs, then fault-free runs. Per evaluated run and bank the counts
+    // (errors << 32 | decisions, for the run-level interval); everything else summed per cell.
+    let per_run: Vec<std::sync::atomic::AtomicU64> = (0..fault_total * nb)
+        .map(|_| std::sync::atomic::AtomicU64::new(0))
         .collect();
+    let sums: Vec<Mutex<Vec<Sums>>> = (0..cells.len())
+        .map(|_| Mutex::new((0..nb).map(|_| Sums::default()).collect()))
+        .collect();
+    let first = FirstDivergence::new();
     parallel(fault_total + free_total, threads, &|item| {
+        if first.skip(item) {
+            return;
+        }
         let free = item >= fault_total;
         let (c, r, seed) = if free {
             let i = item - fault_total;
@@ -475,6 +769,9 @@ pub fn evaluate(
             ..fault_settings(*d)
         };
         let traj = sim.run(plant, &settings, &mut rng);
+        if first.record(item, &traj, sim.hypotheses()) {
+            return;
+        }
         let mut out = vec![Tally::default(); nb];
         let mut lat = vec![Vec::new(); nb];
         for (b, des) in designs.iter().enumerate() {
@@ -495,7 +792,7 @@ pub fn evaluate(
                 };
             } else {
                 let (counted, wrong, und) = run.tally();
-                let (switches, l) = latencies(&run, &traj, h);
+                let (switches, l) = latencies(&run, &traj);
                 out[b] = Tally {
                     decisions: counted as u64,
                     errors: wrong as u64,
@@ -503,61 +800,86 @@ pub fn evaluate(
                     switches,
                 };
                 lat[b] = l;
+                // Counts per run fit in 32 bits: a run has at most MAX_SAMPLES decisions.
+                per_run[item * nb + b].store(
+                    ((wrong as u64) << 32) | (counted as u64 & 0xFFFF_FFFF),
+                    Ordering::Relaxed,
+                );
             }
         }
-        if let Ok(mut slot) = tallies[item].lock() {
-            *slot = (out, lat);
+        if let Ok(mut cell) = sums[c].lock() {
+            for (b, t) in out.iter().enumerate() {
+                let acc = if free {
+                    &mut cell[b].free
+                } else {
+                    &mut cell[b].fault
+                };
+                acc.decisions += t.decisions;
+                acc.errors += t.errors;
+                acc.undetermined += t.undetermined;
+                acc.switches += t.switches;
+                for &k in &lat[b] {
+                    *cell[b].latencies.entry(k).or_default() += 1;
+                }
+            }
         }
         progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
     });
-    let tallies: Vec<RunTally> = tallies
+    if let Some((item, detail)) = first.take() {
+        return Err(if item >= fault_total {
+            let i = item - fault_total;
+            diverged(
+                "fault-free",
+                i / opts.fault_free_runs,
+                i % opts.fault_free_runs,
+                detail,
+            )
+        } else {
+            diverged("evaluated", item / opts.runs, item % opts.runs, detail)
+        });
+    }
+    let sums: Vec<Vec<Sums>> = sums
         .into_iter()
-        .map(|m| m.into_inner().unwrap_or_default())
+        .map(|m| m.into_inner().unwrap_or_else(|p| p.into_inner()))
         .collect();
+    let h = plant.simulation.sample_time;
     let mut out = Vec::new();
     for (b, bank) in plant.banks.iter().enumerate() {
         for (c, (f, d, _, designs)) in cells.iter().enumerate() {
-            let runs: Vec<Tally> = (0..opts.runs).map(|r| tallies[c * opts.runs + r].0[b]).collect();
-            let decisions: u64 = runs.iter().map(|t| t.decisions).sum();
-            let errors: u64 = runs.iter().map(|t| t.errors).sum();
-            let undetermined: u64 = runs.iter().map(|t| t.undetermined).sum();
-            let rates: Vec<f64> = runs
-                .iter()
-                .filter(|t| t.decisions > 0)
-                .map(|t| t.errors as f64 / t.decisions as f64)
+            let s = &sums[c][b];
+            let rates: Vec<f64> = (0..opts.runs)
+                .map(|r| per_run[(c * opts.runs + r) * nb + b].load(Ordering::Relaxed))
+                .map(|x| ((x >> 32) as f64, (x & 0xFFFF_FFFF) as f64))
+                .filter(|&(_, n)| n > 0.0)
+                .map(|(e, n)| e / n)
                 .collect();
             let mean = rates.iter().sum::<f64>() / rates.len().max(1) as f64;
             let var =
                 rates.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (rates.len().max(2) - 1) as f64;
             let half = 1.96 * (var / rates.len().max(1) as f64).sqrt();
-            let mut lat: Vec<f64> = (0..opts.runs)
-                .flat_map(|r| tallies[c * opts.runs + r].1[b].iter().copied())
-                .collect();
-            lat.sort_by(f64::total_cmp);
+            let detected: u64 = s.latencies.values().sum();
+            let lat_sum: u64 = s.latencies.iter().map(|(&k, &c)| k as u64 * c).sum();
             let latency = Latency {
-                switches: runs.iter().map(|t| t.switches).sum(),
-                detected: lat.len() as u64,
-                mean: if lat.is_empty() {
+                switches: s.fault.switches,
+                detected,
+                mean: if detected == 0 {
                     f64::NAN
                 } else {
-                    lat.iter().sum::<f64>() / lat.len() as f64
+                    lat_sum as f64 * h / detected as f64
                 },
-                median: quantile(&lat, 0.5),
-                p90: quantile(&lat, 0.9),
+                median: quantile(&s.latencies, detected, 0.5, h),
+                p90: quantile(&s.latencies, detected, 0.9, h),
             };
-            let free: Vec<Tally> = (0..opts.fault_free_runs)
-                .map(|r| tallies[fault_total + c * opts.fault_free_runs + r].0[b])
-                .collect();
-            let fd: u64 = free.iter().map(|t| t.decisions).sum();
-            let fa: u64 = free.iter().map(|t| t.errors).sum();
+            let (fd, fa) = (s.free.decisions, s.free.errors);
             let fault_free = FaultFree {
                 runs: opts.fault_free_runs,
                 decisions: fd,
                 false_alarms: fa,
-                undetermined: free.iter().map(|t| t.undetermined).sum(),
+                undetermined: s.free.undetermined,
                 rate: if fd > 0 { fa as f64 / fd as f64 } else { f64::NAN },
                 ci95: wilson(fa, fd),
             };
+            let (decisions, errors) = (s.fault.decisions, s.fault.errors);
             out.push(Cell {
                 bank: bank.name.clone(),
                 kind: bank.kind().as_str().to_string(),
@@ -566,7 +888,7 @@ pub fn evaluate(
                 runs: opts.runs,
                 decisions,
                 errors,
-                undetermined,
+                undetermined: s.fault.undetermined,
                 p_error: if decisions > 0 {
                     errors as f64 / decisions as f64
                 } else {

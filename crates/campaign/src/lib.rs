@@ -8,4 +8,7 @@ pub mod compare;
 pub mod figure;
 mod svg;
 
-pub use campaign::{CampaignOptions, Cell, Results, evaluate, to_csv, wilson};
+pub use campaign::{
+    CampaignError, CampaignOptions, Cell, MAX_RUNS, MemoryEstimate, Plan, Results, evaluate, plan, to_csv,
+    wilson,
+};
