@@ -225,31 +225,61 @@ pub fn to_doc(model: &ParallelModel, report: &VerifyReport, seed: Option<u64>) -
     }
 }
 
-/// A problem in a model document, with where it is (a JSON path such as `chains[3].links[1].f[0]`).
+/// A problem in a model document, with where it is (a JSON path such as `chains[3].links[1].f[0]`,
+/// and the line and column of that value in the file). Displayed
+/// `file:line:column: error: path: message`.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("{file}: {at}: {message}")]
 pub struct DocError {
     /// The file.
     pub file: String,
-    /// Where in the document (a JSON path, or `line L, column C` for syntax errors).
+    /// Where in the document: a JSON path (empty for syntax errors, whose position is in `position`).
     pub at: String,
     /// What is wrong.
     pub message: String,
+    /// The 1-based line and column of the value at fault, when it can be found.
+    pub position: Option<(usize, usize)>,
+}
+
+impl std::fmt::Display for DocError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.position {
+            Some((l, c)) => write!(f, "{}:{l}:{c}: error: ", self.file)?,
+            None => write!(f, "{}: error: ", self.file)?,
+        }
+        if !self.at.is_empty() {
+            write!(f, "{}: ", self.at)?;
+        }
+        write!(f, "{}", self.message)
+    }
 }
 
 /// Read a model document from JSON text, checking it completely: format tag, dimensions, that every
 /// matrix and word has the declared shape, that paths are walks of the declared edges from an input to
-/// an output and that each link's module is its path's module. Never panics.
+/// an output, that each link's module is its path's module, that no chain exceeds
+/// [`crate::synth::MAX_CHAIN_STATE_DIM`] and that the chains cover every edge. Never panics.
 ///
 /// Complexity: O(size of the document).
 pub fn from_json(file: &str, text: &str) -> Result<(ModelDoc, ParallelModel), DocError> {
+    read_json(file, text).map_err(|mut e| {
+        if e.position.is_none() {
+            e.position =
+                crate::locate::value_offset(text, &e.at).map(|o| crate::locate::line_column(text, o));
+        }
+        e
+    })
+}
+
+fn read_json(file: &str, text: &str) -> Result<(ModelDoc, ParallelModel), DocError> {
     let err = |at: String, message: String| DocError {
         file: file.to_string(),
         at,
         message,
+        position: None,
     };
-    let doc: ModelDoc = serde_json::from_str(text)
-        .map_err(|e| err(format!("line {}, column {}", e.line(), e.column()), e.to_string()))?;
+    let doc: ModelDoc = serde_json::from_str(text).map_err(|e| DocError {
+        position: Some((e.line(), e.column())),
+        ..err(String::new(), e.to_string())
+    })?;
     if doc.format != MODEL_FORMAT {
         return Err(err(
             "format".into(),
@@ -360,6 +390,17 @@ pub fn from_json(file: &str, text: &str) -> Result<(ModelDoc, ParallelModel), Do
                 format!("{} -> {} is not an edge", c.path[i], c.path[i + 1]),
             ));
         }
+        if path.len().saturating_mul(d) > crate::synth::MAX_CHAIN_STATE_DIM {
+            return Err(err(
+                format!("{at}.path"),
+                format!(
+                    "{} links of state dimension {d} give the chain a state dimension of {}, more than the limit of {}",
+                    path.len(),
+                    path.len().saturating_mul(d),
+                    crate::synth::MAX_CHAIN_STATE_DIM
+                ),
+            ));
+        }
         if c.links.len() != path.len() {
             return Err(err(
                 format!("{at}.links"),
@@ -404,6 +445,31 @@ pub fn from_json(file: &str, text: &str) -> Result<(ModelDoc, ParallelModel), Do
         }
         chains.push(Chain { id: j, path, links });
         tests.push(chain_tests);
+    }
+    // The chains are a cover: every exchange lies on some chain (else its faults are never tested).
+    let mut covered = vec![false; edges.len()];
+    let edge_index: HashMap<(usize, usize), usize> = edges.iter().enumerate().map(|(i, &e)| (e, i)).collect();
+    for c in &chains {
+        for w in c.path.windows(2) {
+            if let Some(&i) = edge_index.get(&(w[0], w[1])) {
+                covered[i] = true;
+            }
+        }
+    }
+    if let Some(i) = covered.iter().position(|&c| !c) {
+        let missing = covered.iter().filter(|&&c| !c).count();
+        return Err(err(
+            format!("edges[{i}]"),
+            format!(
+                "{} -> {} lies on no chain ({missing} of the {} exchanges are on none): the chains must cover every exchange",
+                doc.edges[i][0],
+                doc.edges[i][1],
+                edges.len()
+            ),
+        ));
+    }
+    if chains.is_empty() {
+        return Err(err("chains".into(), "a model has at least one chain".into()));
     }
     let model = ParallelModel {
         dims: WordDims { state: d, word: q },

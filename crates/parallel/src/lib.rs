@@ -14,6 +14,7 @@ pub mod chain;
 pub mod export;
 pub mod fault;
 pub mod localise;
+pub mod locate;
 pub mod pipeline;
 pub mod synth;
 pub mod verify;

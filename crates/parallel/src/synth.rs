@@ -47,6 +47,20 @@ pub enum SynthError {
         /// q = p
         word: usize,
     },
+    /// A chain whose state dimension (links × d) exceeds [`MAX_CHAIN_STATE_DIM`].
+    #[error(
+        "chain {chain}: {links} links of state dimension {d} give the chain a state dimension of {state_dim}, more than the limit of {MAX_CHAIN_STATE_DIM} (synthesis holds O(state dimension²) fault detections; docs/parallel-model.md)"
+    )]
+    TooLarge {
+        /// Chain number (the computational path's).
+        chain: usize,
+        /// Links of the chain (modules of its path).
+        links: usize,
+        /// State dimension of every link.
+        d: usize,
+        /// links × d.
+        state_dim: usize,
+    },
     /// No links found that make the chain controllable and observable for every shift.
     #[error("chain {chain}: no controllable and observable links found in {attempts} attempts")]
     NoLinks {
@@ -55,6 +69,38 @@ pub enum SynthError {
         /// Attempts made.
         attempts: usize,
     },
+}
+
+/// The largest state dimension of one chain (its links × the link dimension d): 1024.
+///
+/// Derivation: synthesis fault-simulates every fault of a chain against every candidate test and keeps
+/// the first detecting period of each pair — `(q + candidates) · F` entries of 16 bytes, with
+/// F ≈ 2 N² + N (d² + 2 d q) ≤ 3 D² faults for N links and state dimension D = N d — and lifts the chain
+/// into D × D bit matrices (D²/8 bytes each). At D = 1024 and d = 1 (the worst case, the most links) that
+/// is about 1.7 GB, measured 1.3 GB (200 MB at D = 400, growing as D²), within the 8 GiB budget of the
+/// machine the limits were chosen for (24 GiB, 2 cores); the time grows as D³ (130 s at D = 400, about
+/// half an hour at 1024). A 200 000-link chain would need a 5 GB matrix per lift and years.
+pub const MAX_CHAIN_STATE_DIM: usize = 1024;
+
+/// Check the link dimensions and that every path gives a chain within [`MAX_CHAIN_STATE_DIM`], before
+/// anything is allocated.
+pub fn check_dims(paths: &[Vec<usize>], dims: WordDims) -> Result<(), SynthError> {
+    let (d, q) = (dims.state, dims.word);
+    if q == 0 || q > d || d > 64 || d % q != 0 {
+        return Err(SynthError::Dims { state: d, word: q });
+    }
+    for (chain, path) in paths.iter().enumerate() {
+        let state_dim = path.len().saturating_mul(d);
+        if state_dim > MAX_CHAIN_STATE_DIM {
+            return Err(SynthError::TooLarge {
+                chain,
+                links: path.len(),
+                d,
+                state_dim,
+            });
+        }
+    }
+    Ok(())
 }
 
 /// A test: shift, input words (one per period) and the fault-free reference response from the zero state.
@@ -381,6 +427,7 @@ pub fn synthesize(
     paths: &[Vec<usize>],
     opts: &SynthOptions,
 ) -> Result<ParallelModel, SynthError> {
+    check_dims(paths, opts.dims)?;
     let mut rng = SplitMix64(opts.seed);
     let mut chains = Vec::with_capacity(paths.len());
     for (id, path) in paths.iter().enumerate() {

@@ -258,7 +258,7 @@ fn json_round_trip_and_errors() {
     );
     assert_eq!(from_json("m.json", &bad).unwrap_err().at, "format");
     let e = from_json("m.json", "{\"format\": ").unwrap_err();
-    assert!(e.at.starts_with("line 1"), "{e}");
+    assert_eq!(e.position, Some((1, 11)), "{e}");
 }
 
 proptest! {
