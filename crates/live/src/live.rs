@@ -35,6 +35,29 @@ pub struct LiveConfig {
     pub model: bool,
 }
 
+/// The most periods a live run may last: 10⁸.
+///
+/// Derivation: the DT counts the addressing failures of every period in which some are noticed, to
+/// date the first detection and to tell false alarms (before the first injected fault) from detections;
+/// under a persistent fault that is one entry per period, measured 31 bytes (lock step, the AUV graph,
+/// a lost exchange: 8.4 MB at 10⁵ periods, 17.5 MB at 4·10⁵), at most 48 with the ordered map's nodes:
+/// under 5 GB at 10⁸ periods, within the 8 GiB budget of the machine the limits were chosen for (24 GiB,
+/// 2 cores). 10⁸ periods of the AUV graph take about 2 hours in lock step (13 600 periods/s).
+pub const MAX_PERIODS: u64 = 100_000_000;
+
+/// Whether a live run of `periods` periods can run: at least one, at most [`MAX_PERIODS`].
+pub fn check_periods(periods: u64) -> Result<(), String> {
+    if periods == 0 {
+        return Err("at least one period".into());
+    }
+    if periods > MAX_PERIODS {
+        return Err(format!(
+            "more than the limit of {MAX_PERIODS} periods (the DT keeps a count per period with failures; docs/runtime.md)"
+        ));
+    }
+    Ok(())
+}
+
 impl Default for LiveConfig {
     fn default() -> Self {
         LiveConfig {
