@@ -52,13 +52,23 @@ fn more_states_than_the_limit_are_refused_at_states() {
         "states = [\"alpha2\", \"alpha2_dot\", \"beta\", \"beta_dot\"]",
         &format!("states = [{}]", names.join(", ")),
     );
-    assert_error(&text, "states", "states = [\"s0\"", "65 states, more than the limit of 64");
+    assert_error(
+        &text,
+        "states",
+        "states = [\"s0\"",
+        "65 states, more than the limit of 64",
+    );
 }
 
 /// The example with channel d1 holding `k` harmonics.
 fn with_harmonics(k: usize) -> String {
     let hs: Vec<String> = (0..k)
-        .map(|i| format!("    {{ amplitude = 0.0001, period = {} }},", 4.0 + i as f64 * 0.01))
+        .map(|i| {
+            format!(
+                "    {{ amplitude = 0.0001, period = {} }},",
+                4.0 + i as f64 * 0.01
+            )
+        })
         .collect();
     edit(
         "    { amplitude = 0.006, period = 8.0 },\n    { amplitude = 0.003, period = 5.0 },\n    { amplitude = 0.002, period = 14.0 },\n",
@@ -90,7 +100,10 @@ fn the_harmonics_limit_counts_every_channel() {
     let text = with_harmonics(10_000);
     let diags = common::errors(&text);
     assert_eq!(diags.len(), 1, "{diags}");
-    assert_eq!(diags.0[0].key, format!("disturbances[0].harmonics[{MAX_HARMONICS}]"));
+    assert_eq!(
+        diags.0[0].key,
+        format!("disturbances[0].harmonics[{MAX_HARMONICS}]")
+    );
 }
 
 #[test]
@@ -106,13 +119,24 @@ fn fault_sizes_that_remove_a_parameter_are_refused_naming_the_deviation() {
         assert_eq!(at.line, line_of(&text, "deviations = { Ke = \"-10%\" }"));
         assert_eq!(at.column, column_of(&text, "Ke = \"-10%\""));
         let msg = e.to_string();
-        assert!(msg.contains("\"-10%\" of Ke") && msg.contains("test.toml:"), "{msg}");
+        assert!(
+            msg.contains("\"-10%\" of Ke") && msg.contains("test.toml:"),
+            "{msg}"
+        );
     }
-    assert!(p.check_fault_size(1.0).unwrap_err().to_string().contains("Ke = 0"));
+    assert!(
+        p.check_fault_size(1.0)
+            .unwrap_err()
+            .to_string()
+            .contains("Ke = 0")
+    );
     // Positive and absolute deviations allow any size.
     let p = plant(EXAMPLE);
     assert!(p.check_fault_size(10.0).is_ok());
-    let p = plant(&edit("deviations = { Ke = \"+10%\" }", "deviations = { Ke = \"-0.1\" }"));
+    let p = plant(&edit(
+        "deviations = { Ke = \"+10%\" }",
+        "deviations = { Ke = \"-0.1\" }",
+    ));
     assert!(p.check_fault_size(10.0).is_ok());
 }
 
@@ -126,10 +150,10 @@ fn banks_and_the_duration_know_where_they_are_written() {
         at.location.as_ref().unwrap().line,
         line_of(EXAMPLE, "name = \"interval\"")
     );
-    assert!(at.error("x").starts_with(&format!(
-        "test.toml:{}:",
-        line_of(EXAMPLE, "name = \"interval\"")
-    )));
+    assert!(
+        at.error("x")
+            .starts_with(&format!("test.toml:{}:", line_of(EXAMPLE, "name = \"interval\"")))
+    );
     assert_eq!(p.bank_named_at("none").key, "banks");
     assert_eq!(
         p.duration_at().location.unwrap().line,
