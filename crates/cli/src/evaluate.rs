@@ -6,7 +6,7 @@ use std::path::Path;
 use anyhow::{Context, Result, anyhow};
 use dyndiag_campaign::compare::{CompareOptions, banks_svg};
 use dyndiag_campaign::figure::{FigureOptions, figure3_svg, paper_points, points};
-use dyndiag_campaign::{CampaignOptions, Results, evaluate, to_csv};
+use dyndiag_campaign::{CampaignError, CampaignOptions, Results, evaluate, to_csv};
 
 use crate::output::{write_atomic, write_json};
 
@@ -24,12 +24,38 @@ pub fn parse_list(s: &str) -> Result<List, String> {
         .map(List)
 }
 
+/// A campaign that cannot run, named by the flag, or the place in the plant file, at fault.
+pub fn campaign_error(plant: &dyndiag_plant::Plant, e: CampaignError) -> anyhow::Error {
+    match e {
+        CampaignError::BadOption {
+            option,
+            value,
+            message,
+        } => anyhow!("--{} {value}: {message}", option.replace('_', "-")),
+        CampaignError::Bank(b) => crate::functional::bank_error(plant, &b),
+        CampaignError::TooLarge(m) => anyhow!(
+            "{}: {m} (--faults, --disturbances, --runs; the banks and faults of the file; simulation.duration)",
+            plant.file()
+        ),
+        other => anyhow!("{}: {other}", plant.file()),
+    }
+}
+
 pub fn run(plant_path: &Path, opts: &CampaignOptions, out: &Path) -> Result<()> {
     let plant = dyndiag_plant::Plant::load(plant_path).map_err(|d| anyhow!("{d}"))?;
+    // Every option checked and the memory planned before anything is written.
+    dyndiag_campaign::plan(&plant, opts).map_err(|e| campaign_error(&plant, e))?;
+    let created = !out.exists();
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let bar = crate::output::RunProgress::new();
     let progress = |done: usize, total: usize| bar.update(done, total);
-    let results = evaluate(&plant, opts, &progress)?;
+    let results = evaluate(&plant, opts, &progress).map_err(|e| {
+        // A campaign that fails (a diverging run) leaves no new, empty DIR behind.
+        if created {
+            let _ = std::fs::remove_dir(out);
+        }
+        campaign_error(&plant, e)
+    })?;
     // Everything is written atomically at the end: an interrupted campaign leaves DIR as it was.
     write_results(out, "", &results)?;
     let mut o = std::io::stdout().lock();

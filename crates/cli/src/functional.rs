@@ -28,22 +28,65 @@ pub struct SimulateArgs {
     pub csv: PathBuf,
 }
 
+/// What `dyndiag simulate` holds per value of its CSV, at most: the value's text (up to 24 characters)
+/// and the observers' per-sample output it comes from (their vectors, with allocation overhead),
+/// until the file is written. Measured: 41 B per value on the gravimeter example (79 columns, 3.2 KB
+/// per sample).
+pub const SIMULATE_BYTES_PER_VALUE: u64 = 64;
+
+/// The columns of the CSV of `simulate` for these banks.
+fn csv_columns(plant: &Plant, designs: &[BankDesign], hypotheses: usize) -> u64 {
+    let n = plant.n() as u64;
+    let per_bank: u64 = designs
+        .iter()
+        .map(|d| {
+            1 + hypotheses as u64
+                * match d.observers {
+                    Observers::Luenberger(_) => n + 1,
+                    Observers::Interval(_) | Observers::Tang(_) => 2 * n + 1,
+                    Observers::Kalman(_) => 0,
+                }
+        })
+        .sum();
+    3 + n + 1 + per_bank
+}
+
+/// A bank that could not be designed, named by where it is in the plant file.
+pub fn bank_error(plant: &Plant, e: &dyndiag_functional::bank::BankError) -> anyhow::Error {
+    anyhow!("{}", plant.bank_named_at(e.bank()).error(e))
+}
+
+/// A fault size refused by the plant's deviations, named by the flag that gave it.
+fn size_error(flag: &str, size: f64, e: &dyndiag_plant::EvalError) -> anyhow::Error {
+    match e {
+        dyndiag_plant::EvalError::FaultSize(f) => anyhow!("{flag} {size}: {f}"),
+        other => anyhow!("{flag} {size}: {other}"),
+    }
+}
+
 pub fn simulate(a: &SimulateArgs) -> Result<()> {
     let mut plant = load(&a.plant)?;
+    // Where the run's length comes from, for messages.
+    let length_from = match a.duration {
+        Some(d) => format!("--duration {d}"),
+        None => plant.duration_at().to_string(),
+    };
     if let Some(d) = a.duration {
-        if !(d.is_finite() && d > plant.simulation.sample_time) {
-            bail!(
-                "--duration {d}: must exceed the sample time {} s",
-                plant.simulation.sample_time
-            );
-        }
-        plant.simulation.duration = d;
+        plant.simulation = plant
+            .simulation
+            .with_duration(d)
+            .map_err(|e| anyhow!("--duration {d}: {e}"))?;
     }
     if !(a.disturbance_scale.is_finite() && a.disturbance_scale >= 0.0) {
         bail!(
             "--disturbance-scale {}: must be finite and >= 0",
             a.disturbance_scale
         );
+    }
+    if let Some(s) = a.fault_size {
+        if !(s.is_finite() && s > 0.0) {
+            bail!("--fault-size {s}: must be finite and > 0");
+        }
     }
     let fault = match a.fault.as_deref() {
         None if plant.faults.is_empty() => None,
@@ -57,7 +100,10 @@ pub fn simulate(a: &SimulateArgs) -> Result<()> {
             )
         })?),
     };
-    let hyps = hypotheses(&plant, a.fault_size)?;
+    let hyps = hypotheses(&plant, a.fault_size).map_err(|e| match a.fault_size {
+        Some(s) => size_error("--fault-size", s, &e),
+        None => anyhow!("{}: {e}", plant.file()),
+    })?;
     let banks: Vec<_> = match &a.bank {
         Some(b) => vec![
             plant
@@ -68,10 +114,33 @@ pub fn simulate(a: &SimulateArgs) -> Result<()> {
         ],
         None => plant.banks.iter().collect(),
     };
+    let at_size = a
+        .fault_size
+        .map(|s| format!(" (the faults at --fault-size {s})"))
+        .unwrap_or_default();
     let designs: Vec<BankDesign> = banks
         .iter()
         .map(|b| design(&plant, b, &hyps, a.disturbance_scale))
-        .collect::<Result<_, _>>()?;
+        .collect::<Result<_, _>>()
+        .map_err(|e| anyhow!("{}{at_size}", bank_error(&plant, &e)))?;
+    // The whole run is held until the CSV is written: refuse a run that cannot fit.
+    let samples = plant.simulation.samples() as u64;
+    let columns = csv_columns(&plant, &designs, hyps.len());
+    let budget = dyndiag_plant::limits::MEMORY_BUDGET;
+    let max_samples = budget / (columns * SIMULATE_BYTES_PER_VALUE);
+    if samples > max_samples {
+        bail!(
+            "{length_from}: {samples} samples × {columns} columns would hold {:.1} GB ({SIMULATE_BYTES_PER_VALUE} B per value until the CSV is written), more than the budget of {} GiB: at most {max_samples} samples ({} s) with {}; choose a shorter --duration or one --bank",
+            (samples * columns * SIMULATE_BYTES_PER_VALUE) as f64 / 1e9,
+            budget >> 30,
+            (max_samples.saturating_sub(1)) as f64 * plant.simulation.sample_time,
+            if designs.len() == 1 {
+                "this bank".to_string()
+            } else {
+                format!("these {} banks", designs.len())
+            }
+        );
+    }
     let sim = Simulator::new(&plant, hyps.clone());
     let traj = sim.run(
         &plant,
@@ -82,6 +151,14 @@ pub fn simulate(a: &SimulateArgs) -> Result<()> {
         },
         &mut Rng::new(a.seed),
     );
+    if let Some(d) = &traj.diverged {
+        bail!(
+            "{}: the simulated run diverged: {} under hypothesis {:?}: the plant is unstable over the run ({length_from}); nothing was written",
+            plant.file(),
+            d.describe(),
+            hyps.get(d.truth).map_or("?", |h| h.name.as_str())
+        );
+    }
     let runs: Vec<_> = designs.iter().map(|d| run_bank(&plant, d, &traj, true)).collect();
     // CSV.
     let n = plant.n();
@@ -192,7 +269,7 @@ fn fmt_vec<'a>(v: impl IntoIterator<Item = &'a f64>) -> String {
 
 pub fn design_cmd(path: &Path) -> Result<()> {
     let plant = load(path)?;
-    let hyps = hypotheses(&plant, None)?;
+    let hyps = hypotheses(&plant, None).map_err(|e| anyhow!("{}: {e}", plant.file()))?;
     let mut out = io::stdout().lock();
     writeln!(
         out,
@@ -214,7 +291,7 @@ pub fn design_cmd(path: &Path) -> Result<()> {
         )?;
     }
     for bank in &plant.banks {
-        let d = design(&plant, bank, &hyps, 1.0)?;
+        let d = design(&plant, bank, &hyps, 1.0).map_err(|e| bank_error(&plant, &e))?;
         writeln!(out)?;
         if d.poles.is_empty() {
             // A Kalman bank: its gains come from its noise model.
@@ -395,7 +472,24 @@ pub fn optimise_cmd(a: &OptimiseArgs) -> Result<()> {
         }
     };
     let plant = load(&a.plant)?;
-    let hyps = hypotheses(&plant, None)?;
+    let hyps = hypotheses(&plant, None).map_err(|e| anyhow!("{}: {e}", plant.file()))?;
+    if a.objective == Objective::Decisions {
+        plant
+            .check_fault_size(a.fault_size)
+            .map_err(|e| anyhow!("--fault-size {}: {e}", a.fault_size))?;
+        let max = dyndiag_functional::bank::max_optimise_runs(&plant);
+        if a.runs > max {
+            bail!(
+                "--runs {}: {}",
+                a.runs,
+                dyndiag_functional::bank::OptimiseError::TooManyRuns {
+                    runs: a.runs,
+                    samples: plant.simulation.samples(),
+                    max
+                }
+            );
+        }
+    }
     // With `--json -` standard output carries the JSON only.
     let json_on_stdout = a.json.as_deref() == Some(Path::new("-"));
     let mut out: Box<dyn Write> = if json_on_stdout {
@@ -414,7 +508,11 @@ pub fn optimise_cmd(a: &OptimiseArgs) -> Result<()> {
             continue;
         }
         eprintln!("dyndiag: optimising the poles of bank {} …", bank.name);
-        let r = optimise_bank_poles(&plant, bank, &hyps, &objective, (lo, hi), &opts)?;
+        let r =
+            optimise_bank_poles(&plant, bank, &hyps, &objective, (lo, hi), &opts).map_err(|e| match e {
+                dyndiag_functional::bank::OptimiseError::Bank(b) => bank_error(&plant, &b),
+                other => anyhow!("{}", plant.bank_named_at(&bank.name).error(other)),
+            })?;
         writeln!(out)?;
         writeln!(
             out,

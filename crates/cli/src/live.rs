@@ -35,6 +35,7 @@ fn model_of(input: &Path, dims: WordDims, seed: u64) -> Result<dyndiag_parallel:
         return Ok(dyndiag_parallel::export::from_json(&input.display().to_string(), &text)?.1);
     }
     Ok(crate::model::build(
+        input,
         &dyndiag_graph::load(input).map_err(|d| anyhow!("{d}"))?,
         dims,
         seed,
@@ -43,6 +44,11 @@ fn model_of(input: &Path, dims: WordDims, seed: u64) -> Result<dyndiag_parallel:
 }
 
 pub fn live(a: &LiveArgs) -> Result<()> {
+    // The flags first: nothing is synthesised for a run that cannot start.
+    if !matches!(a.transport.as_str(), "udp" | "inproc" | "lockstep") {
+        bail!("--transport {:?}: expected udp, inproc or lockstep", a.transport);
+    }
+    dyndiag_live::live::check_periods(a.periods).map_err(|e| anyhow!("--periods {}: {e}", a.periods))?;
     let model = model_of(&a.input, a.dims, a.seed)?;
     let specs = a
         .inject

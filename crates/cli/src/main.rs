@@ -430,8 +430,23 @@ fn main() -> ExitCode {
                     return ExitCode::SUCCESS;
                 }
             }
-            let _ = writeln!(io::stderr(), "{e:#}");
+            let _ = writeln!(io::stderr(), "{}", with_causes(&e));
             ExitCode::FAILURE
         }
     }
+}
+
+/// The error and its causes, `error: cause: …`, each cause left out when the text before already
+/// says it (many errors include their cause in their own message: printed as a chain it would appear
+/// twice).
+fn with_causes(e: &anyhow::Error) -> String {
+    let mut text = e.to_string();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !text.contains(&c) {
+            text.push_str(": ");
+            text.push_str(&c);
+        }
+    }
+    text
 }

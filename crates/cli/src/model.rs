@@ -9,24 +9,31 @@ use dyndiag_parallel::export::{ModelDoc, from_json};
 use dyndiag_parallel::fault::FaultKind;
 use dyndiag_parallel::localise::{localise, resolution};
 use dyndiag_parallel::pipeline::{self, Built};
-use dyndiag_parallel::synth::{ParallelModel, SynthOptions};
+use dyndiag_parallel::synth::{ParallelModel, SynthError, SynthOptions};
 use dyndiag_parallel::verify::{VerifyReport, verify};
 
 use crate::output::write_json;
 
-/// The parallel model of a graph over its minimum path cover, verified and exported.
-pub fn build(g: &dyndiag_graph::InformationGraph, dims: WordDims, seed: u64) -> Result<Built> {
+/// The parallel model of the graph read from `graph` over its minimum path cover, verified and
+/// exported; errors name the flags (`--link-dim`, `--word-bits`) or the file.
+pub fn build(graph: &Path, g: &dyndiag_graph::InformationGraph, dims: WordDims, seed: u64) -> Result<Built> {
     let opts = SynthOptions {
         dims,
         seed,
         ..SynthOptions::default()
     };
-    Ok(pipeline::build(g, &opts)?)
+    pipeline::build(g, &opts).map_err(|e| match e {
+        SynthError::Dims { state, word } => anyhow!(
+            "--link-dim {state} --word-bits {word}: need 1 <= word bits <= link dimension <= 64, the word bits dividing the link dimension"
+        ),
+        SynthError::TooLarge { .. } => anyhow!("{}: {e} (--link-dim {})", graph.display(), dims.state),
+        other => anyhow!("{}: {other}", graph.display()),
+    })
 }
 
 pub fn synth(graph: &Path, dims: WordDims, seed: u64, json: Option<&Path>) -> Result<()> {
     let g = dyndiag_graph::load(graph).map_err(|d| anyhow!("{d}"))?;
-    let s = build(&g, dims, seed)?;
+    let s = build(graph, &g, dims, seed)?;
     if json != Some(Path::new("-")) {
         let mut out = io::stdout().lock();
         print_chains(&mut out, &s)?;
@@ -222,8 +229,13 @@ pub fn localise_cmd(path: &Path, failed: Option<&[usize]>, json: Option<&Path>) 
     };
     if let Some(&bad) = failed.iter().find(|&&c| c >= model.chains.len()) {
         bail!(
-            "--failed: chain {bad} does not exist (the model has chains 0..{})",
-            model.chains.len() - 1
+            "--failed {bad}: no such chain: {} has {}",
+            path.display(),
+            match model.chains.len() {
+                0 => "no chains".to_string(),
+                1 => "one chain, 0".to_string(),
+                n => format!("{n} chains, 0 to {}", n - 1),
+            }
         );
     }
     let l = localise(&model, failed);

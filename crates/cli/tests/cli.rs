@@ -288,7 +288,11 @@ fn verify_rejects_broken_models_and_reports_missed_faults() {
         "2",
     ]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(stderr(&o).contains("invalid link dimensions"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--link-dim 3 --word-bits 2: need 1 <= word bits"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]
