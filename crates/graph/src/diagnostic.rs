@@ -70,9 +70,88 @@ impl Diagnostics {
     }
 }
 
+impl DiagnosticKind {
+    /// What problems of this kind are, in the plural (for the count of those not shown).
+    pub fn plural(self) -> &'static str {
+        match self {
+            DiagnosticKind::Syntax => "syntax errors",
+            DiagnosticKind::UnknownModule => "unknown modules",
+            DiagnosticKind::DuplicateModule => "modules given twice",
+            DiagnosticKind::DuplicateEdge => "duplicate edges",
+            DiagnosticKind::SelfLoop => "self-loops",
+            DiagnosticKind::NoInputs => "missing inputs",
+            DiagnosticKind::NoOutputs => "missing outputs",
+            DiagnosticKind::ModuleOffWalks => "modules on no input→output walk",
+            DiagnosticKind::EdgeOffWalks => "edges on no input→output walk",
+            DiagnosticKind::InvalidValue => "invalid values",
+            DiagnosticKind::Io => "read errors",
+        }
+    }
+}
+
+/// The most problems of one kind displayed; the others are counted (`… and 99 980 more duplicate
+/// edges`). The list itself keeps them all.
+pub const MAX_SHOWN_PER_KIND: usize = 20;
+
+impl Diagnostics {
+    /// How many problems.
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    /// Whether there are none (never true for a returned error).
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+}
+
+/// Every problem, one a line in file order, at most [`MAX_SHOWN_PER_KIND`] of each kind; then, per kind
+/// with more, a line counting those not shown.
 impl fmt::Display for Diagnostics {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        dyndiag_diagnostic::write_lines(f, &self.0)
+        let mut shown: Vec<(DiagnosticKind, usize)> = Vec::new();
+        let mut first = true;
+        let mut hidden: Vec<(DiagnosticKind, usize, Option<&Location>)> = Vec::new();
+        for d in &self.0 {
+            let count = match shown.iter_mut().find(|(k, _)| *k == d.kind) {
+                Some((_, c)) => {
+                    *c += 1;
+                    *c
+                }
+                None => {
+                    shown.push((d.kind, 1));
+                    1
+                }
+            };
+            if count > MAX_SHOWN_PER_KIND {
+                match hidden.iter_mut().find(|(k, _, _)| *k == d.kind) {
+                    Some((_, n, _)) => *n += 1,
+                    None => hidden.push((d.kind, 1, d.location.as_ref())),
+                }
+                continue;
+            }
+            if !first {
+                writeln!(f)?;
+            }
+            first = false;
+            write!(f, "{d}")?;
+        }
+        for (kind, n, at) in hidden {
+            if !first {
+                writeln!(f)?;
+            }
+            first = false;
+            if let Some(at) = at {
+                write!(f, "{}: ", at.file)?;
+            }
+            write!(
+                f,
+                "note: … and {n} more {} (the first {MAX_SHOWN_PER_KIND} are shown; the next at {})",
+                kind.plural(),
+                at.map_or("an unknown place".to_string(), |l| format!("line {}", l.line))
+            )?;
+        }
+        Ok(())
     }
 }
 

@@ -108,7 +108,10 @@ impl InformationGraph {
     ///
     /// Checks, each reported with the file location and the item: unknown module names, modules declared
     /// twice, duplicate inputs/outputs, self-loops, duplicate edges, empty `inputs` or `outputs`, modules and
-    /// edges on no input→output walk.
+    /// edges on no input→output walk. Every kind is checked whatever the others find: the walks are
+    /// followed over the valid edges, with the names that are not declared taken as the modules they
+    /// were meant to be (so that one unknown name does not make its neighbours look disconnected);
+    /// without inputs or without outputs no walk exists and only that is reported.
     ///
     /// Complexity: O(V + E) expected time (hashing of names).
     pub fn from_spec(spec: &GraphSpec) -> Result<Self, Diagnostics> {
@@ -131,14 +134,33 @@ impl InformationGraph {
                 }
             }
         }
+        // Names used but not declared, in order of use: modules of the walk analysis only.
+        let mut phantoms = NameTable::default();
+        let mut phantom = |table: &NameTable, n: &Named| -> Option<ModuleId> {
+            if n.name.is_empty() {
+                return None;
+            }
+            Some(match table.index.get(&n.name) {
+                Some(&id) => id,
+                None => match phantoms.index.get(&n.name) {
+                    Some(&id) => table.names.len() + id,
+                    None => table.names.len() + phantoms.insert(&n.name),
+                },
+            })
+        };
         let inputs = table.role_list(&spec.inputs, "inputs", &mut diags);
         let mut edges: Vec<(ModuleId, ModuleId)> = Vec::with_capacity(spec.edges.len());
         let mut edge_locs: Vec<Option<Location>> = Vec::with_capacity(spec.edges.len());
+        // Edges with an undeclared name, kept (by name) for the walk analysis.
+        let mut unresolved: Vec<(&Named, &Named)> = Vec::new();
         let mut seen: HashMap<(ModuleId, ModuleId), Option<Location>> = HashMap::new();
         for e in &spec.edges {
             let a = table.resolve(&e.from, &mut diags, "an edge");
             let b = table.resolve(&e.to, &mut diags, "an edge");
-            let (Some(a), Some(b)) = (a, b) else { continue };
+            let (Some(a), Some(b)) = (a, b) else {
+                unresolved.push((&e.from, &e.to));
+                continue;
+            };
             let item = edge_item(&e.from.name, &e.to.name);
             if a == b {
                 diags.push(Diagnostic {
@@ -167,6 +189,29 @@ impl InformationGraph {
             edge_locs.push(e.location.clone());
         }
         let outputs = table.role_list(&spec.outputs, "outputs", &mut diags);
+        // The role names that are not declared, for the walk analysis.
+        let role_phantoms =
+            |list: &[Named],
+             ids: &[ModuleId],
+             table: &NameTable,
+             phantom: &mut dyn FnMut(&NameTable, &Named) -> Option<ModuleId>| {
+                let mut all = ids.to_vec();
+                for n in list.iter().filter(|n| !table.index.contains_key(&n.name)) {
+                    if let Some(id) = phantom(table, n) {
+                        if !all.contains(&id) {
+                            all.push(id);
+                        }
+                    }
+                }
+                all
+            };
+        let walk_inputs = role_phantoms(&spec.inputs, &inputs, &table, &mut phantom);
+        let walk_outputs = role_phantoms(&spec.outputs, &outputs, &table, &mut phantom);
+        let walk_extra: Vec<(ModuleId, ModuleId)> = unresolved
+            .iter()
+            .filter_map(|(a, b)| Some((phantom(&table, a)?, phantom(&table, b)?)))
+            .filter(|(a, b)| a != b)
+            .collect();
         let NameTable { names, index, .. } = table;
         let mut labels = Vec::new();
         for (m, text) in &spec.labels {
@@ -201,77 +246,57 @@ impl InformationGraph {
                         .into(),
             });
         }
-        if !diags.is_empty() {
-            return Err(sorted(diags));
-        }
-
-        let mut g = Self::assemble(names, inputs, outputs, edges, index);
-        g.title = spec.title.clone();
-        g.description = spec.description.clone();
-        for (id, text) in labels {
-            g.labels[id] = Some(text);
-        }
-        // Every module and edge on some input→output walk.
-        let fwd = g.reachable_from_inputs();
-        let bwd = g.coreachable_to_outputs();
         let module_locs: Vec<Option<Location>> = {
-            let mut locs = vec![None; g.modules.len()];
+            let mut locs = vec![None; names.len()];
             if let Some(mods) = &spec.modules {
                 for m in mods {
-                    if let Some(&id) = g.index.get(&m.name) {
+                    if let Some(&id) = index.get(&m.name) {
                         if locs[id].is_none() {
                             locs[id] = m.location.clone();
                         }
                     }
                 }
             }
-            for e in &spec.edges {
-                for n in [&e.from, &e.to] {
-                    if let Some(&id) = g.index.get(&n.name) {
-                        if locs[id].is_none() {
-                            locs[id] = n.location.clone();
-                        }
+            let used = spec
+                .edges
+                .iter()
+                .flat_map(|e| [&e.from, &e.to])
+                .chain(spec.inputs.iter())
+                .chain(spec.outputs.iter());
+            for n in used {
+                if let Some(&id) = index.get(&n.name) {
+                    if locs[id].is_none() {
+                        locs[id] = n.location.clone();
                     }
                 }
             }
             locs
         };
-        let mut diags = Vec::new();
-        for (m, name) in g.modules.iter().enumerate() {
-            let why = match (fwd[m], bwd[m]) {
-                (true, true) => continue,
-                (false, true) => "is not reachable from any input",
-                (true, false) => "reaches no output",
-                (false, false) => "is not reachable from any input and reaches no output",
-            };
-            diags.push(Diagnostic {
-                kind: DiagnosticKind::ModuleOffWalks,
-                location: module_locs[m].clone(),
-                item: module_item(name),
-                message: format!("lies on no input→output walk: it {why}"),
-            });
+        if !walk_inputs.is_empty() && !walk_outputs.is_empty() {
+            // The walks: over the valid edges (and those with undeclared names, as meant).
+            let mut all_names = names.clone();
+            all_names.extend(phantoms.names.iter().cloned());
+            let mut all_edges = edges.clone();
+            all_edges.extend(walk_extra.iter().copied());
+            let walks = Self::assemble(all_names, walk_inputs, walk_outputs, all_edges, HashMap::new());
+            diags.extend(walk_problems(
+                &walks,
+                names.len(),
+                edges.len(),
+                &module_locs,
+                &edge_locs,
+            ));
         }
-        for (e, &(a, b)) in g.edges.iter().enumerate() {
-            if fwd[a] && bwd[b] {
-                continue;
-            }
-            let why = if !fwd[a] {
-                format!("{} is not reachable from any input", quote(&g.modules[a]))
-            } else {
-                format!("{} reaches no output", quote(&g.modules[b]))
-            };
-            diags.push(Diagnostic {
-                kind: DiagnosticKind::EdgeOffWalks,
-                location: edge_locs[e].clone(),
-                item: edge_item(&g.modules[a], &g.modules[b]),
-                message: format!("lies on no input→output walk: {why}"),
-            });
+        if !diags.is_empty() {
+            return Err(sorted(diags));
         }
-        if diags.is_empty() {
-            Ok(g)
-        } else {
-            Err(sorted(diags))
+        let mut g = Self::assemble(names, inputs, outputs, edges, index);
+        g.title = spec.title.clone();
+        g.description = spec.description.clone();
+        for (id, text) in labels {
+            g.labels[id] = Some(text);
         }
+        Ok(g)
     }
 
     /// Build and validate a graph from names (no file locations).
@@ -462,6 +487,50 @@ impl InformationGraph {
 }
 
 /// Problems in file order (stable: problems without a location keep their order, first).
+/// The modules `0..modules` and edges `0..edges` of `g` that lie on no input→output walk.
+fn walk_problems(
+    g: &InformationGraph,
+    modules: usize,
+    edges: usize,
+    module_locs: &[Option<Location>],
+    edge_locs: &[Option<Location>],
+) -> Vec<Diagnostic> {
+    let fwd = g.reachable_from_inputs();
+    let bwd = g.coreachable_to_outputs();
+    let mut diags = Vec::new();
+    for (m, name) in g.modules.iter().enumerate().take(modules) {
+        let why = match (fwd[m], bwd[m]) {
+            (true, true) => continue,
+            (false, true) => "is not reachable from any input",
+            (true, false) => "reaches no output",
+            (false, false) => "is not reachable from any input and reaches no output",
+        };
+        diags.push(Diagnostic {
+            kind: DiagnosticKind::ModuleOffWalks,
+            location: module_locs.get(m).cloned().flatten(),
+            item: module_item(name),
+            message: format!("lies on no input→output walk: it {why}"),
+        });
+    }
+    for (e, &(a, b)) in g.edges.iter().enumerate().take(edges) {
+        if fwd[a] && bwd[b] {
+            continue;
+        }
+        let why = if !fwd[a] {
+            format!("{} is not reachable from any input", quote(&g.modules[a]))
+        } else {
+            format!("{} reaches no output", quote(&g.modules[b]))
+        };
+        diags.push(Diagnostic {
+            kind: DiagnosticKind::EdgeOffWalks,
+            location: edge_locs.get(e).cloned().flatten(),
+            item: edge_item(&g.modules[a], &g.modules[b]),
+            message: format!("lies on no input→output walk: {why}"),
+        });
+    }
+    diags
+}
+
 fn sorted(mut diags: Vec<Diagnostic>) -> Diagnostics {
     diags.sort_by_key(|d| d.location.as_ref().map(|l| (l.line, l.column)));
     Diagnostics(diags)

@@ -96,6 +96,8 @@ edges   = [
         summary(&d),
         vec![
             (DiagnosticKind::DuplicateModule, 1, "module \"A\"".into()),
+            // Every kind at once: C, declared and unused, is on no walk.
+            (DiagnosticKind::ModuleOffWalks, 3, "module \"C\"".into()),
             (DiagnosticKind::DuplicateModule, 3, "module \"B\"".into()),
             (DiagnosticKind::UnknownModule, 6, "module \"X\"".into()),
             (DiagnosticKind::SelfLoop, 7, "edge [\"B\", \"B\"]".into()),
