@@ -466,6 +466,21 @@ pub fn plan(plant: &Plant, opts: &CampaignOptions) -> Result<Plan, CampaignError
     Ok(Plan { memory, workers })
 }
 
+/// Design every bank at every cell of the grid, one design at a time (each dropped at once): what
+/// [`evaluate`] designs before its first run, so that a bank that cannot be designed is found before
+/// anything else runs (a system's levels, a long campaign). Call after [`plan`].
+pub fn check_designs(plant: &Plant, opts: &CampaignOptions) -> Result<(), CampaignError> {
+    for &f in &opts.faults {
+        let hyps = hypotheses(plant, Some(f))?;
+        for &d in &opts.disturbances {
+            for b in &plant.banks {
+                design(plant, b, &hyps, d)?;
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Run `work(item)` for every item in `0..total` on `threads` threads.
 fn parallel(total: usize, threads: usize, work: &(dyn Fn(usize) + Sync)) {
     let next = AtomicUsize::new(0);

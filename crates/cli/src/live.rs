@@ -49,6 +49,13 @@ pub fn live(a: &LiveArgs) -> Result<()> {
         bail!("--transport {:?}: expected udp, inproc or lockstep", a.transport);
     }
     dyndiag_live::live::check_periods(a.periods).map_err(|e| anyhow!("--periods {}: {e}", a.periods))?;
+    let max_jitter = dyndiag_live::live::MAX_JITTER_US;
+    if a.jitter_us > max_jitter {
+        bail!(
+            "--jitter-us {}: more than the limit of {max_jitter} µs (docs/runtime.md)",
+            a.jitter_us
+        );
+    }
     let model = model_of(&a.input, a.dims, a.seed)?;
     let specs = a
         .inject

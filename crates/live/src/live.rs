@@ -45,6 +45,11 @@ pub struct LiveConfig {
 /// 2 cores). 10⁸ periods of the AUV graph take about 2 hours in lock step (13 600 periods/s).
 pub const MAX_PERIODS: u64 = 100_000_000;
 
+/// The largest random delay before each send: one second, 10⁶ µs. Every send of every period waits up
+/// to this long: beyond it a period outlasts the default stall timeout and a run of the default length
+/// takes hours doing nothing.
+pub const MAX_JITTER_US: u64 = 1_000_000;
+
 /// Whether a live run of `periods` periods can run: at least one, at most [`MAX_PERIODS`].
 pub fn check_periods(periods: u64) -> Result<(), String> {
     if periods == 0 {

@@ -64,6 +64,17 @@ pub fn build_with_progress(
 ) -> Result<Built, SynthError> {
     progress(Stage::Cover);
     let cover = min_path_cover(graph);
+    build_over_cover(graph, cover, opts, progress)
+}
+
+/// [`build_with_progress`] over a cover already computed (`min_path_cover(graph)`, e.g. to check the
+/// chains' sizes before anything else is done); `progress` is told of the later stages.
+pub fn build_over_cover(
+    graph: &InformationGraph,
+    cover: PathCover,
+    opts: &SynthOptions,
+    progress: &dyn Fn(Stage),
+) -> Result<Built, SynthError> {
     progress(Stage::Synthesis);
     let model = synthesize(graph, &cover.paths, opts)?;
     progress(Stage::Verification);

@@ -137,14 +137,15 @@ fn system_files_are_checked() {
     .err()
     .unwrap();
     assert!(
-        e.to_string().starts_with("s.toml:4:") || e.to_string().contains("bogus"),
+        e.to_string()
+            .starts_with("s.toml:4:1: error: computing.bogus: unknown key"),
         "{e}"
     );
     let text = short_system().replace("host = \"GRAV_RX\"", "host = \"NOPE\"");
     let e = run_system("s.toml", &text, &resolve, None, &|_| {}, &|_, _| {})
         .err()
         .unwrap();
-    assert_eq!(e.key, "units[0].host");
+    let e = e.for_key("units[0].host").unwrap();
     assert!(e.to_string().contains("not a module"), "{e}");
     let line = text.lines().position(|l| l.contains("NOPE")).unwrap() + 1;
     assert_eq!(e.line, line);
@@ -152,10 +153,10 @@ fn system_files_are_checked() {
     let e = run_system("s.toml", &text, &resolve, None, &|_| {}, &|_, _| {})
         .err()
         .unwrap();
-    assert_eq!(e.key, "computing.graph");
+    assert!(e.for_key("computing.graph").is_some(), "{e}");
     let text = short_system().replace("transport = \"inproc\"", "transport = \"udp\"");
     let e = run_system("s.toml", &text, &resolve, None, &|_| {}, &|_, _| {})
         .err()
         .unwrap();
-    assert_eq!(e.key, "computing.live.transport");
+    assert!(e.for_key("computing.live.transport").is_some(), "{e}");
 }
