@@ -283,6 +283,11 @@ pub enum CampaignError {
 /// about 3 hours per cell on one core.
 pub const MAX_RUNS: usize = 1_000_000;
 
+/// The most worker threads a campaign starts, whatever `threads` asks for: 256. Each worker holds one
+/// run; workers beyond the machine's cores only add contention, and thousands of threads can fail to
+/// start.
+pub const MAX_WORKERS: usize = 256;
+
 /// Bytes kept per evaluated run and bank (see [`MAX_RUNS`]).
 const BYTES_PER_RUN_AND_BANK: u64 = 8;
 
@@ -339,7 +344,8 @@ impl std::fmt::Display for MemoryEstimate {
 pub struct Plan {
     /// The estimate.
     pub memory: MemoryEstimate,
-    /// Worker threads: `threads`, at most one per run, and no more than fit in the budget.
+    /// Worker threads: `threads`, at most one per run, at most [`MAX_WORKERS`], and no more than fit
+    /// in the budget.
     pub workers: usize,
 }
 
@@ -450,7 +456,7 @@ pub fn plan(plant: &Plant, opts: &CampaignOptions) -> Result<Plan, CampaignError
     let room = budget.saturating_sub(designs.saturating_add(tallies));
     let fit = (room / per_worker.max(1)) as usize;
     let runs_total = cells * (opts.runs + opts.fault_free_runs + opts.tuning_runs);
-    let workers = opts.threads.max(1).min(runs_total.max(1)).min(fit);
+    let workers = opts.threads.clamp(1, MAX_WORKERS).min(runs_total.max(1)).min(fit);
     let memory = MemoryEstimate {
         cells,
         designs,

@@ -119,9 +119,15 @@ fn workers_are_no_more_than_fit() {
     let planned = plan(&p, &o).unwrap();
     assert!(planned.workers < 64 && planned.workers >= 1, "{planned:?}");
     assert!(planned.memory.total() <= planned.memory.budget, "{planned:?}");
-    // Short runs: as many workers as asked for (and runs to give them).
+    // Short runs: as many workers as asked for (and runs to give them), never thousands.
     let planned = plan(&gravimeter(), &o).unwrap();
     assert_eq!(planned.workers, 64);
+    o.threads = 1_000_000;
+    o.runs = 1000;
+    assert_eq!(
+        plan(&gravimeter(), &o).unwrap().workers,
+        dyndiag_campaign::MAX_WORKERS
+    );
 }
 
 /// A one-state plant growing like e^{50 t}: out of range after about 7 s.
