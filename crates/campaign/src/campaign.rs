@@ -531,6 +531,9 @@ struct Tally {
     switches: u64,
 }
 
+/// Per tuned setting, per candidate: (wrong, counted) decisions of a cell's tuning runs, summed.
+type TuneSums = Vec<Vec<(u64, u64)>>;
+
 /// The sums of one bank in one cell, as the runs finish (integers: the order does not matter).
 #[derive(Default)]
 struct Sums {
@@ -698,7 +701,7 @@ pub fn evaluate(
     let done = AtomicUsize::new(0);
     let threads = plan.workers;
     // (cell, tunable index, candidate) → (errors, decisions), summed as the runs finish.
-    let tune_sums: Vec<Mutex<Vec<Vec<(u64, u64)>>>> = (0..cells.len())
+    let tune_sums: Vec<Mutex<TuneSums>> = (0..cells.len())
         .map(|_| {
             Mutex::new(
                 tunable

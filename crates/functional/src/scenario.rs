@@ -159,7 +159,7 @@ impl Divergence {
 }
 
 fn out_of_range(v: f64) -> bool {
-    !(v.abs() <= MAX_STATE_MAGNITUDE)
+    !v.is_finite() || v.abs() > MAX_STATE_MAGNITUDE
 }
 
 /// The settings of a run that a campaign varies.

@@ -289,7 +289,7 @@ impl Plant {
     /// a negative relative deviation at size ≥ 1 would make its parameter zero or reverse its sign,
     /// which is not the fault the file describes (and usually makes the plant unobservable). Sizes
     /// that are not finite and positive are the caller's to refuse.
-    pub fn check_fault_size(&self, size: f64) -> Result<(), FaultSizeError> {
+    pub fn check_fault_size(&self, size: f64) -> Result<(), Box<FaultSizeError>> {
         for (i, f) in self.faults.iter().enumerate() {
             for (j, (name, dev)) in f.deviations.iter().enumerate() {
                 let Deviation::Relative { percent } = *dev else {
@@ -305,7 +305,7 @@ impl Plant {
                         self.source.deviations.get(i).and_then(|d| d.get(j)),
                         format!("faults[{i}].deviations.{name}"),
                     );
-                    return Err(FaultSizeError {
+                    return Err(Box::new(FaultSizeError {
                         size,
                         fault: f.name.clone(),
                         parameter: name.clone(),
@@ -313,7 +313,7 @@ impl Plant {
                         percent: diagnostic::num(-100.0 * size),
                         value: diagnostic::num(dev.apply(nominal, Some(size))),
                         at,
-                    });
+                    }));
                 }
             }
         }

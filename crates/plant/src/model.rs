@@ -43,7 +43,7 @@ pub enum EvalError {
     DuplicateParameter(String),
     /// A fault size the deviations do not allow ([`crate::Plant::check_fault_size`]).
     #[error("{0}")]
-    FaultSize(crate::FaultSizeError),
+    FaultSize(Box<crate::FaultSizeError>),
 }
 
 fn list(parameters: &[(String, f64)]) -> String {

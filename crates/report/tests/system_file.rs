@@ -43,7 +43,7 @@ fn problems(text: &str) -> SystemErrors {
     problems_with(text, &resolve)
 }
 
-fn problems_with(text: &str, resolve: &dyn Fn(&str) -> Result<(String, String), String>) -> SystemErrors {
+fn problems_with(text: &str, resolve: dyndiag_report::run::Resolver<'_>) -> SystemErrors {
     let stages = Mutex::new(Vec::new());
     let progress = |s: &str| stages.lock().unwrap().push(s.to_string());
     let e = match run_system("system.toml", text, resolve, None, &progress, &|_, _| {}) {
