@@ -6,7 +6,7 @@ use std::path::Path;
 use anyhow::{Result, anyhow};
 use dyndiag_campaign::compare::{CompareOptions, banks_svg};
 use dyndiag_campaign::figure::{FigureOptions, figure3_svg, paper_points, points};
-use dyndiag_campaign::{CampaignOptions, Results, evaluate, to_csv};
+use dyndiag_campaign::{CampaignError, CampaignOptions, Results, evaluate, to_csv};
 
 use crate::output::{Out, OutDir, Staged, refuse_same_files};
 
@@ -24,15 +24,34 @@ pub fn parse_list(s: &str) -> Result<List, String> {
         .map(List)
 }
 
+/// A campaign that cannot run, named by the flag, or the place in the plant file, at fault.
+pub fn campaign_error(plant: &dyndiag_plant::Plant, e: CampaignError) -> anyhow::Error {
+    match e {
+        CampaignError::BadOption {
+            option,
+            value,
+            message,
+        } => anyhow!("--{} {value}: {message}", option.replace('_', "-")),
+        CampaignError::Bank(b) => crate::functional::bank_error(plant, &b),
+        CampaignError::TooLarge(m) => anyhow!(
+            "{}: {m} (--faults, --disturbances, --runs; the banks and faults of the file; simulation.duration)",
+            plant.file()
+        ),
+        other => anyhow!("{}: {other}", plant.file()),
+    }
+}
+
 pub fn run(plant_path: &Path, opts: &CampaignOptions, out: &Path) -> Result<()> {
     let dir = OutDir::plan(out, &result_names(""))?;
     refuse_same_files(&[plant_path], &[Out::Dir(&dir)])?;
     let plant = dyndiag_plant::Plant::load(plant_path).map_err(|d| anyhow!("{d}"))?;
+    // Every option checked and the memory planned before any work.
+    dyndiag_campaign::plan(&plant, opts).map_err(|e| campaign_error(&plant, e))?;
     let bar = crate::output::RunProgress::new();
     let progress = |done: usize, total: usize| bar.update(done, total);
-    let results = evaluate(&plant, opts, &progress)?;
+    let results = evaluate(&plant, opts, &progress).map_err(|e| campaign_error(&plant, e))?;
     // Everything is written at the end, into a staging folder swapped in whole: an interrupted
-    // campaign or a failed write leaves DIR as it was.
+    // campaign, a failed run or a failed write leaves DIR as it was.
     let mut staged = dir.stage()?;
     write_results(&mut staged, "", &results)?;
     staged.commit()?;

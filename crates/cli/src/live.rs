@@ -35,6 +35,7 @@ fn model_of(input: &Path, dims: WordDims, seed: u64) -> Result<dyndiag_parallel:
         return Ok(dyndiag_parallel::export::from_json(&input.display().to_string(), &text)?.1);
     }
     Ok(crate::model::build(
+        input,
         &dyndiag_graph::load(input).map_err(|d| anyhow!("{d}"))?,
         dims,
         seed,
@@ -48,6 +49,18 @@ pub fn live(a: &LiveArgs) -> Result<()> {
         .flatten()
         .collect();
     refuse_same_files(&inputs, &files(&[a.json.as_deref(), a.ports_file.as_deref()]))?;
+    // The flags first: nothing is synthesised for a run that cannot start.
+    if !matches!(a.transport.as_str(), "udp" | "inproc" | "lockstep") {
+        bail!("--transport {:?}: expected udp, inproc or lockstep", a.transport);
+    }
+    dyndiag_live::live::check_periods(a.periods).map_err(|e| anyhow!("--periods {}: {e}", a.periods))?;
+    let max_jitter = dyndiag_live::live::MAX_JITTER_US;
+    if a.jitter_us > max_jitter {
+        bail!(
+            "--jitter-us {}: more than the limit of {max_jitter} µs (docs/runtime.md)",
+            a.jitter_us
+        );
+    }
     let model = model_of(&a.input, a.dims, a.seed)?;
     let specs = a
         .inject
