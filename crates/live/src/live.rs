@@ -244,6 +244,38 @@ pub fn dt_loop<T: Transport>(
     exchanges
 }
 
+/// Deliver one message in a single-thread runner: to a module (unless it crashed) or to the DT.
+/// Returns the data items it carried and the module's `Hello` to the DT, if it has one to send.
+fn deliver(
+    nodes: &mut [Node],
+    crashed: &[bool],
+    dt: &mut Dt,
+    from: Peer,
+    to: Peer,
+    msg: Msg,
+) -> (u64, Option<Msg>) {
+    let items = match &msg {
+        Msg::Frame(f) => f.items.len() as u64,
+        _ => 0,
+    };
+    let mut hello = None;
+    match to {
+        Peer::Module(x) if crashed[x] => {}
+        Peer::Module(x) => match msg {
+            Msg::Clock(c) => {
+                if let Reply::Hello(next) = nodes[x].clock(&c) {
+                    hello = Some(Msg::Hello { next });
+                }
+            }
+            Msg::Frame(f) => nodes[x].receive(from, f),
+            _ => {}
+        },
+        Peer::Dt => dt.receive(from, msg),
+        Peer::Supervisor => {}
+    }
+    (items, hello)
+}
+
 /// Run the system in lock step on one thread: every period, the DT opens it, then the modules fire in
 /// firing order with every message delivered at once, until nothing more can happen; a module that
 /// then still holds the period up is declared down (quiescence stands in for the stall timeout).
@@ -278,22 +310,10 @@ pub fn run_lockstep(model: &ParallelModel, specs: &[FaultSpec], cfg: &LiveConfig
             let mut progress = false;
             while let Some((from, to, msg)) = queue.pop_front() {
                 progress = true;
-                if let Msg::Frame(f) = &msg {
-                    exchanges += f.items.len() as u64;
-                }
-                match to {
-                    Peer::Module(x) if crashed[x] => {}
-                    Peer::Module(x) => match msg {
-                        Msg::Clock(c) => {
-                            if let Reply::Hello(next) = nodes[x].clock(&c) {
-                                queue.push_back((to, Peer::Dt, Msg::Hello { next }));
-                            }
-                        }
-                        Msg::Frame(f) => nodes[x].receive(from, f),
-                        _ => {}
-                    },
-                    Peer::Dt => dt.receive(from, msg),
-                    Peer::Supervisor => {}
+                let (items, hello) = deliver(&mut nodes, &crashed, &mut dt, from, to, msg);
+                exchanges += items;
+                if let Some(h) = hello {
+                    queue.push_back((to, Peer::Dt, h));
                 }
             }
             for &m in &order {
@@ -439,22 +459,10 @@ pub fn run_adversarial_with(
             let Some(msg) = queues.get_mut(&(from, to)).and_then(|q| q.pop_front()) else {
                 continue;
             };
-            if let Msg::Frame(f) = &msg {
-                exchanges += f.items.len() as u64;
-            }
-            match to {
-                Peer::Module(x) if crashed[x] => {}
-                Peer::Module(x) => match msg {
-                    Msg::Clock(c) => {
-                        if let Reply::Hello(next) = nodes[x].clock(&c) {
-                            push(&mut queues, to, Peer::Dt, Msg::Hello { next });
-                        }
-                    }
-                    Msg::Frame(f) => nodes[x].receive(from, f),
-                    _ => {}
-                },
-                Peer::Dt => dt.receive(from, msg),
-                Peer::Supervisor => {}
+            let (items, hello) = deliver(&mut nodes, &crashed, &mut dt, from, to, msg);
+            exchanges += items;
+            if let Some(h) = hello {
+                push(&mut queues, to, Peer::Dt, h);
             }
         } else if pick < heads.len() + ready.len() {
             let m = ready[pick - heads.len()];
