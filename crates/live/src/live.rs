@@ -244,6 +244,27 @@ pub fn dt_loop<T: Transport>(
     exchanges
 }
 
+/// The report of a single-thread run (lock step or adversarial).
+#[allow(clippy::too_many_arguments)]
+fn single_thread_report(
+    name: &str,
+    nodes: &[Node],
+    dt: &Dt,
+    model: &ParallelModel,
+    specs: &[FaultSpec],
+    cfg: &LiveConfig,
+    exchanges: u64,
+    t0: Instant,
+) -> Report {
+    let traffic = Traffic {
+        exchanges,
+        late: nodes.iter().map(|n| n.stats.late).sum(),
+        seconds: t0.elapsed().as_secs_f64(),
+        ..Traffic::default()
+    };
+    Report::new(name, dt, model, specs, cfg, traffic)
+}
+
 /// Deliver one message in a single-thread runner: to a module (unless it crashed) or to the DT.
 /// Returns the data items it carried and the module's `Hello` to the DT, if it has one to send.
 fn deliver(
@@ -360,14 +381,7 @@ pub fn run_lockstep(model: &ParallelModel, specs: &[FaultSpec], cfg: &LiveConfig
             }
         }
     }
-    let late = nodes.iter().map(|n| n.stats.late).sum();
-    let traffic = Traffic {
-        exchanges,
-        late,
-        seconds: t0.elapsed().as_secs_f64(),
-        ..Traffic::default()
-    };
-    Report::new("lockstep", &dt, model, specs, cfg, traffic)
+    single_thread_report("lockstep", &nodes, &dt, model, specs, cfg, exchanges, t0)
 }
 
 /// Run the system on one thread under an adversarial scheduler: at every step one action is taken,
@@ -493,14 +507,7 @@ pub fn run_adversarial_with(
             }
         }
     }
-    let late = nodes.iter().map(|n| n.stats.late).sum();
-    let traffic = Traffic {
-        exchanges,
-        late,
-        seconds: t0.elapsed().as_secs_f64(),
-        ..Traffic::default()
-    };
-    Report::new("adversarial", &dt, model, specs, cfg, traffic)
+    single_thread_report("adversarial", &nodes, &dt, model, specs, cfg, exchanges, t0)
 }
 
 /// Announces a module's thread has ended (normally or not) unless disarmed: the thread runner's

@@ -71,6 +71,7 @@ pub mod limits;
 pub mod model;
 mod parse;
 mod read;
+pub use read::type_name as toml_type_name;
 pub mod signal;
 
 use std::path::Path;

@@ -45,7 +45,8 @@ pub(crate) fn index(parent: &str, i: usize) -> String {
     format!("{parent}[{i}]")
 }
 
-fn type_name(v: &DeValue<'_>) -> &'static str {
+/// How a TOML value's type is named in error messages ("a string", "an integer", …).
+pub fn type_name(v: &DeValue<'_>) -> &'static str {
     match v {
         DeValue::String(_) => "a string",
         DeValue::Integer(_) => "an integer",

@@ -11,7 +11,7 @@ use dyndiag_parallel::synth::{ParallelModel, SynthError, SynthOptions};
 use dyndiag_parallel::verify::VerifyReport;
 use dyndiag_plant::Plant;
 
-use crate::system::{SystemError, SystemErrors, SystemSpec, position};
+use crate::system::{SystemError, SystemErrors, SystemSpec};
 
 /// What every level produced.
 pub struct Outcome {
@@ -77,14 +77,7 @@ struct Locator<'a> {
 
 impl Locator<'_> {
     fn at(&self, spec: &SystemSpec, key: &str, message: impl Into<String>) -> SystemError {
-        let (line, column) = position(self.text, spec.offset_of(key));
-        SystemError {
-            file: self.file.to_string(),
-            line,
-            column,
-            key: key.to_string(),
-            message: message.into(),
-        }
+        SystemError::at(self.file, self.text, spec.offset_of(key), key, message)
     }
 }
 

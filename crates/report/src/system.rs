@@ -25,6 +25,20 @@ pub struct SystemError {
     pub message: String,
 }
 
+impl SystemError {
+    /// A problem of `key` at byte `offset` of the file `file` whose text is `text`.
+    pub(crate) fn at(file: &str, text: &str, offset: usize, key: &str, message: impl Into<String>) -> Self {
+        let (line, column) = position(text, offset);
+        SystemError {
+            file: file.to_string(),
+            line,
+            column,
+            key: key.to_string(),
+            message: message.into(),
+        }
+    }
+}
+
 impl fmt::Display for SystemError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}:{}:{}: error: ", self.file, self.line, self.column)?;
@@ -167,14 +181,7 @@ impl<'t> Cx<'t> {
 
     /// A problem at byte `offset`.
     pub(crate) fn error_at(&self, offset: usize, key: &str, message: impl Into<String>) -> SystemError {
-        let (line, column) = position(self.text, offset);
-        SystemError {
-            file: self.file.to_string(),
-            line,
-            column,
-            key: key.to_string(),
-            message: message.into(),
-        }
+        SystemError::at(self.file, self.text, offset, key, message)
     }
 
     fn error(&mut self, offset: usize, key: &str, message: impl Into<String>) {
@@ -183,15 +190,7 @@ impl<'t> Cx<'t> {
     }
 
     fn type_error(&mut self, v: &Val<'_>, key: &str, expected: &str) {
-        let found = match v.get_ref() {
-            DeValue::String(_) => "a string",
-            DeValue::Integer(_) => "an integer",
-            DeValue::Float(_) => "a float",
-            DeValue::Boolean(_) => "a boolean",
-            DeValue::Datetime(_) => "a date-time",
-            DeValue::Array(_) => "an array",
-            DeValue::Table(_) => "a table",
-        };
+        let found = dyndiag_plant::toml_type_name(v.get_ref());
         self.error(v.span().start, key, format!("expected {expected}, found {found}"));
     }
 
