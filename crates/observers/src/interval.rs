@@ -5,6 +5,7 @@ use nalgebra::{Complex, DMatrix, DVector, RowDVector};
 use crate::checks::{check_non_negative, check_plant, check_pole, check_pole_count};
 use crate::discretise::Discrete;
 use crate::error::{DesignError, InputError};
+use crate::harmonic::{HarmonicForcing, ProjectedForcing};
 use crate::place::sylvester_form;
 use crate::rank::{default_rank_tolerance, observability_matrix};
 use crate::traits::{BoundingObserver, Consistency};
@@ -63,6 +64,16 @@ pub struct SteadyState {
     pub x: DVector<f64>,
     /// `|H T⁻¹| δz + 2V`: width of the consistency interval of `y`.
     pub y: f64,
+}
+
+/// The harmonic part of an interval observer's disturbance, projected on `z = T x`.
+#[derive(Debug, Clone)]
+struct HarmonicTerm {
+    proj: ProjectedForcing,
+    /// Model-accuracy allowance of the responses: δ |T| Σ a_hi max(|S|, |C|).
+    model: DVector<f64>,
+    lo: DVector<f64>,
+    hi: DVector<f64>,
 }
 
 /// A discrete-time interval observer for the sampled plant
@@ -161,6 +172,8 @@ pub struct IntervalObserver {
     t_rowsum: DVector<f64>,
     model_a: f64,
     model_b: f64,
+    /// The assumed relative model accuracy δ.
+    model_rel: f64,
     allowance_gain: f64,
     /// Row sums of a bound of |I − T⁻¹ T| and its ∞-norm.
     e_rowsum: DVector<f64>,
@@ -176,6 +189,10 @@ pub struct IntervalObserver {
     x_hi: DVector<f64>,
     all_consistent: bool,
     steps: u64,
+    /// Time-varying harmonic disturbance bounds (see [`IntervalObserver::with_harmonics`]).
+    harmonic: Option<Box<HarmonicTerm>>,
+    /// The sample index of the next measurement (advanced by every step, kept by `reset`).
+    clock: u64,
     // Scratch.
     s1: DVector<f64>,
     s2: DVector<f64>,
@@ -459,6 +476,7 @@ impl IntervalObserver {
             model_a,
             allowance_gain,
             model_b: delta * max_abs(model.b.as_slice()),
+            model_rel: delta,
             e_rowsum,
             e_norm,
             h_e,
@@ -470,10 +488,72 @@ impl IntervalObserver {
             x_hi: DVector::zeros(n),
             all_consistent: true,
             steps: 0,
+            harmonic: None,
+            clock: 0,
             s1: DVector::zeros(n),
             s2: DVector::zeros(n),
             s3: DVector::zeros(n),
         })
+    }
+
+    /// Add time-varying bounds of a harmonic disturbance (known periods; amplitude intervals;
+    /// known, partly known or unknown phases) to the observer's constant disturbance box.
+    ///
+    /// # What it computes
+    /// The one-step effect of the harmonics on `z = T x` is `T w_k`, whose exact range at sample
+    /// `k` over the amplitude and phase sets is [`ProjectedForcing::range`] of the forcing
+    /// projected through `T`; the bound recursion becomes
+    ///
+    /// ```text
+    /// z_hi' = Λ z_hi + T B u + M y + max(T w_k) + (T⁺ w_hi − T⁻ w_lo) + |M| V
+    /// z_lo' = Λ z_lo + T B u + M y + min(T w_k) + (T⁺ w_lo − T⁻ w_hi) − |M| V
+    /// ```
+    ///
+    /// with `k` the observer's clock ([`clock`](Self::clock): the number of steps since
+    /// construction or [`set_clock`](Self::set_clock); [`reset`](BoundingObserver::reset) keeps it,
+    /// since it is the plant's time). The constant box (from `d_lo`, `d_hi` at design) stays for
+    /// whatever the harmonics do not describe; give it zero when they describe everything.
+    ///
+    /// # Guarantee
+    /// As for [`IntervalObserver`], when every harmonic of the plant's disturbance has its amplitude
+    /// and phase in the given sets and the clock counts the plant's samples from the time origin of
+    /// the phases. The responses' accuracy is covered by [`IntervalOptions::model_rel_error`], the
+    /// trigonometric rounding by the forcing's allowance.
+    ///
+    /// # Errors
+    /// [`DesignError::Shape`] if the forcing's state dimension differs.
+    ///
+    /// # Complexity
+    /// `O(H n²)` once; each step then costs `O(H n)` more for `H` components.
+    pub fn with_harmonics(mut self, forcing: &HarmonicForcing) -> Result<Self, DesignError> {
+        let n = self.n;
+        if forcing.n() != n {
+            return Err(DesignError::Shape {
+                what: "harmonic forcing",
+                expected: (n, 1),
+                found: (forcing.n(), 1),
+            });
+        }
+        let proj = forcing.project(&self.t);
+        let model = (self.t.abs() * forcing.magnitude()) * (self.model_rel * (1.0 + self.gamma));
+        self.k_abs += proj.magnitude();
+        self.harmonic = Some(Box::new(HarmonicTerm {
+            proj,
+            model,
+            lo: DVector::zeros(n),
+            hi: DVector::zeros(n),
+        }));
+        Ok(self)
+    }
+
+    /// The sample index of the next measurement (see [`with_harmonics`](Self::with_harmonics)).
+    pub fn clock(&self) -> u64 {
+        self.clock
+    }
+
+    /// Set the sample index of the next measurement (for a run that does not start at `t = 0`).
+    pub fn set_clock(&mut self, k: u64) {
+        self.clock = k;
     }
 
     /// `cond₂(T)`, the 2-norm condition number of the (row-normalised) change of coordinates.
@@ -538,7 +618,10 @@ impl IntervalObserver {
     /// `O(n²)`.
     pub fn steady_state(&self) -> SteadyState {
         let dw = &self.w_hi - &self.w_lo;
-        let drive = self.t.abs() * dw + self.m.abs() * (2.0 * self.v);
+        let mut drive = self.t.abs() * dw + self.m.abs() * (2.0 * self.v);
+        if let Some(hm) = &self.harmonic {
+            drive += hm.proj.max_width() + &hm.model * 2.0;
+        }
         let z = drive.zip_map(&self.mu, |d, m| d / (1.0 - m));
         let x = &self.t_inv_abs * &z;
         let y = self.c.abs().dot(&z.transpose()) + 2.0 * self.v;
@@ -638,8 +721,16 @@ impl BoundingObserver for IntervalObserver {
         self.s1.gemv(1.0, &self.r_abs, &self.s3, 0.0);
         let model = self.model_a * self.s3.sum() + self.model_b * u.abs();
 
-        // 3. z_{k+1} bounds.
+        // 3. z_{k+1} bounds (with the harmonic disturbance's range at this sample, if any).
+        if let Some(hm) = self.harmonic.as_mut() {
+            let HarmonicTerm { proj, lo, hi, .. } = &mut **hm;
+            proj.range(self.clock, lo, hi);
+        }
         for i in 0..self.n {
+            let (h_lo, h_hi) = match &self.harmonic {
+                Some(hm) => (hm.lo[i] - hm.model[i], hm.hi[i] + hm.model[i]),
+                None => (0.0, 0.0),
+            };
             let mu = self.mu[i];
             let common = self.tb[i] * u + self.m[i] * y;
             let round = self.gamma
@@ -648,14 +739,15 @@ impl BoundingObserver for IntervalObserver {
                     + self.m[i].abs() * y.abs()
                     + self.k_abs[i]);
             let slack = self.s1[i] + self.t_rowsum[i] * model + round;
-            self.z_hi[i] = mu * self.z_hi[i] + common + self.k_hi[i] + slack;
-            self.z_lo[i] = mu * self.z_lo[i] + common + self.k_lo[i] - slack;
+            self.z_hi[i] = mu * self.z_hi[i] + common + self.k_hi[i] + h_hi + slack;
+            self.z_lo[i] = mu * self.z_lo[i] + common + self.k_lo[i] + h_lo - slack;
         }
 
         // 4. x_{k+1} bounds.
         self.x_from_z();
         self.all_consistent &= consistent;
         self.steps += 1;
+        self.clock += 1;
         Ok(Consistency {
             consistent,
             y_lo,

@@ -52,6 +52,7 @@ mod checks;
 mod dd;
 mod discretise;
 mod error;
+mod harmonic;
 mod interval;
 mod kalman;
 mod luenberger;
@@ -64,6 +65,7 @@ mod util;
 
 pub use discretise::{Discrete, DiscretiseOptions, MAX_SCALED_NORM, Majorant, discretise, discretise_with};
 pub use error::{DesignError, DiscretiseError, InputError, PlacementError, RankError, Route, SearchError};
+pub use harmonic::{HarmonicBound, HarmonicForcing, ProjectedForcing};
 pub use interval::{IntervalObserver, IntervalOptions, SteadyState};
 pub use kalman::{KalmanError, KalmanFilter, MAX_SCHEDULE_BYTES, filter_riccati, riccati_residual, van_loan};
 pub use luenberger::LuenbergerObserver;

@@ -4,6 +4,7 @@ use nalgebra::{Complex, DVector, RowDVector};
 
 use crate::discretise::Discrete;
 use crate::error::{DesignError, InputError};
+use crate::harmonic::HarmonicForcing;
 use crate::place::{Placement, PlacementOptions, place_observer_with};
 use crate::traits::PointObserver;
 use crate::util::{all_finite, check_vec, exp_complex};
@@ -32,6 +33,10 @@ pub struct LuenbergerObserver {
     x: DVector<f64>,
     scratch: DVector<f64>,
     placement: Option<Placement>,
+    /// The known part of a harmonic disturbance, fed forward (see [`LuenbergerObserver::with_forcing`]).
+    forcing: Option<Box<HarmonicForcing>>,
+    /// The sample index of the next measurement (advanced by every step, kept by `reset`).
+    clock: u64,
 }
 
 impl LuenbergerObserver {
@@ -143,12 +148,50 @@ impl LuenbergerObserver {
             x: DVector::zeros(n),
             scratch: DVector::zeros(n),
             placement: None,
+            forcing: None,
+            clock: 0,
         })
     }
 
     /// The gain `L`.
     pub fn gain(&self) -> &DVector<f64> {
         &self.l
+    }
+
+    /// Feed the known part `f_k` of a harmonic disturbance forward:
+    /// `x̂_{k+1} = A x̂_k + B u_k + f_k + L r_k`, with `k` the observer's clock (the number of steps
+    /// since construction or [`set_clock`](Self::set_clock); [`reset`](PointObserver::reset)
+    /// keeps it, since it is the plant's time, not the estimate's). The error then obeys
+    /// `e_{k+1} = (A − L H) e_k + (w_k − f_k) − L v_k`: only the unknown part of the disturbance
+    /// drives it. This is the Luenberger bank given the same disturbance knowledge as an interval
+    /// bank with [`IntervalObserver::with_harmonics`](crate::IntervalObserver::with_harmonics).
+    ///
+    /// # Errors
+    /// [`DesignError::Shape`] if the forcing's state dimension differs.
+    ///
+    /// # Complexity
+    /// Each step then costs `O(n² + H n)` more for `H` components.
+    pub fn with_forcing(mut self, forcing: &HarmonicForcing) -> Result<Self, DesignError> {
+        let n = self.x.nrows();
+        if forcing.n() != n {
+            return Err(DesignError::Shape {
+                what: "harmonic forcing",
+                expected: (n, 1),
+                found: (forcing.n(), 1),
+            });
+        }
+        self.forcing = Some(Box::new(forcing.clone()));
+        Ok(self)
+    }
+
+    /// The sample index of the next measurement.
+    pub fn clock(&self) -> u64 {
+        self.clock
+    }
+
+    /// Set the sample index of the next measurement (for a run that does not start at `t = 0`).
+    pub fn set_clock(&mut self, k: u64) {
+        self.clock = k;
     }
 
     /// The verified placement (route, condition number, eigenvalues) when built by
@@ -195,7 +238,11 @@ impl PointObserver for LuenbergerObserver {
         self.scratch.gemv(1.0, &self.a, &self.x, 0.0);
         self.scratch.axpy(u, &self.b, 1.0);
         self.scratch.axpy(r, &self.l, 1.0);
+        if let Some(f) = &self.forcing {
+            f.add_known(self.clock, &mut self.scratch);
+        }
         std::mem::swap(&mut self.x, &mut self.scratch);
+        self.clock += 1;
         Ok(r)
     }
 

@@ -7,6 +7,7 @@ use crate::checks::{check_non_negative, check_plant, check_pole, check_pole_coun
 use crate::dd::{DdMatrix, UNIT_ROUNDOFF};
 use crate::discretise::Discrete;
 use crate::error::{DesignError, InputError};
+use crate::harmonic::HarmonicForcing;
 use crate::place::{Placement, PlacementOptions, place_observer_with};
 use crate::traits::{BoundingObserver, Consistency};
 use crate::util::{all_finite, check_box, exp_complex, max_abs, norm_inf};
@@ -230,6 +231,10 @@ pub struct TangObserver {
     l_norm: f64,
     h_norm: f64,
     cw_norm: f64,
+    /// The harmonic disturbance whose known part is fed forward (see [`TangObserver::with_harmonics`]).
+    forcing: Option<Box<HarmonicForcing>>,
+    /// The sample index of the next measurement (advanced by every step, kept by `reset`).
+    clock: u64,
     gamma_update: f64,
     gamma_sum: f64,
     // State.
@@ -370,7 +375,74 @@ impl TangObserver {
         v_bound: f64,
         options: &TangOptions,
     ) -> Result<Self, DesignError> {
+        Self::build(model, h, poles, (d_lo, d_hi), None, v_bound, options)
+    }
+
+    /// Design the observer for a disturbance that is, besides the constant box `[d_lo, d_hi]`, a
+    /// sum of harmonics with known periods (amplitude intervals; known, partly known or unknown
+    /// phases).
+    ///
+    /// # What it computes
+    /// As [`TangObserver::with_options`], with the known part `f_k` of the harmonics' one-step
+    /// effect ([`HarmonicForcing::add_known`]) fed forward into the point estimate,
+    /// `x̂_{k+1} = A x̂_k + B u_k + L (y_k − H x̂_k) + c_w + f_k`, and the constant componentwise
+    /// bound of the remainder `|w_k − f_k|` ([`HarmonicForcing::remainder_radius`]) added to the
+    /// radius `r_w` of the error's drive. `k` is the observer's clock ([`clock`](Self::clock),
+    /// kept by [`reset`](BoundingObserver::reset)).
+    ///
+    /// # Guarantee
+    /// As [`TangObserver`]'s, when every harmonic's amplitude and phase lie in the given sets and
+    /// the clock counts the plant's samples from the phases' time origin.
+    ///
+    /// # Errors
+    /// As [`TangObserver::with_options`]; [`DesignError::Shape`] if the forcing's state
+    /// dimension differs.
+    ///
+    /// # Complexity
+    /// As [`TangObserver::with_options`]; each step costs `O(H n)` more for `H` components.
+    #[allow(clippy::too_many_arguments)]
+    pub fn with_harmonics<P: Copy + Into<Complex<f64>>>(
+        model: &Discrete,
+        h: &RowDVector<f64>,
+        poles: &[P],
+        d_lo: &DVector<f64>,
+        d_hi: &DVector<f64>,
+        forcing: &HarmonicForcing,
+        v_bound: f64,
+        options: &TangOptions,
+    ) -> Result<Self, DesignError> {
+        Self::build(model, h, poles, (d_lo, d_hi), Some(forcing), v_bound, options)
+    }
+
+    /// The sample index of the next measurement (see [`TangObserver::with_harmonics`]).
+    pub fn clock(&self) -> u64 {
+        self.clock
+    }
+
+    /// Set the sample index of the next measurement (for a run that does not start at `t = 0`).
+    pub fn set_clock(&mut self, k: u64) {
+        self.clock = k;
+    }
+
+    fn build<P: Copy + Into<Complex<f64>>>(
+        model: &Discrete,
+        h: &RowDVector<f64>,
+        poles: &[P],
+        (d_lo, d_hi): (&DVector<f64>, &DVector<f64>),
+        forcing: Option<&HarmonicForcing>,
+        v_bound: f64,
+        options: &TangOptions,
+    ) -> Result<Self, DesignError> {
         let n = check_plant(model, h)?;
+        if let Some(f) = forcing
+            && f.n() != n
+        {
+            return Err(DesignError::Shape {
+                what: "harmonic forcing",
+                expected: (n, 1),
+                found: (f.n(), 1),
+            });
+        }
         let a = &model.a;
         check_non_negative("V", v_bound)?;
         let delta = options.model_rel_error;
@@ -410,6 +482,16 @@ impl TangObserver {
         let mut r_w = DVector::zeros(n);
         for i in 0..n {
             r_w[i] = (w_hi[i] - c_w[i]).max(c_w[i] - w_lo[i]) * (1.0 + 2.0 * f64::EPSILON) + model_w;
+        }
+        // The harmonics' unknown part, and the accuracy of their responses and known part.
+        let mut forcing_norm = 0.0;
+        if let Some(f) = forcing {
+            let rem = f.remainder_radius();
+            let mag = f.magnitude();
+            for i in 0..n {
+                r_w[i] = (r_w[i] + rem[i] + 2.0 * delta * mag[i]) * (1.0 + 2.0 * f64::EPSILON);
+            }
+            forcing_norm = mag.amax();
         }
 
         let l_abs = l.abs();
@@ -610,7 +692,9 @@ impl TangObserver {
             l_norm: max_abs(l.as_slice()),
             gain: l,
             placement,
-            cw_norm: c_w.amax(),
+            cw_norm: c_w.amax() + forcing_norm,
+            forcing: forcing.map(|f| Box::new(f.clone())),
+            clock: 0,
             c_w,
             r_w,
             v: v_bound,
@@ -851,6 +935,10 @@ impl BoundingObserver for TangObserver {
         self.s1.axpy(u, &self.b, 1.0);
         self.s1.axpy(r, &self.gain, 1.0);
         self.s1 += &self.c_w;
+        if let Some(f) = &self.forcing {
+            f.add_known(self.clock, &mut self.s1);
+        }
+        self.clock += 1;
         std::mem::swap(&mut self.x_hat, &mut self.s1);
         self.beta = (self.theta * self.beta + self.c_beta * alpha) * (1.0 + 4.0 * f64::EPSILON);
 
