@@ -31,7 +31,7 @@ pub const AUV_SYSTEM: ExampleFile = ExampleFile {
 
 /// The built-in example files by the name a system file uses for them.
 pub fn builtin(name: &str) -> Option<ExampleFile> {
-    [AUV_SOFTWARE, GRAVIMETER, AUV_SYSTEM]
+    [AUV_SOFTWARE, GRAVIMETER, GRAVIMETER_PAPER, AUV_SYSTEM]
         .into_iter()
         .find(|f| f.path.rsplit('/').next() == Some(name) || f.path == name)
 }
@@ -40,6 +40,14 @@ pub fn builtin(name: &str) -> Option<ExampleFile> {
 pub const GRAVIMETER: ExampleFile = ExampleFile {
     path: "examples/auv/gravimeter.toml",
     text: include_str!("../../../examples/auv/gravimeter.toml"),
+};
+
+/// The gravimeter platform in the regime of the paper's Figure 3: rougher sea, a larger test signal,
+/// heave harmonics known to the observers as amplitude and phase intervals, and a Luenberger bank given
+/// the same knowledge as the counter-check (a plant file; `docs/evaluation.md`).
+pub const GRAVIMETER_PAPER: ExampleFile = ExampleFile {
+    path: "examples/auv/gravimeter-paper.toml",
+    text: include_str!("../../../examples/auv/gravimeter-paper.toml"),
 };
 
 /// The AUV navigation software's information graph, parsed.

@@ -1,12 +1,12 @@
 //! Banks of observers, one per hypothesis, and their explicit decision rules.
 
 use dyndiag_observers::{
-    BoundingObserver, DesignError, Discrete, IntervalObserver, LuenbergerObserver, PointObserver,
-    TangObserver, discretise,
+    BoundingObserver, DesignError, Discrete, HarmonicBound, HarmonicForcing, IntervalObserver,
+    LuenbergerObserver, PointObserver, TangObserver, TangOptions, discretise,
 };
 use dyndiag_plant::{
-    Bank, Decision, IntervalDecision, IntervalRule, KalmanDisturbance, KalmanRule, LuenbergerRule, Plant,
-    Reinit, Tunable, Undetermined,
+    Bank, Decision, IntervalDecision, IntervalDisturbance, IntervalRule, KalmanDisturbance, KalmanRule,
+    LuenbergerRule, Plant, PointDisturbance, Reinit, Tunable, Undetermined,
 };
 use nalgebra::DVector;
 
@@ -485,9 +485,32 @@ pub fn design_bytes_bound(plant: &Plant, bank: &Bank, hypotheses: usize) -> u64 
     hypotheses as u64 * (base + extra)
 }
 
+/// What an observer may know of the plant's harmonics at the disturbance level `scale`: every harmonic
+/// of every channel with its angular frequency, its amplitude interval times `scale` and its phase
+/// interval (`None` when the file leaves the phase open).
+pub fn harmonic_bounds(plant: &Plant, scale: f64) -> Vec<HarmonicBound> {
+    plant
+        .disturbances
+        .iter()
+        .enumerate()
+        .flat_map(|(j, d)| {
+            d.harmonics.iter().map(move |hm| HarmonicBound {
+                channel: j,
+                omega: std::f64::consts::TAU * hm.frequency,
+                amplitude: (hm.amplitude_min * scale, hm.amplitude * scale),
+                phase: hm.phase.interval(),
+            })
+        })
+        .collect()
+}
+
 /// Build bank `bank` for the hypotheses: discretise each hypothesis exactly and design its observer at
-/// the bank's poles (interval observers get the disturbance bounds scaled by `disturbance_scale` and the
-/// noise bound V = kσ).
+/// the bank's poles. Interval observers get the noise bound V = kσ and either the constant box of the
+/// amplitude sums scaled by `disturbance_scale` (`disturbance = "amplitude-sum"`) or the time-varying
+/// bounds of the file's harmonics at that level ([`harmonic_bounds`], `disturbance = "harmonics"`:
+/// [`IntervalObserver::with_harmonics`], [`TangObserver::with_harmonics`]); Luenberger observers with
+/// `disturbance = "feed-forward"` feed the harmonics' known part forward
+/// ([`LuenbergerObserver::with_forcing`]).
 pub fn design(
     plant: &Plant,
     bank: &Bank,
@@ -517,28 +540,58 @@ pub fn design(
             source,
         }
     };
+    let harmonics = harmonic_bounds(plant, disturbance_scale);
+    let forcing =
+        |hy: &Hypothesis| HarmonicForcing::new(&hy.lti.f, &hy.lti.e, h, &harmonics).map_err(err(hy));
+    let zero = DVector::zeros(plant.m());
+    let v = plant.noise.bound();
     let observers = match &bank.decision {
-        Decision::Luenberger(_) => Observers::Luenberger(
-            hyps.iter()
-                .zip(&models)
-                .map(|(hy, m)| LuenbergerObserver::new(m, &hy.lti.h, &poles).map_err(err(hy)))
-                .collect::<Result<_, _>>()?,
-        ),
-        Decision::Interval(_) => Observers::Interval(
+        Decision::Luenberger(dec) => Observers::Luenberger(
             hyps.iter()
                 .zip(&models)
                 .map(|(hy, m)| {
-                    IntervalObserver::new(m, &hy.lti.h, &poles, &(-&bound), &bound, plant.noise.bound())
-                        .map_err(err(hy))
+                    let o = LuenbergerObserver::new(m, &hy.lti.h, &poles).map_err(err(hy))?;
+                    match dec.disturbance {
+                        PointDisturbance::None => Ok(o),
+                        PointDisturbance::FeedForward => o.with_forcing(&forcing(hy)?).map_err(err(hy)),
+                    }
                 })
                 .collect::<Result<_, _>>()?,
         ),
-        Decision::TangInterval(_) => Observers::Tang(
+        Decision::Interval(dec) => Observers::Interval(
             hyps.iter()
                 .zip(&models)
-                .map(|(hy, m)| {
-                    TangObserver::new(m, &hy.lti.h, &poles, &(-&bound), &bound, plant.noise.bound())
-                        .map_err(err(hy))
+                .map(|(hy, m)| match dec.disturbance {
+                    IntervalDisturbance::AmplitudeSum => {
+                        IntervalObserver::new(m, &hy.lti.h, &poles, &(-&bound), &bound, v).map_err(err(hy))
+                    }
+                    IntervalDisturbance::Harmonics => {
+                        let f = forcing(hy)?;
+                        IntervalObserver::new(m, &hy.lti.h, &poles, &zero, &zero, v)
+                            .and_then(|o| o.with_harmonics(&f))
+                            .map_err(err(hy))
+                    }
+                })
+                .collect::<Result<_, _>>()?,
+        ),
+        Decision::TangInterval(dec) => Observers::Tang(
+            hyps.iter()
+                .zip(&models)
+                .map(|(hy, m)| match dec.disturbance {
+                    IntervalDisturbance::AmplitudeSum => {
+                        TangObserver::new(m, &hy.lti.h, &poles, &(-&bound), &bound, v).map_err(err(hy))
+                    }
+                    IntervalDisturbance::Harmonics => TangObserver::with_harmonics(
+                        m,
+                        &hy.lti.h,
+                        &poles,
+                        &zero,
+                        &zero,
+                        &forcing(hy)?,
+                        v,
+                        &TangOptions::default(),
+                    )
+                    .map_err(err(hy)),
                 })
                 .collect::<Result<_, _>>()?,
         ),
@@ -821,7 +874,7 @@ fn run_interval<O: BoundingObserver + Clone>(
     for o in &mut obs {
         let _ = o.reset(x_lo, x_hi);
     }
-    let guard_len = (dec.guard / h).round() as usize;
+    let guard_len = (dec.reinit_guard / h).round() as usize;
     let mut rejected = vec![false; obs.len()];
     let mut guarded_until = vec![0usize; obs.len()];
     let mut current = None;
@@ -846,6 +899,7 @@ fn run_interval<O: BoundingObserver + Clone>(
             for (i, o) in obs.iter_mut().enumerate() {
                 if !cons[i] {
                     let _ = o.reset(&l, &u);
+                    guarded_until[i] = k + guard_len;
                 }
             }
         } else if dec.reinit != Reinit::Never && cons.iter().any(|c| !c) {
@@ -892,7 +946,11 @@ fn run_interval<O: BoundingObserver + Clone>(
                 decided,
                 truth: traj.truth[k],
             });
-            rejected.iter_mut().for_each(|r| *r = false);
+            // A rejection lasts until the next instant, unless nothing re-initialises the observer:
+            // then its bounds are no longer guaranteed and the hypothesis stays rejected.
+            if dec.reinit != Reinit::Never {
+                rejected.iter_mut().for_each(|r| *r = false);
+            }
         }
         if let Some(t) = tr.as_mut() {
             t.bounds.push(

@@ -151,6 +151,8 @@ pub struct LuenbergerDecision {
     pub guard: f64,
     /// Seconds between decision instants (≥ sample time, ≤ duration).
     pub decide_every: f64,
+    /// What the observers know of the disturbances (`disturbance`, default `"none"`).
+    pub disturbance: PointDisturbance,
 }
 
 /// The known Luenberger rules, as written in the file.
@@ -186,6 +188,42 @@ pub struct IntervalDecision {
     pub guard: f64,
     /// Seconds between decision instants (≥ sample time, ≤ duration).
     pub decide_every: f64,
+    /// Seconds after a re-initialisation during which the re-initialised observer takes no part in
+    /// decisions (`reinit_guard`; ≥ 0, < duration). Default: `guard` with `reinit =
+    /// "on-inconsistency"`, 0 with `"from-consistent"` (whose restart box is as tight as the
+    /// consistent observer's).
+    pub reinit_guard: f64,
+    /// What the observers know of the disturbances (`disturbance`, default `"amplitude-sum"`).
+    pub disturbance: IntervalDisturbance,
+}
+
+/// The known values of an interval bank's `disturbance`.
+pub const INTERVAL_DISTURBANCES: &[&str] = &["amplitude-sum", "harmonics"];
+
+/// What an interval (or Tang interval) bank's observers know of the disturbance channels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum IntervalDisturbance {
+    /// `"amplitude-sum"`: the constant box `|d_j(t)| ≤ Σ a` of every channel (whatever the phases).
+    #[default]
+    AmplitudeSum,
+    /// `"harmonics"`: the file's harmonics with their periods, amplitude intervals and what is known
+    /// of their phases — time-varying bounds, exact over every sample.
+    Harmonics,
+}
+
+/// The known values of a Luenberger bank's `disturbance`.
+pub const LUENBERGER_DISTURBANCES: &[&str] = &["none", "feed-forward"];
+
+/// What a Luenberger bank's observers know of the disturbance channels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum PointDisturbance {
+    /// `"none"`: the disturbances are ignored (they drive the estimation error).
+    #[default]
+    None,
+    /// `"feed-forward"`: the known part of the file's harmonics (phase known to within less than
+    /// ±π/2, amplitude the middle of its interval) is fed forward into the estimate — the same
+    /// knowledge as an interval bank with `disturbance = "harmonics"`.
+    FeedForward,
 }
 
 /// The known interval rules, as written in the file.

@@ -77,14 +77,17 @@ pub mod signal;
 use std::path::Path;
 
 pub use bank::{
-    Bank, BankKind, Decision, IntervalDecision, IntervalRule, KalmanDecision, KalmanDisturbance, KalmanRule,
-    LuenbergerDecision, LuenbergerRule, Reinit, Tunable, Undetermined,
+    Bank, BankKind, Decision, INTERVAL_DISTURBANCES, IntervalDecision, IntervalDisturbance, IntervalRule,
+    KalmanDecision, KalmanDisturbance, KalmanRule, LUENBERGER_DISTURBANCES, LuenbergerDecision,
+    LuenbergerRule, PointDisturbance, Reinit, Tunable, Undetermined,
 };
 pub use diagnostic::{Diagnostic, Diagnostics, Location};
 pub use expr::{Expr, ExprError};
 pub use fault::{Deviation, FaultHypothesis, Switching, SwitchingRealisation, Timing};
 pub use model::{EvalError, Lti};
-pub use signal::{Disturbance, DisturbanceRealisation, Harmonic, InitialBox, InputSignal, Noise, Simulation};
+pub use signal::{
+    Disturbance, DisturbanceRealisation, Harmonic, InitialBox, InputSignal, Noise, Phase, Simulation,
+};
 
 use diagnostic::LineIndex;
 

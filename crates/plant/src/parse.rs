@@ -4,9 +4,10 @@ use toml::de::{DeTable, DeValue};
 
 use crate::Plant;
 use crate::bank::{
-    Bank, BankKind, Decision, INTERVAL_RULES, IntervalDecision, IntervalRule, KALMAN_DISTURBANCES,
-    KALMAN_RULES, KalmanDecision, KalmanDisturbance, KalmanRule, LUENBERGER_RULES, LuenbergerDecision,
-    LuenbergerRule, REINIT, Reinit, Tunable, UNDETERMINED, Undetermined,
+    Bank, BankKind, Decision, INTERVAL_DISTURBANCES, INTERVAL_RULES, IntervalDecision, IntervalDisturbance,
+    IntervalRule, KALMAN_DISTURBANCES, KALMAN_RULES, KalmanDecision, KalmanDisturbance, KalmanRule,
+    LUENBERGER_DISTURBANCES, LUENBERGER_RULES, LuenbergerDecision, LuenbergerRule, PointDisturbance, REINIT,
+    Reinit, Tunable, UNDETERMINED, Undetermined,
 };
 use crate::diagnostic::{Diagnostic, Diagnostics, LineIndex, num};
 use crate::expr::{CONSTANTS, Expr, FUNCTIONS, is_parameter_name, suggest};
@@ -14,7 +15,7 @@ use crate::fault::{Deviation, FaultHypothesis, SWITCHING_KINDS, Switching, Timin
 use crate::limits::{MAX_HARMONICS, MAX_STATES};
 use crate::model::{Entry, Model};
 use crate::read::{Cx, Tbl, Val, entries_in_order, index, join};
-use crate::signal::{Disturbance, Harmonic, INPUT_KINDS, InitialBox, InputSignal, Noise, Simulation};
+use crate::signal::{Disturbance, Harmonic, INPUT_KINDS, InitialBox, InputSignal, Noise, Phase, Simulation};
 
 const TOP_KEYS: &[&str] = &[
     "name",
@@ -512,13 +513,23 @@ fn read_disturbance(cx: &mut Cx<'_>, v: &Val<'_>, key: &str, known: &Known) -> O
 
 fn read_harmonic(cx: &mut Cx<'_>, v: &Val<'_>, key: &str, known: &Known) -> Option<Harmonic> {
     let t = cx.table(v, key, &["amplitude", "period", "frequency", "phase"])?;
-    let amplitude = number_where(
-        cx,
-        t,
-        "amplitude",
-        |x| x >= 0.0,
-        "an amplitude must not be negative",
-    );
+    let amplitude = cx.required(t, "amplitude").and_then(|v| {
+        let akey = join(key, "amplitude");
+        let (lo, hi) = number_or_interval(cx, v, &akey, "[smallest, largest] amplitude")?;
+        if !(lo >= 0.0 && lo <= hi) {
+            cx.error(
+                v.span().start,
+                akey,
+                format!(
+                    "an amplitude must not be negative, and an interval must be [smallest, largest]; it is [{}, {}]",
+                    num(lo),
+                    num(hi)
+                ),
+            );
+            return None;
+        }
+        Some((lo, hi))
+    });
     let frequency = match (t.table.get("period"), t.table.get("frequency")) {
         (Some(_), Some(f)) => {
             cx.error(
@@ -564,11 +575,34 @@ fn read_harmonic(cx: &mut Cx<'_>, v: &Val<'_>, key: &str, known: &Known) -> Opti
         }
     };
     let phase = match t.table.get("phase") {
-        Some(p) => Some(Some(cx.number(p, &join(key, "phase"))?)),
-        None => Some(None),
+        Some(p) => {
+            let pkey = join(key, "phase");
+            let fixed = matches!(p.get_ref(), DeValue::Integer(_) | DeValue::Float(_));
+            let (lo, hi) = number_or_interval(cx, p, &pkey, "[lowest, highest] phase in radians")?;
+            if !(lo <= hi && hi - lo <= std::f64::consts::TAU) {
+                cx.error(
+                    p.span().start,
+                    pkey,
+                    format!(
+                        "a phase interval must be [lowest, highest] radians, at most 2π wide; it is [{}, {}]",
+                        num(lo),
+                        num(hi)
+                    ),
+                );
+                return None;
+            }
+            Some(if fixed {
+                Phase::Fixed(lo)
+            } else {
+                Phase::Within(lo, hi)
+            })
+        }
+        None => Some(Phase::Random),
     };
+    let (amplitude_min, amplitude) = amplitude?;
     Some(Harmonic {
-        amplitude: amplitude?,
+        amplitude,
+        amplitude_min,
         frequency: frequency?,
         phase: phase?,
     })
@@ -686,6 +720,17 @@ fn read_noise(cx: &mut Cx<'_>, v: &Val<'_>) -> Option<Noise> {
 }
 
 /// A list of exactly n numbers (n when known).
+/// A number `x` (read as the interval `[x, x]`) or an array of two numbers `[lo, hi]`.
+fn number_or_interval(cx: &mut Cx<'_>, v: &Val<'_>, key: &str, what: &str) -> Option<(f64, f64)> {
+    if matches!(v.get_ref(), DeValue::Array(_)) {
+        let xs = vector(cx, v, key, Some(2), what)?;
+        Some((xs[0].0, xs[1].0))
+    } else {
+        let x = cx.number(v, key)?;
+        Some((x, x))
+    }
+}
+
 fn vector(
     cx: &mut Cx<'_>,
     v: &Val<'_>,
@@ -1361,6 +1406,7 @@ fn read_decision(
                 "decide_every",
                 "threshold",
                 "undetermined",
+                "disturbance",
             ];
             let rule = cx
                 .required(t, "rule")
@@ -1368,7 +1414,7 @@ fn read_decision(
             match rule {
                 Some(0) => cx.check_keys(
                     t,
-                    &["rule", "window", "guard", "decide_every"],
+                    &["rule", "window", "guard", "decide_every", "disturbance"],
                     "for a luenberger bank with rule = \"smallest-residual\"",
                 ),
                 Some(_) => cx.check_keys(t, &all, "for a luenberger bank"),
@@ -1399,17 +1445,35 @@ fn read_decision(
                     }
                 }
             };
+            let disturbance = match t.table.get("disturbance") {
+                Some(d) => cx
+                    .choice(d, &join(key, "disturbance"), "value", LUENBERGER_DISTURBANCES)
+                    .map(|i| match i {
+                        0 => PointDisturbance::None,
+                        _ => PointDisturbance::FeedForward,
+                    }),
+                None => Some(PointDisturbance::None),
+            };
             Some(Decision::Luenberger(LuenbergerDecision {
                 rule,
                 window: window?,
                 guard: guard?,
                 decide_every: decide_every?,
+                disturbance: disturbance?,
             }))
         }
         BankKind::Interval | BankKind::TangInterval => {
             cx.check_keys(
                 t,
-                &["rule", "undetermined", "reinit", "guard", "decide_every"],
+                &[
+                    "rule",
+                    "undetermined",
+                    "reinit",
+                    "guard",
+                    "reinit_guard",
+                    "decide_every",
+                    "disturbance",
+                ],
                 "for an interval bank",
             );
             let rule = cx
@@ -1426,6 +1490,31 @@ fn read_decision(
             });
             let guard = guard(cx);
             let decide_every = every(cx);
+            let reinit_guard = match t.table.get("reinit_guard") {
+                Some(v) => checked(
+                    cx,
+                    v,
+                    &join(key, "reinit_guard"),
+                    |x| x >= 0.0 && x < duration,
+                    &format!(
+                        "the guard after a re-initialisation must lie in [0, duration) = [0, {}) s",
+                        num(duration)
+                    ),
+                ),
+                None => match (reinit, guard) {
+                    (Some(Reinit::FromConsistent), _) => Some(0.0),
+                    (_, g) => g,
+                },
+            };
+            let disturbance = match t.table.get("disturbance") {
+                Some(d) => cx
+                    .choice(d, &join(key, "disturbance"), "value", INTERVAL_DISTURBANCES)
+                    .map(|i| match i {
+                        0 => IntervalDisturbance::AmplitudeSum,
+                        _ => IntervalDisturbance::Harmonics,
+                    }),
+                None => Some(IntervalDisturbance::AmplitudeSum),
+            };
             rule?;
             let d = IntervalDecision {
                 rule: IntervalRule::UniqueConsistent,
@@ -1433,6 +1522,8 @@ fn read_decision(
                 reinit: reinit?,
                 guard: guard?,
                 decide_every: decide_every?,
+                reinit_guard: reinit_guard?,
+                disturbance: disturbance?,
             };
             Some(if kind == BankKind::Interval {
                 Decision::Interval(d)

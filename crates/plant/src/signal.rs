@@ -105,16 +105,42 @@ impl InputSignal {
     }
 }
 
+/// What is known of a harmonic's phase φ.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Phase {
+    /// Unknown: every run draws it uniformly in [0, 2π) (`phase` absent from the file).
+    Random,
+    /// Known: `phase = 0.3` (radians).
+    Fixed(f64),
+    /// Known to lie in `[lo, hi]` (`phase = [0.2, 0.6]`, radians, `lo ≤ hi ≤ lo + 2π`): every run
+    /// draws it uniformly there.
+    Within(f64, f64),
+}
+
+impl Phase {
+    /// The phase interval an observer may assume: `None` when unknown.
+    pub fn interval(&self) -> Option<(f64, f64)> {
+        match *self {
+            Phase::Random => None,
+            Phase::Fixed(p) => Some((p, p)),
+            Phase::Within(lo, hi) => Some((lo, hi)),
+        }
+    }
+}
+
 /// One harmonic a · sin(2π f t + φ) of a disturbance channel.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Harmonic {
-    /// Amplitude a (≥ 0), in the units of the state derivative the channel enters.
+    /// The largest amplitude a (≥ 0), in the units of the state derivative the channel enters:
+    /// `amplitude = 0.006`, or the upper end of `amplitude = [0.0054, 0.0066]`.
     pub amplitude: f64,
+    /// The smallest amplitude (`amplitude_min ≤ amplitude`; equal to it when the file gives one
+    /// number). With an interval, every run draws the amplitude uniformly in it.
+    pub amplitude_min: f64,
     /// Frequency f in Hz (> 0). The file may give it as `period` (s) instead: f = 1/period.
     pub frequency: f64,
-    /// Phase φ in radians: `Some` when the file fixes it, `None` when every run draws it uniformly in
-    /// [0, 2π).
-    pub phase: Option<f64>,
+    /// What is known of the phase.
+    pub phase: Phase,
 }
 
 impl Harmonic {
@@ -145,18 +171,26 @@ impl Disturbance {
     }
 
     /// One run's realisation, every amplitude multiplied by `scale` (the campaign's disturbance level:
-    /// 0.1, 0.5, 1.0). Random phases are drawn as 2π · `rng()`, one draw per harmonic whose phase the file
-    /// leaves open, in file order; fixed phases draw nothing. |value(t)| ≤ bound · |scale|.
+    /// 0.1, 0.5, 1.0). Draws, harmonic by harmonic in file order: the amplitude as
+    /// `min + (max − min) · rng()` when the file gives an interval (nothing when it gives one number),
+    /// then the phase as 2π · `rng()` when it is unknown or `lo + (hi − lo) · rng()` when it is given
+    /// as an interval (nothing when it is fixed). |value(t)| ≤ bound · |scale|.
     pub fn realise(&self, scale: f64, rng: &mut impl FnMut() -> f64) -> DisturbanceRealisation {
         let terms = self
             .harmonics
             .iter()
             .map(|h| {
-                let phase = match h.phase {
-                    Some(p) => p,
-                    None => TAU * rng(),
+                let amplitude = if h.amplitude_min < h.amplitude {
+                    h.amplitude_min + (h.amplitude - h.amplitude_min) * rng()
+                } else {
+                    h.amplitude
                 };
-                (h.amplitude * scale, TAU * h.frequency, phase)
+                let phase = match h.phase {
+                    Phase::Fixed(p) => p,
+                    Phase::Random => TAU * rng(),
+                    Phase::Within(lo, hi) => lo + (hi - lo) * rng(),
+                };
+                (amplitude * scale, TAU * h.frequency, phase)
             })
             .collect();
         DisturbanceRealisation { terms }

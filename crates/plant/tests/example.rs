@@ -125,7 +125,7 @@ fn the_other_settings() {
         p.disturbances
             .iter()
             .flat_map(|d| &d.harmonics)
-            .all(|h| h.phase.is_none())
+            .all(|h| h.phase == dyndiag_plant::Phase::Random)
     );
     for h in p.disturbances.iter().flat_map(|d| &d.harmonics) {
         assert!(

@@ -6,8 +6,8 @@ mod common;
 use std::f64::consts::{PI, TAU};
 
 use dyndiag_plant::{
-    Deviation, Disturbance, FaultHypothesis, Harmonic, InitialBox, InputSignal, Noise, Plant, Switching,
-    Timing,
+    Deviation, Disturbance, FaultHypothesis, Harmonic, InitialBox, InputSignal, Noise, Phase, Plant,
+    Switching, Timing,
 };
 use proptest::prelude::*;
 
@@ -90,18 +90,21 @@ fn channel() -> Disturbance {
         harmonics: vec![
             Harmonic {
                 amplitude: 0.02,
+                amplitude_min: 0.02,
                 frequency: 1.0 / 8.0,
-                phase: None,
+                phase: Phase::Random,
             },
             Harmonic {
                 amplitude: 0.01,
+                amplitude_min: 0.01,
                 frequency: 0.2,
-                phase: Some(0.3),
+                phase: Phase::Fixed(0.3),
             },
             Harmonic {
                 amplitude: 0.005,
+                amplitude_min: 0.005,
                 frequency: 1.0 / 14.0,
-                phase: None,
+                phase: Phase::Random,
             },
         ],
     }
@@ -453,11 +456,59 @@ proptest! {
             description: String::new(),
             harmonics: amps.iter().enumerate().map(|(i, a)| Harmonic {
                 amplitude: *a,
+                amplitude_min: 0.5 * *a,
                 frequency: 0.05 * (i + 1) as f64,
-                phase: None,
+                phase: if i % 2 == 0 { Phase::Random } else { Phase::Within(0.1, 0.9) },
             }).collect(),
         };
         let run = d.realise(scale, &mut rng(seed));
         prop_assert!(run.value(t).abs() <= d.bound() * scale * (1.0 + 1e-12) + 1e-300);
     }
 }
+
+/// Amplitude and phase intervals: parsed from `amplitude = [lo, hi]` and `phase = [lo, hi]`, and every
+/// run's realisation lies inside them (the amplitude drawn before the phase, per harmonic).
+#[test]
+fn amplitude_and_phase_intervals() {
+    let text = GRAVIMETER_WITH.replace(
+        "{ amplitude = 0.006, period = 8.0 }",
+        "{ amplitude = [0.0054, 0.0066], period = 8.0, phase = [0.5, 0.9] }",
+    );
+    let plant = dyndiag_plant::Plant::from_toml("g.toml", &text).unwrap();
+    let h = &plant.disturbances[0].harmonics[0];
+    assert_eq!((h.amplitude_min, h.amplitude), (0.0054, 0.0066));
+    assert_eq!(h.phase, Phase::Within(0.5, 0.9));
+    assert_eq!(plant.disturbances[0].harmonics[1].phase, Phase::Random);
+    let mut r = rng(3);
+    for _ in 0..200 {
+        let run = plant.disturbances[0].realise(1.0, &mut r);
+        let (a, _, p) = run.terms()[0];
+        assert!((0.0054..=0.0066).contains(&a) && (0.5..=0.9).contains(&p));
+    }
+    // Fixed phases stay numbers.
+    let fixed = GRAVIMETER_WITH.replace(
+        "{ amplitude = 0.006, period = 8.0 }",
+        "{ amplitude = 0.006, period = 8.0, phase = 0.25 }",
+    );
+    let plant = dyndiag_plant::Plant::from_toml("g.toml", &fixed).unwrap();
+    assert_eq!(plant.disturbances[0].harmonics[0].phase, Phase::Fixed(0.25));
+    // Bad intervals are errors naming the key.
+    for (bad, key) in [
+        ("{ amplitude = [0.007, 0.006], period = 8.0 }", "amplitude"),
+        ("{ amplitude = [-0.001, 0.006], period = 8.0 }", "amplitude"),
+        ("{ amplitude = [0.006], period = 8.0 }", "amplitude"),
+        ("{ amplitude = 0.006, period = 8.0, phase = [1.0, 0.5] }", "phase"),
+        ("{ amplitude = 0.006, period = 8.0, phase = [0.0, 7.0] }", "phase"),
+    ] {
+        let text = GRAVIMETER_WITH.replace("{ amplitude = 0.006, period = 8.0 }", bad);
+        let err = dyndiag_plant::Plant::from_toml("g.toml", &text)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains(&format!("disturbances[0].harmonics[0].{key}")),
+            "{bad}: {err}"
+        );
+    }
+}
+
+const GRAVIMETER_WITH: &str = include_str!("../../../examples/auv/gravimeter.toml");

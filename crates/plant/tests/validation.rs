@@ -530,7 +530,7 @@ fn harmonics() {
         "{ amplitude = 0.002, frequency = 0.25, phase = 0.3 }",
     ));
     let h = &p.disturbances[1].harmonics[1];
-    assert_eq!((h.frequency, h.phase), (0.25, Some(0.3)));
+    assert_eq!((h.frequency, h.phase), (0.25, dyndiag_plant::Phase::Fixed(0.3)));
     // an empty channel is a zero channel
     let p = plant(&edit(
         "harmonics = [\n    { amplitude = 0.004, period = 6.0 },\n    { amplitude = 0.002, period = 11.0 },\n]",
