@@ -174,8 +174,8 @@ fn never_keeps_rejections() {
             .count()
     };
     // Each hypothesis, once not decided after having been decided, is never decided again.
-    let mut seen = vec![false; 2];
-    let mut gone = vec![false; 2];
+    let mut seen = [false; 2];
+    let mut gone = [false; 2];
     for d in &never.decisions {
         for (h, s) in seen.iter_mut().enumerate() {
             if d.decided == Some(h) {
