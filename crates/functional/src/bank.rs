@@ -592,15 +592,21 @@ impl DecisionRecord {
     }
 }
 
-/// Per-sample observer outputs of a run, for CSV export (one entry per hypothesis).
+/// Per-sample observer outputs of a run, for CSV export (one entry per sample, each with one entry
+/// per hypothesis). Entry `k` describes sample `k` (time `t_k`): the estimates and bounds are those
+/// *of `x_k`*, recorded before the observer takes in `(u_k, y_k)` — so they are comparable with the
+/// true state `x_k` of the same sample — and the residual, envelope and consistency are those of
+/// `y_k` against them.
 #[derive(Clone, Debug, Default)]
 pub struct Trace {
-    /// Luenberger estimates (per sample, per hypothesis).
+    /// Luenberger estimates `x̂_k` (per sample, per hypothesis).
     pub estimates: Vec<Vec<DVector<f64>>>,
-    /// Luenberger residuals.
+    /// Luenberger residuals `r_k = y_k − H x̂_k`.
     pub residuals: Vec<Vec<f64>>,
-    /// Interval bounds `(lo, hi)`.
+    /// Interval bounds `(lo, hi)` of `x_k`.
     pub bounds: Vec<Vec<(DVector<f64>, DVector<f64>)>>,
+    /// Interval output envelopes `(y_lo, y_hi)` that `y_k` is tested against (noise bound included).
+    pub envelopes: Vec<Vec<(f64, f64)>>,
     /// Interval consistency of `y_k` with each envelope.
     pub consistent: Vec<Vec<bool>>,
     /// The bank's decision in force at each sample (`None` before the first, or undetermined).
@@ -681,6 +687,11 @@ pub fn run_bank(plant: &Plant, design: &BankDesign, traj: &Trajectory, trace: bo
             let mut sum = vec![0.0f64; obs.len()];
             let mut current = None;
             for k in 0..samples {
+                if let Some(t) = tr.as_mut() {
+                    // x̂_k: the estimate before the step that takes in y_k.
+                    t.estimates
+                        .push(obs.iter().map(|o| o.estimate().clone()).collect());
+                }
                 let mut res = Vec::with_capacity(obs.len());
                 for (i, o) in obs.iter_mut().enumerate() {
                     let r = o.step(traj.u[k], traj.y[k]).unwrap_or(f64::INFINITY);
@@ -713,8 +724,6 @@ pub fn run_bank(plant: &Plant, design: &BankDesign, traj: &Trajectory, trace: bo
                     });
                 }
                 if let Some(t) = tr.as_mut() {
-                    t.estimates
-                        .push(obs.iter().map(|o| o.estimate().clone()).collect());
                     t.residuals.push(res);
                     t.decision.push(current);
                 }
@@ -826,6 +835,15 @@ fn run_interval<O: BoundingObserver + Clone>(
     let mut guarded_until = vec![0usize; obs.len()];
     let mut current = None;
     for k in 0..samples {
+        if let Some(t) = tr.as_mut() {
+            // The bounds of x_k and the envelope y_k is tested against: before the step.
+            t.bounds.push(
+                obs.iter()
+                    .map(|o| (o.bounds().0.clone(), o.bounds().1.clone()))
+                    .collect(),
+            );
+            t.envelopes.push(obs.iter().map(|o| o.output_bounds()).collect());
+        }
         let mut cons = Vec::with_capacity(obs.len());
         for (i, o) in obs.iter_mut().enumerate() {
             let ok = o
@@ -895,11 +913,6 @@ fn run_interval<O: BoundingObserver + Clone>(
             rejected.iter_mut().for_each(|r| *r = false);
         }
         if let Some(t) = tr.as_mut() {
-            t.bounds.push(
-                obs.iter()
-                    .map(|o| (o.bounds().0.clone(), o.bounds().1.clone()))
-                    .collect(),
-            );
             t.consistent.push(cons);
             t.decision.push(current);
         }

@@ -18,45 +18,82 @@ fn bank(p: &Plant, kind: BankKind) -> dyndiag_plant::Bank {
 }
 
 #[test]
-fn the_nominal_interval_observer_contains_the_true_state_at_every_step() {
+fn the_nominal_interval_observers_contain_the_true_state_at_every_step() {
     let mut p = gravimeter();
     p.noise.clip = true; // bounded noise: the guarantee's assumption
     p.simulation.duration = 20.0;
     let hyps = hypotheses(&p, None).unwrap();
     let sim = Simulator::new(&p, hyps.clone());
-    for scale in [0.1, 1.0] {
-        let d = design(&p, &bank(&p, BankKind::Interval), &hyps, scale).unwrap();
-        for seed in 0..30 {
-            let traj = sim.run(
-                &p,
-                &RunSettings {
-                    fault: None,
-                    disturbance_scale: scale,
-                    keep_states: true,
-                },
-                &mut Rng::new(seed),
-            );
-            let run = run_bank(&p, &d, &traj, true);
-            let trace = run.trace.unwrap();
-            for k in 0..traj.t.len() {
-                assert!(
-                    trace.consistent[k][0],
-                    "seed {seed}, sample {k}: nominal observer inconsistent"
+    for kind in [BankKind::Interval, BankKind::TangInterval] {
+        for scale in [0.1, 1.0] {
+            let d = design(&p, &bank(&p, kind), &hyps, scale).unwrap();
+            for seed in 0..30 {
+                let traj = sim.run(
+                    &p,
+                    &RunSettings {
+                        fault: None,
+                        disturbance_scale: scale,
+                        keep_states: true,
+                    },
+                    &mut Rng::new(seed),
                 );
-                let (lo, hi) = &trace.bounds[k][0];
-                for r in 0..p.n() {
-                    // bounds after the step are for x_{k+1}
-                    if k + 1 < traj.x.len() {
-                        let x = traj.x[k + 1][r];
+                let run = run_bank(&p, &d, &traj, true);
+                let trace = run.trace.unwrap();
+                assert_eq!(trace.bounds.len(), traj.t.len());
+                for k in 0..traj.t.len() {
+                    assert!(
+                        trace.consistent[k][0],
+                        "{kind:?}, seed {seed}, sample {k}: nominal observer inconsistent"
+                    );
+                    // Entry k bounds x_k, the state of the same sample, and its envelope holds y_k.
+                    let (lo, hi) = &trace.bounds[k][0];
+                    for r in 0..p.n() {
+                        let x = traj.x[k][r];
                         assert!(
                             lo[r] <= x && x <= hi[r],
-                            "seed {seed}, k {k}, state {r}: {} <= {x} <= {}",
+                            "{kind:?}, seed {seed}, k {k}, state {r}: {} <= {x} <= {}",
                             lo[r],
                             hi[r]
                         );
                     }
+                    let (y_lo, y_hi) = trace.envelopes[k][0];
+                    assert!(
+                        y_lo <= traj.y[k] && traj.y[k] <= y_hi,
+                        "{kind:?}, seed {seed}, k {k}"
+                    );
                 }
             }
+        }
+    }
+}
+
+#[test]
+fn luenberger_estimates_of_a_sample_are_those_its_residual_is_computed_from() {
+    let p = gravimeter();
+    let hyps = hypotheses(&p, None).unwrap();
+    let sim = Simulator::new(&p, hyps.clone());
+    let d = design(&p, &bank(&p, BankKind::Luenberger), &hyps, 1.0).unwrap();
+    let traj = sim.run(
+        &p,
+        &RunSettings {
+            fault: None,
+            disturbance_scale: 1.0,
+            keep_states: true,
+        },
+        &mut Rng::new(5),
+    );
+    let trace = run_bank(&p, &d, &traj, true).trace.unwrap();
+    // Entry 0 is the starting estimate (the centre of the initial box) and every residual is
+    // y_k − H x̂_k with the estimate of the same entry.
+    assert_eq!(trace.estimates[0][0].as_slice(), p.initial.centre().as_slice());
+    for k in 0..traj.t.len() {
+        for i in 0..hyps.len() {
+            let hx = hyps[i].lti.h.dot(&trace.estimates[k][i].transpose());
+            let r = traj.y[k] - hx;
+            assert!(
+                (r - trace.residuals[k][i]).abs() <= 1e-12 * (1.0 + traj.y[k].abs()),
+                "k {k}, hypothesis {i}"
+            );
         }
     }
 }
