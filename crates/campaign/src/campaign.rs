@@ -952,13 +952,36 @@ pub fn evaluate(
 /// The cells as CSV (same rows as the JSON): the error counts with both intervals, the decision
 /// latency (`latency_*` in seconds, empty when no switch was detected), the false-alarm rate of the
 /// fault-free runs with its interval, and the tuned value (empty when the bank has no `"tune"`
-/// setting).
+/// setting). Fields are quoted as CSV requires (RFC 4180: a bank name with a comma, a quote or a
+/// line break is enclosed in quotes, its quotes doubled); records end with `\n`.
 pub fn to_csv(r: &Results) -> String {
-    let mut s = String::from(
-        "bank,kind,fault,disturbance,runs,decisions,errors,undetermined,p_error,ci95_lo,ci95_hi,ci95_runs_lo,ci95_runs_hi,\
-         switches,detected,latency_mean,latency_median,latency_p90,\
-         fault_free_runs,fault_free_decisions,false_alarms,false_alarm_rate,false_alarm_lo,false_alarm_hi,tuned\n",
-    );
+    const HEADER: [&str; 25] = [
+        "bank",
+        "kind",
+        "fault",
+        "disturbance",
+        "runs",
+        "decisions",
+        "errors",
+        "undetermined",
+        "p_error",
+        "ci95_lo",
+        "ci95_hi",
+        "ci95_runs_lo",
+        "ci95_runs_hi",
+        "switches",
+        "detected",
+        "latency_mean",
+        "latency_median",
+        "latency_p90",
+        "fault_free_runs",
+        "fault_free_decisions",
+        "false_alarms",
+        "false_alarm_rate",
+        "false_alarm_lo",
+        "false_alarm_hi",
+        "tuned",
+    ];
     let opt = |x: f64| {
         if x.is_finite() {
             format!("{x:.6}")
@@ -966,37 +989,43 @@ pub fn to_csv(r: &Results) -> String {
             String::new()
         }
     };
+    let mut w = csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(Vec::new());
+    // Writing into memory cannot fail.
+    let _ = w.write_record(HEADER);
     for c in &r.cells {
         let l = &c.latency;
         let f = &c.fault_free;
-        s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{},{},{},{},{},{},{},{},{},{},{},{}\n",
-            c.bank,
-            c.kind,
-            c.fault,
-            c.disturbance,
-            c.runs,
-            c.decisions,
-            c.errors,
-            c.undetermined,
-            c.p_error,
-            c.ci95[0],
-            c.ci95[1],
-            c.ci95_runs[0],
-            c.ci95_runs[1],
-            l.switches,
-            l.detected,
+        let _ = w.write_record([
+            c.bank.clone(),
+            c.kind.clone(),
+            c.fault.to_string(),
+            c.disturbance.to_string(),
+            c.runs.to_string(),
+            c.decisions.to_string(),
+            c.errors.to_string(),
+            c.undetermined.to_string(),
+            format!("{:.6}", c.p_error),
+            format!("{:.6}", c.ci95[0]),
+            format!("{:.6}", c.ci95[1]),
+            format!("{:.6}", c.ci95_runs[0]),
+            format!("{:.6}", c.ci95_runs[1]),
+            l.switches.to_string(),
+            l.detected.to_string(),
             opt(l.mean),
             opt(l.median),
             opt(l.p90),
-            f.runs,
-            f.decisions,
-            f.false_alarms,
+            f.runs.to_string(),
+            f.decisions.to_string(),
+            f.false_alarms.to_string(),
             opt(f.rate),
             opt(f.ci95[0]),
             opt(f.ci95[1]),
-            c.tuned.map(|t| format!("{t}")).unwrap_or_default()
-        ));
+            c.tuned.map(|t| format!("{t}")).unwrap_or_default(),
+        ]);
     }
-    s
+    let bytes = w.into_inner().unwrap_or_default();
+    // Every field is a Rust string, so the bytes are UTF-8.
+    String::from_utf8(bytes).unwrap_or_default()
 }

@@ -180,6 +180,35 @@ fn bad_grids_are_errors() {
 }
 
 #[test]
+fn csv_quotes_a_bank_name_with_a_comma_a_quote_and_a_line_break() {
+    let mut p = gravimeter(3.0);
+    p.banks.retain(|b| b.name == "interval" || b.name == "luenberger");
+    let odd = "odd, \"quoted\"\nbank";
+    p.banks[1].name = odd.to_string();
+    let opts = CampaignOptions {
+        runs: 1,
+        seed: 5,
+        threads: 1,
+        faults: vec![1.0],
+        disturbances: vec![0.1],
+        fault_free_runs: 1,
+        tuning_runs: 0,
+    };
+    let r = evaluate(&p, &opts, &|_, _| {}).unwrap();
+    let text = dyndiag_campaign::to_csv(&r);
+    let mut rd = csv::Reader::from_reader(text.as_bytes());
+    let header = rd.headers().unwrap().clone();
+    assert_eq!(header.get(0), Some("bank"));
+    let rows: Vec<csv::StringRecord> = rd.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), r.cells.len());
+    for (row, c) in rows.iter().zip(&r.cells) {
+        assert_eq!(row.len(), header.len(), "{row:?}");
+        assert_eq!(row.get(0), Some(c.bank.as_str()));
+    }
+    assert!(rows.iter().any(|row| row.get(0) == Some(odd)), "{text}");
+}
+
+#[test]
 fn csv_rows_match_the_cells_and_the_pivot_helpers_find_them() {
     let p = gravimeter(6.0);
     let opts = CampaignOptions {
