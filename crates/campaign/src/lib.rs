@@ -6,9 +6,11 @@
 pub mod campaign;
 pub mod compare;
 pub mod figure;
+pub mod run_plot;
 mod svg;
 
 pub use campaign::{
     CampaignError, CampaignOptions, Cell, MAX_RUNS, MAX_WORKERS, MemoryEstimate, Plan, Results,
     check_designs, evaluate, plan, to_csv, wilson,
 };
+pub use run_plot::{PlotBank, RunPlot, run_svg};
