@@ -962,7 +962,9 @@ mod tests {
             decisions,
             undetermined: Undetermined::Error,
             trace: Some(Trace {
-                residuals: (0..samples).map(|k| vec![1e-4 * (k as f64).cos(), 3e-4]).collect(),
+                residuals: (0..samples)
+                    .map(|k| vec![1e-4 * (k as f64).cos(), 3e-4])
+                    .collect(),
                 decision: (0..samples).map(decided).collect(),
                 ..Trace::default()
             }),
@@ -992,7 +994,10 @@ mod tests {
         let title = root.children().find(|n| n.has_tag_name("title")).unwrap();
         assert_eq!(title.text(), Some("plant <x> & \"y\""));
         let texts: Vec<&str> = doc.descendants().filter_map(|n| n.text()).collect();
-        assert!(texts.iter().any(|t| t.contains("bank int, \"erval\" (interval)")), "{texts:?}");
+        assert!(
+            texts.iter().any(|t| t.contains("bank int, \"erval\" (interval)")),
+            "{texts:?}"
+        );
         assert!(texts.iter().any(|t| t.contains("bank luenberger (luenberger)")));
         assert!(texts.contains(&"time t (s)"));
         assert!(texts.contains(&"envelope of K<e>&\""));

@@ -4,12 +4,14 @@ use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Result, anyhow, bail};
-use dyndiag_functional::bank::{BankDesign, Observers, design, run_bank};
+use dyndiag_functional::bank::{BankDesign, BankRun, Observers, design, run_bank};
 use dyndiag_functional::rng::Rng;
-use dyndiag_functional::scenario::{RunSettings, Simulator, fault_by_name, hypotheses};
+use dyndiag_functional::scenario::{
+    Hypothesis, RunSettings, Simulator, Trajectory, fault_by_name, hypotheses,
+};
 use dyndiag_plant::Plant;
 
-use crate::output::{Out, refuse_same_files, write_with};
+use crate::output::{files, refuse_same_files, write_atomic, write_with};
 
 fn load(path: &Path) -> Result<Plant> {
     Plant::load(path).map_err(|d| anyhow!("{d}"))
@@ -24,7 +26,8 @@ pub struct SimulateArgs {
     pub seed: u64,
     pub duration: Option<f64>,
     pub bank: Option<String>,
-    pub csv: PathBuf,
+    pub csv: Option<PathBuf>,
+    pub svg: Option<PathBuf>,
 }
 
 /// What `dyndiag simulate` holds per value of its CSV, at most: the value's text (up to 24 characters)
@@ -33,21 +36,45 @@ pub struct SimulateArgs {
 /// per sample).
 pub const SIMULATE_BYTES_PER_VALUE: u64 = 64;
 
-/// The columns of the CSV of `simulate` for these banks.
-fn csv_columns(plant: &Plant, designs: &[BankDesign], hypotheses: usize) -> u64 {
-    let n = plant.n() as u64;
-    let per_bank: u64 = designs
-        .iter()
-        .map(|d| {
-            1 + hypotheses as u64
-                * match d.observers {
-                    Observers::Luenberger(_) => n + 1,
-                    Observers::Interval(_) | Observers::Tang(_) => 2 * n + 1,
-                    Observers::Kalman(_) => 0,
+/// The header of the CSV of `simulate`: `t, u, y, x0…, truth`, then per bank `BANK.HYP.xhat0…,
+/// BANK.HYP.residual` (Luenberger), `BANK.HYP.lo0…, BANK.HYP.hi0…, BANK.HYP.ylo, BANK.HYP.yhi,
+/// BANK.HYP.consistent` (interval kinds) for each hypothesis, and `BANK.decision`. Names that
+/// coincide (a bank or hypothesis name with a dot can make two columns one name) are an error.
+fn csv_header(plant: &Plant, designs: &[BankDesign], hyps: &[Hypothesis]) -> Result<Vec<String>> {
+    let n = plant.n();
+    let mut header = vec!["t".to_string(), "u".into(), "y".into()];
+    header.extend((0..n).map(|i| format!("x{i}")));
+    header.push("truth".into());
+    for d in designs {
+        let b = &d.bank.name;
+        for hy in hyps {
+            let h = &hy.name;
+            match d.observers {
+                Observers::Luenberger(_) => {
+                    header.extend((0..n).map(|i| format!("{b}.{h}.xhat{i}")));
+                    header.push(format!("{b}.{h}.residual"));
                 }
-        })
-        .sum();
-    3 + n + 1 + per_bank
+                Observers::Interval(_) | Observers::Tang(_) => {
+                    header.extend((0..n).map(|i| format!("{b}.{h}.lo{i}")));
+                    header.extend((0..n).map(|i| format!("{b}.{h}.hi{i}")));
+                    header.push(format!("{b}.{h}.ylo"));
+                    header.push(format!("{b}.{h}.yhi"));
+                    header.push(format!("{b}.{h}.consistent"));
+                }
+                // A Kalman bank's filters follow histories, not hypotheses: only its decision.
+                Observers::Kalman(_) => {}
+            }
+        }
+        header.push(format!("{b}.decision"));
+    }
+    let mut seen = std::collections::HashSet::new();
+    if let Some(dup) = header.iter().find(|c| !seen.insert(c.as_str())) {
+        bail!(
+            "{}: two CSV columns would both be named {dup:?} (bank and hypothesis names joined by dots); rename a bank or a fault hypothesis",
+            plant.file()
+        );
+    }
+    Ok(header)
 }
 
 /// A bank that could not be designed, named by where it is in the plant file.
@@ -64,7 +91,10 @@ fn size_error(flag: &str, size: f64, e: &dyndiag_plant::EvalError) -> anyhow::Er
 }
 
 pub fn simulate(a: &SimulateArgs) -> Result<()> {
-    refuse_same_files(&[&a.plant], &[Out::File(&a.csv)])?;
+    if a.csv.is_none() && a.svg.is_none() {
+        bail!("nothing to write: give --csv FILE, --svg FILE or both");
+    }
+    refuse_same_files(&[&a.plant], &files(&[a.csv.as_deref(), a.svg.as_deref()]))?;
     let mut plant = load(&a.plant)?;
     // Where the run's length comes from, for messages.
     let length_from = match a.duration {
@@ -123,9 +153,10 @@ pub fn simulate(a: &SimulateArgs) -> Result<()> {
         .map(|b| design(&plant, b, &hyps, a.disturbance_scale))
         .collect::<Result<_, _>>()
         .map_err(|e| anyhow!("{}{at_size}", bank_error(&plant, &e)))?;
-    // The whole run is held until the CSV is written: refuse a run that cannot fit.
+    let header = csv_header(&plant, &designs, &hyps)?;
+    // The whole run is held until the outputs are written: refuse a run that cannot fit.
     let samples = plant.simulation.samples() as u64;
-    let columns = csv_columns(&plant, &designs, hyps.len());
+    let columns = header.len() as u64;
     let budget = dyndiag_plant::limits::MEMORY_BUDGET;
     let max_samples = budget / (columns * SIMULATE_BYTES_PER_VALUE);
     if samples > max_samples {
@@ -160,74 +191,20 @@ pub fn simulate(a: &SimulateArgs) -> Result<()> {
         );
     }
     let runs: Vec<_> = designs.iter().map(|d| run_bank(&plant, d, &traj, true)).collect();
-    // CSV.
-    let n = plant.n();
-    let mut header = vec!["t".to_string(), "u".into(), "y".into()];
-    header.extend((0..n).map(|i| format!("x{i}")));
-    header.push("truth".into());
-    let single = designs.len() == 1;
-    for d in &designs {
-        for hy in &hyps {
-            match d.observers {
-                Observers::Luenberger(_) => {
-                    header.extend((0..n).map(|i| format!("{}.hat{i}", hy.name)));
-                    header.push(format!("{}.residual", hy.name));
-                }
-                Observers::Interval(_) | Observers::Tang(_) => {
-                    header.extend((0..n).map(|i| format!("{}.lo{i}", hy.name)));
-                    header.extend((0..n).map(|i| format!("{}.hi{i}", hy.name)));
-                    header.push(format!("{}.consistent", hy.name));
-                }
-                // A Kalman bank's filters follow histories, not hypotheses: only its decision.
-                Observers::Kalman(_) => {}
-            }
-        }
-        header.push(if single {
-            "decision".into()
-        } else {
-            format!("{}.decision", d.bank.name)
-        });
+    let outputs = Outputs {
+        plant: &plant,
+        hyps: &hyps,
+        designs: &designs,
+        runs: &runs,
+        traj: &traj,
+    };
+    if let Some(csv) = &a.csv {
+        // Written row by row as it is produced (a long run is never held as text).
+        write_with(csv, |w| write_csv(w, &outputs, &header))?;
     }
-    // The CSV, written row by row as it is produced (a long run is never held as text).
-    write_with(&a.csv, |w| {
-        writeln!(w, "{}", header.join(","))?;
-        for k in 0..traj.t.len() {
-            write!(w, "{},{},{}", traj.t[k], traj.u[k], traj.y[k])?;
-            for v in traj.x[k].iter() {
-                write!(w, ",{v}")?;
-            }
-            write!(w, ",{}", hyps[traj.truth[k]].name)?;
-            for (d, run) in designs.iter().zip(&runs) {
-                let tr = run.trace.as_ref().expect("traced");
-                for i in 0..hyps.len() {
-                    match d.observers {
-                        Observers::Luenberger(_) => {
-                            for v in tr.estimates[k][i].iter() {
-                                write!(w, ",{v}")?;
-                            }
-                            write!(w, ",{}", tr.residuals[k][i])?;
-                        }
-                        Observers::Interval(_) | Observers::Tang(_) => {
-                            let (lo, hi) = &tr.bounds[k][i];
-                            for v in lo.iter().chain(hi.iter()) {
-                                write!(w, ",{v}")?;
-                            }
-                            write!(w, ",{}", u8::from(tr.consistent[k][i]))?;
-                        }
-                        Observers::Kalman(_) => {}
-                    }
-                }
-                // Empty before the bank's first decision.
-                w.write_all(b",")?;
-                if !(tr.decision[k].is_none() && k < first_decision(run)) {
-                    let decision = tr.decision[k].map_or("undetermined", |i| hyps[i].name.as_str());
-                    w.write_all(decision.as_bytes())?;
-                }
-            }
-            writeln!(w)?;
-        }
-        Ok(())
-    })?;
+    if let Some(svg) = &a.svg {
+        write_atomic(svg, run_svg(&outputs, a, fault).as_bytes())?;
+    }
     let mut out = io::stdout().lock();
     writeln!(
         out,
@@ -251,12 +228,119 @@ pub fn simulate(a: &SimulateArgs) -> Result<()> {
     if traj.noise_outside > 0 {
         writeln!(out, "noise samples outside ±V: {}", traj.noise_outside)?;
     }
-    writeln!(out, "wrote {}", a.csv.display())?;
+    for f in [&a.csv, &a.svg].into_iter().flatten() {
+        writeln!(out, "wrote {}", f.display())?;
+    }
     Ok(())
 }
 
-fn first_decision(run: &dyndiag_functional::bank::BankRun) -> usize {
+fn first_decision(run: &BankRun) -> usize {
     run.decisions.first().map_or(usize::MAX, |d| d.k)
+}
+
+/// One simulated run and what the banks made of it: what `simulate` writes.
+struct Outputs<'a> {
+    plant: &'a Plant,
+    hyps: &'a [Hypothesis],
+    designs: &'a [BankDesign],
+    runs: &'a [BankRun],
+    traj: &'a Trajectory,
+}
+
+/// The SVG plot of the run (see [`dyndiag_campaign::run_svg`]).
+fn run_svg(o: &Outputs<'_>, a: &SimulateArgs, fault: Option<usize>) -> String {
+    let names: Vec<String> = o.hyps.iter().map(|h| h.name.clone()).collect();
+    let title = format!(
+        "{}: fault {}, disturbance scale {}, seed {}",
+        o.plant.name,
+        fault.map_or("none", |i| o.plant.faults[i].name.as_str()),
+        a.disturbance_scale,
+        a.seed
+    );
+    dyndiag_campaign::run_svg(&dyndiag_campaign::RunPlot {
+        title,
+        t: &o.traj.t,
+        y: &o.traj.y,
+        truth: &o.traj.truth,
+        hypotheses: &names,
+        noise_bound: o.plant.noise.bound(),
+        banks: o
+            .designs
+            .iter()
+            .zip(o.runs)
+            .map(|(d, run)| dyndiag_campaign::PlotBank {
+                name: &d.bank.name,
+                kind: d.bank.kind().as_str(),
+                run,
+            })
+            .collect(),
+    })
+}
+
+/// The CSV of `simulate` (see [`csv_header`]), one record per sample, streamed into `w`. Row `k`
+/// holds the sample at `t_k`: `u_k`, `y_k`, the true state `x_k`, and each observer's estimate or
+/// bounds *of `x_k`* (before it takes in `y_k`), its residual or the envelope `y_k` is tested against
+/// and the verdict on `y_k`, and the decision in force at `t_k`. Fields are quoted as CSV requires
+/// (a name with a comma, a quote or a line break).
+fn write_csv(w: &mut dyn Write, o: &Outputs<'_>, header: &[String]) -> io::Result<()> {
+    use std::fmt::Write as _;
+    let mut csv = csv::WriterBuilder::new()
+        .terminator(csv::Terminator::Any(b'\n'))
+        .from_writer(w);
+    csv.write_record(header)?;
+    let mut rec = csv::StringRecord::with_capacity(header.len() * 24, header.len());
+    let mut field = String::new();
+    let mut num = |rec: &mut csv::StringRecord, v: f64| {
+        field.clear();
+        let _ = write!(field, "{v}");
+        rec.push_field(&field);
+    };
+    let traj = o.traj;
+    for k in 0..traj.t.len() {
+        rec.clear();
+        for v in [traj.t[k], traj.u[k], traj.y[k]]
+            .into_iter()
+            .chain(traj.x[k].iter().copied())
+        {
+            num(&mut rec, v);
+        }
+        rec.push_field(&o.hyps[traj.truth[k]].name);
+        for (d, run) in o.designs.iter().zip(o.runs) {
+            let tr = run
+                .trace
+                .as_ref()
+                .ok_or_else(|| io::Error::other("bank run without a trace"))?;
+            for i in 0..o.hyps.len() {
+                match d.observers {
+                    Observers::Luenberger(_) => {
+                        for &v in tr.estimates[k][i].iter() {
+                            num(&mut rec, v);
+                        }
+                        num(&mut rec, tr.residuals[k][i]);
+                    }
+                    Observers::Interval(_) | Observers::Tang(_) => {
+                        let (lo, hi) = &tr.bounds[k][i];
+                        for &v in lo.iter().chain(hi.iter()) {
+                            num(&mut rec, v);
+                        }
+                        let (ylo, yhi) = tr.envelopes[k][i];
+                        num(&mut rec, ylo);
+                        num(&mut rec, yhi);
+                        rec.push_field(if tr.consistent[k][i] { "1" } else { "0" });
+                    }
+                    Observers::Kalman(_) => {}
+                }
+            }
+            // Empty before the bank's first decision.
+            if tr.decision[k].is_none() && k < first_decision(run) {
+                rec.push_field("");
+            } else {
+                rec.push_field(tr.decision[k].map_or("undetermined", |i| o.hyps[i].name.as_str()));
+            }
+        }
+        csv.write_record(&rec)?;
+    }
+    csv.flush()
 }
 
 fn fmt_vec<'a>(v: impl IntoIterator<Item = &'a f64>) -> String {

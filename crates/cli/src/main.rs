@@ -102,11 +102,18 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         dot: Option<PathBuf>,
     },
-    /// Simulate a plant with its banks of observers and write one CSV row per sample.
+    /// Simulate a plant with its banks of observers: one CSV row per sample and/or an SVG plot of the
+    /// run.
     ///
-    /// Columns: t, u, y, x0…, truth; per hypothesis H of a Luenberger bank H.hat0…, H.residual; of an
-    /// interval bank H.lo0…, H.hi0…, H.consistent; and the bank's decision (`decision`, or
-    /// `BANK.decision` when the plant has several banks).
+    /// CSV columns: t, u, y, x0…, truth; per bank B and hypothesis H of a Luenberger bank
+    /// B.H.xhat0…, B.H.residual; of an interval bank B.H.lo0…, B.H.hi0…, B.H.ylo, B.H.yhi,
+    /// B.H.consistent; and B.decision. Row k is the sample at t_k: the estimates and bounds are those
+    /// of the state x_k of the same row (before the observer takes in y_k), the residual, envelope
+    /// [ylo, yhi] and consistency those of y_k.
+    ///
+    /// SVG: panels over time — y with each interval bank's output envelopes, each Luenberger bank's
+    /// residuals, and the true hypothesis with every bank's decisions.
+    #[command(group(clap::ArgGroup::new("outputs").required(true).multiple(true).args(["csv", "svg"])))]
     Simulate {
         /// The plant file (TOML).
         plant: PathBuf,
@@ -129,9 +136,12 @@ enum Command {
         /// Only this bank.
         #[arg(long)]
         bank: Option<String>,
-        /// The CSV file to write.
+        /// The CSV file to write (`-`: standard output).
         #[arg(long, value_name = "FILE")]
-        csv: PathBuf,
+        csv: Option<PathBuf>,
+        /// The SVG plot of the run to write (`-`: standard output).
+        #[arg(long, value_name = "FILE")]
+        svg: Option<PathBuf>,
     },
     /// Monte Carlo evaluation of every bank of a plant over a grid of fault sizes and disturbance
     /// levels: the probability of a wrong decision with its 95 % interval (the paper's Figure 3).
@@ -350,6 +360,7 @@ fn main() -> ExitCode {
             duration,
             bank,
             csv,
+            svg,
         } => functional::simulate(&functional::SimulateArgs {
             plant,
             fault,
@@ -359,6 +370,7 @@ fn main() -> ExitCode {
             duration,
             bank,
             csv,
+            svg,
         }),
         Command::Design {
             plant,

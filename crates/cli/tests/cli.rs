@@ -320,11 +320,11 @@ fn simulate_writes_the_documented_columns_and_design_prints_the_observers() {
         "x0",
         "x3",
         "truth",
-        "nominal.hat0",
-        "Ke.hat3",
-        "nominal.lo0",
-        "Ke.hi3",
-        "Ke.consistent",
+        "luenberger.nominal.xhat0",
+        "luenberger.Ke.xhat3",
+        "interval.nominal.lo0",
+        "interval.Ke.hi3",
+        "interval.Ke.consistent",
         "luenberger.decision",
         "interval.decision",
     ] {
@@ -347,7 +347,7 @@ fn simulate_writes_the_documented_columns_and_design_prints_the_observers() {
     ]);
     assert!(o.status.success());
     assert_eq!(text, std::fs::read_to_string(&csv2).unwrap());
-    // One bank only: a plain `decision` column.
+    // One bank only: its columns alone, still named by the bank.
     let o = dyndiag(&[
         "simulate",
         "examples/auv/gravimeter.toml",
@@ -367,7 +367,7 @@ fn simulate_writes_the_documented_columns_and_design_prints_the_observers() {
             .lines()
             .next()
             .unwrap()
-            .ends_with(",decision")
+            .ends_with(",interval.Ke.consistent,interval.decision")
     );
     let o = dyndiag(&[
         "simulate",
