@@ -30,10 +30,10 @@ pub struct SimulateArgs {
     pub svg: Option<PathBuf>,
 }
 
-/// What `dyndiag simulate` holds per value of its CSV, at most: the value's text (up to 24 characters)
-/// and the observers' per-sample output it comes from (their vectors, with allocation overhead),
-/// until the file is written. Measured: 41 B per value on the gravimeter example (79 columns, 3.2 KB
-/// per sample).
+/// What `dyndiag simulate` holds per value of its CSV, at most: the observers' per-sample output it
+/// comes from (their vectors, with allocation overhead), until the files are written (the CSV itself
+/// is streamed). Measured: 29 B per value on the gravimeter example (91 columns, 2.6 KB per sample,
+/// peak resident size over a run of 120 s minus one of 12 s).
 pub const SIMULATE_BYTES_PER_VALUE: u64 = 64;
 
 /// The header of the CSV of `simulate`: `t, u, y, x0…, truth`, then per bank `BANK.HYP.xhat0…,
