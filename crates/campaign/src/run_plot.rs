@@ -260,7 +260,7 @@ fn thinned_band(
     let mut runs = Vec::new();
     let mut cur: Vec<(f64, f64, f64)> = Vec::new();
     let mut last_col = None;
-    for k in 0..t.len() {
+    for (k, &tk) in t.iter().enumerate() {
         let (l, h) = (lo(k), hi(k));
         if !(l.is_finite() && h.is_finite()) {
             if !cur.is_empty() {
@@ -269,13 +269,13 @@ fn thinned_band(
             last_col = None;
             continue;
         }
-        let col = frame.column(t[k]);
+        let col = frame.column(tk);
         match cur.last_mut() {
             Some(p) if last_col == Some(col) => {
                 p.1 = p.1.min(l);
                 p.2 = p.2.max(h);
             }
-            _ => cur.push((t[k], l, h)),
+            _ => cur.push((tk, l, h)),
         }
         last_col = Some(col);
     }

@@ -87,8 +87,8 @@ fn luenberger_estimates_of_a_sample_are_those_its_residual_is_computed_from() {
     // y_k − H x̂_k with the estimate of the same entry.
     assert_eq!(trace.estimates[0][0].as_slice(), p.initial.centre().as_slice());
     for k in 0..traj.t.len() {
-        for i in 0..hyps.len() {
-            let hx = hyps[i].lti.h.dot(&trace.estimates[k][i].transpose());
+        for (i, hy) in hyps.iter().enumerate() {
+            let hx = hy.lti.h.dot(&trace.estimates[k][i].transpose());
             let r = traj.y[k] - hx;
             assert!(
                 (r - trace.residuals[k][i]).abs() <= 1e-12 * (1.0 + traj.y[k].abs()),
