@@ -286,6 +286,20 @@ impl Plant {
         self.key_at(Some(&self.source.duration), "simulation.duration".into())
     }
 
+    /// Where deviation `j` of fault hypothesis `i` is written, as
+    /// `file:line:column: faults[i].deviations.NAME` (the file alone when not known).
+    pub fn deviation_at(&self, i: usize, j: usize) -> KeyAt {
+        let name = self
+            .faults
+            .get(i)
+            .and_then(|f| f.deviations.get(j))
+            .map_or("?", |(n, _)| n.as_str());
+        self.key_at(
+            self.source.deviations.get(i).and_then(|d| d.get(j)),
+            format!("faults[{i}].deviations.{name}"),
+        )
+    }
+
     /// Whether every fault hypothesis can be run at relative size `size` (see [`Plant::parameters_with`]):
     /// a negative relative deviation at size ≥ 1 would make its parameter zero or reverse its sign,
     /// which is not the fault the file describes (and usually makes the plant unobservable). Sizes
@@ -302,10 +316,7 @@ impl Plant {
                         .iter()
                         .find(|(n, _)| n == name)
                         .map_or(f64::NAN, |(_, v)| *v);
-                    let at = self.key_at(
-                        self.source.deviations.get(i).and_then(|d| d.get(j)),
-                        format!("faults[{i}].deviations.{name}"),
-                    );
+                    let at = self.deviation_at(i, j);
                     return Err(Box::new(FaultSizeError {
                         size,
                         fault: f.name.clone(),
