@@ -17,9 +17,11 @@ pub const RESULTS_FORMAT: &str = "dyndiag.evaluation.v2";
 /// Settings of a campaign.
 #[derive(Clone, Debug)]
 pub struct CampaignOptions {
-    /// Runs per cell.
+    /// Evaluated runs per cell and fault hypothesis: every fault of the plant switches in `runs` runs
+    /// of every cell of its own.
     pub runs: usize,
-    /// Master seed: run `r` of cell `c` draws from `Rng::for_run(seed, c, r)`.
+    /// Master seed: run `r` of fault hypothesis `i` in cell `c` draws from
+    /// `Rng::for_run(fault_stream(seed, i), c, r)` ([`fault_stream`]).
     pub seed: u64,
     /// Worker threads (results do not depend on it).
     pub threads: usize,
@@ -29,16 +31,26 @@ pub struct CampaignOptions {
     pub disturbances: Vec<f64>,
     /// Fault-free runs per cell (the fault never switches on), for the false-alarm rate.
     pub fault_free_runs: usize,
-    /// Runs per cell on which a bank's setting written `"tune"` is chosen (a random stream of their
-    /// own, never evaluated); 0: no tuning, the grid's default value is used.
+    /// Runs per cell and fault hypothesis on which a bank's setting written `"tune"` is chosen (a
+    /// random stream of their own, never evaluated); 0: no tuning, the grid's default value is used.
     pub tuning_runs: usize,
 }
 
 /// Salt of the fault-free runs' random stream: run `r` of cell `c` draws from
 /// `Rng::for_run(seed ^ FAULT_FREE_SALT, c, r)`.
 pub const FAULT_FREE_SALT: u64 = 0x0FA1_7F8E_E000_0001;
-/// Salt of the tuning runs' random stream (`Rng::for_run(seed ^ TUNING_SALT, c, r)`).
+/// Salt of the tuning runs' random stream: tuning run `r` of fault hypothesis `i` in cell `c` draws
+/// from `Rng::for_run(fault_stream(seed ^ TUNING_SALT, i), c, r)`.
 pub const TUNING_SALT: u64 = 0x7E57_7E57_0000_0002;
+/// Salt of the runs of the second and later fault hypotheses ([`fault_stream`]).
+pub const FAULT_SALT: u64 = 0xFA17_5A17_9E37_79B1;
+
+/// The master seed of the runs of fault hypothesis `fault` (index into the plant's faults):
+/// `seed ^ fault · FAULT_SALT` (wrapping), so `seed` itself for the first fault — a plant with one
+/// fault hypothesis draws exactly the runs it drew before campaigns evaluated every hypothesis.
+pub fn fault_stream(seed: u64, fault: usize) -> u64 {
+    seed ^ (fault as u64).wrapping_mul(FAULT_SALT)
+}
 
 impl Default for CampaignOptions {
     fn default() -> Self {
@@ -65,9 +77,10 @@ pub struct Cell {
     pub fault: f64,
     /// Disturbance level.
     pub disturbance: f64,
-    /// Runs.
+    /// Evaluated runs: `runs` per fault hypothesis.
     pub runs: usize,
-    /// Decisions counted (undetermined ones included unless the bank skips them).
+    /// Decisions counted (undetermined ones included unless the bank skips them), over the runs of
+    /// every fault hypothesis.
     pub decisions: u64,
     /// Wrong decisions (undetermined ones included when they count as errors).
     pub errors: u64,
@@ -86,6 +99,29 @@ pub struct Cell {
     pub fault_free: FaultFree,
     /// The value chosen for the bank's `"tune"` setting in this cell, if it has one.
     pub tuned: Option<f64>,
+    /// The same counts over the runs of each fault hypothesis, in the plant file's order (they sum
+    /// to the cell's). Absent from results written before campaigns evaluated every hypothesis.
+    #[serde(default)]
+    pub per_fault: Vec<PerFault>,
+}
+
+/// The counts of one bank in one cell over the runs in which one fault hypothesis switches.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct PerFault {
+    /// The fault hypothesis' name.
+    pub name: String,
+    /// Decisions counted.
+    pub decisions: u64,
+    /// Wrong decisions.
+    pub errors: u64,
+    /// Undetermined decisions.
+    pub undetermined: u64,
+    /// `errors / decisions` (`NaN` when nothing was counted).
+    pub p_error: f64,
+    /// Switches of the truth (to and from this fault) after the guard.
+    pub switches: u64,
+    /// Switches detected before the next one (see [`Latency`]).
+    pub detected: u64,
 }
 
 /// Decision latency over the switches of a cell's runs. A switch (at or after the guard) is
@@ -150,8 +186,12 @@ pub struct Protocol {
     pub duration: f64,
     /// Sample time, s.
     pub sample_time: f64,
-    /// The fault hypothesis evaluated (the plant's first).
+    /// The plant's first fault hypothesis (kept for readers of earlier results; every hypothesis
+    /// evaluated is in `faults`).
     pub fault: String,
+    /// Every fault hypothesis evaluated, in the plant file's order.
+    #[serde(default)]
+    pub faults: Vec<String>,
     /// Noise bound V = kσ.
     pub noise_bound: f64,
     /// The random source.
@@ -165,10 +205,13 @@ pub struct Results {
     pub format: String,
     /// Master seed.
     pub seed: u64,
-    /// Runs per cell.
+    /// Evaluated runs per cell and fault hypothesis.
     pub runs: usize,
     /// Every (bank, fault, disturbance) cell.
     pub cells: Vec<Cell>,
+    /// What the plan found questionable but not wrong ([`Plan::warnings`]).
+    #[serde(default)]
+    pub warnings: Vec<String>,
     /// The protocol.
     pub protocol: Protocol,
     /// Timing (the only fields that depend on the machine and the thread count).
@@ -252,13 +295,16 @@ pub enum CampaignError {
     TooLarge(MemoryEstimate),
     /// A simulated run left the finite range: the plant is unstable over the run.
     #[error(
-        "{kind} run {run} of the cell at fault size {fault} and disturbance level {disturbance} diverged: {detail}; the plant is unstable over the run's duration"
+        "{kind} run {run}{} of the cell at fault size {fault} and disturbance level {disturbance} diverged: {detail}; the plant is unstable over the run's duration",
+        hypothesis.as_ref().map_or(String::new(), |h| format!(" of fault hypothesis {h:?}"))
     )]
     Diverged {
         /// `evaluated`, `fault-free` or `tuning`.
         kind: &'static str,
-        /// The run within its cell.
+        /// The run within its cell (and fault hypothesis).
         run: usize,
+        /// The fault hypothesis that switches in the run (`None` for a fault-free run).
+        hypothesis: Option<String>,
         /// The cell's fault size.
         fault: f64,
         /// The cell's disturbance level.
@@ -274,7 +320,9 @@ pub enum CampaignError {
     Bank(#[from] BankError),
 }
 
-/// The most runs of each kind per cell (evaluated, fault-free, tuning): 10⁶.
+/// The most runs of each kind per cell (evaluated, fault-free, tuning): 10⁶. Evaluated and tuning runs
+/// are counted over every fault hypothesis: with k hypotheses, `runs` and `tuning_runs` are at most
+/// 10⁶ / k.
 ///
 /// Derivation: a campaign keeps, per evaluated run and bank, the run's counts of wrong and counted
 /// decisions (8 bytes, for the run-level interval `ci95_runs`); everything else is summed as the
@@ -347,6 +395,10 @@ pub struct Plan {
     /// Worker threads: `threads`, at most one per run, at most [`MAX_WORKERS`], and no more than fit
     /// in the budget.
     pub workers: usize,
+    /// Deviations that make a parameter 0 or reverse its sign at some fault size of the grid without
+    /// being refused (absolute and set deviations, which ignore the size): one line each, naming the
+    /// plant file, the fault hypothesis, the parameter, the sizes and the value.
+    pub warnings: Vec<String>,
 }
 
 fn option_error(
@@ -364,7 +416,9 @@ fn option_error(
 /// Check a campaign's options against the plant and plan its memory, before anything is designed or
 /// simulated: at least one fault hypothesis and one bank; fault sizes finite, positive and allowed by
 /// the deviations ([`Plant::check_fault_size`]); disturbance levels finite and non-negative; both lists
-/// non-empty; at least one evaluated run and at most [`MAX_RUNS`] of each kind; and an estimate of the
+/// non-empty; at least one evaluated run and at most [`MAX_RUNS`] of each kind per cell (evaluated and
+/// tuning runs over every fault hypothesis); deviations that make a parameter 0 or reverse its sign at
+/// a size of the grid are warned about ([`Plan::warnings`]); and an estimate of the
 /// memory — every cell's designs ([`dyndiag_functional::bank::design_bytes_bound`]), the per-run counts,
 /// and per worker one run and one design — within [`dyndiag_plant::limits::MEMORY_BUDGET`]. The workers
 /// are as many as asked for, and no more than fit.
@@ -409,21 +463,28 @@ pub fn plan(plant: &Plant, opts: &CampaignOptions) -> Result<Plan, CampaignError
     if opts.runs == 0 {
         return Err(option_error("runs", 0, "at least one run per cell"));
     }
-    for (option, value) in [
-        ("runs", opts.runs),
-        ("fault_free_runs", opts.fault_free_runs),
-        ("tuning_runs", opts.tuning_runs),
+    // Evaluated and tuning runs are per fault hypothesis: the limit is on their total per cell.
+    let k = plant.faults.len();
+    for (option, value, per_fault) in [
+        ("runs", opts.runs, true),
+        ("fault_free_runs", opts.fault_free_runs, false),
+        ("tuning_runs", opts.tuning_runs, true),
     ] {
-        if value > MAX_RUNS {
-            return Err(option_error(
-                option,
-                value,
-                format!("more than the limit of {MAX_RUNS} runs per cell"),
-            ));
+        let total = if per_fault { value.saturating_mul(k) } else { value };
+        if total > MAX_RUNS {
+            let message = if per_fault && k > 1 {
+                format!(
+                    "{k} fault hypotheses × {value} = {total} runs per cell, more than the limit of {MAX_RUNS} runs per cell"
+                )
+            } else {
+                format!("more than the limit of {MAX_RUNS} runs per cell")
+            };
+            return Err(option_error(option, value, message));
         }
     }
+    let warnings = sign_warnings(plant, &opts.faults);
     let cells = opts.faults.len() * opts.disturbances.len();
-    let hyps = plant.faults.len() + 1;
+    let hyps = k + 1;
     let nb = plant.banks.len();
     let (n, harmonics) = (
         plant.n() as u64,
@@ -441,7 +502,7 @@ pub fn plan(plant: &Plant, opts: &CampaignOptions) -> Result<Plan, CampaignError
         + hyps as u64 * 8 * (n * n + n + 2 * n * harmonics + 64);
     let designs = per_cell.saturating_mul(cells as u64);
     let tallies = (cells as u64)
-        .saturating_mul(opts.runs as u64)
+        .saturating_mul((k * opts.runs) as u64)
         .saturating_mul(nb as u64 * BYTES_PER_RUN_AND_BANK)
         .saturating_add(cells as u64 * nb as u64 * 4096);
     let samples = plant.simulation.samples();
@@ -455,7 +516,7 @@ pub fn plan(plant: &Plant, opts: &CampaignOptions) -> Result<Plan, CampaignError
     let budget = dyndiag_plant::limits::MEMORY_BUDGET;
     let room = budget.saturating_sub(designs.saturating_add(tallies));
     let fit = (room / per_worker.max(1)) as usize;
-    let runs_total = cells * (opts.runs + opts.fault_free_runs + opts.tuning_runs);
+    let runs_total = cells * (k * opts.runs + opts.fault_free_runs + k * opts.tuning_runs);
     let workers = opts.threads.clamp(1, MAX_WORKERS).min(runs_total.max(1)).min(fit);
     let memory = MemoryEstimate {
         cells,
@@ -469,7 +530,68 @@ pub fn plan(plant: &Plant, opts: &CampaignOptions) -> Result<Plan, CampaignError
     if fit == 0 {
         return Err(CampaignError::TooLarge(memory));
     }
-    Ok(Plan { memory, workers })
+    Ok(Plan {
+        memory,
+        workers,
+        warnings,
+    })
+}
+
+/// `x` to 13 significant digits, as short as Rust writes it (`0.06 - 0.08` is `-0.02`).
+fn short(x: f64) -> String {
+    format!("{x:.12e}").parse::<f64>().unwrap_or(x).to_string()
+}
+
+/// The deviations that make a parameter 0 or reverse its sign (relative to its nominal value, when
+/// that is not 0) at some fault size of `sizes`: one warning per fault hypothesis, parameter and value,
+/// listing the sizes. Negative relative deviations at sizes ≥ 1 are refused before this
+/// ([`Plant::check_fault_size`]); relative deviations at other sizes keep the sign, so the warnings
+/// are about absolute and set deviations. O(faults × deviations × sizes).
+fn sign_warnings(plant: &Plant, sizes: &[f64]) -> Vec<String> {
+    let nominal = plant.parameters();
+    let mut out = Vec::new();
+    for (i, f) in plant.faults.iter().enumerate() {
+        for (j, (name, dev)) in f.deviations.iter().enumerate() {
+            let Some(&(_, theta)) = nominal.iter().find(|(n, _)| n == name) else {
+                continue;
+            };
+            if theta == 0.0 || !theta.is_finite() {
+                continue;
+            }
+            // (value, sizes at which the deviation gives it), in grid order.
+            let mut found: Vec<(f64, Vec<f64>)> = Vec::new();
+            for &size in sizes {
+                let v = dev.apply(theta, Some(size));
+                if !(v == 0.0 || (v.is_finite() && v.signum() != theta.signum())) {
+                    continue;
+                }
+                match found.iter_mut().find(|(x, _)| x.to_bits() == v.to_bits()) {
+                    Some((_, at)) => at.push(size),
+                    None => found.push((v, vec![size])),
+                }
+            }
+            for (v, at) in found {
+                let what = if v == 0.0 {
+                    format!("makes {name} = 0 (nominal {})", short(theta))
+                } else {
+                    format!(
+                        "makes {name} = {}, the opposite sign of its nominal value {}",
+                        short(v),
+                        short(theta)
+                    )
+                };
+                let sizes: Vec<String> = at.iter().map(|s| short(*s)).collect();
+                out.push(format!(
+                    "{}: warning: at fault size{} {} the deviation \"{dev}\" of fault hypothesis \"{}\" {what}",
+                    plant.deviation_at(i, j),
+                    if at.len() > 1 { "s" } else { "" },
+                    sizes.join(", "),
+                    f.name,
+                ));
+            }
+        }
+    }
+    out
 }
 
 /// Design every bank at every cell of the grid, one design at a time (each dropped at once): what
@@ -529,20 +651,50 @@ struct Tally {
     errors: u64,
     undetermined: u64,
     switches: u64,
+    /// Switches detected before the next one.
+    detected: u64,
+}
+
+impl Tally {
+    /// Add a run's counts.
+    fn add(&mut self, t: &Tally) {
+        self.decisions += t.decisions;
+        self.errors += t.errors;
+        self.undetermined += t.undetermined;
+        self.switches += t.switches;
+        self.detected += t.detected;
+    }
+}
+
+/// `k / n`, `NaN` when `n` is 0.
+fn ratio(k: u64, n: u64) -> f64 {
+    if n > 0 { k as f64 / n as f64 } else { f64::NAN }
 }
 
 /// Per tuned setting, per candidate: (wrong, counted) decisions of a cell's tuning runs, summed.
 type TuneSums = Vec<Vec<(u64, u64)>>;
 
 /// The sums of one bank in one cell, as the runs finish (integers: the order does not matter).
-#[derive(Default)]
 struct Sums {
-    /// Evaluated runs.
+    /// Evaluated runs, every fault hypothesis.
     fault: Tally,
+    /// Evaluated runs of each fault hypothesis.
+    per_fault: Vec<Tally>,
     /// Fault-free runs (errors: decisions of a fault).
     free: Tally,
     /// Latencies of the detected switches, in samples → how many.
     latencies: std::collections::BTreeMap<usize, u64>,
+}
+
+impl Sums {
+    fn new(faults: usize) -> Self {
+        Sums {
+            fault: Tally::default(),
+            per_fault: vec![Tally::default(); faults],
+            free: Tally::default(),
+            latencies: std::collections::BTreeMap::new(),
+        }
+    }
 }
 
 /// The latencies (in samples) of the switches of one run that were detected, and the number of
@@ -637,20 +789,25 @@ impl FirstDivergence {
 
 /// Run a campaign. `progress(done, total)` is called as runs complete (from worker threads).
 ///
-/// Three kinds of runs per cell, each from a random stream of its own: `tuning_runs` runs on which the
-/// value of every setting written `"tune"` is chosen (the candidate with the fewest wrong decisions;
-/// only when some bank has such a setting), the `runs` evaluated runs with the fault switching, and
-/// `fault_free_runs` runs without the fault (false-alarm rate). Latencies are measured on the
-/// evaluated runs.
+/// Three kinds of runs per cell, each from a random stream of its own: `tuning_runs` runs per fault
+/// hypothesis on which the value of every setting written `"tune"` is chosen (the candidate with the
+/// fewest wrong decisions over all of them; only when some bank has such a setting), the `runs`
+/// evaluated runs per fault hypothesis with that fault switching as its `switching` says, and
+/// `fault_free_runs` runs without any fault (false-alarm rate). Latencies are measured on the evaluated
+/// runs, over the switches of every fault. A cell's counts are summed over every hypothesis' runs,
+/// and given per hypothesis in [`Cell::per_fault`].
 ///
-/// Every run of cell `(f, d)` (index `c` in fault-major order) draws from `Rng::for_run(seed, c, r)` and
-/// is evaluated by every bank (common random numbers: the banks are compared on the same runs). The
-/// results are sums of integers in a fixed order, so they are identical for any number of threads.
+/// Run `r` of fault hypothesis `i` in cell `(f, d)` (index `c` in fault-major order) draws from
+/// `Rng::for_run(fault_stream(seed, i), c, r)` ([`fault_stream`]: the first hypothesis' runs are those
+/// of `Rng::for_run(seed, c, r)`) and is evaluated by every bank (common random numbers: the banks are
+/// compared on the same runs). The results are sums of integers in a fixed order, so they are
+/// identical for any number of threads.
 ///
-/// The options are checked and the memory planned first ([`plan`]); a run that diverges (its state
-/// leaves the finite range) ends the campaign with [`CampaignError::Diverged`].
+/// The options are checked and the memory planned first ([`plan`]; its warnings are kept in
+/// [`Results::warnings`]); a run that diverges (its state leaves the finite range) ends the campaign
+/// with [`CampaignError::Diverged`].
 ///
-/// Complexity: cells × runs × (samples · (n² + banks · hypotheses · n²)).
+/// Complexity: cells × hypotheses × runs × (samples · (n² + banks · hypotheses · n²)).
 pub fn evaluate(
     plant: &Plant,
     opts: &CampaignOptions,
@@ -673,19 +830,27 @@ pub fn evaluate(
         }
     }
     let nb = plant.banks.len();
-    let fault_settings = |d: f64| RunSettings {
-        fault: Some(0),
+    // Fault hypotheses: the evaluated and tuning runs of a cell are `k` blocks of runs, one per
+    // hypothesis switching in the truth (item = (c · k + i) · runs + r).
+    let k = plant.faults.len();
+    let fault_settings = |i: usize, d: f64| RunSettings {
+        fault: Some(i),
         disturbance_scale: d,
         keep_states: false,
     };
     let grid: Vec<(f64, f64)> = cells.iter().map(|c| (c.0, c.1)).collect();
-    let diverged = |kind: &'static str, c: usize, run: usize, detail: String| CampaignError::Diverged {
-        kind,
-        run,
-        fault: grid[c].0,
-        disturbance: grid[c].1,
-        detail,
+    let diverged = |kind: &'static str, c: usize, fault: Option<usize>, run: usize, detail: String| {
+        CampaignError::Diverged {
+            kind,
+            run,
+            hypothesis: fault.map(|i| plant.faults[i].name.clone()),
+            fault: grid[c].0,
+            disturbance: grid[c].1,
+            detail,
+        }
     };
+    // Work item → (cell, fault hypothesis, run) for blocks of `per` runs per hypothesis and cell.
+    let split = |item: usize, per: usize| (item / (k * per), item / per % k, item % per);
     // Tuning: every candidate of every "tune" setting on runs of their own stream.
     let tunable: Vec<(usize, &'static [f64])> = plant
         .banks
@@ -694,8 +859,8 @@ pub fn evaluate(
         .filter_map(|(b, bank)| tuning_grid(bank).map(|g| (b, g.0)))
         .collect();
     let tune_runs = if tunable.is_empty() { 0 } else { opts.tuning_runs };
-    let tune_total = cells.len() * tune_runs;
-    let fault_total = cells.len() * opts.runs;
+    let tune_total = cells.len() * k * tune_runs;
+    let fault_total = cells.len() * k * opts.runs;
     let free_total = cells.len() * opts.fault_free_runs;
     let total = tune_total + fault_total + free_total;
     let done = AtomicUsize::new(0);
@@ -716,10 +881,10 @@ pub fn evaluate(
         if first.skip(item) {
             return;
         }
-        let (c, r) = (item / tune_runs, item % tune_runs);
+        let (c, i, r) = split(item, tune_runs);
         let (_, d, sim, designs) = &cells[c];
-        let mut rng = Rng::for_run(opts.seed ^ TUNING_SALT, c as u64, r as u64);
-        let traj = sim.run(plant, &fault_settings(*d), &mut rng);
+        let mut rng = Rng::for_run(fault_stream(opts.seed ^ TUNING_SALT, i), c as u64, r as u64);
+        let traj = sim.run(plant, &fault_settings(i, *d), &mut rng);
         if first.record(item, &traj, sim.hypotheses()) {
             return;
         }
@@ -746,7 +911,8 @@ pub fn evaluate(
         progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
     });
     if let Some((item, detail)) = first.take() {
-        return Err(diverged("tuning", item / tune_runs, item % tune_runs, detail));
+        let (c, i, r) = split(item, tune_runs);
+        return Err(diverged("tuning", c, Some(i), r, detail));
     }
     for (c, cell) in cells.iter_mut().enumerate().filter(|_| tune_runs > 0) {
         let sums = std::mem::take(&mut *tune_sums[c].lock().unwrap_or_else(|p| p.into_inner()));
@@ -768,7 +934,7 @@ pub fn evaluate(
         .map(|_| std::sync::atomic::AtomicU64::new(0))
         .collect();
     let sums: Vec<Mutex<Vec<Sums>>> = (0..cells.len())
-        .map(|_| Mutex::new((0..nb).map(|_| Sums::default()).collect()))
+        .map(|_| Mutex::new((0..nb).map(|_| Sums::new(k)).collect()))
         .collect();
     let first = FirstDivergence::new();
     parallel(fault_total + free_total, threads, &|item| {
@@ -776,21 +942,24 @@ pub fn evaluate(
             return;
         }
         let free = item >= fault_total;
-        let (c, r, seed) = if free {
-            let i = item - fault_total;
+        let (c, fault, r, seed) = if free {
+            let j = item - fault_total;
             (
-                i / opts.fault_free_runs,
-                i % opts.fault_free_runs,
+                j / opts.fault_free_runs,
+                None,
+                j % opts.fault_free_runs,
                 opts.seed ^ FAULT_FREE_SALT,
             )
         } else {
-            (item / opts.runs, item % opts.runs, opts.seed)
+            let (c, i, r) = split(item, opts.runs);
+            (c, Some(i), r, fault_stream(opts.seed, i))
         };
         let (_, d, sim, designs) = &cells[c];
         let mut rng = Rng::for_run(seed, c as u64, r as u64);
         let settings = RunSettings {
-            fault: (!free).then_some(0),
-            ..fault_settings(*d)
+            fault,
+            disturbance_scale: *d,
+            keep_states: false,
         };
         let traj = sim.run(plant, &settings, &mut rng);
         if first.record(item, &traj, sim.hypotheses()) {
@@ -813,6 +982,7 @@ pub fn evaluate(
                     errors: wrong as u64,
                     undetermined: und as u64,
                     switches: 0,
+                    detected: 0,
                 };
             } else {
                 let (counted, wrong, und) = run.tally();
@@ -822,6 +992,7 @@ pub fn evaluate(
                     errors: wrong as u64,
                     undetermined: und as u64,
                     switches,
+                    detected: l.len() as u64,
                 };
                 lat[b] = l;
                 // Counts per run fit in 32 bits: a run has at most MAX_SAMPLES decisions.
@@ -833,17 +1004,18 @@ pub fn evaluate(
         }
         if let Ok(mut cell) = sums[c].lock() {
             for (b, t) in out.iter().enumerate() {
-                let acc = if free {
-                    &mut cell[b].free
-                } else {
-                    &mut cell[b].fault
-                };
-                acc.decisions += t.decisions;
-                acc.errors += t.errors;
-                acc.undetermined += t.undetermined;
-                acc.switches += t.switches;
-                for &k in &lat[b] {
-                    *cell[b].latencies.entry(k).or_default() += 1;
+                let s = &mut cell[b];
+                match fault {
+                    None => s.free.add(t),
+                    Some(i) => {
+                        s.fault.add(t);
+                        if let Some(p) = s.per_fault.get_mut(i) {
+                            p.add(t);
+                        }
+                    }
+                }
+                for &n in &lat[b] {
+                    *s.latencies.entry(n).or_default() += 1;
                 }
             }
         }
@@ -851,15 +1023,17 @@ pub fn evaluate(
     });
     if let Some((item, detail)) = first.take() {
         return Err(if item >= fault_total {
-            let i = item - fault_total;
+            let j = item - fault_total;
             diverged(
                 "fault-free",
-                i / opts.fault_free_runs,
-                i % opts.fault_free_runs,
+                j / opts.fault_free_runs,
+                None,
+                j % opts.fault_free_runs,
                 detail,
             )
         } else {
-            diverged("evaluated", item / opts.runs, item % opts.runs, detail)
+            let (c, i, r) = split(item, opts.runs);
+            diverged("evaluated", c, Some(i), r, detail)
         });
     }
     let sums: Vec<Vec<Sums>> = sums
@@ -871,8 +1045,10 @@ pub fn evaluate(
     for (b, bank) in plant.banks.iter().enumerate() {
         for (c, (f, d, _, designs)) in cells.iter().enumerate() {
             let s = &sums[c][b];
-            let rates: Vec<f64> = (0..opts.runs)
-                .map(|r| per_run[(c * opts.runs + r) * nb + b].load(Ordering::Relaxed))
+            // Every evaluated run of the cell, hypothesis by hypothesis.
+            let per_cell = k * opts.runs;
+            let rates: Vec<f64> = (0..per_cell)
+                .map(|r| per_run[(c * per_cell + r) * nb + b].load(Ordering::Relaxed))
                 .map(|x| ((x >> 32) as f64, (x & 0xFFFF_FFFF) as f64))
                 .filter(|&(_, n)| n > 0.0)
                 .map(|(e, n)| e / n)
@@ -904,25 +1080,36 @@ pub fn evaluate(
                 ci95: wilson(fa, fd),
             };
             let (decisions, errors) = (s.fault.decisions, s.fault.errors);
+            let per_fault = plant
+                .faults
+                .iter()
+                .zip(&s.per_fault)
+                .map(|(f, t)| PerFault {
+                    name: f.name.clone(),
+                    decisions: t.decisions,
+                    errors: t.errors,
+                    undetermined: t.undetermined,
+                    p_error: ratio(t.errors, t.decisions),
+                    switches: t.switches,
+                    detected: t.detected,
+                })
+                .collect();
             out.push(Cell {
                 bank: bank.name.clone(),
                 kind: bank.kind().as_str().to_string(),
                 fault: *f,
                 disturbance: *d,
-                runs: opts.runs,
+                runs: per_cell,
                 decisions,
                 errors,
                 undetermined: s.fault.undetermined,
-                p_error: if decisions > 0 {
-                    errors as f64 / decisions as f64
-                } else {
-                    f64::NAN
-                },
+                p_error: ratio(errors, decisions),
                 ci95: wilson(errors, decisions),
                 ci95_runs: [(mean - half).max(0.0), (mean + half).min(1.0)],
                 latency,
                 fault_free,
                 tuned: designs[b].tuned,
+                per_fault,
             });
         }
     }
@@ -932,13 +1119,16 @@ pub fn evaluate(
         seed: opts.seed,
         runs: opts.runs,
         cells: out,
+        warnings: plan.warnings,
         protocol: Protocol {
             plant: plant.name.clone(),
             duration: plant.simulation.duration,
             sample_time: plant.simulation.sample_time,
             fault: plant.faults[0].name.clone(),
+            faults: plant.faults.iter().map(|f| f.name.clone()).collect(),
             noise_bound: plant.noise.bound(),
-            rng: "SplitMix64, Rng::for_run(seed, cell, run); normals by Box-Muller".into(),
+            rng: "SplitMix64, Rng::for_run(fault_stream(seed, hypothesis), cell, run); normals by Box-Muller"
+                .into(),
         },
         timing: Timing {
             threads,

@@ -9,6 +9,6 @@ pub mod figure;
 mod svg;
 
 pub use campaign::{
-    CampaignError, CampaignOptions, Cell, MAX_RUNS, MAX_WORKERS, MemoryEstimate, Plan, Results,
-    check_designs, evaluate, plan, to_csv, wilson,
+    CampaignError, CampaignOptions, Cell, FAULT_SALT, MAX_RUNS, MAX_WORKERS, MemoryEstimate, PerFault, Plan,
+    Results, check_designs, evaluate, fault_stream, plan, to_csv, wilson,
 };
