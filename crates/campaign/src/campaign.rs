@@ -295,7 +295,7 @@ pub enum CampaignError {
     TooLarge(MemoryEstimate),
     /// A simulated run left the finite range: the plant is unstable over the run.
     #[error(
-        "{kind} run {run}{} of the cell at fault size {fault} and disturbance level {disturbance} diverged: {detail}; the plant is unstable over the run's duration",
+        "{kind} run {run}{} in the cell at fault size {fault} and disturbance level {disturbance} diverged: {detail}; the plant is unstable over the run's duration",
         hypothesis.as_ref().map_or(String::new(), |h| format!(" of fault hypothesis {h:?}"))
     )]
     Diverged {
