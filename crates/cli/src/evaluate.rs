@@ -45,8 +45,15 @@ pub fn run(plant_path: &Path, opts: &CampaignOptions, out: &Path) -> Result<()> 
     let dir = OutDir::plan(out, &result_names(""))?;
     refuse_same_files(&[plant_path], &[Out::Dir(&dir)])?;
     let plant = dyndiag_plant::Plant::load(plant_path).map_err(|d| anyhow!("{d}"))?;
-    // Every option checked and the memory planned before any work.
-    dyndiag_campaign::plan(&plant, opts).map_err(|e| campaign_error(&plant, e))?;
+    // Every option checked and the memory planned before any work; what is questionable but not
+    // wrong (a deviation that zeroes or reverses a parameter) is said now and kept in results.json.
+    let planned = dyndiag_campaign::plan(&plant, opts).map_err(|e| campaign_error(&plant, e))?;
+    if !planned.warnings.is_empty() {
+        let mut e = std::io::stderr().lock();
+        for w in &planned.warnings {
+            writeln!(e, "{w}")?;
+        }
+    }
     let bar = crate::output::RunProgress::new();
     let progress = |done: usize, total: usize| bar.update(done, total);
     let results = evaluate(&plant, opts, &progress).map_err(|e| campaign_error(&plant, e))?;
@@ -57,9 +64,13 @@ pub fn run(plant_path: &Path, opts: &CampaignOptions, out: &Path) -> Result<()> 
     staged.commit()?;
     let mut o = std::io::stdout().lock();
     print_table(&mut o, &results)?;
+    let per = match results.protocol.faults.len() {
+        0 | 1 => String::new(),
+        k => format!(" and fault hypothesis ({k} hypotheses)"),
+    };
     writeln!(
         o,
-        "{} runs per cell, seed {}, {} threads, {:.1} s ({:.0} runs/s)",
+        "{} runs per cell{per}, seed {}, {} threads, {:.1} s ({:.0} runs/s)",
         results.runs,
         results.seed,
         results.timing.threads,

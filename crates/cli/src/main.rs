@@ -136,8 +136,10 @@ enum Command {
     /// Monte Carlo evaluation of every bank of a plant over a grid of fault sizes and disturbance
     /// levels: the probability of a wrong decision with its 95 % interval (the paper's Figure 3).
     ///
-    /// Also per bank and cell: the decision latency after each fault switch and the false-alarm rate
-    /// in fault-free runs; settings written "tune" are chosen on tuning runs of their own.
+    /// Every fault hypothesis of the file is evaluated, each in runs of its own (counts per cell and
+    /// per hypothesis). Also per bank and cell: the decision latency after each fault switch and the
+    /// false-alarm rate in fault-free runs; settings written "tune" are chosen on tuning runs of their
+    /// own. Deviations that make a parameter 0 or reverse its sign are warned about on stderr.
     ///
     /// Writes DIR/results.json (dyndiag.evaluation.v2), DIR/results.csv, DIR/figure3.svg and
     /// DIR/banks.svg at the end, into a staging folder swapped in whole for DIR (an interrupted
@@ -146,17 +148,18 @@ enum Command {
     Evaluate {
         /// The plant file (TOML).
         plant: PathBuf,
-        /// Runs per cell.
+        /// Runs per cell and fault hypothesis.
         #[arg(long, default_value_t = 200)]
         runs: usize,
         /// Fault-free runs per cell (false-alarm rate).
         #[arg(long, default_value_t = 50)]
         fault_free_runs: usize,
-        /// Runs per cell on which settings written "tune" are chosen (never evaluated); 0: no tuning,
-        /// the grid's default is used.
+        /// Runs per cell and fault hypothesis on which settings written "tune" are chosen (never
+        /// evaluated); 0: no tuning, the grid's default is used.
         #[arg(long, default_value_t = 20)]
         tuning_runs: usize,
-        /// Master seed (run r of cell c draws from SplitMix64 seeded from (seed, c, r)).
+        /// Master seed (run r of fault hypothesis i in cell c draws from SplitMix64 seeded from
+        /// (seed, i, c, r); docs/evaluation.md).
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Worker threads (default: all cores).

@@ -472,6 +472,77 @@ fn evaluate_writes_results_csv_and_figure_identically_on_any_thread_count() {
 }
 
 #[test]
+fn evaluate_runs_every_fault_hypothesis_and_warns_of_a_parameter_reversed() {
+    // The gravimeter with the paper's two banks, short runs, and a second fault whose absolute
+    // deviation takes Kmp (0.6) to -0.2.
+    let text = std::fs::read_to_string(repo_root().join("examples/auv/gravimeter.toml")).unwrap();
+    let paper = &text[..text.find("# ---- Banks beyond the paper").unwrap()];
+    let first = "switching = { kind = \"periodic\", period = 20.0, duty = 0.5, offset = \"random\" }\n";
+    let plant = paper.replace("duration = 60.0", "duration = 24.0").replacen(
+        first,
+        &format!(
+            "{first}\n[[faults]]\nname = \"slip\"\ndeviations = {{ Kmp = \"-0.8\" }}\n\
+             switching = {{ kind = \"periodic\", period = 12.0, duty = 0.5, offset = \"random\" }}\n"
+        ),
+        1,
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("two.toml");
+    std::fs::write(&file, &plant).unwrap();
+    let out = dir.path().join("out");
+    let o = dyndiag(&[
+        "evaluate",
+        file.to_str().unwrap(),
+        "--runs",
+        "2",
+        "--fault-free-runs",
+        "1",
+        "--faults",
+        "0.5",
+        "--disturbances",
+        "0.5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let e = stderr(&o);
+    assert!(o.status.success(), "{e}");
+    let line = plant.lines().position(|l| l.contains("Kmp = \"-0.8\"")).unwrap() + 1;
+    assert!(
+        e.contains(&format!("two.toml:{line}:"))
+            && e.contains("warning")
+            && e.contains("\"slip\"")
+            && e.contains("Kmp = -0.2")
+            && e.contains("size 0.5"),
+        "{e}"
+    );
+    assert!(
+        stdout(&o).contains("2 runs per cell and fault hypothesis (2 hypotheses)"),
+        "{}",
+        stdout(&o)
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    assert_eq!(v["warnings"].as_array().unwrap().len(), 1, "{}", v["warnings"]);
+    assert_eq!(v["runs"], 2);
+    for c in v["cells"].as_array().unwrap() {
+        assert_eq!(c["runs"], 4, "two runs for each of two hypotheses");
+        let names: Vec<&str> = c["per_fault"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|f| f["name"].as_str().unwrap())
+            .collect();
+        assert_eq!(names, ["Ke", "slip"]);
+        for f in c["per_fault"].as_array().unwrap() {
+            assert!(
+                f["decisions"].as_u64().unwrap() > 0 && f["switches"].as_u64().unwrap() > 0,
+                "{c}"
+            );
+        }
+    }
+}
+
+#[test]
 fn run_a_system_file_and_report_errors_in_it() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("r");
