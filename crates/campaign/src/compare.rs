@@ -3,9 +3,11 @@
 //! size, on a shared logarithmic probability axis.
 //!
 //! Figure 3 ([`crate::figure`]) tells banks apart by the line style of their kind only, which leaves
-//! several banks of the same style indistinguishable; here every bank has its own colour, marker
-//! shape and dash pattern, and every disturbance level its own panel, so no two lines share a style
-//! and the error probabilities of good banks (around 1 %) are as readable as those of poor ones.
+//! several banks of the same style indistinguishable; here every bank has its own colour and marker
+//! shape, and every disturbance level its own panel, so no two lines look alike and the error
+//! probabilities of good banks (around 1 %) are as readable as those of poor ones. The line style
+//! keeps Figure 3's convention: solid for interval observers (kinds `interval` and `tang-interval`),
+//! dashed for Luenberger observers, dotted for every other kind (Kalman banks), as the legend says.
 //!
 //! The document follows the conventions of [`crate::figure`]: plain SVG 1.1 with presentation
 //! attributes only (no `<style>` sheet, no element ids, no external resources, system fonts), all
@@ -89,8 +91,56 @@ const SHAPES: [Shape; 7] = [
     Shape::Star,
 ];
 
-/// Dash patterns of the banks (`""` is a solid line).
-const DASHES: [&str; 7] = ["", "7 4", "2 3", "10 3 2 3", "4 2", "12 3 2 3 2 3", "16 5"];
+/// The line style of a kind of bank, Figure 3's convention: interval observers solid, Luenberger
+/// observers dashed, every other kind dotted.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum KindStyle {
+    Interval,
+    Luenberger,
+    Other,
+}
+
+impl KindStyle {
+    /// The style of kind `kind` (compared case-insensitively, surrounding blanks ignored).
+    fn of(kind: &str) -> KindStyle {
+        let k = kind.trim();
+        if k.eq_ignore_ascii_case("interval") || k.eq_ignore_ascii_case("tang-interval") {
+            KindStyle::Interval
+        } else if k.eq_ignore_ascii_case("luenberger") {
+            KindStyle::Luenberger
+        } else {
+            KindStyle::Other
+        }
+    }
+
+    /// The stroke attributes of the line (empty for a solid line).
+    fn dash(self) -> &'static str {
+        match self {
+            KindStyle::Interval => "",
+            KindStyle::Luenberger => " stroke-dasharray=\"7 4\"",
+            KindStyle::Other => " stroke-dasharray=\"0.5 4\" stroke-linecap=\"round\"",
+        }
+    }
+
+    /// The stroke width of the line (dots need a little more to be seen).
+    fn width(self) -> f64 {
+        match self {
+            KindStyle::Other => 2.4,
+            _ => LINE_WIDTH,
+        }
+    }
+
+    /// The legend's words for the style.
+    fn describe(self) -> &'static str {
+        match self {
+            KindStyle::Interval => "solid: interval observers",
+            KindStyle::Luenberger => "dashed: Luenberger observers",
+            KindStyle::Other => "dotted: other kinds (Kalman)",
+        }
+    }
+
+    const ALL: [KindStyle; 3] = [KindStyle::Interval, KindStyle::Luenberger, KindStyle::Other];
+}
 
 impl Shape {
     fn name(self) -> &'static str {
@@ -147,12 +197,12 @@ impl Shape {
     }
 }
 
-/// Colour, marker and dash of a bank.
+/// Colour, marker and line style of a bank.
 struct Style {
     colour: String,
     shape: Shape,
-    /// The stroke-dasharray attribute of the bank's dash pattern (empty for a solid line).
-    dash: String,
+    /// The line style of the bank's kind.
+    kind: KindStyle,
 }
 
 impl Style {
@@ -160,16 +210,17 @@ impl Style {
     fn line(&self) -> LineStyle<'_> {
         LineStyle {
             colour: &self.colour,
-            width: LINE_WIDTH,
-            dash: &self.dash,
+            width: self.kind.width(),
+            dash: self.kind.dash(),
         }
     }
 }
 
-/// The style of the bank at position `i` in order of first appearance: colours and shapes go through
-/// their lists together; each further round through them takes the next dash pattern, so no two
-/// banks share all three (and from the eighth round on the colours are generated hues).
-fn style(i: usize) -> Style {
+/// The style of the bank at position `i` in order of first appearance, of kind `kind`: the line
+/// style is the kind's; colours and shapes go through their lists, the shapes one step further on
+/// each round through the colours, so that no two of the first 49 banks share both (from then on
+/// the colours are generated hues, one per bank).
+fn style(i: usize, kind: KindStyle) -> Style {
     let n = SHAPES.len();
     let (pos, round) = (i % n, i / n);
     let colour = if round < n {
@@ -179,8 +230,8 @@ fn style(i: usize) -> Style {
     };
     Style {
         colour,
-        shape: SHAPES[pos],
-        dash: dash_attr(DASHES[(pos + round) % DASHES.len()]),
+        shape: SHAPES[(pos + round) % n],
+        kind,
     }
 }
 
@@ -211,6 +262,8 @@ struct Series {
 struct Data {
     /// Bank names (trimmed), in order of first appearance.
     banks: Vec<String>,
+    /// The line style of each bank's kind (the kind of its first point).
+    kinds: Vec<KindStyle>,
     /// Distinct disturbance levels, ascending: (key, value).
     levels: Vec<(i64, f64)>,
     /// Distinct fault sizes, ascending: (key, value).
@@ -228,12 +281,14 @@ impl Data {
         let valid = drawable(points);
 
         let mut banks: Vec<String> = Vec::new();
+        let mut kinds: Vec<KindStyle> = Vec::new();
         let mut bank_index: BTreeMap<&str, usize> = BTreeMap::new();
         for p in &valid {
             let name = p.bank.trim();
             if !bank_index.contains_key(name) {
                 bank_index.insert(name, banks.len());
                 banks.push(name.to_string());
+                kinds.push(KindStyle::of(&p.kind));
             }
         }
 
@@ -281,6 +336,7 @@ impl Data {
             .min(YMIN_CAP);
         Data {
             banks,
+            kinds,
             levels,
             faults,
             series,
@@ -325,11 +381,38 @@ struct Layout {
     legend: Legend,
 }
 
-/// The notes of the legend: the confidence bar and, when some probability is zero, the open marker.
-fn notes(any_zero: bool) -> Vec<&'static str> {
-    let mut v = vec!["95 % confidence interval"];
-    if any_zero {
-        v.push("no wrong decision observed (drawn at the bottom edge)");
+/// A note of the legend, drawn with its sample.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Note {
+    /// The line style of a kind of bank present.
+    Kind(KindStyle),
+    /// The confidence bar.
+    Ci,
+    /// The open marker of a zero probability.
+    Zero,
+}
+
+impl Note {
+    fn text(self) -> &'static str {
+        match self {
+            Note::Kind(k) => k.describe(),
+            Note::Ci => "95 % confidence interval",
+            Note::Zero => "no wrong decision observed (drawn at the bottom edge)",
+        }
+    }
+}
+
+/// The notes of the legend: the line style of every kind of bank present (Figure 3's convention),
+/// the confidence bar and, when some probability is zero, the open marker.
+fn notes(data: &Data) -> Vec<Note> {
+    let mut v: Vec<Note> = KindStyle::ALL
+        .into_iter()
+        .filter(|k| data.kinds.contains(k))
+        .map(Note::Kind)
+        .collect();
+    v.push(Note::Ci);
+    if data.any_zero {
+        v.push(Note::Zero);
     }
     v
 }
@@ -365,9 +448,9 @@ impl Layout {
             .iter()
             .map(|b| LEGEND_SAMPLE + 8.0 + text_width(&truncate(b, LEGEND_LABEL_CHARS), LEGEND_FONT))
             .collect();
-        let note_w: Vec<f64> = notes(data.any_zero)
+        let note_w: Vec<f64> = notes(data)
             .iter()
-            .map(|s| LEGEND_SAMPLE + 8.0 + text_width(s, LEGEND_FONT))
+            .map(|s| LEGEND_SAMPLE + 8.0 + text_width(s.text(), LEGEND_FONT))
             .collect();
         let widest_note = note_w.iter().copied().fold(0.0, f64::max);
         let avail = w - 2.0 * MARGIN - 2.0 * LEGEND_PAD;
@@ -498,15 +581,6 @@ fn marker(out: &mut String, shape: Shape, x: f64, y: f64, class: &str, attrs: &s
     close_marker(out, end, tip);
 }
 
-/// The stroke-dasharray attribute of a dash pattern (empty for a solid line).
-fn dash_attr(dash: &str) -> String {
-    if dash.is_empty() {
-        String::new()
-    } else {
-        format!(" stroke-dasharray=\"{dash}\"")
-    }
-}
-
 /// A small document saying "no data".
 fn no_data(opts: &CompareOptions) -> String {
     let w = 360.0;
@@ -533,9 +607,12 @@ fn no_data(opts: &CompareOptions) -> String {
 /// fault value (linearly spaced when the labels fit, otherwise as evenly spaced categories).
 ///
 /// Every bank is one line per panel through its points in order of fault size, drawn with its own
-/// colour (the colour-blind-safe palette of [`crate::figure`]), marker shape (circle, square,
-/// triangle, diamond, inverted triangle, cross, star) and dash pattern; beyond seven banks colours
-/// and shapes repeat with another dash pattern, so no two banks look alike. Every point carries a
+/// colour (the colour-blind-safe palette of [`crate::figure`]) and marker shape (circle, square,
+/// triangle, diamond, inverted triangle, cross, star; beyond seven banks the shapes shift against
+/// the colours, beyond 49 the colours are generated), so no two banks look alike. The line style is
+/// the bank's kind's, as in Figure 3: solid for interval observers (kinds `interval` and
+/// `tang-interval`), dashed for Luenberger observers, dotted for every other kind (Kalman banks);
+/// the kind of a bank is that of its first point. Every point carries a
 /// vertical 95 % confidence bar with caps (a bar reaching below the axis runs to the bottom edge
 /// without a cap) and a tooltip such as "bank, fault 10 %, disturbance 100 %: 3.0 % (95 %:
 /// 2.9–3.1 %)". A probability of zero, which a log scale cannot show, is drawn at the bottom edge
@@ -543,7 +620,8 @@ fn no_data(opts: &CompareOptions) -> String {
 /// drawn at the bottom edge with a filled marker, as its tooltip says too. The banks of one fault
 /// are shifted a few pixels apart so their bars do not overlap. One legend below the panels lists
 /// the banks in order of first appearance in the input (names compared with surrounding blanks
-/// removed) in as few rows as fit, and explains the bars and open markers.
+/// removed) in as few rows as fit, and explains the line styles of the kinds present, the bars and
+/// the open markers.
 ///
 /// Points whose fault, disturbance or probability is not finite are skipped; a confidence interval
 /// with a non-finite bound is not drawn. With no drawable point the result is a small document
@@ -587,7 +665,7 @@ pub fn banks_svg(points: &[Point], opts: &CompareOptions) -> String {
     head(o, lay.w, lay.h, &lay.title, &opts.title, UNTITLED);
 
     let (top, bottom) = (lay.py, lay.bottom());
-    let styles: Vec<Style> = (0..data.banks.len()).map(style).collect();
+    let styles: Vec<Style> = data.kinds.iter().enumerate().map(|(i, &k)| style(i, k)).collect();
     let nb = data.banks.len();
     let dodge = (0.4 * lay.axis.min_gap(&data.faults, 0.0) / nb as f64).min(4.0);
 
@@ -780,7 +858,7 @@ fn legend(o: &mut String, lay: &Layout, data: &Data, styles: &[Style]) {
     );
     let mut sx = lg.x + LEGEND_PAD;
     let mut r = lg.rows;
-    for (k, (text, w)) in notes(data.any_zero).iter().zip(&lg.notes).enumerate() {
+    for (k, (note, w)) in notes(data).iter().zip(&lg.notes).enumerate() {
         if k > 0 && !lg.notes_one_row {
             sx = lg.x + LEGEND_PAD;
             r += 1;
@@ -788,10 +866,17 @@ fn legend(o: &mut String, lay: &Layout, data: &Data, styles: &[Style]) {
         let y = row_y(r) + 6.0;
         let cx = sx + LEGEND_SAMPLE / 2.0;
         o.push_str("<g class=\"legend-note\">");
-        if k == 0 {
-            legend_ci_sample(o, cx, y);
-        } else {
-            marker(
+        match note {
+            Note::Kind(kind) => {
+                let attrs = format!(
+                    " class=\"legend-line\" stroke=\"#555555\" stroke-width=\"{}\"{}",
+                    num(kind.width()),
+                    kind.dash()
+                );
+                hline(o, sx, sx + LEGEND_SAMPLE, y, &attrs);
+            }
+            Note::Ci => legend_ci_sample(o, cx, y),
+            Note::Zero => marker(
                 o,
                 Shape::Circle,
                 cx,
@@ -799,9 +884,9 @@ fn legend(o: &mut String, lay: &Layout, data: &Data, styles: &[Style]) {
                 "legend-marker",
                 &marker_attrs("#555555", true),
                 "",
-            );
+            ),
         }
-        legend_label(o, sx + LEGEND_SAMPLE + 8.0, y, text);
+        legend_label(o, sx + LEGEND_SAMPLE + 8.0, y, note.text());
         sx += w + LEGEND_COL_GAP;
     }
     o.push_str("</g>");

@@ -3,10 +3,19 @@
 use dyndiag_campaign::compare::{CompareOptions, banks_svg};
 use dyndiag_campaign::figure::Point;
 
+/// The kind of the example's banks (a bank of another name is of a kind of its own name).
+fn kind_of(bank: &str) -> &str {
+    match bank {
+        "tang" => "tang-interval",
+        "kalman-tracks" | "kalman-band" | "mmae" => "kalman",
+        b => b,
+    }
+}
+
 fn point(bank: &str, fault: f64, disturbance: f64, p: f64, half: f64) -> Point {
     Point {
         bank: bank.to_string(),
-        kind: bank.to_string(),
+        kind: kind_of(bank).to_string(),
         fault,
         disturbance,
         p_error: p,
@@ -269,8 +278,27 @@ fn every_bank_has_its_own_style() {
         for b in &styles[i + 1..] {
             assert_ne!(a.1, b.1, "colours of {} and {}", a.0, b.0);
             assert_ne!(a.2, b.2, "markers of {} and {}", a.0, b.0);
-            assert_ne!(a.3, b.3, "dashes of {} and {}", a.0, b.0);
         }
+        // Figure 3's convention: interval kinds solid, Luenberger dashed, other kinds dotted.
+        let dash = match kind_of(&a.0) {
+            "interval" | "tang-interval" => "",
+            "luenberger" => "7 4",
+            _ => "0.5 4",
+        };
+        assert_eq!(a.3, dash, "line of {}", a.0);
+    }
+    // The legend says which line style is which kind.
+    let notes: Vec<String> = with_class(&doc, "legend-note").map(|n| text_of(&n)).collect();
+    for (note, dash) in [
+        ("solid: interval observers", None),
+        ("dashed: Luenberger observers", Some("7 4")),
+        ("dotted: other kinds (Kalman)", Some("0.5 4")),
+    ] {
+        let n = with_class(&doc, "legend-note")
+            .find(|n| text_of(n) == note)
+            .unwrap_or_else(|| panic!("{note} in {notes:?}"));
+        let sample = n.children().find(|c| c.has_tag_name("line")).unwrap();
+        assert_eq!(sample.attribute("stroke-dasharray"), dash, "{note}");
     }
     // Legend: one entry per bank, in input order, with the bank's line style.
     let entries: Vec<_> = with_class(&doc, "legend-entry").collect();
@@ -308,8 +336,9 @@ fn many_banks_stay_distinct() {
         let style = (
             line.attribute("stroke").unwrap().to_string(),
             m.attribute("class").unwrap().to_string(),
-            line.attribute("stroke-dasharray").unwrap_or("").to_string(),
         );
+        // One kind: one line style for all, told apart by colour and marker.
+        assert_eq!(line.attribute("stroke-dasharray"), Some("0.5 4"));
         assert!(!seen.contains(&style), "{bank} repeats {style:?}");
         seen.push(style);
     }
