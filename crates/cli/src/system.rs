@@ -96,9 +96,19 @@ fn summary(o: &Outcome, report: &Path) -> Result<()> {
     let mut w = std::io::stdout().lock();
     writeln!(w, "dyndiag: {}", o.spec.name)?;
     writeln!(w)?;
-    writeln!(w, "{:<44} {:>8} {:>22}", "", "paper", "dyndiag")?;
-    for (what, paper, ours) in dyndiag_report::html::comparison(o) {
-        writeln!(w, "{what:<44} {paper:>8} {ours:>22}")?;
+    // The paper's numbers only beside the paper's own example (the AUV software).
+    match dyndiag_report::html::paper_comparison(o) {
+        Some(rows) => {
+            writeln!(w, "{:<44} {:>8} {:>22}", "", "paper", "dyndiag")?;
+            for (what, paper, ours) in rows {
+                writeln!(w, "{what:<44} {paper:>8} {ours:>22}")?;
+            }
+        }
+        None => {
+            for (what, ours) in dyndiag_report::html::system_numbers(o) {
+                writeln!(w, "{what:<44} {ours:>22}")?;
+            }
+        }
     }
     let r = &o.resolution;
     writeln!(w)?;

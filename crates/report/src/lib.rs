@@ -5,6 +5,7 @@
 #![warn(missing_docs)]
 
 pub mod html;
+pub mod paper;
 pub mod run;
 pub mod system;
 pub mod tables;

@@ -10,6 +10,9 @@ pub struct Entry {
     pub text: String,
     /// Details shown on hover (interval, counts).
     pub tip: String,
+    /// A second, smaller line shown with the text: how many of the cell's decisions were
+    /// undetermined (`12 undet.`), in the tables of decisions; empty in the others.
+    pub note: String,
     /// Whether this is the best entry of its column, by the table's own measure (the lowest shown
     /// number, except for false alarms: the fewest false alarms and undetermined decisions
     /// together). Never set in tables without a best (latency, undetermined).
@@ -51,7 +54,13 @@ pub fn level(x: f64) -> String {
     format!("{:.0} %", x * 100.0)
 }
 
-/// Build a pivot of `value` (text, tip, sort key; `None` for no value) over every bank and cell.
+/// How many decisions were undetermined, as a pivot entry's note: `12 undet.`.
+pub fn undetermined_note(n: u64) -> String {
+    format!("{n} undet.")
+}
+
+/// Build a pivot of `value` (text, tip, sort key; `None` for no value) over every bank and cell;
+/// `note` gives every entry of a cell its note (also where the value is missing).
 /// With `lower_is_better`, the entry with the lowest key in each column is marked best (ties all
 /// marked). O(banks · cells²).
 fn pivot(
@@ -59,6 +68,7 @@ fn pivot(
     title: &str,
     lower_is_better: bool,
     value: impl Fn(&Cell) -> Option<(String, String, f64)>,
+    note: impl Fn(&Cell) -> String,
 ) -> Pivot {
     let columns = r.grid();
     let banks = r.banks();
@@ -74,6 +84,7 @@ fn pivot(
                         entries.push(Some(Entry {
                             text,
                             tip,
+                            note: note(c),
                             best: false,
                         }));
                         ks.push(key.is_finite().then_some(key));
@@ -82,6 +93,7 @@ fn pivot(
                         entries.push(Some(Entry {
                             text: "—".into(),
                             tip: String::new(),
+                            note: note(c),
                             best: false,
                         }));
                         ks.push(None);
@@ -117,85 +129,110 @@ fn pivot(
     }
 }
 
-/// Wrong decisions, %, with the Wilson interval and counts on hover; the lowest of each column best.
+/// Wrong decisions, %, with the Wilson interval and counts on hover, and the cell's undetermined
+/// decisions as its note; the lowest of each column best.
 pub fn wrong_decisions(r: &Results) -> Pivot {
-    pivot(r, "Wrong decisions, %", true, |c| {
-        c.p_error.is_finite().then(|| {
-            (
-                pct(c.p_error),
-                format!(
-                    "95 %: {}–{} % ({} of {} decisions wrong, {} undetermined)",
-                    pct(c.ci95[0]),
-                    pct(c.ci95[1]),
-                    c.errors,
-                    c.decisions,
-                    c.undetermined
-                ),
-                // Compared at the shown precision, so that equal-looking entries are equally best.
-                (c.p_error * 1000.0).round(),
-            )
-        })
-    })
+    pivot(
+        r,
+        "Wrong decisions, %",
+        true,
+        |c| {
+            c.p_error.is_finite().then(|| {
+                (
+                    pct(c.p_error),
+                    format!(
+                        "95 %: {}–{} % ({} of {} decisions wrong, {} undetermined)",
+                        pct(c.ci95[0]),
+                        pct(c.ci95[1]),
+                        c.errors,
+                        c.decisions,
+                        c.undetermined
+                    ),
+                    // Compared at the shown precision, so that equal-looking entries are equally best.
+                    (c.p_error * 1000.0).round(),
+                )
+            })
+        },
+        |c| undetermined_note(c.undetermined),
+    )
 }
 
 /// Mean decision latency after a fault switch, s, with the median, 90th percentile and the share of
 /// switches detected on hover.
 pub fn latency(r: &Results) -> Pivot {
-    pivot(r, "Decision latency after a fault switch (mean), s", false, |c| {
-        let l = &c.latency;
-        l.measured_mean().map(|mean| {
-            (
-                format!("{mean:.2}"),
-                format!(
-                    "median {:.2} s, 90th percentile {:.2} s; {} of {} switches detected",
-                    l.median, l.p90, l.detected, l.switches
-                ),
-                mean,
-            )
-        })
-    })
+    pivot(
+        r,
+        "Decision latency after a fault switch (mean), s",
+        false,
+        |c| {
+            let l = &c.latency;
+            l.measured_mean().map(|mean| {
+                (
+                    format!("{mean:.2}"),
+                    format!(
+                        "median {:.2} s, 90th percentile {:.2} s; {} of {} switches detected",
+                        l.median, l.p90, l.detected, l.switches
+                    ),
+                    mean,
+                )
+            })
+        },
+        |_| String::new(),
+    )
 }
 
 /// False alarms in the fault-free runs, % of decision instants, with the Wilson interval and the
-/// counts on hover. The best of a column is the bank with the fewest fault-free instants that did not
+/// counts on hover, and the fault-free undetermined decisions as the note. The best of a column is the bank with the fewest fault-free instants that did not
 /// decide "no fault" (false alarms and undetermined together), so that a bank that never decides is
 /// not the best.
 pub fn false_alarms(r: &Results) -> Pivot {
-    pivot(r, "False alarms in fault-free runs, %", true, |c| {
-        let f = &c.fault_free;
-        f.measured_rate().map(|rate| {
-            let undetermined = f.undetermined_share().unwrap_or(0.0);
-            (
-                pct(rate),
-                format!(
-                    "95 %: {}–{} % ({} of {} decisions in {} fault-free runs, {} undetermined)",
-                    pct(f.ci95[0]),
-                    pct(f.ci95[1]),
-                    f.false_alarms,
-                    f.decisions,
-                    f.runs,
-                    f.undetermined
-                ),
-                ((rate + undetermined) * 1000.0).round(),
-            )
-        })
-    })
+    pivot(
+        r,
+        "False alarms in fault-free runs, %",
+        true,
+        |c| {
+            let f = &c.fault_free;
+            f.measured_rate().map(|rate| {
+                let undetermined = f.undetermined_share().unwrap_or(0.0);
+                (
+                    pct(rate),
+                    format!(
+                        "95 %: {}–{} % ({} of {} decisions in {} fault-free runs, {} undetermined)",
+                        pct(f.ci95[0]),
+                        pct(f.ci95[1]),
+                        f.false_alarms,
+                        f.decisions,
+                        f.runs,
+                        f.undetermined
+                    ),
+                    ((rate + undetermined) * 1000.0).round(),
+                )
+            })
+        },
+        |c| undetermined_note(c.fault_free.undetermined),
+    )
 }
 
 /// Undetermined decisions in the fault-free runs, % of decision instants (`None` when no bank has
 /// any: then there is nothing to show).
 pub fn fault_free_undetermined(r: &Results) -> Option<Pivot> {
     r.cells.iter().any(|c| c.fault_free.undetermined > 0).then(|| {
-        pivot(r, "Undetermined decisions in fault-free runs, %", false, |c| {
-            let f = &c.fault_free;
-            f.undetermined_share().map(|u| {
-                (
-                    pct(u),
-                    format!("{} of {} decisions", f.undetermined, f.decisions),
-                    u,
-                )
-            })
-        })
+        pivot(
+            r,
+            "Undetermined decisions in fault-free runs, %",
+            false,
+            |c| {
+                let f = &c.fault_free;
+                f.undetermined_share().map(|u| {
+                    (
+                        pct(u),
+                        format!("{} of {} decisions", f.undetermined, f.decisions),
+                        u,
+                    )
+                })
+            },
+            |_| String::new(),
+        )
     })
 }
 
