@@ -41,10 +41,61 @@ fn the_report_has_every_section_and_valid_inline_svg() {
         "Live run",
         "the paper's Figure 3",
         "Every bank side by side",
-        "Assumptions of this reproduction",
+        "Notes and assumptions of this reproduction",
+        "docs/auv-example.md",
+        "the paper's gravimeter platform",
     ] {
         assert!(html.contains(part), "{part}");
     }
+    // The AUV software is the paper's example: the comparison with the paper's figures is shown,
+    // and beside the gravimeter the paper's Figure 3 remark with the numbers computed here.
+    let rows = dyndiag_report::html::paper_comparison(&o).expect("the AUV example");
+    assert!(
+        rows.iter()
+            .any(|(w, p, _)| w == "state dimension of the parallel model" && p == "192")
+    );
+    assert!(
+        rows.iter()
+            .any(|(w, p, _)| w == "test and reference sequences" && p == "684")
+    );
+    let remark = dyndiag_report::html::figure3_remark(&o.units[0]).expect("the gravimeter");
+    assert!(
+        remark.contains("interval bank ≈ 25 %, Luenberger bank ≈ 50 %"),
+        "{remark}"
+    );
+    let corner = |bank: &str| o.units[0].results.cell(bank, 0.1, 1.0).unwrap().p_error;
+    let (i, l) = (corner("interval"), corner("luenberger"));
+    let computed = format!(
+        "Computed here: interval “interval” {} %; Luenberger “luenberger” {} %.",
+        dyndiag_report::tables::pct(i),
+        dyndiag_report::tables::pct(l)
+    );
+    assert!(remark.contains(&computed), "{remark}");
+    let holds = if i < l { "holds" } else { "does not hold" };
+    assert!(
+        remark.contains(&format!("Luenberger bank) {holds} here")),
+        "{remark}"
+    );
+    let escaped = dyndiag_render::xml_escape(&remark);
+    assert!(html.contains(&escaped));
+    // Every file the report cites exists.
+    for p in [
+        "docs/auv-example.md",
+        "docs/parallel-model.md",
+        "docs/plant-format.md",
+        "docs/evaluation.md",
+        "examples/auv/gravimeter.toml",
+    ] {
+        assert!(html.contains(p), "{p}");
+        assert!(
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../..")
+                .join(p)
+                .exists(),
+            "{p}"
+        );
+    }
+    assert!(!html.contains("test-based-diagnosis.md"));
     // Self-contained: no scripts, no external resources.
     assert!(!html.contains("<script") && !html.contains("src=\"http") && !html.contains("href=\"http"));
     // Every inline SVG is well-formed XML.
@@ -62,6 +113,19 @@ fn the_report_has_every_section_and_valid_inline_svg() {
         md.contains("| computational paths (chains) | 36 | 15 (proved minimum) |"),
         "{md}"
     );
+    assert!(md.contains(&remark), "{md}");
+    assert!(!md.contains("Some(") && !md.contains("None"), "{md}");
+    // Figure 2 of the AUV software is too wide for the page left to right: it is drawn top to
+    // bottom, unscaled.
+    let fig = &html[html.find("<div class=\"fig graph\">").unwrap()..];
+    let width: f64 = fig[fig.find(" width=\"").unwrap() + 8..]
+        .split('"')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(width <= dyndiag_report::html::FIGURE_WIDTH, "{width}");
+    assert!(html.contains(".fig svg{max-width:none"));
     for part in [
         "Wrong decisions, %",
         "Decision latency after a fault switch (mean), s",
