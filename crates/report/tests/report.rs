@@ -43,10 +43,12 @@ fn the_report_has_every_section_and_valid_inline_svg() {
         "Every bank side by side",
         "Notes and assumptions of this reproduction",
         "docs/auv-example.md",
-        "the paper's gravimeter platform",
+        "gravimeter platform (equations (4)–(5))",
     ] {
         assert!(html.contains(part), "{part}");
     }
+    // Text of the notes is escaped: the apostrophe too.
+    assert!(html.contains("the paper&apos;s gravimeter platform"));
     // The AUV software is the paper's example: the comparison with the paper's figures is shown,
     // and beside the gravimeter the paper's Figure 3 remark with the numbers computed here.
     let rows = dyndiag_report::html::paper_comparison(&o).expect("the AUV example");
