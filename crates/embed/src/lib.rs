@@ -23,7 +23,7 @@
 //! outs × { slots, then `slots` local link indices }   the links whose words an outgoing exchange carries
 //! ```
 //!
-//! Reference: the session table of `test-based-diagnosis.md` §2; each slot of an exchange is one session
+//! Reference: the session table of `docs/parallel-model.md` ("Chains and sessions"); each slot of an exchange is one session
 //! of one chain.
 
 #![no_std]

@@ -1,6 +1,6 @@
 //! Links and chains over GF(2), and their periodically non-stationary behaviour.
 //!
-//! Normative semantics (`test-based-diagnosis.md`, §2). A chain of `n` links, link `i` (0-based here):
+//! Normative semantics (`docs/parallel-model.md`, "Chains and sessions"). A chain of `n` links, link `i` (0-based here):
 //!
 //! ```text
 //! x_i(k+1) = f_i x_i(k) + g_i u_i(k),   y_i(k) = h_i x_i(k)      over GF(2)

@@ -1,4 +1,4 @@
-//! The `dyndiag.parallel-model.v1` JSON document (normative schema of `test-based-diagnosis.md`, §4):
+//! The `dyndiag.parallel-model.v1` JSON document (normative schema in `docs/parallel-model.md`, "Export"):
 //! writing a model with its tests and references, and reading one back with errors that say where.
 //!
 //! Bit matrices are arrays of row strings of `'0'`/`'1'` (row-major, first character = column 0); words

@@ -1,5 +1,5 @@
 //! The fault class: every single addressing fault of a chain's exchanges, and single-entry distortions of
-//! its link matrices (`test-based-diagnosis.md`, §3).
+//! its link matrices (`docs/parallel-model.md`, "The fault class").
 
 use std::borrow::Cow;
 use std::fmt;

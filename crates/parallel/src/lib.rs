@@ -2,7 +2,7 @@
 //!
 //! Stage 2 of the synthesis in Section 2 of Lukoyanov, Kolesov, Gruzlikov, Tolmacheva, "Models of Dynamic
 //! Systems in Diagnostic Tasks", Symmetry 14 (2022) 1433, with the normative semantics of
-//! `test-based-diagnosis.md`: every computational path becomes a chain of linear dynamic links over
+//! `docs/parallel-model.md`: every computational path becomes a chain of linear dynamic links over
 //! GF(2); the chains form the periodically non-stationary parallel model, from which complete tests and
 //! reference responses are synthesised.
 

@@ -52,7 +52,8 @@ pub fn cited(text: &str) -> Vec<(String, bool)> {
     out
 }
 
-/// The files to scan: README.md, BENCHMARKS.md, docs/*.md and examples/**/*.toml.
+/// The files to scan: README.md, BENCHMARKS.md, docs/*.md, examples/**/*.toml and the library
+/// sources crates/*/src/**/*.rs (their doc comments).
 fn scanned() -> Vec<PathBuf> {
     let root = root();
     let mut files = vec![root.join("README.md"), root.join("BENCHMARKS.md")];
@@ -74,6 +75,21 @@ fn scanned() -> Vec<PathBuf> {
             }
         }
     }
+    let mut stack: Vec<PathBuf> = std::fs::read_dir(root.join("crates"))
+        .unwrap()
+        .map(|e| e.unwrap().path().join("src"))
+        .filter(|p| p.is_dir())
+        .collect();
+    while let Some(dir) = stack.pop() {
+        for e in std::fs::read_dir(&dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|e| e == "rs") {
+                files.push(p);
+            }
+        }
+    }
     files.retain(|p| p.exists());
     files
 }
@@ -83,7 +99,16 @@ pub fn dangling(files: &[PathBuf]) -> Vec<String> {
     let root = root();
     let mut bad = Vec::new();
     for f in files {
-        let text = std::fs::read_to_string(f).unwrap();
+        let mut text = std::fs::read_to_string(f).unwrap();
+        if f.extension().is_some_and(|e| e == "rs") {
+            // Only the documentation: `//!` and `///` lines.
+            text = text
+                .lines()
+                .map(str::trim_start)
+                .filter(|l| l.starts_with("//!") || l.starts_with("///"))
+                .collect::<Vec<_>>()
+                .join("\n");
+        }
         for (path, bare) in cited(&text) {
             let ok = if bare {
                 OUTPUTS.contains(&path.as_str())
