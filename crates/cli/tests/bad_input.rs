@@ -9,6 +9,7 @@ use std::process::{Command, Output};
 const GRAVIMETER: &str = include_str!("../../../examples/auv/gravimeter.toml");
 const SOFTWARE: &str = include_str!("../../../examples/auv/software.toml");
 const SYSTEM: &str = include_str!("../../../examples/auv/system.toml");
+const GRAVIMETER_PAPER: &str = include_str!("../../../examples/auv/gravimeter-paper.toml");
 
 /// Address-space limit of the size cases, KiB.
 const LIMIT_KB: u64 = 2 * 1024 * 1024;
@@ -61,6 +62,7 @@ impl Work {
         let dir = tempfile::tempdir().unwrap();
         for (name, text) in [
             ("gravimeter.toml", GRAVIMETER),
+            ("gravimeter-paper.toml", GRAVIMETER_PAPER),
             ("software.toml", SOFTWARE),
             ("system.toml", SYSTEM),
         ] {

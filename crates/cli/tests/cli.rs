@@ -159,19 +159,24 @@ fn demo_runs_without_arguments() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
+    // Two dynamic units (the gravimeter and the paper's regime): their files are numbered.
     for f in [
         "paths.json",
         "model.json",
         "live.json",
-        "results.json",
+        "results-0.json",
+        "results-1.json",
+        "results-1.csv",
         "figure2.svg",
-        "figure3.svg",
-        "banks.svg",
+        "figure3-0.svg",
+        "figure3-1.svg",
+        "banks-1.svg",
         "report.md",
         "report.html",
     ] {
         assert!(dir.path().join("dyndiag-demo").join(f).exists(), "{f}");
     }
+    assert!(!dir.path().join("dyndiag-demo").join("results.json").exists());
     assert!(stdout(&o).contains("computational paths"));
     assert!(stdout(&o).contains("report: "));
 }
@@ -556,7 +561,7 @@ fn run_a_system_file_and_report_errors_in_it() {
         .unwrap()
         .replace("GRAV_RX", "NOPE");
     std::fs::write(&sys, text).unwrap();
-    for f in ["software.toml", "gravimeter.toml"] {
+    for f in ["software.toml", "gravimeter.toml", "gravimeter-paper.toml"] {
         std::fs::copy(repo_root().join("examples/auv").join(f), dir.path().join(f)).unwrap();
     }
     let o = dyndiag(&["run", sys.to_str().unwrap(), "--out", out.to_str().unwrap()]);

@@ -366,6 +366,7 @@ fn an_output_folder_holding_an_input_is_refused_before_any_work() {
     fs::create_dir(d.join("rep")).unwrap();
     fs::copy(example("software.toml"), d.join("rep/report.md")).unwrap();
     fs::copy(example("gravimeter.toml"), d.join("gravimeter.toml")).unwrap();
+    fs::copy(example("gravimeter-paper.toml"), d.join("gravimeter-paper.toml")).unwrap();
     let system = fs::read_to_string(example("system.toml"))
         .unwrap()
         .replace("\"software.toml\"", "\"rep/report.md\"");

@@ -2,6 +2,10 @@
 //! against a NumPy/python-control script doing the same per-sample work for the Luenberger bank
 //! (`bench/luenberger_bank.py`), measured in the same run.
 //!
+//! Then the cost of the disturbance knowledge on the paper-regime plant: each bank of
+//! `examples/auv/gravimeter-paper.toml` alone, with the harmonics (time-varying bounds, feed-forward)
+//! and without (amplitude-sum box, no feed-forward), as nanoseconds per sample beyond the simulation.
+//!
 //! Run: `cargo bench -p dyndiag-functional --bench bank`.
 
 use std::process::Command;
@@ -79,5 +83,48 @@ fn main() {
             println!("ratio dyndiag / python (Luenberger bank): ×{:.0}", lue / p);
         }
         None => println!("(python3 with numpy, scipy and control not available: no comparison)"),
+    }
+    knowledge_cost(root);
+}
+
+/// Nanoseconds per sample of each bank of the paper-regime plant beyond the simulation, in one run.
+fn knowledge_cost(root: &str) {
+    let plant = Plant::load(format!("{root}/examples/auv/gravimeter-paper.toml")).expect("example");
+    let hyps = hypotheses(&plant, Some(0.1)).expect("hypotheses");
+    let sim = Simulator::new(&plant, hyps.clone());
+    let settings = RunSettings {
+        fault: Some(0),
+        disturbance_scale: 1.0,
+        keep_states: false,
+    };
+    let runs = 20;
+    let trajs: Vec<_> = (0..runs)
+        .map(|r| sim.run(&plant, &settings, &mut Rng::for_run(1, 0, r)))
+        .collect();
+    let samples = (runs as usize * plant.simulation.samples()) as f64;
+    println!();
+    println!("paper-regime plant ({} harmonics), ns per sample per bank (2 observers), one thread:", {
+        plant.disturbances.iter().map(|d| d.harmonics.len()).sum::<usize>()
+    });
+    println!();
+    println!("| bank | knowledge | ns/sample |");
+    println!("|---|---|---:|");
+    for b in &plant.banks {
+        let d = design(&plant, b, &hyps, 1.0).expect("design");
+        let t = Instant::now();
+        let mut wrong = 0;
+        for traj in &trajs {
+            wrong += run_bank(&plant, &d, traj, false).tally().1;
+        }
+        std::hint::black_box(wrong);
+        let ns = t.elapsed().as_secs_f64() * 1e9 / samples;
+        let knowledge = match &b.decision {
+            dyndiag_plant::Decision::Luenberger(l) => format!("{:?}", l.disturbance),
+            dyndiag_plant::Decision::Interval(i) | dyndiag_plant::Decision::TangInterval(i) => {
+                format!("{:?}", i.disturbance)
+            }
+            _ => String::new(),
+        };
+        println!("| {} | {knowledge} | {ns:.0} |", b.name);
     }
 }

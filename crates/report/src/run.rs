@@ -343,6 +343,12 @@ pub fn run_system(
     for (i, (u, plant)) in spec.units.iter().zip(plants).enumerate() {
         progress(&format!("observer banks of {}: Monte Carlo campaign", plant.name));
         let opts = unit_options(u);
+        // The plan was checked with the system file; what it found questionable is said here.
+        if let Ok(planned) = dyndiag_campaign::plan(&plant, &opts) {
+            for w in &planned.warnings {
+                progress(&format!("warning: {w}"));
+            }
+        }
         let results =
             evaluate(&plant, &opts, runs).map_err(|e| unit_error(&loc, &spec, i, &plant, &opts, e))?;
         units.push(UnitOutcome {

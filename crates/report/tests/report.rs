@@ -13,21 +13,28 @@ fn short_system() -> String {
     dyndiag_examples::AUV_SYSTEM
         .text
         .replace("runs = 100", "runs = 4")
+        .replace("runs = 200", "runs = 4")
         .replace("periods = 60", "periods = 40")
 }
 
 #[test]
 fn the_report_has_every_section_and_valid_inline_svg() {
-    let seen = std::sync::Mutex::new((0usize, 0usize));
+    // (most runs done, total) of each campaign in turn.
+    let seen = std::sync::Mutex::new(Vec::<(usize, usize)>::new());
     let runs = |done: usize, total: usize| {
         let mut s = seen.lock().unwrap();
-        *s = (s.0.max(done), total);
+        match s.last_mut() {
+            Some(last) if last.1 == total && !(last.0 == last.1 && done < last.0) => last.0 = last.0.max(done),
+            _ => s.push((done, total)),
+        }
     };
     let o = run_system("system.toml", &short_system(), &resolve, None, &|_| {}, &runs).unwrap();
-    // The campaign reported its runs to the end: 4 evaluated, 50 fault-free and 20 tuning runs per
-    // cell of the 3 × 3 grid.
-    let (done, total) = *seen.lock().unwrap();
-    assert_eq!((done, total), (9 * (4 + 50 + 20), 9 * (4 + 50 + 20)));
+    // Both campaigns reported their runs to the end; the gravimeter's: 4 evaluated, 50 fault-free
+    // and 20 tuning runs per cell of the 3 × 3 grid.
+    let seen = seen.lock().unwrap().clone();
+    assert_eq!(seen.len(), 2, "{seen:?}");
+    assert_eq!(seen[0], (9 * (4 + 50 + 20), 9 * (4 + 50 + 20)));
+    assert!(seen[1].0 == seen[1].1 && seen[1].1 >= 9 * 4, "{seen:?}");
     assert_eq!(o.doc.summary.missed, 0);
     let live = o.live.as_ref().unwrap();
     assert!(live.detected && live.false_alarms == 0);
@@ -109,7 +116,11 @@ fn the_report_has_every_section_and_valid_inline_svg() {
         n += 1;
         rest = &rest[j..];
     }
-    assert_eq!(n, 4, "figure 2, the live timeline, figure 3, every bank");
+    assert_eq!(o.units.len(), 2, "the gravimeter and the paper's regime");
+    assert_eq!(n, 2 + 2 * o.units.len(), "figure 2, the live timeline, per unit figure 3 and every bank");
+    // The paper-regime unit is the paper's gravimeter too: its remark is there, computed.
+    let remark2 = dyndiag_report::html::figure3_remark(&o.units[1]).expect("the paper's regime");
+    assert!(html.contains(&dyndiag_render::xml_escape(&remark2)));
     let md = report_md(&o);
     assert!(
         md.contains("| computational paths (chains) | 36 | 15 (proved minimum) |"),

@@ -77,7 +77,7 @@ fn assert_problem(e: &SystemErrors, text: &str, key: &str, needle: &str, message
 #[test]
 fn the_example_is_valid() {
     let c = check_system("system.toml", EXAMPLE, &resolve, false).unwrap();
-    assert_eq!(c.spec.units.len(), 1);
+    assert_eq!(c.spec.units.len(), 2, "the gravimeter and the paper's regime");
     assert_eq!(c.faults.len(), 1);
     assert_eq!(c.spec.computing.live.as_ref().unwrap().periods, 60);
 }
