@@ -103,9 +103,16 @@ fn knowledge_cost(root: &str) {
         .collect();
     let samples = (runs as usize * plant.simulation.samples()) as f64;
     println!();
-    println!("paper-regime plant ({} harmonics), ns per sample per bank (2 observers), one thread:", {
-        plant.disturbances.iter().map(|d| d.harmonics.len()).sum::<usize>()
-    });
+    println!(
+        "paper-regime plant ({} harmonics), ns per sample per bank (2 observers), one thread:",
+        {
+            plant
+                .disturbances
+                .iter()
+                .map(|d| d.harmonics.len())
+                .sum::<usize>()
+        }
+    );
     println!();
     println!("| bank | knowledge | ns/sample |");
     println!("|---|---|---:|");

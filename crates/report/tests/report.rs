@@ -24,7 +24,9 @@ fn the_report_has_every_section_and_valid_inline_svg() {
     let runs = |done: usize, total: usize| {
         let mut s = seen.lock().unwrap();
         match s.last_mut() {
-            Some(last) if last.1 == total && !(last.0 == last.1 && done < last.0) => last.0 = last.0.max(done),
+            Some(last) if last.1 == total && !(last.0 == last.1 && done < last.0) => {
+                last.0 = last.0.max(done)
+            }
             _ => s.push((done, total)),
         }
     };
@@ -117,7 +119,11 @@ fn the_report_has_every_section_and_valid_inline_svg() {
         rest = &rest[j..];
     }
     assert_eq!(o.units.len(), 2, "the gravimeter and the paper's regime");
-    assert_eq!(n, 2 + 2 * o.units.len(), "figure 2, the live timeline, per unit figure 3 and every bank");
+    assert_eq!(
+        n,
+        2 + 2 * o.units.len(),
+        "figure 2, the live timeline, per unit figure 3 and every bank"
+    );
     // The paper-regime unit is the paper's gravimeter too: its remark is there, computed.
     let remark2 = dyndiag_report::html::figure3_remark(&o.units[1]).expect("the paper's regime");
     assert!(html.contains(&dyndiag_render::xml_escape(&remark2)));
