@@ -487,7 +487,8 @@ fn system_file_errors_name_their_line_and_key_and_nothing_runs() {
             "units[0].plant",
             "neg.toml:104:",
             "faults[0].deviations.Ke",
-            "units[1].plant",
+            // After the example's own units.
+            &format!("units[{}].plant", SYSTEM.matches("[[units]]").count()),
             &format!("unobs.toml:{}:", line_of(&unobs, "name = \"luenberger\"")),
             "banks[0]",
         ],

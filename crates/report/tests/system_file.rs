@@ -293,7 +293,10 @@ fn the_files_named_are_checked_with_their_own_lines() {
     .collect::<String>();
     let text = format!("{EXAMPLE}{units}");
     let e = problems_with(&text, &r);
+    // The added units are numbered after the example's own: unit(1) is the first added.
+    let base = EXAMPLE.matches("[[units]]").count();
     let unit = |i: usize| {
+        let i = base - 1 + i;
         e.for_key(&format!("units[{i}].plant"))
             .unwrap_or_else(|| panic!("units[{i}]: {e}"))
     };
