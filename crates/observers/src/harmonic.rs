@@ -59,6 +59,54 @@ pub struct HarmonicBound {
     pub phase: Option<(f64, f64)>,
 }
 
+/// The most a computed `(sin θ_k, cos θ_k)` of [`Phasor`] may differ from the exact values, in
+/// each coordinate, besides the rounding of `θ_k` itself: up to 255 rotations by `ω h` between two
+/// exact evaluations, each with a relative error below `4 ε`.
+pub const PHASE_ROUNDING: f64 = 4096.0 * f64::EPSILON;
+
+/// How many consecutive samples a [`Phasor`] advances by rotation before it evaluates `sin_cos` again.
+const REANCHOR: u64 = 256;
+
+/// `(sin θ_k, cos θ_k)` for `θ_k = ω h k + φ`, advanced from sample to sample by one rotation (two
+/// multiplications and additions) instead of one `sin_cos`, and evaluated exactly every
+/// [`REANCHOR`] samples or whenever `k` does not follow the previous one.
+#[derive(Debug, Clone)]
+struct Phasor {
+    next: u64,
+    sn: f64,
+    cs: f64,
+    rot_c: f64,
+    rot_s: f64,
+}
+
+impl Phasor {
+    fn new(omega: f64, h: f64) -> Self {
+        let (rot_s, rot_c) = (omega * h).sin_cos();
+        Phasor {
+            next: u64::MAX,
+            sn: 0.0,
+            cs: 1.0,
+            rot_c,
+            rot_s,
+        }
+    }
+
+    /// `(sin θ_k, cos θ_k)`, within [`PHASE_ROUNDING`] plus the rounding of `θ_k`.
+    fn at(&mut self, k: u64, omega: f64, h: f64, phi: f64) -> (f64, f64) {
+        if k != self.next || k % REANCHOR == 0 {
+            let (sn, cs) = (omega * (k as f64 * h) + phi).sin_cos();
+            self.sn = sn;
+            self.cs = cs;
+        } else {
+            let (sn, cs) = (self.sn, self.cs);
+            self.sn = sn * self.rot_c + cs * self.rot_s;
+            self.cs = cs * self.rot_c - sn * self.rot_s;
+        }
+        self.next = k.wrapping_add(1);
+        (self.sn, self.cs)
+    }
+}
+
 /// One component prepared for a sampled model.
 #[derive(Debug, Clone)]
 struct Component {
@@ -90,6 +138,8 @@ pub struct HarmonicForcing {
     n: usize,
     h: f64,
     comps: Vec<Component>,
+    /// The phases of the known part, advanced sample by sample.
+    phasors: Vec<Phasor>,
     /// Σ a_hi max(|S|, |C|) per state (the magnitude of w_k), for the accuracy allowances.
     magnitude: DVector<f64>,
 }
@@ -99,11 +149,13 @@ pub struct HarmonicForcing {
 #[derive(Debug, Clone)]
 pub struct ProjectedForcing {
     rows: usize,
-    /// Per component: (ρ_i cos ψ_i, ρ_i sin ψ_i) = (p_i · S, p_i · C) per row, and ρ_i.
-    ps: Vec<DVector<f64>>,
-    pc: Vec<DVector<f64>>,
+    /// Per component and row: (cos ψ_i, sin ψ_i) with ρ_i cos ψ_i = p_i · S, ρ_i sin ψ_i = p_i · C,
+    /// and ρ_i.
+    cpsi: Vec<DVector<f64>>,
+    spsi: Vec<DVector<f64>>,
     rho: Vec<DVector<f64>>,
     comps: Vec<(f64, f64, f64, f64, f64, f64)>,
+    phasors: Vec<Phasor>,
     h: f64,
     /// Σ a_hi ρ_i per row: the largest |P w_k|.
     magnitude: DVector<f64>,
@@ -241,10 +293,12 @@ impl HarmonicForcing {
                 c,
             });
         }
+        let phasors = comps.iter().map(|c| Phasor::new(c.omega, h)).collect();
         Ok(HarmonicForcing {
             n,
             h,
             comps,
+            phasors,
             magnitude,
         })
     }
@@ -279,15 +333,15 @@ impl HarmonicForcing {
         &self.magnitude
     }
 
-    /// Adds the known part `f_k` of the one-step disturbance at sample `k` to `out` (length n).
+    /// Adds the known part `f_k` of the one-step disturbance at sample `k` to `out` (length n), its
+    /// phases within [`PHASE_ROUNDING`] (consecutive samples advance them by a rotation).
     /// `O(H n)`, no allocation.
-    pub fn add_known(&self, k: u64, out: &mut DVector<f64>) {
-        let t = k as f64 * self.h;
-        for c in &self.comps {
+    pub fn add_known(&mut self, k: u64, out: &mut DVector<f64>) {
+        for (c, ph) in self.comps.iter().zip(self.phasors.iter_mut()) {
             if !c.feed || c.r_c == 0.0 {
                 continue;
             }
-            let (sn, cs) = (c.omega * t + c.phi_c).sin_cos();
+            let (sn, cs) = ph.at(k, c.omega, self.h, c.phi_c);
             out.axpy(c.r_c * sn, &c.s, 1.0);
             out.axpy(c.r_c * cs, &c.c, 1.0);
         }
@@ -309,8 +363,8 @@ impl HarmonicForcing {
     /// `O(H m n)`.
     pub fn project(&self, p: &DMatrix<f64>) -> ProjectedForcing {
         let rows = p.nrows();
-        let mut ps = Vec::with_capacity(self.comps.len());
-        let mut pc = Vec::with_capacity(self.comps.len());
+        let mut cpsi = Vec::with_capacity(self.comps.len());
+        let mut spsi = Vec::with_capacity(self.comps.len());
         let mut rho = Vec::with_capacity(self.comps.len());
         let mut magnitude = DVector::zeros(rows);
         let mut max_width = DVector::zeros(rows);
@@ -326,15 +380,18 @@ impl HarmonicForcing {
                 max_width[i] += r[i] * (c.a_hi * sin_width + (c.a_hi - c.a_lo));
             }
             comps.push((c.omega, c.phi_c, c.a_lo, c.a_hi, c.cos_d, c.sin_d));
-            ps.push(a);
-            pc.push(b);
+            let unit =
+                |v: &DVector<f64>| DVector::from_fn(rows, |i, _| if r[i] > 0.0 { v[i] / r[i] } else { 0.0 });
+            cpsi.push(unit(&a));
+            spsi.push(unit(&b));
             rho.push(r);
         }
         ProjectedForcing {
             rows,
-            ps,
-            pc,
+            cpsi,
+            spsi,
             rho,
+            phasors: self.comps.iter().map(|c| Phasor::new(c.omega, self.h)).collect(),
             comps,
             h: self.h,
             magnitude,
@@ -360,28 +417,27 @@ impl ProjectedForcing {
     }
 
     /// Sets `lo`, `hi` (length = rows) to the exact range of `P w_k` at sample `k` over the
-    /// amplitude and phase intervals (up to the rounding allowance of the module documentation).
+    /// amplitude and phase sets (up to the rounding allowance of the module documentation; the
+    /// phases of consecutive samples are advanced by a rotation, within [`PHASE_ROUNDING`]).
     /// `O(H · rows)`, no allocation.
-    pub fn range(&self, k: u64, lo: &mut DVector<f64>, hi: &mut DVector<f64>) {
+    pub fn range(&mut self, k: u64, lo: &mut DVector<f64>, hi: &mut DVector<f64>) {
         lo.fill(0.0);
         hi.fill(0.0);
-        let t = k as f64 * self.h;
         for (j, &(omega, phi_c, a_lo, a_hi, cos_d, sin_d)) in self.comps.iter().enumerate() {
-            let theta = omega * t + phi_c;
-            let trig_err = 8.0 * f64::EPSILON * (1.0 + theta.abs().min(TAU * 1e15));
-            let (sn, cs) = theta.sin_cos();
-            let (ps, pc, rho) = (&self.ps[j], &self.pc[j], &self.rho[j]);
+            let theta = omega * (k as f64 * self.h) + phi_c;
+            // The rounding of θ_k (relative), of sin_cos and of the rotations, and of the products.
+            let err = 8.0 * f64::EPSILON * (1.0 + theta.abs().min(TAU * 1e15)) + 2.0 * PHASE_ROUNDING;
+            let (sn, cs) = self.phasors[j].at(k, omega, self.h, phi_c);
+            let (cp, sp, rho) = (&self.cpsi[j], &self.spsi[j], &self.rho[j]);
             for i in 0..self.rows {
                 let r = rho[i];
                 if r == 0.0 {
                     continue;
                 }
-                // p·(S sin θ + C cos θ) = ρ sin(θ + ψ) with ρ cos ψ = p·S, ρ sin ψ = p·C.
-                let (cpsi, spsi) = (ps[i] / r, pc[i] / r);
-                let sa = sn * cpsi + cs * spsi;
-                let ca = cs * cpsi - sn * spsi;
+                // p·(S sin θ + C cos θ) = ρ sin(θ + ψ).
+                let sa = sn * cp[i] + cs * sp[i];
+                let ca = cs * cp[i] - sn * sp[i];
                 let (s_lo, s_hi) = sin_range(sa, ca, cos_d, sin_d);
-                let err = trig_err + 4.0 * f64::EPSILON;
                 let (l, u) = scaled_range(a_lo, a_hi, s_lo - err, s_hi + err);
                 lo[i] += r * l;
                 hi[i] += r * u;
@@ -406,7 +462,7 @@ impl HarmonicForcing {
     /// The range of `row · w_k` at sample `k` (a convenience over [`HarmonicForcing::project`]).
     pub fn row_range(&self, row: &RowDVector<f64>, k: u64) -> (f64, f64) {
         let p = DMatrix::from_row_slice(1, self.n, row.as_slice());
-        let proj = self.project(&p);
+        let mut proj = self.project(&p);
         let mut lo = DVector::zeros(1);
         let mut hi = DVector::zeros(1);
         proj.range(k, &mut lo, &mut hi);
@@ -451,12 +507,12 @@ mod tests {
             amplitude: (0.5, 0.5),
             phase: Some((0.4, 0.4)),
         };
-        let hf = HarmonicForcing::new(&f, &e, h, &[hb]).unwrap();
-        let (s, c) = hf.responses(0).unwrap();
+        let mut hf = HarmonicForcing::new(&f, &e, h, &[hb]).unwrap();
+        let (s, c) = hf.responses(0).map(|(s, c)| (s.clone(), c.clone())).unwrap();
         for k in [0u64, 7, 123] {
             let theta = 1.3 * k as f64 * h + 0.4;
             let want = quad_effect(&f, &e.column(0).into_owned(), h, 0.5, 1.3, theta);
-            let got = (s * theta.sin() + c * theta.cos()) * 0.5;
+            let got = (&s * theta.sin() + &c * theta.cos()) * 0.5;
             assert!((got - &want).amax() < 1e-9 * want.amax().max(1e-12), "k = {k}");
             // The known part equals the exact effect when everything is known.
             let mut known = DVector::zeros(2);
@@ -497,7 +553,7 @@ mod tests {
             ];
             let hf = HarmonicForcing::new(&f, &e, h, &hbs).unwrap();
             let p = dmatrix![1.0, -0.5, 2.0; 0.0, 1.0, 0.0];
-            let proj = hf.project(&p);
+            let mut proj = hf.project(&p);
             let (mut lo, mut hi) = (DVector::zeros(2), DVector::zeros(2));
             for k in [0u64, 31, 500, 4321] {
                 proj.range(k, &mut lo, &mut hi);
@@ -516,7 +572,7 @@ mod tests {
                             Some((l, u)) => l + (u - l) * up,
                             None => TAU * uni(),
                         };
-                        let (s, c) = hf.responses(j).unwrap();
+                        let (s, c) = hf.responses(j).map(|(s, c)| (s.clone(), c.clone())).unwrap();
                         let th = hb.omega * t + phi;
                         w += (s * th.sin() + c * th.cos()) * a;
                     }
@@ -535,7 +591,7 @@ mod tests {
                 // harmonic's extremes, found on a fine grid of its amplitude and phase sets.
                 let (mut g_lo, mut g_hi) = (DVector::zeros(2), DVector::zeros(2));
                 for (j, hb) in hbs.iter().enumerate() {
-                    let (s, c) = hf.responses(j).unwrap();
+                    let (s, c) = hf.responses(j).map(|(s, c)| (s.clone(), c.clone())).unwrap();
                     let (mut m_lo, mut m_hi) = (
                         DVector::from_element(2, f64::INFINITY),
                         DVector::from_element(2, f64::NEG_INFINITY),
@@ -548,7 +604,7 @@ mod tests {
                                 None => TAU * ip as f64 / 2000.0,
                             };
                             let th = hb.omega * t + phi;
-                            let pw = &p * ((s * th.sin() + c * th.cos()) * a);
+                            let pw = &p * ((&s * th.sin() + &c * th.cos()) * a);
                             for i in 0..2 {
                                 m_lo[i] = f64::min(m_lo[i], pw[i]);
                                 m_hi[i] = f64::max(m_hi[i], pw[i]);
@@ -577,6 +633,45 @@ mod tests {
         }
     }
 
+    /// Consecutive samples (phases advanced by rotation, re-anchored every 256) give the same ranges
+    /// and known parts as exact evaluations, to within the rounding allowance.
+    #[test]
+    fn rotation_matches_exact_evaluation() {
+        let f = dmatrix![0.0, 1.0; -2.0, -0.7];
+        let e = dmatrix![0.3; 1.0];
+        let hb = [HarmonicBound {
+            channel: 0,
+            omega: 0.9,
+            amplitude: (0.4, 0.6),
+            phase: Some((0.2, 0.3)),
+        }];
+        let mut seq = HarmonicForcing::new(&f, &e, 0.01, &hb).unwrap();
+        let p = dmatrix![1.0, 0.5; -0.3, 2.0];
+        let mut ps = seq.project(&p);
+        let (mut l1, mut h1, mut l2, mut h2) = (
+            DVector::zeros(2),
+            DVector::zeros(2),
+            DVector::zeros(2),
+            DVector::zeros(2),
+        );
+        for k in 0..3000u64 {
+            ps.range(k, &mut l1, &mut h1);
+            // A fresh projection evaluates sin_cos exactly.
+            seq.project(&p).range(k, &mut l2, &mut h2);
+            let scale = ps.magnitude().amax();
+            assert!(
+                (&l1 - &l2).amax() <= 1e-11 * scale && (&h1 - &h2).amax() <= 1e-11 * scale,
+                "k {k}"
+            );
+            let (mut a, mut b) = (DVector::zeros(2), DVector::zeros(2));
+            seq.add_known(k, &mut a);
+            HarmonicForcing::new(&f, &e, 0.01, &hb)
+                .unwrap()
+                .add_known(k, &mut b);
+            assert!((&a - &b).amax() <= 1e-11 * seq.magnitude().amax(), "k {k}");
+        }
+    }
+
     #[test]
     fn remainder_bound_holds() {
         let f = dmatrix![-1.0, 0.2; 0.0, -5.0];
@@ -588,15 +683,15 @@ mod tests {
             amplitude: (0.9, 1.1),
             phase: Some((0.1, 0.3)),
         };
-        let hf = HarmonicForcing::new(&f, &e, h, std::slice::from_ref(&hb)).unwrap();
+        let mut hf = HarmonicForcing::new(&f, &e, h, std::slice::from_ref(&hb)).unwrap();
         let r = hf.remainder_radius();
-        let (s, c) = hf.responses(0).unwrap();
+        let (s, c) = hf.responses(0).map(|(s, c)| (s.clone(), c.clone())).unwrap();
         for k in 0..200u64 {
             let mut known = DVector::zeros(2);
             hf.add_known(k, &mut known);
             for (a, phi) in [(0.9, 0.1), (1.1, 0.3), (1.0, 0.2), (0.9, 0.3), (1.1, 0.1)] {
                 let th = 0.5 * k as f64 * h + phi;
-                let w = (s * th.sin() + c * th.cos()) * a;
+                let w = (&s * th.sin() + &c * th.cos()) * a;
                 let rem = w - &known;
                 for i in 0..2 {
                     assert!(rem[i].abs() <= r[i], "k {k}");

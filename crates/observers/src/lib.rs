@@ -65,7 +65,7 @@ mod util;
 
 pub use discretise::{Discrete, DiscretiseOptions, MAX_SCALED_NORM, Majorant, discretise, discretise_with};
 pub use error::{DesignError, DiscretiseError, InputError, PlacementError, RankError, Route, SearchError};
-pub use harmonic::{HarmonicBound, HarmonicForcing, ProjectedForcing};
+pub use harmonic::{HarmonicBound, HarmonicForcing, PHASE_ROUNDING, ProjectedForcing};
 pub use interval::{IntervalObserver, IntervalOptions, SteadyState};
 pub use kalman::{KalmanError, KalmanFilter, MAX_SCHEDULE_BYTES, filter_riccati, riccati_residual, van_loan};
 pub use luenberger::LuenbergerObserver;

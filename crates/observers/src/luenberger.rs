@@ -238,7 +238,7 @@ impl PointObserver for LuenbergerObserver {
         self.scratch.gemv(1.0, &self.a, &self.x, 0.0);
         self.scratch.axpy(u, &self.b, 1.0);
         self.scratch.axpy(r, &self.l, 1.0);
-        if let Some(f) = &self.forcing {
+        if let Some(f) = self.forcing.as_mut() {
             f.add_known(self.clock, &mut self.scratch);
         }
         std::mem::swap(&mut self.x, &mut self.scratch);

@@ -7,7 +7,7 @@ use crate::checks::{check_non_negative, check_plant, check_pole, check_pole_coun
 use crate::dd::{DdMatrix, UNIT_ROUNDOFF};
 use crate::discretise::Discrete;
 use crate::error::{DesignError, InputError};
-use crate::harmonic::HarmonicForcing;
+use crate::harmonic::{HarmonicForcing, PHASE_ROUNDING};
 use crate::place::{Placement, PlacementOptions, place_observer_with};
 use crate::traits::{BoundingObserver, Consistency};
 use crate::util::{all_finite, check_box, exp_complex, max_abs, norm_inf};
@@ -489,7 +489,9 @@ impl TangObserver {
             let rem = f.remainder_radius();
             let mag = f.magnitude();
             for i in 0..n {
-                r_w[i] = (r_w[i] + rem[i] + 2.0 * delta * mag[i]) * (1.0 + 2.0 * f64::EPSILON);
+                // The known part's phases are computed within PHASE_ROUNDING (each of sin and cos).
+                r_w[i] = (r_w[i] + rem[i] + (2.0 * delta + 2.0 * PHASE_ROUNDING) * mag[i])
+                    * (1.0 + 2.0 * f64::EPSILON);
             }
             forcing_norm = mag.amax();
         }
@@ -935,7 +937,7 @@ impl BoundingObserver for TangObserver {
         self.s1.axpy(u, &self.b, 1.0);
         self.s1.axpy(r, &self.gain, 1.0);
         self.s1 += &self.c_w;
-        if let Some(f) = &self.forcing {
+        if let Some(f) = self.forcing.as_mut() {
             f.add_known(self.clock, &mut self.s1);
         }
         self.clock += 1;
