@@ -93,7 +93,7 @@ impl Phasor {
 
     /// `(sin θ_k, cos θ_k)`, within [`PHASE_ROUNDING`] plus the rounding of `θ_k`.
     fn at(&mut self, k: u64, omega: f64, h: f64, phi: f64) -> (f64, f64) {
-        if k != self.next || k % REANCHOR == 0 {
+        if k != self.next || k.is_multiple_of(REANCHOR) {
             let (sn, cs) = (omega * (k as f64 * h) + phi).sin_cos();
             self.sn = sn;
             self.cs = cs;
