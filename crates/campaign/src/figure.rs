@@ -144,6 +144,9 @@ struct Series {
     disturbance: f64,
     level: usize,
     obs: Vec<Obs>,
+    /// Open markers: the bank is not the first of its kind (the line style tells kinds apart, the
+    /// marker fill banks of the same kind).
+    open: bool,
 }
 
 /// The valid part of the input, grouped into series.
@@ -185,12 +188,19 @@ impl Data {
                 disturbance: p.disturbance,
                 level,
                 obs: Vec::new(),
+                open: false,
             });
             s.obs.push(ob);
         }
         let mut series: Vec<Series> = groups.into_values().collect();
+        // The first bank of each kind (in the series' order) has filled markers, the others open.
+        let mut first_of_kind: Vec<(Kind, String)> = Vec::new();
         for s in &mut series {
             s.obs.sort_by(|a, b| a.fault.total_cmp(&b.fault));
+            match first_of_kind.iter().find(|(k, _)| *k == s.kind) {
+                Some((_, bank)) => s.open = *bank != s.bank,
+                None => first_of_kind.push((s.kind, s.bank.clone())),
+            }
         }
 
         // 0 .. max · 1.1, rounded up to a tenth, at least 0.5 and at most 1.
@@ -610,7 +620,7 @@ pub fn figure3_svg(points: &[Point], opts: &FigureOptions) -> String {
         let line = s.kind.line(&colour);
         polyline(o, &format!("line {}", s.kind.class()), &pts, &line, &name);
 
-        let attrs = marker_attrs(&colour, false);
+        let attrs = marker_attrs(&colour, s.open);
         for (ob, &(x, y)) in s.obs.iter().zip(&pts) {
             let ci = match ob.ci {
                 Some((lo, hi)) => format!(" (95 % CI {} to {})", pct(lo), pct(hi)),
@@ -640,7 +650,7 @@ pub fn figure3_svg(points: &[Point], opts: &FigureOptions) -> String {
             sx + LEGEND_SAMPLE / 2.0,
             y,
             "legend-marker",
-            &marker_attrs(&colour, false),
+            &marker_attrs(&colour, s.open),
             "",
         );
         legend_label(o, tx, y, &shown);
