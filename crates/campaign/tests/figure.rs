@@ -390,3 +390,38 @@ fn example_output() {
         std::fs::write(path, figure3_svg(&typical(), &FigureOptions::default())).unwrap();
     }
 }
+
+/// Two banks of one kind (the paper-regime example's interval and interval-sum): the line style is
+/// the kind's, the first bank's markers are filled and the second's open, in the plot and the legend.
+#[test]
+fn banks_of_the_same_kind_differ_by_marker_fill() {
+    let mut pts = Vec::new();
+    for (bank, kind) in [
+        ("interval", "interval"),
+        ("interval-sum", "interval"),
+        ("luenberger", "luenberger"),
+    ] {
+        for f in [0.1, 0.5] {
+            pts.push(point(bank, kind, f, 1.0, 0.2));
+        }
+    }
+    let svg = figure3_svg(&pts, &FigureOptions::default());
+    let doc = parse(&svg);
+    let fills = |bank: &str| -> Vec<String> {
+        doc.descendants()
+            .filter(|n| n.attribute("data-bank") == Some(bank))
+            .flat_map(|g| g.descendants().filter(|n| has_class(n, "marker")))
+            .map(|m| m.attribute("fill").unwrap_or("").to_string())
+            .collect()
+    };
+    let (first, second) = (fills("interval"), fills("interval-sum"));
+    assert_eq!((first.len(), second.len()), (2, 2));
+    assert!(first.iter().all(|f| f != "#ffffff"), "{first:?}");
+    assert!(second.iter().all(|f| f == "#ffffff"), "{second:?}");
+    assert!(fills("luenberger").iter().all(|f| f != "#ffffff"));
+    let legend_open = doc
+        .descendants()
+        .filter(|n| has_class(n, "legend-marker") && n.attribute("fill") == Some("#ffffff"))
+        .count();
+    assert_eq!(legend_open, 1);
+}
