@@ -38,12 +38,17 @@ impl fmt::Display for Location {
 
 /// Maps byte offsets of a text to 1-based (line, column) positions.
 ///
-/// Complexity: construction O(len), each lookup O(log lines + line length).
+/// Complexity: construction O(len), each lookup O(log lines) on a line of ASCII text (the column is
+/// the byte distance from the line's start) and O(log lines + line length) on a line with other
+/// characters — so a generated file with one very long ASCII line (10⁵ names in one array) is
+/// located in O(items · log lines), not O(items · line length).
 #[derive(Clone, Debug)]
 pub struct LineIndex<'a> {
     file: &'a str,
     text: &'a str,
     line_starts: Vec<usize>,
+    /// Whether each line is ASCII only.
+    ascii: Vec<bool>,
 }
 
 impl<'a> LineIndex<'a> {
@@ -51,10 +56,19 @@ impl<'a> LineIndex<'a> {
     pub fn new(file: &'a str, text: &'a str) -> Self {
         let mut line_starts = vec![0];
         line_starts.extend(text.match_indices('\n').map(|(i, _)| i + 1));
+        let ascii = line_starts
+            .iter()
+            .enumerate()
+            .map(|(i, &start)| {
+                let end = line_starts.get(i + 1).copied().unwrap_or(text.len());
+                text.as_bytes()[start..end].is_ascii()
+            })
+            .collect();
         LineIndex {
             file,
             text,
             line_starts,
+            ascii,
         }
     }
 
@@ -64,6 +78,13 @@ impl<'a> LineIndex<'a> {
         let offset = offset.min(self.text.len());
         let line = self.line_starts.partition_point(|&s| s <= offset).max(1);
         let start = self.line_starts[line - 1];
+        if self.ascii[line - 1] {
+            return Location {
+                file: self.file.to_string(),
+                line,
+                column: offset - start + 1,
+            };
+        }
         let column = self
             .text
             .get(start..)
@@ -146,6 +167,43 @@ mod tests {
         assert_eq!(lc(1000).0, 4);
         assert_eq!(idx.location(3).file, "f.toml");
         assert_eq!((idx.file(), idx.text()), ("f.toml", text));
+    }
+
+    /// Every offset of texts mixing ASCII and other lines, long and short, is located as a plain
+    /// count from the start of the text would locate it (the ASCII fast path included).
+    #[test]
+    fn locations_agree_with_a_plain_count() {
+        let long = "x".repeat(5000);
+        let texts = [
+            format!("a = [\"{long}\"]\nb = \"é\"\r\n\nü{long}\n"),
+            "ab\ncdé\n\nx".to_string(),
+            "\n\n".to_string(),
+            "ü".to_string(),
+            String::new(),
+        ];
+        for text in &texts {
+            let idx = LineIndex::new("t", text);
+            for offset in (0..=text.len() + 2)
+                .step_by(7)
+                .chain(text.len().saturating_sub(3)..=text.len())
+            {
+                let o = offset.min(text.len());
+                let before = &text.as_bytes()[..o];
+                let line = 1 + before.iter().filter(|&&b| b == b'\n').count();
+                let start = before.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+                let column = 1 + text[start..]
+                    .char_indices()
+                    .take_while(|(i, _)| start + i < o)
+                    .count();
+                let l = idx.location(offset);
+                assert_eq!(
+                    (l.line, l.column),
+                    (line, column),
+                    "offset {offset} of {:?}",
+                    &text[..text.len().min(20)]
+                );
+            }
+        }
     }
 
     #[test]

@@ -1,4 +1,6 @@
 //! Path-cover benchmark on generated layered graphs: time (median of repeated runs) and peak heap memory.
+//! Then many inputs into one output, read from TOML text (one long line per list, as a generated file
+//! has them) and covered: the reader and the cover together, which is what `dyndiag paths` does.
 //!
 //! Run: `cargo bench -p dyndiag-graph --bench cover` (optionally followed by `-- SIZE...`).
 
@@ -57,6 +59,43 @@ fn main() {
             total,
             times[reps / 2].as_secs_f64() * 1e3,
             dyndiag_benchutil::mib(peak)
+        );
+    }
+    fan_in(&sizes);
+}
+
+/// `n` inputs, each with one edge into the single output, as TOML text with each list on one line.
+fn fan_in_toml(n: usize) -> String {
+    let names: Vec<String> = (0..n).map(|i| format!("\"I{i}\"")).collect();
+    let list = names.join(",");
+    let edges: Vec<String> = names.iter().map(|x| format!("[{x}, \"OUT\"]")).collect();
+    format!(
+        "inputs = [{list}]\noutputs = [\"OUT\"]\nmodules = [{list}, \"OUT\"]\nedges = [{}]\n",
+        edges.join(",")
+    )
+}
+
+fn fan_in(sizes: &[usize]) {
+    println!();
+    println!("| inputs into one output | TOML bytes | paths | read + cover (median of 5) |");
+    println!("|---:|---:|---:|---:|");
+    for &n in sizes {
+        let text = fan_in_toml(n);
+        let mut times = Vec::with_capacity(5);
+        let mut paths = 0;
+        for _ in 0..5 {
+            let t = Instant::now();
+            let g = dyndiag_graph::parse_toml("fan.toml", &text).expect("a valid graph");
+            let cover = min_path_cover(&g);
+            times.push(t.elapsed());
+            cover.check(&g).expect("a valid cover");
+            paths = cover.paths.len();
+        }
+        times.sort();
+        println!(
+            "| {n} | {} | {paths} | {:.1} ms |",
+            text.len(),
+            times[2].as_secs_f64() * 1e3
         );
     }
 }

@@ -578,12 +578,14 @@ impl NameTable {
         None
     }
 
-    /// Resolve a role list (`inputs` / `outputs`), reporting names listed twice.
+    /// Resolve a role list (`inputs` / `outputs`), reporting names listed twice. O(list) expected.
     fn role_list(&mut self, list: &[Named], role: &str, diags: &mut Vec<Diagnostic>) -> Vec<ModuleId> {
         let mut ids = Vec::new();
+        let mut seen = std::collections::HashSet::with_capacity(list.len());
+        let context = format!("`{role}`");
         for n in list {
-            if let Some(id) = self.resolve(n, diags, &format!("`{role}`")) {
-                if ids.contains(&id) {
+            if let Some(id) = self.resolve(n, diags, &context) {
+                if !seen.insert(id) {
                     diags.push(Diagnostic {
                         kind: DiagnosticKind::DuplicateModule,
                         location: n.location.clone(),
