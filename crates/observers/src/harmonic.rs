@@ -40,7 +40,7 @@
 
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
-use nalgebra::{DMatrix, DVector, RowDVector};
+use nalgebra::{DMatrix, DVector};
 
 use crate::error::DesignError;
 use crate::util::all_finite;
@@ -308,6 +308,11 @@ impl HarmonicForcing {
         self.n
     }
 
+    /// The one-step responses `(S, C)` of component `i`, if it exists.
+    pub fn responses(&self, i: usize) -> Option<(&DVector<f64>, &DVector<f64>)> {
+        self.comps.get(i).map(|c| (&c.s, &c.c))
+    }
+
     /// Number of harmonic components.
     pub fn len(&self) -> usize {
         self.comps.len()
@@ -449,24 +454,6 @@ impl ProjectedForcing {
             lo[i] -= slack;
             hi[i] += slack;
         }
-    }
-}
-
-/// The one-step response vectors `(S, C)` of component `i` (for tests and reports).
-impl HarmonicForcing {
-    /// `(S, C)` of component `i`, if it exists.
-    pub fn responses(&self, i: usize) -> Option<(&DVector<f64>, &DVector<f64>)> {
-        self.comps.get(i).map(|c| (&c.s, &c.c))
-    }
-
-    /// The range of `row · w_k` at sample `k` (a convenience over [`HarmonicForcing::project`]).
-    pub fn row_range(&self, row: &RowDVector<f64>, k: u64) -> (f64, f64) {
-        let p = DMatrix::from_row_slice(1, self.n, row.as_slice());
-        let mut proj = self.project(&p);
-        let mut lo = DVector::zeros(1);
-        let mut hi = DVector::zeros(1);
-        proj.range(k, &mut lo, &mut hi);
-        (lo[0], hi[0])
     }
 }
 
