@@ -319,7 +319,7 @@ fn periods_beyond_the_limit_are_refused_from_the_flag_and_the_system_file() {
 }
 
 #[test]
-fn a_200000_link_chain_is_refused_with_its_state_dimension() {
+fn a_200000_link_chain_is_refused_with_its_cost() {
     let w = Work::new();
     let n = 200_000;
     let mut g = format!("inputs = [\"M0\"]\noutputs = [\"M{}\"]\nedges = [\n", n - 1);
@@ -346,13 +346,13 @@ fn a_200000_link_chain_is_refused_with_its_state_dimension() {
             &o,
             &[
                 "chain.toml: chain 0: 200000 links",
-                "state dimension of 200000, more than the limit of 1024",
+                "beyond the limits of 1000000000 faults",
             ],
         );
     }
-    // 64-bit links: a 17-module chain is already too large.
-    let mut g = String::from("inputs = [\"M0\"]\noutputs = [\"M16\"]\nedges = [\n");
-    for i in 0..16 {
+    // 64-bit links and words: a 2000-module chain needs more memory than the budget.
+    let mut g = String::from("inputs = [\"M0\"]\noutputs = [\"M1999\"]\nedges = [\n");
+    for i in 0..1999 {
         g.push_str(&format!("  [\"M{i}\", \"M{}\"],\n", i + 1));
     }
     g.push_str("]\n");
@@ -373,8 +373,8 @@ fn a_200000_link_chain_is_refused_with_its_state_dimension() {
     assert_refused(
         &o,
         &[
-            "short.toml: chain 0: 17 links",
-            "state dimension of 1088, more than the limit of 1024",
+            "short.toml: chain 0: 2000 links with d = 64, q = 64",
+            "MiB (docs/parallel-model.md",
             "--link-dim 64",
         ],
     );

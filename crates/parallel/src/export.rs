@@ -256,7 +256,8 @@ impl std::fmt::Display for DocError {
 /// Read a model document from JSON text, checking it completely: format tag, dimensions, that every
 /// matrix and word has the declared shape, that paths are walks of the declared edges from an input to
 /// an output, that each link's module is its path's module, that no chain exceeds
-/// [`crate::synth::MAX_CHAIN_STATE_DIM`] and that the chains cover every edge. Never panics.
+/// the size limits ([`crate::synth::chain_cost`]; [`crate::synth::MAX_CHAIN_STATE_DIM`] for a chain with a
+/// link whose leading Markov parameter is singular) and that the chains cover every edge. Never panics.
 ///
 /// Complexity: O(size of the document).
 pub fn from_json(file: &str, text: &str) -> Result<(ModelDoc, ParallelModel), DocError> {
@@ -390,14 +391,17 @@ fn read_json(file: &str, text: &str) -> Result<(ModelDoc, ParallelModel), DocErr
                 format!("{} -> {} is not an edge", c.path[i], c.path[i + 1]),
             ));
         }
-        if path.len().saturating_mul(d) > crate::synth::MAX_CHAIN_STATE_DIM {
+        let cost = crate::synth::chain_cost(path.len(), WordDims { state: d, word: q }, 0);
+        if cost.faults > crate::synth::MAX_CHAIN_FAULTS || cost.bytes > crate::synth::MEMORY_BUDGET {
             return Err(err(
                 format!("{at}.path"),
                 format!(
-                    "{} links of state dimension {d} give the chain a state dimension of {}, more than the limit of {}",
+                    "{} links with d = {d}, q = {q} have {} faults and need about {} MiB to verify, beyond the limits of {} faults and {} MiB",
                     path.len(),
-                    path.len().saturating_mul(d),
-                    crate::synth::MAX_CHAIN_STATE_DIM
+                    cost.faults,
+                    cost.bytes >> 20,
+                    crate::synth::MAX_CHAIN_FAULTS,
+                    crate::synth::MEMORY_BUDGET >> 20
                 ),
             ));
         }
@@ -423,13 +427,26 @@ fn read_json(file: &str, text: &str) -> Result<(ModelDoc, ParallelModel), DocErr
                 h: matrix(&l.h, p, d, format!("{la}.h"))?,
             });
         }
+        let chain = Chain { id: j, path, links };
+        if let Some(k) = crate::propagate::Propagator::new(&chain).irregular_link() {
+            let dim = chain.state_dim();
+            if dim > crate::synth::MAX_CHAIN_STATE_DIM {
+                return Err(err(
+                    format!("{at}.links[{k}]"),
+                    format!(
+                        "the leading Markov parameter h f^t g of this link is a singular matrix, so the chain is verified by whole-chain fault simulation, which is limited to a state dimension of {} (this chain: {dim})",
+                        crate::synth::MAX_CHAIN_STATE_DIM
+                    ),
+                ));
+            }
+        }
         let mut chain_tests = Vec::with_capacity(c.tests.len());
         for (t, test) in c.tests.iter().enumerate() {
             let ta = format!("{at}.tests[{t}]");
-            if test.shift > path.len() {
+            if test.shift > chain.len() {
                 return Err(err(
                     format!("{ta}.shift"),
-                    format!("a shift is at most n = {}", path.len()),
+                    format!("a shift is at most n = {}", chain.len()),
                 ));
             }
             let input = words(&test.input, q, format!("{ta}.input"))?;
@@ -443,7 +460,7 @@ fn read_json(file: &str, text: &str) -> Result<(ModelDoc, ParallelModel), DocErr
                 reference,
             });
         }
-        chains.push(Chain { id: j, path, links });
+        chains.push(chain);
         tests.push(chain_tests);
     }
     // The chains are a cover: every exchange lies on some chain (else its faults are never tested).

@@ -187,6 +187,63 @@ impl fmt::Display for Fault {
     }
 }
 
+/// The number of faults of the class of a chain of `n` links with state dimension `d` and words of `q`
+/// bits: `2N + 2(n−1)·n + n(d² + 2dq)` with `N = n + 1`. O(1).
+pub fn count(n: usize, d: usize, q: usize) -> usize {
+    let sessions = n + 1;
+    2 * sessions + 2 * n * n.saturating_sub(1) + n * (d * d + 2 * d * q)
+}
+
+/// The fault of index `i` in the order of [`enumerate`], computed from the index (so that a chain's
+/// whole class can be visited without holding it: it has O(n²) faults). O(1).
+///
+/// # Panics
+/// If `i >= count(n, d, q)`.
+pub fn fault_at(n: usize, d: usize, q: usize, i: usize) -> Fault {
+    let sessions = n + 1;
+    let mut i = i;
+    if i < sessions {
+        return Fault::Lost { session: i };
+    }
+    i -= sessions;
+    let others = n.saturating_sub(1);
+    if i < n * others {
+        let (session, k) = (i / others, i % others);
+        let to = if k < session { k } else { k + 1 };
+        return Fault::WrongReceiver { session, to };
+    }
+    i -= n * others;
+    if i < n * others {
+        let (session, k) = (1 + i / others, i % others);
+        let from = if k + 1 < session { k } else { k + 1 };
+        return Fault::WrongSource { session, from };
+    }
+    i -= n * others;
+    if i < sessions {
+        return Fault::Duplicated { session: i };
+    }
+    i -= sessions;
+    let per_link = d * d + 2 * d * q;
+    let link = i / per_link;
+    assert!(link < n, "fault index out of range");
+    let mut k = i % per_link;
+    let (matrix, cols) = if k < d * d {
+        (LinkMatrix::F, d)
+    } else if k < d * d + d * q {
+        k -= d * d;
+        (LinkMatrix::G, q)
+    } else {
+        k -= d * d + d * q;
+        (LinkMatrix::H, d)
+    };
+    Fault::BitFlip {
+        link,
+        matrix,
+        row: k / cols,
+        col: k % cols,
+    }
+}
+
 /// Every fault of the class for a chain of `n` links with word dimensions `dims`, in a fixed order:
 /// lost (each session), wrong receiver (σ < n, each other link), wrong source (σ ≥ 1, each other link),
 /// duplicated (each session), bit flips (each entry of each matrix of each link).

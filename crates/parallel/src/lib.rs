@@ -16,5 +16,6 @@ pub mod fault;
 pub mod localise;
 pub mod locate;
 pub mod pipeline;
+pub mod propagate;
 pub mod synth;
 pub mod verify;

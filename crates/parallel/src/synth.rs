@@ -7,7 +7,8 @@ use dyndiag_graph::generate::SplitMix64;
 
 use crate::bitsim::BitChain;
 use crate::chain::{Chain, Link, Program, WordDims, lift, simulate};
-use crate::fault::{Fault, enumerate};
+use crate::fault::{self, Fault, enumerate};
+use crate::propagate::{NEVER, Propagator};
 
 /// Settings of the synthesis.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -47,9 +48,14 @@ pub enum SynthError {
         /// q = p
         word: usize,
     },
-    /// A chain whose state dimension (links × d) exceeds [`MAX_CHAIN_STATE_DIM`].
+    /// A chain too large for the limits ([`chain_cost`], [`MAX_CHAIN_FAULTS`], [`MAX_EVALUATIONS`],
+    /// [`MEMORY_BUDGET`]).
     #[error(
-        "chain {chain}: {links} links of state dimension {d} give the chain a state dimension of {state_dim}, more than the limit of {MAX_CHAIN_STATE_DIM} (synthesis holds O(state dimension²) fault detections; docs/parallel-model.md)"
+        "chain {chain}: {links} links with d = {d}, q = {q} have {faults} faults and need about {evaluations} fault evaluations and {mib} MiB, beyond the limits of {max_faults} faults, {max_evaluations} evaluations and {budget_mib} MiB (docs/parallel-model.md, \"Limits\")",
+        max_faults = MAX_CHAIN_FAULTS,
+        max_evaluations = MAX_EVALUATIONS,
+        mib = bytes >> 20,
+        budget_mib = MEMORY_BUDGET >> 20
     )]
     TooLarge {
         /// Chain number (the computational path's).
@@ -58,8 +64,14 @@ pub enum SynthError {
         links: usize,
         /// State dimension of every link.
         d: usize,
-        /// links × d.
-        state_dim: usize,
+        /// Word bits.
+        q: usize,
+        /// Faults of the chain's class.
+        faults: usize,
+        /// Fault × candidate-test evaluations of synthesis and verification.
+        evaluations: usize,
+        /// Peak memory estimate in bytes.
+        bytes: usize,
     },
     /// No links found that make the chain controllable and observable for every shift.
     #[error("chain {chain}: no controllable and observable links found in {attempts} attempts")]
@@ -71,36 +83,87 @@ pub enum SynthError {
     },
 }
 
-/// The largest state dimension of one chain (its links × the link dimension d): 1024.
-///
-/// Derivation: synthesis fault-simulates every fault of a chain against every candidate test and keeps
-/// the first detecting period of each pair — `(q + candidates) · F` entries of 16 bytes, with
-/// F ≈ 2 N² + N (d² + 2 d q) ≤ 3 D² faults for N links and state dimension D = N d — and lifts the chain
-/// into D × D bit matrices (D²/8 bytes each). At D = 1024 and d = 1 (the worst case, the most links) that
-/// is about 1.7 GB, measured 1.3 GB (200 MB at D = 400, growing as D²), within the 8 GiB budget of the
-/// machine the limits were chosen for (24 GiB, 2 cores); the time grows as D³ (130 s at D = 400, about
-/// half an hour at 1024). A 200 000-link chain would need a 5 GB matrix per lift and years.
+/// The largest state dimension of a chain that has a link with a singular leading Markov parameter
+/// (only a model file can hold one: drawn links are regular, see [`crate::propagate`]); such a chain is
+/// verified by whole-chain fault simulation and lifted Markov parameters, whose cost grows as D³ (about
+/// 1.3 GB and half an hour at D = 1024).
 pub const MAX_CHAIN_STATE_DIM: usize = 1024;
 
-/// Check the link dimensions and that every path gives a chain within [`MAX_CHAIN_STATE_DIM`], before
-/// anything is allocated.
-pub fn check_dims(paths: &[Vec<usize>], dims: WordDims) -> Result<(), SynthError> {
+/// The most faults one chain may have: 10⁹, about 22 000 links at d = 2 (a 20 000-link chain, 8·10⁸
+/// faults, is synthesised and verified in about 40 s on 2 cores; BENCHMARKS.md).
+pub const MAX_CHAIN_FAULTS: usize = 1_000_000_000;
+
+/// The most fault × test evaluations for one chain's synthesis and verification: 4·10⁹, a few
+/// minutes at the measured 30–40 ns per evaluation.
+pub const MAX_EVALUATIONS: usize = 4_000_000_000;
+
+/// The memory one chain's synthesis may need: 8 GiB (the machine the limits were chosen for has 24 GiB).
+pub const MEMORY_BUDGET: usize = 8 << 30;
+
+/// What synthesising and verifying one chain costs, estimated from its size before anything is
+/// allocated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ChainCost {
+    /// Faults of the class ([`fault::count`]).
+    pub faults: usize,
+    /// Fault × test evaluations: every fault against every candidate (the impulse for one-bit words;
+    /// `q` impulses and the random candidates otherwise) and against the chosen test.
+    pub evaluations: usize,
+    /// Peak memory, bytes: one test's signals over the longest horizon `2D + 1` ((n + 1)(2D + 1) q
+    /// bits), the detection table of the set cover (`4 F (q + candidates)` bytes for `q > 1`; for one
+    /// bit the undecided faults, at most `4 F`) and the verification's bit per fault.
+    pub bytes: usize,
+}
+
+/// The cost of a chain of `links` links with dimensions `dims` and `candidates` random candidates. O(1).
+pub fn chain_cost(links: usize, dims: WordDims, candidates: usize) -> ChainCost {
     let (d, q) = (dims.state, dims.word);
+    let faults = fault::count(links, d, q);
+    let per = if q > 1 { q + candidates } else { 1 };
+    let horizon = links.saturating_mul(d).saturating_mul(2).saturating_add(1);
+    let signals = (links + 1).saturating_mul(horizon).saturating_mul(q) / 8;
+    let table = faults.saturating_mul(4).saturating_mul(per);
+    ChainCost {
+        faults,
+        evaluations: faults.saturating_mul(per + 1),
+        bytes: signals.saturating_add(table).saturating_add(faults / 8),
+    }
+}
+
+/// Check the link dimensions and that every path gives a chain within the limits ([`chain_cost`]),
+/// before anything is allocated.
+pub fn check_size(paths: &[Vec<usize>], opts: &SynthOptions) -> Result<(), SynthError> {
+    let (d, q) = (opts.dims.state, opts.dims.word);
     if q == 0 || q > d || d > 64 || d % q != 0 {
         return Err(SynthError::Dims { state: d, word: q });
     }
     for (chain, path) in paths.iter().enumerate() {
-        let state_dim = path.len().saturating_mul(d);
-        if state_dim > MAX_CHAIN_STATE_DIM {
+        let cost = chain_cost(path.len(), opts.dims, opts.candidates);
+        if cost.faults > MAX_CHAIN_FAULTS || cost.evaluations > MAX_EVALUATIONS || cost.bytes > MEMORY_BUDGET
+        {
             return Err(SynthError::TooLarge {
                 chain,
                 links: path.len(),
                 d,
-                state_dim,
+                q,
+                faults: cost.faults,
+                evaluations: cost.evaluations,
+                bytes: cost.bytes,
             });
         }
     }
     Ok(())
+}
+
+/// [`check_size`] with the default number of random candidates.
+pub fn check_dims(paths: &[Vec<usize>], dims: WordDims) -> Result<(), SynthError> {
+    check_size(
+        paths,
+        &SynthOptions {
+            dims,
+            ..SynthOptions::default()
+        },
+    )
 }
 
 /// A test: shift, input words (one per period) and the fault-free reference response from the zero state.
@@ -273,6 +336,225 @@ pub fn undetectable(chain: &Chain, fault: &Fault) -> bool {
 /// Synthesise a complete, small test set for a chain; also returns the faults proved undetectable.
 ///
 /// # Method
+/// Candidates: the `q` unit impulses (`u(0) = e_c`, then zeros) and, for `q > 1`, `candidates` random
+/// input sequences. The impulses alone are complete: if a fault's first differing lifted Markov
+/// parameter is `M_t` (`t ≤ 2D`, see [`crate::chain::Lifted::first_difference`]) and column `c` of the
+/// difference is non-zero, the impulse `e_c` makes the responses differ at period `t` (all earlier
+/// parameters agree). So a fault that no impulse detects within `2D + 1` periods is undetectable. With
+/// one-bit words every non-zero input detects every detectable fault, `ord(U)` periods after the impulse
+/// does (the response difference is the product of the fault's transfer-function difference and the
+/// input's, both scalar power series), so the candidates' detections follow from the impulse's without
+/// simulation: one test per chain. For `q > 1` the random candidates are simulated over 64 periods more
+/// than the longest impulse test needs. Detection is computed by perturbation propagation
+/// ([`Propagator`], exact); the impulses are simulated over a horizon that starts at the chain's delay
+/// plus a margin and grows (×4) to at most `2D + 1` while faults remain undecided (neither detected nor
+/// undetectable by their structure, [`Propagator::structurally_undetectable`]). A greedy set cover
+/// picks tests until every detectable fault is covered; each picked test is cut after the last period at
+/// which one of the faults it was picked for is first detected. Shift 0 only (the counting policy of
+/// the reference page: from the zero state the other shifts delay the response by one period and detect
+/// the same faults). A chain with a non-regular link is handled by [`synthesize_tests_direct`].
+///
+/// # Guarantees
+/// Every detectable fault of the class is detected by some returned test (`missed = 0`); the returned
+/// undetectable faults are proved so (by their structure, or by the impulses over `2D + 1` periods).
+///
+/// # Complexity
+/// Per impulse and horizon `H`, one nominal simulation, O(n · H · (d + q)), and one detection per fault,
+/// O(1) for most faults (see [`crate::propagate`]); with `F = O(n² + n d²)` faults and `H ≈` the chain's
+/// delay `≤ n·d`, about O(n² d) for one-bit words instead of the O(n⁴ d³) of whole-chain fault
+/// simulation. For `q > 1`, the same per random candidate, and memory `4 F (q + candidates)` bytes for
+/// the set cover, O(tests · F).
+///
+/// # Reference
+/// V. Chvátal, "A greedy heuristic for the set-covering problem", Math. Oper. Res. 4(3), 1979.
+pub fn synthesize_tests(chain: &Chain, candidates: usize, rng: &mut SplitMix64) -> (Vec<Test>, Vec<Fault>) {
+    let prop = Propagator::new(chain);
+    if !prop.is_regular() {
+        return synthesize_tests_direct(chain, candidates, rng);
+    }
+    let (n, d, q) = (chain.len(), chain.links[0].f.rows(), chain.links[0].g.cols());
+    let total = fault::count(n, d, q);
+    let fault_of = |i: usize| fault::fault_at(n, d, q, i);
+    let full = 2 * chain.state_dim() + 1;
+    let impulse = |c: usize, len: usize| -> Vec<BitVec> {
+        let mut seq = vec![BitVec::zeros(q); len];
+        if len > 0 {
+            seq[0].set(c, true);
+        }
+        seq
+    };
+    // First detection of every fault by every impulse (u32::MAX: none), over a growing horizon. With one
+    // bit there is one impulse, and only the longest detection and the undecided faults are kept.
+    const NONE: u32 = u32::MAX;
+    let keep_all = q > 1;
+    let mut det: Vec<Vec<u32>> = if keep_all {
+        vec![vec![NONE; total]; q]
+    } else {
+        Vec::new()
+    };
+    let mut longest = 0usize; // max over detected faults of (first detection + 1), over all impulses
+    let mut undecided: Vec<u32> = Vec::new();
+    let mut horizon = if prop.delay() < NEVER {
+        (prop.delay() + 4 * d + 64).min(full)
+    } else {
+        64.min(full)
+    };
+    let mut first_pass = true;
+    loop {
+        // One impulse's signals at a time: memory (n + 1) · horizon · q bits.
+        let visiting: Vec<u32> = if first_pass {
+            Vec::new()
+        } else {
+            std::mem::take(&mut undecided)
+        };
+        let mut hit = if keep_all {
+            BitVec::zeros(0)
+        } else {
+            BitVec::zeros(total)
+        };
+        for c in 0..q {
+            let r = prop.respond(&impulse(c, horizon));
+            let mut row = det.get_mut(c); // the impulse's detections (only kept for q > 1)
+            let mut visit = |i: usize| {
+                if let Some(p) = prop.detect(&r, &fault_of(i)) {
+                    longest = longest.max(p + 1);
+                    match row.as_deref_mut() {
+                        Some(v) => v[i] = p as u32,
+                        None => hit.set(i, true),
+                    }
+                }
+            };
+            if first_pass {
+                (0..total).for_each(&mut visit);
+            } else {
+                visiting.iter().for_each(|&i| visit(i as usize));
+            }
+        }
+        let detected = |i: usize| {
+            if keep_all {
+                det.iter().any(|v| v[i] != NONE)
+            } else {
+                hit.get(i)
+            }
+        };
+        let still = |i: usize| !detected(i) && !prop.structurally_undetectable(&fault_of(i));
+        undecided = if first_pass {
+            (0..total).filter(|&i| still(i)).map(|i| i as u32).collect()
+        } else {
+            visiting.iter().copied().filter(|&i| still(i as usize)).collect()
+        };
+        first_pass = false;
+        if undecided.is_empty() || horizon >= full {
+            break;
+        }
+        horizon = (horizon * 4).min(full);
+    }
+    // What no impulse detects within 2D + 1 periods (or by its structure) is undetectable.
+    let proved_set: std::collections::HashSet<u32> = undecided.iter().copied().collect();
+    let mut proved: Vec<Fault> = Vec::new();
+    let mut detectable: Vec<bool> = Vec::new();
+    let mut left = 0usize;
+    if keep_all {
+        detectable = (0..total).map(|i| det.iter().any(|v| v[i] != NONE)).collect();
+    }
+    for i in 0..total {
+        // Structurally undetectable faults are never detected; the other undetected ones are the
+        // undecided ones left after the full horizon.
+        let undetected = match detectable.get(i) {
+            Some(&d) => !d,
+            None => proved_set.contains(&(i as u32)) || prop.structurally_undetectable(&fault_of(i)),
+        };
+        if undetected {
+            proved.push(fault_of(i));
+        } else {
+            left += 1;
+        }
+    }
+    debug_assert!(
+        chain.state_dim() > 96 || proved.iter().all(|f| undetectable(chain, f)),
+        "impulses detect every detectable fault"
+    );
+    // The random candidates, drawn as 2D + 1 words each whatever part of them is used (so that the
+    // random stream, and with it every later chain's tests, does not depend on the horizons).
+    let draws: Vec<Vec<BitVec>> = (0..candidates)
+        .map(|_| (0..full).map(|_| BitVec::random(q, || rng.next_u64())).collect())
+        .collect();
+    if left == 0 {
+        return (Vec::new(), proved);
+    }
+    if !keep_all {
+        // One-bit words: every non-zero input U detects every detectable fault φ, at period
+        // det_impulse(φ) + ord(U) (ord: the first non-zero period), since the response difference is the
+        // product of two scalar power series. So a random candidate of 2D + 1 words covers everything iff
+        // ord(U) + longest − 1 < 2D + 1, and the greedy set cover picks the first such candidate (random
+        // candidates are preferred to the impulse, so that chains of one shape get different test words),
+        // cut after its last first detection; the impulse if none.
+        let pick = draws.iter().find_map(|u| {
+            u.iter()
+                .position(|w| !w.is_zero())
+                .filter(|&o| o + longest <= full)
+                .map(|o| (u, o))
+        });
+        let input = match pick {
+            Some((u, o)) => u[..longest + o].to_vec(),
+            None => impulse(0, longest),
+        };
+        let reference = prop.respond(&input).output();
+        return (
+            vec![Test {
+                shift: 0,
+                input,
+                reference,
+            }],
+            proved,
+        );
+    }
+    // q > 1: random candidates, simulated over 64 periods more than the longest impulse test (a random
+    // word sequence starts later than an impulse on a given channel with probability 2^-k after k
+    // periods, and a test is cut after its last needed period anyway), on the detectable faults only.
+    let len = (longest + 64).min(full.max(longest));
+    let mut inputs: Vec<Vec<BitVec>> = (0..q).map(|c| impulse(c, len)).collect();
+    for draw in draws {
+        let input: Vec<BitVec> = draw[..len.min(draw.len())].to_vec();
+        let resp = prop.respond(&input);
+        let hits: Vec<u32> = (0..total)
+            .map(|i| {
+                if detectable[i] {
+                    prop.detect(&resp, &fault_of(i)).map_or(NONE, |p| p as u32)
+                } else {
+                    NONE
+                }
+            })
+            .collect();
+        det.push(hits);
+        inputs.push(input);
+    }
+    let mut covered: Vec<bool> = detectable.iter().map(|&x| !x).collect();
+    let picked = greedy_cover(inputs.len(), q, &mut covered, |t, i| {
+        (det[t][i] != NONE).then_some(det[t][i] as usize)
+    });
+    let tests = picked
+        .into_iter()
+        .map(|(t, cut)| {
+            let input: Vec<BitVec> = inputs[t][..cut].to_vec();
+            let reference = prop.respond(&input).output();
+            Test {
+                shift: 0,
+                input,
+                reference,
+            }
+        })
+        .collect();
+    (tests, proved)
+}
+
+/// The test synthesis by whole-chain fault simulation: the method of [`synthesize_tests`] with every
+/// fault simulated by [`BitChain`] over `2D + 1` periods for every candidate. It is what
+/// [`synthesize_tests`] falls back to for a chain with a non-regular link
+/// ([`Propagator::is_regular`]), and an independent check of it on small chains.
+///
+///
+/// # Method
 /// Candidates: the `q` unit impulses (`u(0) = e_c`, then zeros) and `candidates` random input sequences,
 /// all of `2D + 1` periods. The impulses alone are complete: if a fault's first differing lifted Markov
 /// parameter is `M_t` (`t ≤ 2D`, see [`crate::chain::Lifted::first_difference`]) and column `c` of the
@@ -295,7 +577,11 @@ pub fn undetectable(chain: &Chain, fault: &Fault) -> bool {
 ///
 /// # Reference
 /// V. Chvátal, "A greedy heuristic for the set-covering problem", Math. Oper. Res. 4(3), 1979.
-pub fn synthesize_tests(chain: &Chain, candidates: usize, rng: &mut SplitMix64) -> (Vec<Test>, Vec<Fault>) {
+pub fn synthesize_tests_direct(
+    chain: &Chain,
+    candidates: usize,
+    rng: &mut SplitMix64,
+) -> (Vec<Test>, Vec<Fault>) {
     let q = chain.links[0].g.cols();
     let program = Program::nominal(chain.len());
     let faults = enumerate(chain);
@@ -346,30 +632,7 @@ pub fn synthesize_tests(chain: &Chain, candidates: usize, rng: &mut SplitMix64) 
         proved.iter().all(|f| undetectable(chain, f)),
         "impulses detect every detectable fault"
     );
-    let mut left = covered.iter().filter(|&&c| !c).count();
-    // Greedy set cover.
-    let mut picked: Vec<(usize, usize)> = Vec::new(); // (candidate, length)
-    while left > 0 {
-        let best = (0..inputs.len())
-            .max_by_key(|&t| {
-                let gain = detections[t]
-                    .iter()
-                    .zip(&covered)
-                    .filter(|(d, c)| d.is_some() && !**c)
-                    .count();
-                (gain, t >= q, std::cmp::Reverse(t))
-            })
-            .expect("candidates exist");
-        let mut len = 0;
-        for (i, det) in detections[best].iter().enumerate() {
-            if let (Some(p), false) = (det, covered[i]) {
-                covered[i] = true;
-                left -= 1;
-                len = len.max(p + 1);
-            }
-        }
-        picked.push((best, len));
-    }
+    let picked = greedy_cover(inputs.len(), q, &mut covered, |t, i| detections[t][i]);
     let tests = picked
         .into_iter()
         .map(|(t, len)| {
@@ -383,6 +646,49 @@ pub fn synthesize_tests(chain: &Chain, candidates: usize, rng: &mut SplitMix64) 
         })
         .collect();
     (tests, proved)
+}
+
+/// Greedy set cover of the faults not yet `covered` by `candidates` candidate tests, `first(t, i)` being
+/// the first period at which candidate `t` detects fault `i`: repeatedly the candidate detecting most
+/// uncovered faults (on a tie a random candidate, index ≥ `q`, before an impulse, then the lowest
+/// index), until every fault some candidate detects is covered. Returns `(candidate, length)` per pick,
+/// the length ending after the last period at which a fault the candidate was picked for is first
+/// detected. O(picks · candidates · faults).
+///
+/// Reference: V. Chvátal, "A greedy heuristic for the set-covering problem", Math. Oper. Res. 4(3), 1979.
+fn greedy_cover(
+    candidates: usize,
+    q: usize,
+    covered: &mut [bool],
+    first: impl Fn(usize, usize) -> Option<usize>,
+) -> Vec<(usize, usize)> {
+    let mut picked = Vec::new();
+    loop {
+        let gain = |t: usize, covered: &[bool]| {
+            covered
+                .iter()
+                .enumerate()
+                .filter(|&(i, c)| !*c && first(t, i).is_some())
+                .count()
+        };
+        let Some(best) = (0..candidates).max_by_key(|&t| (gain(t, covered), t >= q, std::cmp::Reverse(t)))
+        else {
+            return picked;
+        };
+        let mut len = 0;
+        let mut any = false;
+        for (i, c) in covered.iter_mut().enumerate() {
+            if let (Some(p), false) = (first(best, i), *c) {
+                *c = true;
+                any = true;
+                len = len.max(p + 1);
+            }
+        }
+        if !any {
+            return picked;
+        }
+        picked.push((best, len));
+    }
 }
 
 /// The parallel model: chains over the computational paths of a graph, with their tests.
@@ -427,7 +733,7 @@ pub fn synthesize(
     paths: &[Vec<usize>],
     opts: &SynthOptions,
 ) -> Result<ParallelModel, SynthError> {
-    check_dims(paths, opts.dims)?;
+    check_size(paths, opts)?;
     let mut rng = SplitMix64(opts.seed);
     let mut chains = Vec::with_capacity(paths.len());
     for (id, path) in paths.iter().enumerate() {

@@ -1,28 +1,13 @@
 //! The bit-parallel fault simulator agrees with the plain one-fault-at-a-time simulator.
 
-use dyndiag_gf2::{BitMatrix, BitVec};
+mod common;
+use common::random_chain;
+use dyndiag_gf2::BitVec;
 use dyndiag_graph::generate::SplitMix64;
 use dyndiag_parallel::bitsim::{BitChain, detect_plain};
-use dyndiag_parallel::chain::{Chain, Link, Program, simulate};
+use dyndiag_parallel::chain::{Program, simulate};
 use dyndiag_parallel::fault::enumerate;
 use proptest::prelude::*;
-
-fn random_chain(seed: u64, n: usize, d: usize, q: usize) -> Chain {
-    let mut rng = SplitMix64(seed);
-    let links = (0..n)
-        .map(|i| Link {
-            module: i,
-            f: BitMatrix::random(d, d, || rng.next_u64()),
-            g: BitMatrix::random(d, q, || rng.next_u64()),
-            h: BitMatrix::random(q, d, || rng.next_u64()),
-        })
-        .collect();
-    Chain {
-        id: 0,
-        path: (0..n).collect(),
-        links,
-    }
-}
 
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(200))]

@@ -1,4 +1,4 @@
-//! Chains beyond the state-dimension limit are refused before anything is allocated, by the synthesis
+//! Chains beyond the size limits are refused before anything is allocated, by the synthesis
 //! and by the model reader; a model whose chains leave an exchange untested is refused; errors about
 //! a model file name the line of the value at fault.
 
@@ -6,7 +6,10 @@ use dyndiag_graph::InformationGraph;
 use dyndiag_parallel::chain::WordDims;
 use dyndiag_parallel::export::{from_json, to_doc};
 use dyndiag_parallel::locate::{line_column, value_offset};
-use dyndiag_parallel::synth::{MAX_CHAIN_STATE_DIM, SynthError, SynthOptions, check_dims, synthesize};
+use dyndiag_parallel::synth::{
+    MAX_CHAIN_FAULTS, MAX_EVALUATIONS, MEMORY_BUDGET, SynthError, SynthOptions, chain_cost, check_dims,
+    synthesize,
+};
 use dyndiag_parallel::verify::verify;
 use proptest::prelude::*;
 
@@ -18,15 +21,24 @@ fn chain_graph(n: usize) -> InformationGraph {
 }
 
 #[test]
-fn a_chain_beyond_the_limit_is_refused_with_its_state_dimension() {
-    // 200 000 links (the case) and just past the limit: refused at once.
-    for (links, d) in [(200_000, 1), (MAX_CHAIN_STATE_DIM + 1, 1), (17, 64)] {
+fn a_chain_beyond_the_limits_is_refused_with_its_cost() {
+    // 200 000 links (8·10¹⁰ faults), 22 400 links at d = 1 (just past 10⁹ faults), and a wide chain
+    // whose signals and detection table exceed the memory budget: refused at once, before anything is
+    // allocated.
+    for (links, d, q) in [(200_000, 1, 1), (22_400, 1, 1), (2_000, 64, 64)] {
         let g = chain_graph(links);
         let path: Vec<usize> = (0..links).collect();
         let opts = SynthOptions {
-            dims: WordDims { state: d, word: 1 },
+            dims: WordDims { state: d, word: q },
             ..SynthOptions::default()
         };
+        let cost = chain_cost(links, opts.dims, opts.candidates);
+        assert!(
+            cost.faults > MAX_CHAIN_FAULTS
+                || cost.evaluations > MAX_EVALUATIONS
+                || cost.bytes > MEMORY_BUDGET,
+            "{links} links: {cost:?}"
+        );
         let t0 = std::time::Instant::now();
         let e = synthesize(&g, std::slice::from_ref(&path), &opts).unwrap_err();
         assert!(t0.elapsed().as_secs() < 2);
@@ -36,20 +48,28 @@ fn a_chain_beyond_the_limit_is_refused_with_its_state_dimension() {
                 chain: 0,
                 links,
                 d,
-                state_dim: links * d
+                q,
+                faults: cost.faults,
+                evaluations: cost.evaluations,
+                bytes: cost.bytes,
             }
         );
         let text = e.to_string();
         assert!(
-            text.contains(&format!("{}", links * d)) && text.contains("limit of 1024"),
+            text.contains(&cost.faults.to_string())
+                && text.contains("beyond the limits of 1000000000 faults"),
             "{text}"
         );
     }
-    // At the limit the dimensions are accepted (synthesising it takes half an hour: not run here).
-    let path: Vec<usize> = (0..MAX_CHAIN_STATE_DIM).collect();
-    assert!(check_dims(&[path], WordDims { state: 1, word: 1 }).is_ok());
-    let path: Vec<usize> = (0..16).collect();
-    assert!(check_dims(&[path], WordDims { state: 64, word: 8 }).is_ok());
+    // Within the limits: a 22 000-link one-bit chain, the AUV's longest chain at d = q = 64, and 16 links
+    // of d = 64 with 8-bit words are accepted (the first is synthesised by the benchmarks, not here).
+    for (links, d, q) in [(22_000, 1, 1), (13, 64, 64), (16, 64, 8)] {
+        let path: Vec<usize> = (0..links).collect();
+        assert!(
+            check_dims(&[path], WordDims { state: d, word: q }).is_ok(),
+            "{links} {d} {q}"
+        );
+    }
     assert!(matches!(
         check_dims(&[], WordDims { state: 3, word: 2 }),
         Err(SynthError::Dims { .. })
@@ -91,29 +111,70 @@ fn a_model_whose_chains_miss_an_exchange_is_refused_at_that_exchange_s_line() {
     assert!(e.message.contains("lies on no chain"), "{e}");
 }
 
-#[test]
-fn a_model_file_with_a_chain_beyond_the_limit_is_refused() {
-    let n = MAX_CHAIN_STATE_DIM + 1;
+/// A model document of one chain over `n` modules with the given links and no tests.
+fn chain_doc(n: usize, d: usize, q: usize, links: serde_json::Value) -> String {
     let modules: Vec<String> = (0..n).map(|i| format!("M{i}")).collect();
     let edges: Vec<[String; 2]> = (0..n - 1)
         .map(|i| [modules[i].clone(), modules[i + 1].clone()])
         .collect();
     let doc = serde_json::json!({
         "format": "dyndiag.parallel-model.v1",
-        "word": {"state": 1, "input": 1, "output": 1},
+        "word": {"state": d, "input": q, "output": q},
         "modules": modules,
         "inputs": ["M0"],
         "outputs": [format!("M{}", n - 1)],
         "edges": edges,
-        "chains": [{"id": 0, "path": modules, "links": [], "tests": []}],
+        "chains": [{"id": 0, "path": modules, "links": links, "tests": []}],
         "summary": serde_json::from_str::<serde_json::Value>(&auv_doc()).unwrap()["summary"].clone(),
         "seed": 1
     });
-    let text = serde_json::to_string_pretty(&doc).unwrap();
+    serde_json::to_string_pretty(&doc).unwrap()
+}
+
+#[test]
+fn a_model_file_with_a_chain_beyond_the_limit_is_refused() {
+    // 25 000 one-bit links: 1.25·10⁹ faults.
+    let text = chain_doc(25_000, 1, 1, serde_json::json!([]));
     let e = from_json("big.json", &text).unwrap_err();
     assert_eq!(e.at, "chains[0].path", "{e}");
-    assert!(e.message.contains("more than the limit of 1024"), "{e}");
+    assert!(
+        e.message.contains("beyond the limits of 1000000000 faults"),
+        "{e}"
+    );
     assert!(e.position.is_some());
+}
+
+#[test]
+fn a_long_chain_with_a_singular_leading_coefficient_is_refused_at_that_link() {
+    // d = q = 2, f = I, g = diag(1, 0), h = I: h g is non-zero and singular, so the chain cannot be
+    // verified by perturbation propagation; beyond state dimension 1024 it is refused at the link.
+    let regular = serde_json::json!({"f": ["10", "01"], "g": ["10", "01"], "h": ["10", "01"]});
+    let singular = serde_json::json!({"f": ["10", "01"], "g": ["10", "00"], "h": ["10", "01"]});
+    for (n, at) in [(600, Some(7)), (9, None)] {
+        let links: Vec<serde_json::Value> = (0..n)
+            .map(|i| {
+                let mut l = if i == 7 { singular.clone() } else { regular.clone() };
+                l["module"] = serde_json::json!(format!("M{i}"));
+                l
+            })
+            .collect();
+        let text = chain_doc(n, 2, 2, serde_json::Value::Array(links));
+        match (from_json("s.json", &text), at) {
+            (Err(e), Some(k)) => {
+                assert_eq!(e.at, format!("chains[0].links[{k}]"), "{e}");
+                assert!(
+                    e.message.contains("singular") && e.message.contains("1024"),
+                    "{e}"
+                );
+            }
+            (Ok((_, model)), None) => {
+                // Within the limit it is read, and verified by whole-chain simulation.
+                let report = verify(&model);
+                assert_eq!(report.by_chain.len(), 1);
+            }
+            (other, _) => panic!("{n} links: unexpected {:?}", other.map(|_| ())),
+        }
+    }
 }
 
 #[test]

@@ -210,7 +210,7 @@ fn transport_inject_link_dim_and_word_bits_are_checked_before_level_one() {
 }
 
 static CHAIN: std::sync::LazyLock<Vec<(&'static str, String)>> = std::sync::LazyLock::new(|| {
-    let n = 1100;
+    let n = 25_000;
     let edges: Vec<String> = (0..n - 1)
         .map(|i| format!("[\"M{i}\", \"M{}\"]", i + 1))
         .collect();
@@ -263,7 +263,7 @@ fn the_files_named_are_checked_with_their_own_lines() {
             && m.contains("lies on no input→output walk"),
         "{m}"
     );
-    // A graph whose chain is beyond the parallel model's limit: refused, not synthesised.
+    // A graph whose chain is beyond the parallel model's limits (10⁹ faults): refused, not synthesised.
     let text = edit("graph = \"software.toml\"", "graph = \"chain.toml\"").replacen(
         "host = \"GRAV_RX\"",
         "host = \"M5\"",
@@ -277,7 +277,7 @@ fn the_files_named_are_checked_with_their_own_lines() {
         &text,
         "computing.link_dim",
         "link_dim = 1",
-        "state dimension of 1100, more than the limit of 1024",
+        "chain 0: 25000 links with d = 1, q = 1 have 1250075002 faults",
     );
     // Plants: unreadable, invalid, too long, a fault size the grid asks for, a bank that cannot be
     // designed — every unit's problem at once, each naming the plant file's line.
