@@ -24,14 +24,16 @@
 //!
 //! # Cost
 //! One nominal simulation per test: O(n · L · (d + q)) word operations for `n` links and `L` periods,
-//! memory `n · L · q` bits. Then per fault O(1) table look-ups for lost exchanges, bit flips (whose
-//! perturbation is a one-bit nominal signal times a fixed response, so its first non-zero period is a sum
-//! of two precomputed numbers) and most wrong sources; a comparison of two stored signals from the first
-//! period either is non-zero (usually one word) for a wrong source; and a simulation of one modified link
-//! from the first period its input is non-zero until its output first differs from the nominal one for a
-//! wrong receiver or a duplicated exchange (usually a few periods; at most `L`). The faults number
-//! O(n² + n d²), so a whole test costs about O(n L (d + q) + n² + n d²) instead of the
-//! O(n² · L · n d(d + q) / 64) of whole-chain fault simulation.
+//! memory `(n + 1) · L · q` bits. Then, per fault: O(1) table look-ups for lost exchanges, bit flips
+//! (whose perturbation is a one-bit nominal signal times a fixed response, so its first non-zero period
+//! is a sum of two precomputed numbers) and the wrong sources that silence the chain; for the other wrong
+//! sources, a comparison of two stored signals from the first period at which either is non-zero
+//! (O(1) when they first become non-zero at different periods, else a scan of packed words up to the
+//! first difference); for a wrong receiver or a duplicated exchange, a simulation of one modified link
+//! from the first period its input is non-zero until its output first differs from the nominal one
+//! (usually a few periods, at most `L`). The faults number O(n² + n d²), so a whole test costs about
+//! O(n L (d + q) + n² + n d²), against the O(n² · L · n d(d + q) / 64) of whole-chain bit-parallel fault
+//! simulation.
 //!
 //! Reference: the perturbation is the classical "fault effect" of concurrent fault simulation
 //! (E. G. Ulrich, T. Baker, Computer 7(4), 1974), here propagated in closed form through linear links;
@@ -157,7 +159,8 @@ impl Response {
         word.len() == self.q && word.words().first().copied().unwrap_or(0) == y.get(p, self.q)
     }
 
-    /// First period `p ≥ start`, `p < limit`, at which `sig[a]` and `sig[b]` differ.
+    /// First period `p < limit` at which `sig[a]` and `sig[b]` differ ([`NEVER`] if none): O(1) if they
+    /// first become non-zero at different periods, else a scan of the packed words from there.
     fn first_diff(&self, a: usize, b: usize, limit: usize) -> usize {
         let (fa, fb) = (self.first[a], self.first[b]);
         if fa != fb {

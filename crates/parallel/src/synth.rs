@@ -474,11 +474,22 @@ pub fn synthesize_tests(chain: &Chain, candidates: usize, rng: &mut SplitMix64) 
         chain.state_dim() > 96 || proved.iter().all(|f| undetectable(chain, f)),
         "impulses detect every detectable fault"
     );
-    // The random candidates, drawn as 2D + 1 words each whatever part of them is used (so that the
-    // random stream, and with it every later chain's tests, does not depend on the horizons).
-    let draws: Vec<Vec<BitVec>> = (0..candidates)
-        .map(|_| (0..full).map(|_| BitVec::random(q, || rng.next_u64())).collect())
+    // The random candidates are 2D + 1 words each, drawn from the stream whatever part of them is used
+    // (so that the stream, and with it every later chain's tests, does not depend on the horizons). Only
+    // where each starts is kept; a word of q ≤ 64 bits takes one draw.
+    let starts: Vec<SplitMix64> = (0..candidates)
+        .map(|_| {
+            let start = rng.clone();
+            (0..full).for_each(|_| {
+                rng.next_u64();
+            });
+            start
+        })
         .collect();
+    let draw = |start: &SplitMix64, len: usize| -> Vec<BitVec> {
+        let mut r = start.clone();
+        (0..len).map(|_| BitVec::random(q, || r.next_u64())).collect()
+    };
     if left == 0 {
         return (Vec::new(), proved);
     }
@@ -489,14 +500,13 @@ pub fn synthesize_tests(chain: &Chain, candidates: usize, rng: &mut SplitMix64) 
         // ord(U) + longest − 1 < 2D + 1, and the greedy set cover picks the first such candidate (random
         // candidates are preferred to the impulse, so that chains of one shape get different test words),
         // cut after its last first detection; the impulse if none.
-        let pick = draws.iter().find_map(|u| {
-            u.iter()
-                .position(|w| !w.is_zero())
-                .filter(|&o| o + longest <= full)
-                .map(|o| (u, o))
+        let slack = full - longest; // ord(U) may be 0 ..= slack
+        let pick = starts.iter().find_map(|start| {
+            let mut r = start.clone();
+            (0..=slack).find(|_| r.next_u64() & 1 == 1).map(|o| (start, o))
         });
         let input = match pick {
-            Some((u, o)) => u[..longest + o].to_vec(),
+            Some((start, o)) => draw(start, longest + o),
             None => impulse(0, longest),
         };
         let reference = prop.respond(&input).output();
@@ -514,8 +524,8 @@ pub fn synthesize_tests(chain: &Chain, candidates: usize, rng: &mut SplitMix64) 
     // periods, and a test is cut after its last needed period anyway), on the detectable faults only.
     let len = (longest + 64).min(full.max(longest));
     let mut inputs: Vec<Vec<BitVec>> = (0..q).map(|c| impulse(c, len)).collect();
-    for draw in draws {
-        let input: Vec<BitVec> = draw[..len.min(draw.len())].to_vec();
+    for start in &starts {
+        let input = draw(start, len.min(full));
         let resp = prop.respond(&input);
         let hits: Vec<u32> = (0..total)
             .map(|i| {
