@@ -8,7 +8,8 @@
 //! * [`BitMatrix`] — dense matrices, with products, powers, transposition,
 //!   block operations, rank, reduced row echelon form, inverse, linear
 //!   solve, kernel and characteristic polynomial;
-//! * [`Poly`] — polynomials over GF(2), evaluable at a matrix;
+//! * [`Poly`] — polynomials over GF(2), with Euclidean division and gcd,
+//!   evaluable at a matrix;
 //! * [`controllability_matrix`], [`observability_matrix`],
 //!   [`is_controllable`], [`is_observable`] — Kalman criteria for linear
 //!   systems `x(t+1) = A·x(t) + B·u(t)`, `y(t) = C·x(t)` over GF(2).

@@ -190,6 +190,141 @@ impl Poly {
         r
     }
 
+    /// Euclidean division: the quotient `q` and remainder `r` with
+    /// `self = q · divisor + r` and `deg r < deg divisor` (`r = 0` when
+    /// `divisor` is a nonzero constant).
+    ///
+    /// Long division from the top: while `deg r ≥ deg divisor`, the leading
+    /// term of `r` is cancelled by `divisor · x^(deg r − deg divisor)`. Over
+    /// GF(2) every nonzero polynomial is monic, so no inversion is needed.
+    ///
+    /// # Complexity
+    ///
+    /// At most `deg self − deg divisor + 1` shifted additions of
+    /// `divisor`, i.e. O((deg self − deg divisor + 1) · ⌈deg divisor/64⌉)
+    /// word operations.
+    ///
+    /// # Panics
+    ///
+    /// Panics if `divisor` is zero.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use dyndiag_gf2::Poly;
+    /// let a = Poly::from_exponents(&[4, 1, 0]); // x^4 + x + 1
+    /// let b = Poly::from_exponents(&[2, 0]); // x^2 + 1
+    /// let (q, r) = a.div_rem(&b);
+    /// assert_eq!(q, Poly::from_exponents(&[2, 0]));
+    /// assert_eq!(r, Poly::x());
+    /// assert_eq!(&(&q * &b) + &r, a);
+    /// ```
+    ///
+    /// # Reference
+    ///
+    /// D. E. Knuth, *The Art of Computer Programming*, Vol. 2, 3rd ed.,
+    /// §4.6.1 “Division of Polynomials”, Algorithm D.
+    #[must_use]
+    #[track_caller]
+    pub fn div_rem(&self, divisor: &Poly) -> (Poly, Poly) {
+        let db = divisor
+            .degree()
+            .expect("Poly::div_rem: division by the zero polynomial");
+        let mut r = self.clone();
+        let mut q = Poly::zero();
+        while let Some(dr) = r.degree().filter(|&dr| dr >= db) {
+            q.flip(dr - db);
+            r.add_shifted(divisor, dr - db);
+        }
+        (q, r)
+    }
+
+    /// The remainder of `self` modulo `divisor` (see [`Poly::div_rem`];
+    /// the quotient is not built).
+    ///
+    /// # Complexity
+    ///
+    /// O((deg self − deg divisor + 1) · ⌈deg divisor/64⌉) word operations.
+    ///
+    /// # Panics
+    ///
+    /// Panics if `divisor` is zero.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use dyndiag_gf2::Poly;
+    /// // x^3 + 1 = (x + 1)(x^2 + x + 1)
+    /// let a = Poly::from_exponents(&[3, 0]);
+    /// assert!(a.rem(&Poly::from_exponents(&[2, 1, 0])).is_zero());
+    /// assert_eq!(a.rem(&Poly::x()), Poly::one());
+    /// ```
+    #[must_use]
+    #[track_caller]
+    pub fn rem(&self, divisor: &Poly) -> Poly {
+        let db = divisor
+            .degree()
+            .expect("Poly::rem: division by the zero polynomial");
+        let mut r = self.clone();
+        while let Some(dr) = r.degree().filter(|&dr| dr >= db) {
+            r.add_shifted(divisor, dr - db);
+        }
+        r
+    }
+
+    /// The greatest common divisor of `self` and `other`: the polynomial
+    /// of highest degree that divides both. Over GF(2) the only unit is 1,
+    /// so the gcd is unique (and monic); `gcd(p, 0) = p`, `gcd(0, 0) = 0`.
+    ///
+    /// Euclid's algorithm in GF(2)\[x\]: `gcd(a, b) = gcd(b, a mod b)` until
+    /// the remainder is zero. Two polynomials are coprime iff the result
+    /// is [`Poly::one`]; equivalently (GF(2)\[x\] being a principal ideal
+    /// domain) they have no common root in the algebraic closure of GF(2).
+    ///
+    /// # Complexity
+    ///
+    /// The degrees of the successive remainders decrease, and each
+    /// division step costs O((deg drop + 1) · ⌈deg/64⌉) word operations, so
+    /// the whole is O((deg self + deg other + 1) · ⌈min(deg self, deg other)/64⌉)
+    /// word operations — O(deg²/64) rather than the O(deg²) bit operations
+    /// of a coefficient-at-a-time implementation.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use dyndiag_gf2::Poly;
+    /// let a = Poly::from_exponents(&[2, 0]); // x^2 + 1 = (x + 1)^2
+    /// let b = Poly::from_exponents(&[3, 0]); // x^3 + 1 = (x + 1)(x^2 + x + 1)
+    /// assert_eq!(a.gcd(&b), Poly::from_exponents(&[1, 0]));
+    /// assert_eq!(Poly::from_exponents(&[2, 1, 0]).gcd(&a), Poly::one());
+    /// assert_eq!(a.gcd(&Poly::zero()), a);
+    /// ```
+    ///
+    /// # Reference
+    ///
+    /// D. E. Knuth, *The Art of Computer Programming*, Vol. 2, 3rd ed.,
+    /// §4.6.1, Euclid's algorithm for polynomials over a field;
+    /// R. Lidl, H. Niederreiter, *Finite Fields*, 2nd ed., Cambridge, 1997,
+    /// §1.4 (GF(q)\[x\] is a Euclidean domain).
+    #[must_use]
+    pub fn gcd(&self, other: &Poly) -> Poly {
+        let (mut a, mut b) = (self.clone(), other.clone());
+        while !b.is_zero() {
+            let r = a.rem(&b);
+            a = std::mem::replace(&mut b, r);
+        }
+        a
+    }
+
+    /// Flips the coefficient of `xᵏ`.
+    fn flip(&mut self, k: usize) {
+        if self.words.len() <= k / WORD_BITS {
+            self.words.resize(k / WORD_BITS + 1, 0);
+        }
+        self.words[k / WORD_BITS] ^= 1 << (k % WORD_BITS);
+        self.normalize();
+    }
+
     /// Drops trailing zero words.
     fn normalize(&mut self) {
         while self.words.last() == Some(&0) {
