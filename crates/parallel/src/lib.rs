@@ -15,6 +15,7 @@ pub mod export;
 pub mod fault;
 pub mod localise;
 pub mod locate;
+pub mod minimal;
 pub mod pipeline;
 pub mod synth;
 pub mod verify;

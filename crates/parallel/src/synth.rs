@@ -1,7 +1,7 @@
 //! Synthesis of the parallel model: links with memory, chosen so that every chain is controllable and
 //! observable for every shift; complete test sets and reference responses.
 
-use dyndiag_gf2::{BitMatrix, BitVec, is_controllable, is_observable};
+use dyndiag_gf2::{BitMatrix, BitVec};
 use dyndiag_graph::InformationGraph;
 use dyndiag_graph::generate::SplitMix64;
 
@@ -127,16 +127,14 @@ impl Test {
 
 /// Whether the chain's lifted per-period system is controllable and observable under every shift.
 ///
-/// Complexity: N lifts and rank computations, O(N · D³/64) word operations.
+/// Exact; the method is in [`crate::minimal`]: one shift decides every shift, and one-bit words use a
+/// cascade criterion near-linear in the links; longer words the Kalman tests of shift 0, O(q · D³/64).
+///
+/// # Panics
+/// If the words are longer than one bit and the chain too large for the Kalman test
+/// ([`crate::minimal::try_controllable_and_observable`]; never within [`MAX_CHAIN_STATE_DIM`]).
 pub fn controllable_and_observable(chain: &Chain) -> (bool, bool) {
-    let program = Program::nominal(chain.len());
-    let (mut ctrl, mut obs) = (true, true);
-    for shift in 0..chain.sessions() {
-        let l = lift(&chain.links, &program, shift);
-        ctrl &= is_controllable(&l.a, &l.b);
-        obs &= is_observable(&l.a, &l.c);
-    }
-    (ctrl, obs)
+    crate::minimal::try_controllable_and_observable(chain).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// The companion matrix of the monic polynomial `x^m + c_{m−1} x^{m−1} + … + c_0` (coefficients
