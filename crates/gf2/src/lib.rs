@@ -8,8 +8,8 @@
 //! * [`BitMatrix`] — dense matrices, with products, powers, transposition,
 //!   block operations, rank, reduced row echelon form, inverse, linear
 //!   solve, kernel and characteristic polynomial;
-//! * [`Poly`] — polynomials over GF(2), with Euclidean division and gcd,
-//!   evaluable at a matrix;
+//! * [`Poly`] — polynomials over GF(2), with Euclidean division, gcd and
+//!   distinct irreducible factors, evaluable at a matrix;
 //! * [`controllability_matrix`], [`observability_matrix`],
 //!   [`is_controllable`], [`is_observable`] — Kalman criteria for linear
 //!   systems `x(t+1) = A·x(t) + B·u(t)`, `y(t) = C·x(t)` over GF(2).
@@ -83,6 +83,7 @@ mod bitvec;
 mod charpoly;
 mod control;
 mod error;
+mod factor;
 mod linalg;
 mod matrix;
 mod poly;

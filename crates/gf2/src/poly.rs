@@ -26,7 +26,7 @@ use crate::bitvec::{BitVec, WORD_BITS, words_for};
 /// ```
 #[derive(Clone, PartialEq, Eq, Hash, Default)]
 pub struct Poly {
-    words: Vec<u64>,
+    pub(crate) words: Vec<u64>,
 }
 
 impl Poly {
@@ -326,7 +326,7 @@ impl Poly {
     }
 
     /// Drops trailing zero words.
-    fn normalize(&mut self) {
+    pub(crate) fn normalize(&mut self) {
         while self.words.last() == Some(&0) {
             self.words.pop();
         }
