@@ -84,10 +84,15 @@
 //! `[z^m] n_i = Σ_{l = m+1}^{d} [z^l]χ_i · m_{l−m−1}`.
 //!
 //! **Near-linear pair tests.** The `n²` pairwise conditions depend only on *which* polynomials occur
-//! where: with the distinct characteristic polynomials `U` and numerators `V`, the controllability
-//! conditions fail iff some pair `(χ, ν) ∈ U × V` with `gcd(χ, ν) ≠ 1` has
-//! `first index of ν < last index of χ`, and the observability conditions iff some such pair has
-//! `first index of χ < last index of ν`. For `d = 2` there are at most 4 of each.
+//! where, and `gcd(ν, χ) ≠ 1` iff some irreducible `π` divides both. So each distinct characteristic
+//! polynomial and each distinct numerator is factored once into its distinct irreducible factors
+//! (Berlekamp, [`Poly::distinct_irreducible_factors`]), and for every irreducible `π` the first and
+//! last link whose `χ` it divides and whose `n` it divides are recorded: the controllability conditions
+//! fail iff some `π` divides a numerator at an index below the last one at which it divides a
+//! characteristic polynomial, the observability conditions iff it divides a characteristic polynomial
+//! at an index below the last one at which it divides a numerator. Comparing every distinct pair with
+//! a gcd instead would cost `|U| · |V|` gcds — harmless for `d = 2` (at most 4 of each), but 10⁸ for
+//! 10 000 links of `d = 64` with distinct polynomials (400 s, measured).
 //!
 //! # 3. Longer words
 //! For `q > 1`, the shift-0 lifted system is built directly from the series connection (block row `i`
@@ -186,9 +191,10 @@ pub fn controllable_and_observable_kalman(chain: &Chain) -> (bool, bool) {
 /// the same answer as [`controllable_and_observable_kalman`], exactly (module documentation, §1–3).
 ///
 /// * One-bit words (`q = p = 1`): the cascade criterion, O(n · d³/64) word operations for the links'
-///   characteristic polynomials, numerators and `d × d` Kalman tests, plus O(|U| · |V| · d²/64) for the
-///   gcds of the distinct characteristic polynomials `U` and numerators `V` (|U|, |V| ≤ min(n, 2^d)):
-///   near-linear in the number of links. No size limit.
+///   characteristic polynomials, numerators and `d × d` Kalman tests, plus one factorisation,
+///   O(d³/64 + r² · d²/64) for `r` factors, per distinct polynomial (at most `min(n, 2^d)` of each
+///   kind), and hash-map work linear in the number of factors: near-linear in the number of links.
+///   No size limit.
 /// * Longer words: the Kalman tests on the shift-0 lifted system only, O(q · D³/64) in the worst case,
 ///   O(D³/64) typically.
 ///
@@ -340,20 +346,37 @@ pub fn link_polynomials(link: &Link) -> (Poly, Poly) {
     (chi, Poly::from_exponents(&exps))
 }
 
-/// First and last index at which a polynomial occurs.
+/// First and last index at which a polynomial (or one of its factors) occurs.
 #[derive(Clone, Copy)]
 struct Span {
     first: usize,
     last: usize,
 }
 
-fn record(map: &mut HashMap<Poly, Span>, p: Poly, at: usize) {
-    map.entry(p)
-        .and_modify(|s| s.last = at)
-        .or_insert(Span { first: at, last: at });
+impl Span {
+    fn at(k: usize) -> Span {
+        Span { first: k, last: k }
+    }
+}
+
+/// Widen the span of `key` in `map` by `span`.
+fn merge(map: &mut HashMap<Poly, Span>, key: Poly, span: Span) {
+    map.entry(key)
+        .and_modify(|s| {
+            s.first = s.first.min(span.first);
+            s.last = s.last.max(span.last);
+        })
+        .or_insert(span);
 }
 
 /// The cascade criterion (module documentation, §2) for links with one-bit words.
+///
+/// The pairwise coprimality conditions are decided through the distinct irreducible factors of the
+/// distinct polynomials: `gcd(ν, χ) ≠ 1` iff some irreducible `π` divides both, so the
+/// controllability conditions fail iff some `π` divides a numerator at an index below one at which it
+/// divides a characteristic polynomial, and the observability conditions iff the other way round. A
+/// zero numerator (divisible by everything) blocks every link of positive dimension after it
+/// (controllability) and before it (observability).
 fn cascade(links: &[Link]) -> (bool, bool) {
     let n = links.len();
     let (mut ctrl, mut obs) = (true, true);
@@ -369,21 +392,35 @@ fn cascade(links: &[Link]) -> (bool, bool) {
         let invertible = chi.coeff(0);
         ctrl = ctrl && (k == 0 || invertible);
         obs = obs && (k + 2 > n || invertible);
-        record(&mut chis, chi, k);
-        record(&mut nums, num, k);
+        merge(&mut chis, chi, Span::at(k));
+        merge(&mut nums, num, Span::at(k));
     }
-    let one = Poly::one();
-    for (chi, c) in &chis {
-        for (num, m) in &nums {
-            if !(ctrl || obs) {
-                return (false, false);
+    if !(ctrl || obs) {
+        return (false, false);
+    }
+    // Each irreducible factor of a characteristic polynomial, with the span of the links it divides.
+    let mut chi_factors: HashMap<Poly, Span> = HashMap::new();
+    for (chi, &span) in &chis {
+        for p in chi.distinct_irreducible_factors() {
+            merge(&mut chi_factors, p, span);
+        }
+    }
+    for (num, &m) in &nums {
+        if num.is_zero() {
+            // gcd(χ, 0) = χ: coprime only for the constant χ = 1 of a zero-dimensional link.
+            let positive = || (0..n).filter(|&k| links[k].f.rows() > 0);
+            ctrl &= positive().next_back().is_none_or(|k| k <= m.first);
+            obs &= positive().next().is_none_or(|k| k >= m.last);
+            continue;
+        }
+        for p in num.distinct_irreducible_factors() {
+            if let Some(c) = chi_factors.get(&p) {
+                ctrl &= m.first >= c.last;
+                obs &= c.first >= m.last;
             }
-            let hits_ctrl = ctrl && m.first < c.last;
-            let hits_obs = obs && c.first < m.last;
-            if (hits_ctrl || hits_obs) && chi.gcd(num) != one {
-                ctrl &= !hits_ctrl;
-                obs &= !hits_obs;
-            }
+        }
+        if !(ctrl || obs) {
+            return (false, false);
         }
     }
     (ctrl, obs)
