@@ -98,6 +98,9 @@ fn palette() -> Vec<Poly> {
         Poly::from_exponents(&[2, 0]),
         Poly::from_exponents(&[3, 1, 0]),
         Poly::from_exponents(&[3, 2, 0]),
+        Poly::from_exponents(&[4, 1, 0]),
+        Poly::from_exponents(&[4, 3, 2, 1, 0]),
+        Poly::from_exponents(&[4, 2, 0]),
     ]
 }
 
@@ -194,9 +197,12 @@ fn wildness(rng: &mut SplitMix64) -> f64 {
     [0.0, 0.05, 0.15, 0.5][rng.below(4)]
 }
 
-fn one_bit_chain(n: usize, seed: u64) -> Chain {
+/// A one-bit chain of `n` links of state dimensions in `dims` (all equal, or mixed in one chain in a
+/// fifth of the chains).
+fn one_bit_chain(n: usize, dims: std::ops::RangeInclusive<usize>, seed: u64) -> Chain {
     let mut rng = SplitMix64(seed);
-    let d0 = 1 + rng.below(4);
+    let (lo, span) = (*dims.start(), dims.end() - dims.start() + 1);
+    let d0 = lo + rng.below(span);
     let mixed = rng.chance(0.2);
     let wild = wildness(&mut rng);
     let all = palette();
@@ -205,7 +211,7 @@ fn one_bit_chain(n: usize, seed: u64) -> Chain {
         .collect();
     let mut links: Vec<Link> = Vec::with_capacity(n);
     for i in 0..n {
-        let d = if mixed { 1 + rng.below(4) } else { d0 };
+        let d = if mixed { lo + rng.below(span) } else { d0 };
         let mut l = one_bit_link(d, wild, &planted, &links, &mut rng);
         l.module = i;
         links.push(l);
@@ -382,7 +388,7 @@ fn cascade_criterion_equals_all_shift_kalman() {
     for n in 1..=max_links() {
         for s in 0..cases(300) {
             let seed = 1_000_003 * n as u64 + s;
-            let chain = one_bit_chain(n, seed);
+            let chain = one_bit_chain(n, 1..=4, seed);
             let fast = try_controllable_and_observable(&chain).unwrap();
             let reference = controllable_and_observable_kalman(&chain);
             assert_eq!(
@@ -398,6 +404,27 @@ fn cascade_criterion_equals_all_shift_kalman() {
         }
     }
     tally.assert_coverage(3, 5, 10);
+}
+
+/// 600 one-bit chains of 1–6 links with d = 5–8, where characteristic polynomials and numerators
+/// have irreducible factors of degree up to 8 (Berlekamp splits of several factors).
+#[test]
+fn cascade_criterion_equals_all_shift_kalman_for_larger_links() {
+    let mut tally = Tally::default();
+    for n in 1..=max_links().min(6) {
+        for s in 0..cases(300) / 3 {
+            let seed = 5_000_011 * n as u64 + s;
+            let chain = one_bit_chain(n, 5..=8, seed);
+            let fast = try_controllable_and_observable(&chain).unwrap();
+            let reference = controllable_and_observable_kalman(&chain);
+            assert_eq!(
+                fast, reference,
+                "seed {seed}, n {n}: fast {fast:?} vs Kalman {reference:?}\n{chain:#?}"
+            );
+            tally.add(&chain, fast);
+        }
+    }
+    tally.assert_coverage(3, 3, 5);
 }
 
 /// 1000 two-bit chains of 1–10 links (Kalman on shift 0 only, singular f included) against the
