@@ -26,7 +26,9 @@ pub fn build(graph: &Path, g: &dyndiag_graph::InformationGraph, dims: WordDims, 
         SynthError::Dims { state, word } => anyhow!(
             "--link-dim {state} --word-bits {word}: need 1 <= word bits <= link dimension <= 64, the word bits dividing the link dimension"
         ),
-        SynthError::TooLarge { .. } => anyhow!("{}: {e} (--link-dim {})", graph.display(), dims.state),
+        SynthError::TooLarge { .. } | SynthError::KalmanTooLarge { .. } => {
+            anyhow!("{}: {e} (--link-dim {})", graph.display(), dims.state)
+        }
         other => anyhow!("{}: {other}", graph.display()),
     })
 }

@@ -350,7 +350,7 @@ fn a_200000_link_chain_is_refused_with_its_cost() {
             ],
         );
     }
-    // 64-bit links and words: a 2000-module chain needs more memory than the budget.
+    // 64-bit links and words: a 2000-module chain is beyond the Kalman test of its minimality.
     let mut g = String::from("inputs = [\"M0\"]\noutputs = [\"M1999\"]\nedges = [\n");
     for i in 0..1999 {
         g.push_str(&format!("  [\"M{i}\", \"M{}\"],\n", i + 1));
@@ -373,8 +373,8 @@ fn a_200000_link_chain_is_refused_with_its_cost() {
     assert_refused(
         &o,
         &[
-            "short.toml: chain 0: 2000 links with d = 64, q = 64",
-            "MiB (docs/parallel-model.md",
+            "short.toml: chain 0: 2000 links with d = 64",
+            "limited to a state dimension of 3393",
             "--link-dim 64",
         ],
     );

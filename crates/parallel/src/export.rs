@@ -391,6 +391,17 @@ fn read_json(file: &str, text: &str) -> Result<(ModelDoc, ParallelModel), DocErr
                 format!("{} -> {} is not an edge", c.path[i], c.path[i + 1]),
             ));
         }
+        let limit = crate::minimal::max_kalman_state_dim(q);
+        if q > 1 && path.len().saturating_mul(d) > limit {
+            return Err(err(
+                format!("{at}.path"),
+                format!(
+                    "{} links with d = {d} give a state dimension of {}; with words of q = {q} bits controllability and observability are decided by Kalman rank tests, limited to a state dimension of {limit}",
+                    path.len(),
+                    path.len().saturating_mul(d)
+                ),
+            ));
+        }
         let cost = crate::synth::chain_cost(path.len(), WordDims { state: d, word: q }, 0);
         if cost.faults > crate::synth::MAX_CHAIN_FAULTS || cost.bytes > crate::synth::MEMORY_BUDGET {
             return Err(err(

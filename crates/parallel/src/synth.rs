@@ -73,6 +73,25 @@ pub enum SynthError {
         /// Peak memory estimate in bytes.
         bytes: usize,
     },
+    /// A chain with words of more than one bit whose controllability and observability would need a
+    /// Kalman rank test beyond [`crate::minimal::max_kalman_state_dim`].
+    #[error(
+        "chain {chain}: {links} links with d = {d} give a state dimension of {state_dim}; with words of q = {q} bits controllability and observability are decided by Kalman rank tests, limited to a state dimension of {limit} (one-bit words have no such limit; docs/parallel-model.md, \"Limits\")"
+    )]
+    KalmanTooLarge {
+        /// Chain number.
+        chain: usize,
+        /// Links of the chain.
+        links: usize,
+        /// State dimension of every link.
+        d: usize,
+        /// Word bits.
+        q: usize,
+        /// links × d.
+        state_dim: usize,
+        /// [`crate::minimal::max_kalman_state_dim`]`(q)`.
+        limit: usize,
+    },
     /// No links found that make the chain controllable and observable for every shift.
     #[error("chain {chain}: no controllable and observable links found in {attempts} attempts")]
     NoLinks {
@@ -138,6 +157,18 @@ pub fn check_size(paths: &[Vec<usize>], opts: &SynthOptions) -> Result<(), Synth
         return Err(SynthError::Dims { state: d, word: q });
     }
     for (chain, path) in paths.iter().enumerate() {
+        let state_dim = path.len().saturating_mul(d);
+        let limit = crate::minimal::max_kalman_state_dim(q);
+        if q > 1 && state_dim > limit {
+            return Err(SynthError::KalmanTooLarge {
+                chain,
+                links: path.len(),
+                d,
+                q,
+                state_dim,
+                limit,
+            });
+        }
         let cost = chain_cost(path.len(), opts.dims, opts.candidates);
         if cost.faults > MAX_CHAIN_FAULTS || cost.evaluations > MAX_EVALUATIONS || cost.bytes > MEMORY_BUDGET
         {
@@ -195,7 +226,8 @@ impl Test {
 ///
 /// # Panics
 /// If the words are longer than one bit and the chain too large for the Kalman test
-/// ([`crate::minimal::try_controllable_and_observable`]; never within [`MAX_CHAIN_STATE_DIM`]).
+/// ([`crate::minimal::try_controllable_and_observable`]); never for a chain [`check_size`] or the model
+/// reader ([`crate::export::from_json`]) accepts.
 pub fn controllable_and_observable(chain: &Chain) -> (bool, bool) {
     crate::minimal::try_controllable_and_observable(chain).unwrap_or_else(|e| panic!("{e}"))
 }
@@ -260,7 +292,7 @@ fn draw_link(module: usize, dims: WordDims, rng: &mut SplitMix64) -> Link {
 /// the state dimension `n·d/q` of the channel: the lifted realisation is minimal, i.e. controllable and
 /// observable. The channels are independent (block-diagonal), so the whole chain is. Under a shift
 /// `s ≥ 1` the transfer function is delayed by one period (`z^{n−1} / Π p_i`), still of full degree.
-/// The result is verified with the Kalman rank tests for every shift anyway.
+/// The result is checked anyway ([`controllable_and_observable`], exact, for every shift).
 ///
 /// # Errors
 /// [`SynthError::Dims`] unless `1 ≤ q ≤ d ≤ 64` and `q` divides `d`; [`SynthError::NoLinks`] if the
@@ -268,7 +300,8 @@ fn draw_link(module: usize, dims: WordDims, rng: &mut SplitMix64) -> Link {
 /// hidden).
 ///
 /// # Complexity
-/// O(n · d³/64) to draw, plus the check: N lifts and Kalman ranks, O(N · D³/64) word operations.
+/// O(n · d³/64) to draw, plus the check: near-linear in the links for one-bit words, O(q · D³/64) for
+/// wider ones ([`crate::minimal`]).
 pub fn draw_chain(
     id: usize,
     path: &[usize],

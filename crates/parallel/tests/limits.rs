@@ -25,7 +25,7 @@ fn a_chain_beyond_the_limits_is_refused_with_its_cost() {
     // 200 000 links (8·10¹⁰ faults), 22 400 links at d = 1 (just past 10⁹ faults), and a wide chain
     // whose signals and detection table exceed the memory budget: refused at once, before anything is
     // allocated.
-    for (links, d, q) in [(200_000, 1, 1), (22_400, 1, 1), (2_000, 64, 64)] {
+    for (links, d, q) in [(200_000, 1, 1), (22_400, 1, 1), (20_000, 64, 1)] {
         let g = chain_graph(links);
         let path: Vec<usize> = (0..links).collect();
         let opts = SynthOptions {
@@ -74,6 +74,25 @@ fn a_chain_beyond_the_limits_is_refused_with_its_cost() {
         check_dims(&[], WordDims { state: 3, word: 2 }),
         Err(SynthError::Dims { .. })
     ));
+    // Two-bit words: 6 000 links of d = 2 are beyond the Kalman test's state dimension.
+    let path: Vec<usize> = (0..6_000).collect();
+    let e = check_dims(&[path], WordDims { state: 2, word: 2 }).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            SynthError::KalmanTooLarge {
+                state_dim: 12_000,
+                q: 2,
+                limit: 10_772,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert!(
+        e.to_string().contains("limited to a state dimension of 10772"),
+        "{e}"
+    );
 }
 
 fn auv_doc() -> String {
