@@ -560,9 +560,9 @@ fn long_chains(args: &Args) {
     println!();
     links_note(args.how);
     println!(
-        "| links | d/q | faults | undetectable | tests | test periods | links drawn + checked, s | synthesis, s | verification, s | peak heap | old synthesis, s | old verification, s | old / new |"
+        "| links | d/q | faults | undetectable | tests | test periods | links drawn + checked, s | synthesis, s | verification, s | synthesis + verification, s | peak heap | old synthesis, s | old verification, s | old / new |"
     );
-    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     let mut checks = Vec::new();
     for (len, d, q, quick) in rows {
         let name = format!("chain L={len} d={d} q={q}");
@@ -606,7 +606,7 @@ fn long_chains(args: &Args) {
             "— | — | —".to_string()
         };
         println!(
-            "| {len} | {d}/{q} | {} | {} | {} | {} | {} | {} | {} | {:.1} MiB | {baseline} |",
+            "| {len} | {d}/{q} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} MiB | {baseline} |",
             total.faults,
             total.undetectable,
             built.model.test_count(),
@@ -614,6 +614,7 @@ fn long_chains(args: &Args) {
             secs(built.draw),
             secs(built.synth),
             secs(built.verify),
+            secs(new),
             dyndiag_benchutil::mib(peak),
         );
         std::io::stdout().flush().ok();
@@ -684,9 +685,9 @@ fn graphs(args: &Args) {
     links_note(args.how);
     staged_equals_pipeline(args.how);
     println!(
-        "| graph | modules | edges | d/q | chains | longest chain | faults | undetectable | missed | tests | test periods | cover, s | links drawn + checked, s | synthesis, s | verification, s | export, s | peak heap |"
+        "| graph | modules | edges | d/q | chains | longest chain | faults | undetectable | missed | tests | test periods | cover, s | links drawn + checked, s | synthesis, s | verification, s | export, s | total, s | peak heap |"
     );
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     let mut checks = Vec::new();
     for (label, make, d, q, quick) in rows {
         let name = format!("{label} d={d} q={q}");
@@ -708,7 +709,7 @@ fn graphs(args: &Args) {
         let total: Counts = built.report.total();
         assert_eq!(total.missed, 0);
         println!(
-            "| {label} | {} | {} | {d}/{q} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} MiB |",
+            "| {label} | {} | {} | {d}/{q} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} MiB |",
             g.module_count(),
             g.edges().len(),
             built.model.chains.len(),
@@ -723,6 +724,13 @@ fn graphs(args: &Args) {
             secs(built.synth),
             secs(built.verify),
             built.export.map_or_else(|| "—".to_string(), secs),
+            match built.export {
+                Some(e) => secs(cover_time + built.draw + built.synth + built.verify + e),
+                None => format!(
+                    "{} (no export)",
+                    secs(cover_time + built.draw + built.synth + built.verify)
+                ),
+            },
             dyndiag_benchutil::mib(peak),
         );
         std::io::stdout().flush().ok();
