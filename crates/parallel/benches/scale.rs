@@ -8,7 +8,7 @@
 //! - `quick`: only the small rows (for development on a shared machine);
 //! - `draw-chain` / `per-link` (or `DYNDIAG_BENCH_LINKS=draw-chain` / `per-link`): how chains are built,
 //!   see [`Links`]; the default is [`DEFAULT_LINKS`];
-//! - any other word: only the rows whose name contains it (e.g. `L=1000`, `AUV`, `layered`).
+//! - any other word: only the rows whose name contains it (e.g. `L=200`, `d=64`, `layered`; `L=1000` also selects `L=10000`).
 
 use std::collections::BTreeMap;
 use std::io::Write;
