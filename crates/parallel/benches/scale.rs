@@ -33,17 +33,15 @@ static ALLOC: dyndiag_benchutil::CountingAlloc = dyndiag_benchutil::CountingAllo
 /// How the links of a chain are drawn.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Links {
-    /// `draw_chain` on the whole computational path: the library's construction and its whole-chain
-    /// controllability/observability check (all shifts; O(N · D³), hopeless beyond a few hundred links
-    /// until a fast exact check replaces it).
+    /// `draw_chain` on the whole computational path: the library's construction and its exact
+    /// controllability/observability check of the whole chain (`crates/parallel/src/minimal.rs`).
     DrawChain,
     /// [`per_link_chain`]: the same links from the same random stream, each checked on its own.
     PerLink,
 }
 
-/// The chain builder unless an argument or `DYNDIAG_BENCH_LINKS` says otherwise. Set to
-/// [`Links::DrawChain`] once `draw_chain`'s check is fast enough for 10 000-link chains.
-const DEFAULT_LINKS: Links = Links::PerLink;
+/// The chain builder unless an argument or `DYNDIAG_BENCH_LINKS` says otherwise.
+const DEFAULT_LINKS: Links = Links::DrawChain;
 
 /// Chains of at most this state dimension get the checks whose cost grows as D³: the lifted Markov
 /// proof of each undetectable fault and the comparison of a per-link chain with `draw_chain`'s.
@@ -53,9 +51,9 @@ const MARKOV_MAX_DIM: usize = 256;
 /// estimated at most this many word operations are re-verified that way in the check.
 const DIRECT_MAX_WORK: usize = 3_000_000_000;
 
-/// Under [`Links::PerLink`], models with a chain of larger state dimension are not exported: `to_doc`
-/// records each chain's controllability and observability, decided by the same O(N · D³) check.
-const EXPORT_MAX_DIM: usize = 512;
+/// Models with a chain of larger state dimension are not exported under [`Links::PerLink`] (kept for
+/// comparison; every model is exported under the default [`Links::DrawChain`]).
+const EXPORT_MAX_DIM: usize = 1 << 20;
 
 /// Chains sampled per model by the check, and faults sampled per chain (one bit-parallel batch).
 const SAMPLE_CHAINS: usize = 50;
