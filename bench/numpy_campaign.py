@@ -1,0 +1,981 @@
+#!/usr/bin/env python3
+"""The NumPy peer of a dyndiag Monte Carlo campaign on examples/auv/gravimeter.toml: many runs at once.
+
+Where bench/luenberger_bank.py simulates one run at a time with a per-sample Python loop, this script is
+what a capable NumPy user writes for a campaign: every run of the campaign advances together, in arrays
+of shape (hypotheses ×) runs × states, with one Python loop over the samples (and, with --numba, the
+same loops compiled by numba, over runs and samples). Per sample and run it does the work of dyndiag's
+simulator (crates/functional/src/scenario.rs) and of one bank (crates/functional/src/bank.rs):
+
+- the plant: the exact zero-order-hold step of the true hypothesis (nominal or the file's first fault,
+  switched on and off as the fault's `switching` says, with a random offset per run), the plant being
+  augmented with the generators of the disturbance harmonics, whose sin/cos states advance by an exact
+  rotation per sample (re-anchored on sin/cos of the phase every 1000 samples, as dyndiag does), random
+  phases per run; the input held over each sample; AR(1) band-limited Gaussian measurement noise;
+- `--bank luenberger`: one predictor-form Luenberger observer per hypothesis (nominal, fault), gains
+  placed at e^{λh} with python-control `place` on the dual pair, squared residuals summed over the
+  moving window of the bank's decision settings, a smallest-residual decision every `decide_every` after
+  the guard;
+- `--bank interval`: one interval observer per hypothesis in the diagonalising coordinates z = T x
+  (T A − diag(μ) T = M H, rows of unit length, μ = e^{λh}), bounds propagated with the positive and
+  negative parts of T⁻¹ and of H T⁻¹, the constant box of the one-step disturbance (amplitude sums) and
+  the noise bound V = kσ, with the same rounding and model-accuracy allowances as dyndiag's
+  `IntervalObserver`; y tested against each envelope before it is used; an inconsistent observer
+  restarts from the hull of all bounds widened by the initial box's half-widths and sits out the guard;
+  the unique-consistent decision (undetermined counted as wrong).
+
+Wrong decisions are counted, so none of the work can be skipped.
+
+Usage: python3 bench/numpy_campaign.py --bank luenberger|interval [--runs R] [--numba] [--seed S]
+Prints `ms_per_run X` (wall time of the runs / R: set-up — discretisation, design, numba compilation —
+excluded), `samples N` (per run), then the wrong decisions and the versions used.
+"""
+import os
+
+# One thread: the comparison is per core. Must be set before NumPy (and its BLAS) is imported.
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ[_var] = "1"
+
+import argparse  # noqa: E402
+import math  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+import tomllib  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import control  # noqa: E402
+import numpy as np  # noqa: E402
+from scipy.linalg import expm  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+PLANT = ROOT / "examples" / "auv" / "gravimeter.toml"
+TAU = 2.0 * math.pi
+EPS = float(np.finfo(float).eps)
+FUNCS = {
+    "sqrt": math.sqrt, "exp": math.exp, "ln": math.log, "log10": math.log10, "sin": math.sin,
+    "cos": math.cos, "tan": math.tan, "abs": abs, "pi": math.pi,
+}
+ANCHOR = 1000  # samples between re-anchorings of the harmonic generators (as dyndiag's simulator)
+NOISE_BLOCK = 512  # samples of noise drawn per call of the generator
+
+
+# ---------------------------------------------------------------------------------------------------
+# Set-up: the plant file, exact discretisation, observer design (not timed)
+# ---------------------------------------------------------------------------------------------------
+
+def evaluate(expr, params):
+    """A number or an expression of the plant format (`^` is the power) over the parameters."""
+    if isinstance(expr, (int, float)):
+        return float(expr)
+    return float(eval(str(expr).replace("^", "**"), {"__builtins__": {}}, {**FUNCS, **params}))
+
+
+def deviate(value, dev, size=None):
+    """A fault's deviation: "+10%" relative (its magnitude replaced by `size` when given, the sign
+    kept), "+0.08" absolute, "=1.2" set."""
+    dev = dev.strip()
+    if dev.startswith("="):
+        return float(dev[1:])
+    if dev.endswith("%"):
+        rel = float(dev[:-1]) / 100.0
+        if size is not None:
+            rel = math.copysign(size, rel)
+        return value * (1.0 + rel)
+    return value + float(dev)
+
+
+def matrices(doc, params):
+    m = doc["model"]
+    F = np.array([[evaluate(x, params) for x in row] for row in m["F"]])
+    G = np.array([evaluate(x, params) for x in m["G"]])
+    H = np.array([evaluate(x, params) for x in m["H"]])
+    E = np.array([[evaluate(x, params) for x in row] for row in m["E"]]).reshape(len(F), -1)
+    return F, G, H, E
+
+
+def interval(spec):
+    """(lo, hi) of a number or an interval [lo, hi]."""
+    return (float(spec[0]), float(spec[1])) if isinstance(spec, list) else (float(spec), float(spec))
+
+
+class Setup:
+    """Everything that does not depend on the runs: the file read, the plant's exact steppers, the
+    banks' designs."""
+
+    def __init__(self, path=PLANT, fault_size=None, disturbance_scale=1.0):
+        doc = tomllib.load(open(path, "rb"))
+        self.doc = doc
+        params = {k: float(v) for k, v in doc.get("parameters", {}).items()}
+        self.h = h = float(doc["simulation"]["sample_time"])
+        self.samples = int(math.floor(float(doc["simulation"]["duration"]) / h + 1e-9)) + 1
+        # Hypotheses: nominal, then every fault as written.
+        self.faults = doc.get("faults", [])
+        self.hyps = [matrices(doc, params)]
+        for f in self.faults:
+            p = dict(params)
+            for name, dev in f["deviations"].items():
+                p[name] = deviate(params[name], dev, fault_size)
+            self.hyps.append(matrices(doc, p))
+        self.n = n = self.hyps[0][0].shape[0]
+        self.hrow = self.hyps[0][2]
+        # Harmonics, channel by channel: (channel, amplitude interval, angular frequency, phase interval).
+        self.harm = []
+        self.bound = []
+        for j, d in enumerate(doc.get("disturbances", [])):
+            total = 0.0
+            for hm in d["harmonics"]:
+                alo, ahi = (disturbance_scale * a for a in interval(hm["amplitude"]))
+                freq = float(hm["frequency"]) if "frequency" in hm else 1.0 / float(hm["period"])
+                plo, phi = interval(hm["phase"]) if "phase" in hm else (0.0, TAU)
+                self.harm.append((j, alo, ahi, TAU * freq, plo, phi))
+                total += ahi
+            self.bound.append(total)
+        self.bound = np.array(self.bound)
+        nh = len(self.harm)
+        self.nh = nh
+        self.omega = np.array([x[3] for x in self.harm])
+        # The input, the same in every run.
+        inp = doc["input"]
+        t = np.arange(self.samples) * h
+        kind = inp["kind"]
+        if kind == "constant":
+            self.u = np.full(self.samples, float(inp["value"]))
+        elif kind in ("sine", "square"):
+            arg = TAU * float(inp["frequency"]) * t + float(inp.get("phase", 0.0))
+            shape = np.sin(arg) if kind == "sine" else np.where(np.mod(arg, TAU) < math.pi, 1.0, -1.0)
+            self.u = float(inp.get("offset", 0.0)) + float(inp["amplitude"]) * shape
+        else:  # step
+            self.u = float(inp.get("offset", 0.0)) + np.where(
+                t >= float(inp.get("start", 0.0)), float(inp["amplitude"]), 0.0)
+        # Noise.
+        noise = doc["noise"]
+        self.sigma = float(noise["sigma"])
+        self.a_noise = math.exp(-TAU * float(noise["bandwidth"]) * h)
+        self.drive = self.sigma * math.sqrt(1.0 - self.a_noise ** 2)
+        self.V = float(noise["k"]) * self.sigma
+        self.x_lo = np.array(doc["initial"]["lo"], dtype=float)
+        self.x_hi = np.array(doc["initial"]["hi"], dtype=float)
+        # The fault's switching (the campaign runs one fault at a time: the first).
+        sw = self.faults[0]["switching"] if self.faults else {"kind": "abrupt", "at": 1e300}
+        self.switching = sw
+        # The exact steppers: exp of the plant augmented with the harmonic generators and the held input.
+        dim = n + 2 * nh + 1
+        self.phi = []
+        for F, G, H, E in self.hyps:
+            M = np.zeros((dim, dim))
+            M[:n, :n] = F
+            for k, (j, _, _, w, _, _) in enumerate(self.harm):
+                s = n + 2 * k
+                M[:n, s] = E[:, j]
+                M[s, s + 1] = w
+                M[s + 1, s] = -w
+            M[:n, -1] = G
+            self.phi.append(expm(M * h))
+        self.rot = self.phi[0][n:n + 2 * nh, n:n + 2 * nh]  # the generators' exact rotation
+        self.banks = {b["kind"]: b for b in doc.get("banks", [])}
+        self.poles = doc.get("observers", {}).get("poles")
+
+    def decision(self, kind):
+        b = self.banks[kind]
+        d = b["decision"]
+        h = self.h
+        guard = min(int(round(float(d["guard"]) / h)), self.samples)
+        every = max(int(round(float(d["decide_every"]) / h)), 1)
+        return b, d, guard, every
+
+    def bank_poles(self, kind):
+        return [float(p) for p in self.banks[kind].get("poles", self.poles)]
+
+    def discretise(self, F, G, E):
+        """Exact ZOH (A, B, ∫e^{Fs}ds E) and dyndiag's guaranteed bound of ∫|e^{Fs} E| ds (Metzler
+        majorant, 16 subintervals)."""
+        n, p, h = F.shape[0], E.shape[1], self.h
+        aug = np.zeros((n + 1 + p, n + 1 + p))
+        aug[:n, :n] = F
+        aug[:n, n] = G
+        aug[:n, n + 1:] = E
+        big = expm(aug * h)
+        A, B, e_int = big[:n, :n], big[:n, n], big[:n, n + 1:]
+        maj = np.abs(F)
+        np.fill_diagonal(maj, np.diag(F))
+        nsub = 16
+        tau = h / nsub
+        aug2 = np.zeros((n + p, n + p))
+        aug2[:n, :n] = maj
+        aug2[:n, n:] = np.abs(E)
+        phi = expm(aug2 * tau)[:n, n:]
+        e_abs = phi.copy()
+        step = expm(F * tau)
+        power = step.copy()
+        for k in range(1, nsub):
+            e_abs += np.abs(power) @ phi
+            power = power @ step
+        gamma = 64.0 * (n + p + nsub) * EPS
+        e_abs = np.maximum(e_abs * (1 + gamma) + gamma * e_abs.max(), np.abs(e_int))
+        return A, B, e_int, e_abs
+
+    def luenberger_design(self):
+        """Per hypothesis (A, B, L) with eig(A − L H) = e^{λh} (control.place on the dual pair)."""
+        mu = [math.exp(p * self.h) for p in self.bank_poles("luenberger")]
+        out = []
+        for F, G, H, E in self.hyps:
+            A, B, _, _ = self.discretise(F, G, E)
+            L = control.place(A.T, H.reshape(-1, 1), mu).T.ravel()
+            out.append((A, B, L))
+        return out
+
+    def interval_design(self):
+        """Per hypothesis the constants of dyndiag's IntervalObserver (crates/observers/src/interval.rs)."""
+        n, h, V = self.n, self.h, self.V
+        mu = np.array([math.exp(p * h) for p in self.bank_poles("interval")])
+        delta = 1e-14
+        gamma = 4.0 * (n + 4) * EPS
+        out = []
+        for F, G, H, E in self.hyps:
+            A, B, e_int, e_abs = self.discretise(F, G, E)
+            # The one-step disturbance box for |d_j| <= amplitude sum (mid = 0).
+            rad = self.bound * (1 + 2 * EPS)
+            w_hi = e_abs @ rad
+            w_lo = -w_hi
+            T = np.zeros((n, n))
+            m = np.zeros(n)
+            for i, mui in enumerate(mu):
+                x = np.linalg.solve(A.T - mui * np.eye(n), H)
+                nx = np.linalg.norm(x)
+                T[i] = x / nx
+                m[i] = 1.0 / nx
+            Ti = np.linalg.inv(T)
+            Tp, Tn, Ta = np.maximum(T, 0), np.maximum(-T, 0), np.abs(T)
+            Tip, Tin, Tia = np.maximum(Ti, 0), np.maximum(-Ti, 0), np.abs(Ti)
+            ma = np.abs(m)
+            rowsum = Ta.sum(axis=1)
+            k_hi = Tp @ w_hi - Tn @ w_lo + ma * V
+            k_lo = Tp @ w_lo - Tn @ w_hi - ma * V
+            k_abs = Ta @ np.maximum(np.abs(w_lo), np.abs(w_hi)) + ma * V
+            Lam = np.diag(mu)
+            resid = T @ A - Lam @ T - np.outer(m, H)
+            r_abs = np.abs(resid) + (Ta @ np.abs(A) + np.abs(Lam) @ Ta + np.outer(ma, np.abs(H))) * (2 * gamma)
+            Em = np.eye(n) - Ti @ T
+            e_m = np.abs(Em) + Tia @ Ta * (2 * gamma)
+            e_rowsum = e_m.sum(axis=1)
+            e_norm = e_rowsum.max()
+            h_e = np.abs(H) @ e_rowsum
+            c = H @ Ti
+            dw = w_hi - w_lo
+            zss = (Ta @ dw + ma * 2 * V) / (1 - mu)
+            out.append(dict(
+                mu=mu, T=T, Ti=Ti, Tp=Tp, Tn=Tn, Ta=Ta, Tip=Tip, Tin=Tin, Tia=Tia, m=m, ma=ma,
+                tb=T @ B, tb_abs=Ta @ np.abs(B), c_pos=np.maximum(c, 0), c_neg=np.maximum(-c, 0),
+                c_mag=np.abs(H) @ Tia, k_hi=k_hi, k_lo=k_lo, k_abs=k_abs, r_abs=r_abs, rowsum=rowsum,
+                model_a=delta * np.abs(A).max(), model_b=delta * np.abs(B).max(), e_rowsum=e_rowsum,
+                e_norm=e_norm, h_e=h_e, gamma=gamma, L=Ti @ m, width_y=np.abs(c) @ zss + 2 * V,
+                cond=np.linalg.cond(T)))
+        return out
+
+    # Per-run draws, vectorised: amplitudes and phases, switching offsets, initial states, noise start.
+    def draw(self, rng, runs):
+        harm = self.harm
+        alo = np.array([x[1] for x in harm])
+        ahi = np.array([x[2] for x in harm])
+        plo = np.array([x[4] for x in harm])
+        phi = np.array([x[5] for x in harm])
+        amp = alo + (ahi - alo) * rng.random((runs, self.nh))
+        phase = plo + (phi - plo) * rng.random((runs, self.nh))
+        sw = self.switching
+        if sw["kind"] == "periodic":
+            period = float(sw["period"])
+            off = sw["offset"]
+            offset = period * rng.random(runs) if off == "random" else np.full(runs, float(off))
+        else:
+            at = sw["at"]
+            dur = float(self.doc["simulation"]["duration"])
+            offset = dur * rng.random(runs) if at == "random" else np.full(runs, float(at))
+        x0 = self.x_lo + (self.x_hi - self.x_lo) * rng.random((runs, self.n))
+        v0 = self.sigma * rng.standard_normal(runs)
+        return amp, phase, offset, x0, v0
+
+    def switching_code(self):
+        """(periodic?, period, on-time) for the compiled loops."""
+        sw = self.switching
+        if sw["kind"] == "periodic":
+            return 1, float(sw["period"]), float(sw["duty"]) * float(sw["period"])
+        return 0, 0.0, 0.0
+
+
+# ---------------------------------------------------------------------------------------------------
+# NumPy: all runs at once, one Python loop over the samples
+# ---------------------------------------------------------------------------------------------------
+
+class Plant:
+    """The true plant of every run: state S = [x | generator states | u], runs × (n + 2·harmonics + 1)."""
+
+    def __init__(self, su, rng, runs):
+        n, nh = su.n, su.nh
+        self.su, self.rng, self.runs, self.n, self.nh = su, rng, runs, n, nh
+        self.amp, self.phase, self.offset, x0, self.v = su.draw(rng, runs)
+        dim = n + 2 * nh + 1
+        self.S = np.zeros((runs, dim))
+        self.S[:, :n] = x0
+        # One product per sample gives both hypotheses' next x and the generators' next states:
+        # O = S @ W = [x_nominal' | x_fault' | ξ'].
+        W = np.zeros((dim, 2 * n + 2 * nh))
+        W[:, :n] = su.phi[0][:n, :].T
+        W[:, n:2 * n] = su.phi[1 if len(su.phi) > 1 else 0][:n, :].T
+        W[n:n + 2 * nh, 2 * n:] = su.rot.T
+        self.W = W
+        self.O = np.empty((runs, 2 * n + 2 * nh))
+        self.hpad = np.zeros(dim)
+        self.hpad[:n] = su.hrow
+        self.y = np.empty(runs)
+        self.ph = np.empty(runs)
+        self.active = np.zeros(runs, dtype=bool)
+        self.truth = np.zeros(runs, dtype=np.intp)
+        self.arg = np.empty((runs, nh))
+        self.noise = np.empty((NOISE_BLOCK, runs))
+        sw = su.switching
+        self.periodic = sw["kind"] == "periodic"
+        if self.periodic:
+            self.period = float(sw["period"])
+            self.on = float(sw["duty"]) * self.period
+
+    def measure(self, k):
+        """Truth (hypothesis index) and y at sample k."""
+        t = k * self.su.h
+        if self.periodic:
+            np.subtract(t, self.offset, out=self.ph)
+            np.mod(self.ph, self.period, out=self.ph)
+            np.less(self.ph, self.on, out=self.active)
+        else:
+            np.less_equal(self.offset, t, out=self.active)
+        self.truth[:] = self.active
+        np.matmul(self.S, self.hpad, out=self.y)
+        self.y += self.v
+        return self.truth, self.y
+
+    def advance(self, k):
+        n, nh, S, O = self.n, self.nh, self.S, self.O
+        if k % ANCHOR == 0:
+            np.multiply(self.su.omega, k * self.su.h, out=self.arg)
+            self.arg += self.phase
+            S[:, n:n + 2 * nh:2] = self.amp * np.sin(self.arg)
+            S[:, n + 1:n + 2 * nh:2] = self.amp * np.cos(self.arg)
+        S[:, -1] = self.su.u[k]
+        np.matmul(S, self.W, out=O)
+        S[:, :n] = O[:, :n]
+        np.copyto(S[:, :n], O[:, n:2 * n], where=self.active[:, None])
+        S[:, n:n + 2 * nh] = O[:, 2 * n:]
+        j = k % NOISE_BLOCK
+        if j == 0:
+            self.rng.standard_normal(out=self.noise)
+            self.noise *= self.su.drive
+        self.v *= self.su.a_noise
+        self.v += self.noise[j]
+
+
+def numpy_luenberger(su, runs, seed):
+    rng = np.random.default_rng(seed)
+    design = su.luenberger_design()
+    _, dec, guard, every = su.decision("luenberger")
+    window = max(int(round(float(dec["window"]) / su.h)), 1)
+    nhyp, n = len(design), su.n
+    AT = np.stack([A.T for A, _, _ in design])          # (H, n, n)
+    Bs = np.stack([B for _, B, _ in design])[:, None, :]  # (H, 1, n)
+    Ls = np.stack([L for _, _, L in design])[:, None, :]  # (H, 1, n)
+    hrow = su.hrow
+    centre = 0.5 * (su.x_lo + su.x_hi)
+    t0 = time.perf_counter()
+    plant = Plant(su, rng, runs)
+    xh = np.empty((nhyp, runs, n))
+    xh[:] = centre
+    xn = np.empty_like(xh)
+    tmp = np.empty_like(xh)
+    uB = np.empty((nhyp, 1, n))
+    r = np.empty((nhyp, runs))
+    ring = np.zeros((window, nhyp, runs))
+    acc = np.zeros((nhyp, runs))
+    decided = np.empty(runs, dtype=np.intp)
+    wrong = total = 0
+    for k in range(su.samples):
+        truth, y = plant.measure(k)
+        u = su.u[k]
+        # Residuals from the predictions of x_k, then the predictor step.
+        np.matmul(xh, hrow, out=r)
+        np.subtract(y, r, out=r)
+        slot = ring[k % window]
+        acc -= slot
+        np.multiply(r, r, out=slot)
+        acc += slot
+        np.matmul(xh, AT, out=xn)
+        np.multiply(r[:, :, None], Ls, out=tmp)
+        xn += tmp
+        np.multiply(Bs, u, out=uB)
+        xn += uB
+        xh, xn = xn, xh
+        if k >= guard and (k - guard) % every == 0:
+            # Smallest windowed RMS = smallest windowed sum of squares (same window length for all).
+            np.argmin(acc, axis=0, out=decided)
+            wrong += int(np.count_nonzero(decided != truth))
+            total += runs
+        plant.advance(k)
+    return time.perf_counter() - t0, wrong, total
+
+
+def numpy_interval(su, runs, seed):
+    rng = np.random.default_rng(seed)
+    design = su.interval_design()
+    _, dec, guard, every = su.decision("interval")
+    reinit = dec.get("reinit", "on-inconsistency")
+    if reinit not in ("on-inconsistency", "never"):
+        sys.exit(f"reinit = {reinit!r} is not implemented here")
+    reinit_guard = dec.get("reinit_guard", dec["guard"] if reinit != "from-consistent" else 0.0)
+    glen = int(round(float(reinit_guard) / su.h))
+    undetermined_wrong = dec.get("undetermined", "error") == "error"
+    nhyp, n, V = len(design), su.n, su.V
+    st = lambda key: np.stack([d[key] for d in design])  # noqa: E731
+    gamma = design[0]["gamma"]
+    # Interval arithmetic as block matrices on [lo | hi] rows:
+    # [x_lo | x_hi | cz_lo | cz_hi] = [z_lo | z_hi] @ XC,  XC = [[Ti⁺ᵀ, −Ti⁻ᵀ, c⁺ᵀ, −c⁻ᵀ], [−Ti⁻ᵀ, Ti⁺ᵀ, −c⁻ᵀ, c⁺ᵀ]].
+    XC = np.zeros((nhyp, 2 * n, 2 * n + 2))
+    TB = np.zeros((nhyp, 2 * n, 2 * n))   # [z_lo | z_hi] = [x_lo | x_hi] @ TB (the positive/negative parts of T)
+    Q1 = np.zeros((nhyp, n, n + 1))       # |z| @ Q1 = [|T⁻¹| |z| | c_mag·|z|]
+    RA = np.zeros((nhyp, n, n + 1))       # |x| @ RA = [r_abs |x| | model_a Σ|x|]
+    for i, d in enumerate(design):
+        XC[i, :n, :n], XC[i, :n, n:2 * n] = d["Tip"].T, -d["Tin"].T
+        XC[i, n:, :n], XC[i, n:, n:2 * n] = -d["Tin"].T, d["Tip"].T
+        XC[i, :n, 2 * n], XC[i, :n, 2 * n + 1] = d["c_pos"], -d["c_neg"]
+        XC[i, n:, 2 * n], XC[i, n:, 2 * n + 1] = -d["c_neg"], d["c_pos"]
+        TB[i, :n, :n], TB[i, :n, n:] = d["Tp"].T, -d["Tn"].T
+        TB[i, n:, :n], TB[i, n:, n:] = -d["Tn"].T, d["Tp"].T
+        Q1[i, :, :n], Q1[i, :, n] = d["Tia"].T, d["c_mag"]
+        RA[i, :, :n], RA[i, :, n] = d["r_abs"].T, d["model_a"]
+    gTaT = gamma * np.stack([d["Ta"].T for d in design])  # γ|T|ᵀ, for the reset's rounding slack
+    mu2 = np.concatenate([st("mu"), st("mu")], axis=1)[:, None, :]
+    kcat = np.concatenate([st("k_lo"), st("k_hi")], axis=1)[:, None, :]
+    m = st("m")[:, None, :]
+    gma = gamma * st("ma")[:, None, :]
+    gmu = gamma * st("mu")[:, None, :]
+    tb = st("tb")[:, None, :]
+    gtb_abs = gamma * st("tb_abs")[:, None, :]
+    gk_abs = gamma * st("k_abs")[:, None, :]
+    rowsum = st("rowsum")[:, None, :]
+    e_rowsum = st("e_rowsum")[:, None, :]
+    inv1me = (1.0 / (1.0 - st("e_norm")))[:, None]
+    h_e = st("h_e")[:, None]
+    model_b = st("model_b")[:, None]
+    gV = gamma * V
+    half = 0.5 * (su.x_hi - su.x_lo)
+    box0 = np.concatenate([su.x_lo, su.x_hi])
+
+    t0 = time.perf_counter()
+    plant = Plant(su, rng, runs)
+    Zb = np.empty((nhyp, runs, 2 * n))      # [z_lo | z_hi]
+    Gx = np.empty((nhyp, runs, 2 * n + 2))  # [x_lo | x_hi | cz_lo | cz_hi]
+    P = np.empty((nhyp, runs, n + 1))       # [|T⁻¹||z| | c_mag·|z|]
+    zmag = np.empty((nhyp, runs, n))
+    xinf = np.empty((nhyp, runs))
+
+    def reset(box, Z):
+        """The bounds [z_lo | z_hi] of z = T x for the x boxes `box` (.., 2n), rounding slack included."""
+        np.matmul(box, TB, out=Z)
+        mag = np.maximum(np.abs(box[..., :n]), np.abs(box[..., n:]))
+        sl = mag @ gTaT
+        Z[..., :n] -= sl
+        Z[..., n:] += sl
+
+    def derived(Z, G, Pz, zm, xi):
+        """From [z_lo | z_hi]: |z|, [|T⁻¹||z| | c_mag·|z|], the ‖x‖∞ bound, [x_lo | x_hi | cz_lo | cz_hi]
+        (the x bounds without their allowance)."""
+        np.maximum(np.abs(Z[..., :n]), np.abs(Z[..., n:]), out=zm)
+        np.matmul(zm, Q1, out=Pz)
+        # max over a trailing axis of length n: pairwise maxima (a reduction over it is ~20× slower)
+        np.maximum(Pz[..., 0], Pz[..., min(1, n - 1)], out=xi)
+        for j in range(2, n):
+            np.maximum(xi, Pz[..., j], out=xi)
+        xi *= inv1me
+        np.matmul(Z, XC, out=G)
+
+    reset(np.broadcast_to(box0, (nhyp, runs, 2 * n)), Zb)
+    derived(Zb, Gx, P, zmag, xinf)
+    Gx[..., :2 * n] = box0
+    absbuf = np.empty((nhyp, runs, 2 * n))
+    xmag = np.empty((nhyp, runs, n))
+    S1 = np.empty((nhyp, runs, n + 1))
+    model = np.empty((nhyp, runs))
+    sl = np.empty((nhyp, runs))
+    t1 = np.empty((nhyp, runs))
+    ylo = np.empty((nhyp, runs))
+    yhi = np.empty((nhyp, runs))
+    cons = np.empty((nhyp, runs), dtype=bool)
+    c2 = np.empty((nhyp, runs), dtype=bool)
+    rejected = np.zeros((nhyp, runs), dtype=bool)
+    guarded = np.zeros((nhyp, runs), dtype=np.intp)
+    cand = np.empty((nhyp, runs), dtype=bool)
+    cnt = np.empty(runs, dtype=np.intp)
+    decided = np.empty(runs, dtype=np.intp)
+    slk = np.empty((nhyp, runs, n))
+    tmp = np.empty((nhyp, runs, n))
+    cm = np.empty((nhyp, runs, n))
+    absy = np.empty(runs)
+    Z4 = Zb.reshape(nhyp, runs, 2, n)
+    wrong = total = reinits = 0
+    for k in range(su.samples):
+        truth, y = plant.measure(k)
+        u = su.u[k]
+        # 1. The envelope of y_k from the bounds of z_k (γ and H·(I − T⁻¹T) allowances included).
+        np.multiply(xinf, h_e, out=sl)
+        np.multiply(P[..., n], gamma, out=t1)
+        sl += t1
+        sl += gV
+        np.subtract(Gx[..., 2 * n], sl, out=ylo)
+        ylo -= V
+        np.add(Gx[..., 2 * n + 1], sl, out=yhi)
+        yhi += V
+        np.less_equal(ylo, y, out=cons)
+        np.less_equal(y, yhi, out=c2)
+        cons &= c2
+        # 2. Allowances on |x_k|: Sylvester residual and model accuracy.
+        np.abs(Gx[..., :2 * n], out=absbuf)
+        np.maximum(absbuf[..., :n], absbuf[..., n:], out=xmag)
+        np.matmul(xmag, RA, out=S1)
+        np.add(S1[..., n], model_b * abs(u), out=model)
+        # 3. The bounds of z_{k+1}: Λ z + T B u + M y ± (disturbance box, noise, allowances).
+        np.multiply(zmag, gmu, out=slk)
+        slk += S1[..., :n]
+        np.multiply(model[..., None], rowsum, out=tmp)
+        slk += tmp
+        np.abs(y, out=absy)
+        np.multiply(absy[None, :, None], gma, out=tmp)
+        slk += tmp
+        slk += gtb_abs * abs(u) + gk_abs
+        np.multiply(y[None, :, None], m, out=cm)
+        cm += tb * u
+        Zb *= mu2
+        Zb += kcat
+        Z4 += cm[:, :, None, :]
+        Z4[:, :, 0, :] -= slk
+        Z4[:, :, 1, :] += slk
+        # 4. The bounds of x_{k+1} (and of H x_{k+1} for the next test) from those of z_{k+1}.
+        derived(Zb, Gx, P, zmag, xinf)
+        np.multiply(xinf[..., None], e_rowsum, out=slk)
+        np.multiply(P[..., :n], gamma, out=tmp)
+        slk += tmp
+        Gx[..., :n] -= slk
+        Gx[..., n:2 * n] += slk
+        # 5. Rejections; an inconsistent observer restarts from the hull of all bounds, widened.
+        if not cons.all():
+            inc = ~cons
+            rejected |= inc
+            if reinit != "never":
+                idx = np.flatnonzero(inc.any(axis=0))
+                reinits += int(np.count_nonzero(inc))
+                Xs = Gx[:, idx, :2 * n]
+                box = np.concatenate([Xs[..., :n].min(axis=0) - half, Xs[..., n:].max(axis=0) + half], axis=-1)
+                sel = inc[:, idx, None]
+                Zr = np.empty((nhyp, idx.size, 2 * n))
+                reset(box, Zr)
+                Zi = np.where(sel, Zr, Zb[:, idx])
+                Gi = np.empty((nhyp, idx.size, 2 * n + 2))
+                Pi = np.empty((nhyp, idx.size, n + 1))
+                zmi = np.empty((nhyp, idx.size, n))
+                xii = np.empty((nhyp, idx.size))
+                derived(Zi, Gi, Pi, zmi, xii)
+                Gi[..., :2 * n] = np.where(sel, box, Xs)
+                Zb[:, idx] = Zi
+                Gx[:, idx] = Gi
+                P[:, idx] = Pi
+                zmag[:, idx] = zmi
+                xinf[:, idx] = xii
+                guarded[:, idx] = np.where(inc[:, idx], k + glen, guarded[:, idx])
+        # 6. The unique hypothesis neither rejected since the last instant nor in its guard.
+        if k >= guard and (k - guard) % every == 0:
+            np.less_equal(guarded, k, out=cand)
+            cand &= ~rejected
+            np.sum(cand, axis=0, out=cnt)
+            np.argmax(cand, axis=0, out=decided)
+            bad = decided != truth
+            if undetermined_wrong:
+                bad |= cnt != 1
+                total += runs
+            else:
+                bad &= cnt == 1
+                total += int(np.count_nonzero(cnt == 1))
+            wrong += int(np.count_nonzero(bad))
+            if reinit != "never":
+                rejected[:] = False
+        plant.advance(k)
+    return time.perf_counter() - t0, wrong, total
+
+
+# ---------------------------------------------------------------------------------------------------
+# numba: the same work, compiled loops over runs and samples (scalars, no temporaries)
+# ---------------------------------------------------------------------------------------------------
+
+def numba_kernels():
+    import numba
+
+    @numba.njit(cache=False)
+    def plant_start(n, nh, alo, ahi, plo, phi_hi, periodic, period, dur, x_lo, x_hi, sigma, amp, phase, x):
+        for j in range(nh):
+            amp[j] = alo[j] + (ahi[j] - alo[j]) * np.random.random()
+            phase[j] = plo[j] + (phi_hi[j] - plo[j]) * np.random.random()
+        off = (period if periodic else dur) * np.random.random()
+        for i in range(n):
+            x[i] = x_lo[i] + (x_hi[i] - x_lo[i]) * np.random.random()
+        return off, sigma * np.random.standard_normal()
+
+    @numba.njit(cache=False)
+    def plant_advance(k, h, n, nh, truth, u, Ax, bx, Xi, rot, omega, amp, phase, x, xi, xnew):
+        if k % 1000 == 0:
+            t = k * h
+            for j in range(nh):
+                a = omega[j] * t + phase[j]
+                xi[2 * j] = amp[j] * math.sin(a)
+                xi[2 * j + 1] = amp[j] * math.cos(a)
+        for i in range(n):
+            s = bx[truth, i] * u
+            for j in range(n):
+                s += Ax[truth, i, j] * x[j]
+            for j in range(2 * nh):
+                s += Xi[truth, i, j] * xi[j]
+            xnew[i] = s
+        for i in range(n):
+            x[i] = xnew[i]
+        for j in range(nh):
+            sn, cs = xi[2 * j], xi[2 * j + 1]
+            cr, sr = rot[j, 0], rot[j, 1]
+            xi[2 * j] = sn * cr + cs * sr
+            xi[2 * j + 1] = cs * cr - sn * sr
+
+    @numba.njit(cache=False)
+    def luenberger(runs, samples, seed, h, U, hrow, Ax, bx, Xi, rot, omega, alo, ahi, plo, phi_hi,
+                   periodic, period, on, dur, x_lo, x_hi, sigma, a_noise, drive,
+                   A, B, L, window, guard, every):
+        np.random.seed(seed)
+        n = hrow.shape[0]
+        nh = omega.shape[0]
+        nhyp = A.shape[0]
+        amp = np.empty(nh)
+        phase = np.empty(nh)
+        x = np.empty(n)
+        xi = np.empty(2 * nh)
+        xnew = np.empty(n)
+        xh = np.empty((nhyp, n))
+        xn = np.empty(n)
+        ring = np.empty((nhyp, window))
+        acc = np.empty(nhyp)
+        wrong = 0
+        total = 0
+        for run in range(runs):
+            off, v = plant_start(n, nh, alo, ahi, plo, phi_hi, periodic, period, dur, x_lo, x_hi,
+                                 sigma, amp, phase, x)
+            for i in range(nhyp):
+                for j in range(n):
+                    xh[i, j] = 0.5 * (x_lo[j] + x_hi[j])
+                acc[i] = 0.0
+                for j in range(window):
+                    ring[i, j] = 0.0
+            for k in range(samples):
+                t = k * h
+                if periodic:
+                    active = ((t - off) % period) < on
+                else:
+                    active = t >= off
+                truth = 1 if active else 0
+                u = U[k]
+                y = v
+                for j in range(n):
+                    y += hrow[j] * x[j]
+                slot = k % window
+                for i in range(nhyp):
+                    r = y
+                    for j in range(n):
+                        r -= hrow[j] * xh[i, j]
+                    acc[i] += r * r - ring[i, slot]
+                    ring[i, slot] = r * r
+                    for a in range(n):
+                        s = B[i, a] * u + L[i, a] * r
+                        for b in range(n):
+                            s += A[i, a, b] * xh[i, b]
+                        xn[a] = s
+                    for a in range(n):
+                        xh[i, a] = xn[a]
+                if k >= guard and (k - guard) % every == 0:
+                    best = 0
+                    for i in range(1, nhyp):
+                        if acc[i] < acc[best]:
+                            best = i
+                    if best != truth:
+                        wrong += 1
+                    total += 1
+                plant_advance(k, h, n, nh, truth, u, Ax, bx, Xi, rot, omega, amp, phase, x, xi, xnew)
+                v = a_noise * v + drive * np.random.standard_normal()
+        return wrong, total
+
+    @numba.njit(cache=False)
+    def derived(i, n, zlo, zhi, zmag, s1z, Tia, c_mag, c_pos, c_neg, inv1me, xinf, czmag, czlo, czhi):
+        """Observer i, from its z bounds: |z|, |T⁻¹||z|, the ‖x‖∞ bound and the bounds of c·z."""
+        cm = 0.0
+        cl = 0.0
+        ch = 0.0
+        for j in range(n):
+            zmag[i, j] = max(abs(zlo[i, j]), abs(zhi[i, j]))
+        best = 0.0
+        for a in range(n):
+            s = 0.0
+            for j in range(n):
+                s += Tia[i, a, j] * zmag[i, j]
+            s1z[i, a] = s
+            best = max(best, s)
+        for j in range(n):
+            cm += c_mag[i, j] * zmag[i, j]
+            ch += c_pos[i, j] * zhi[i, j] - c_neg[i, j] * zlo[i, j]
+            cl += c_pos[i, j] * zlo[i, j] - c_neg[i, j] * zhi[i, j]
+        xinf[i] = best * inv1me[i]
+        czmag[i] = cm
+        czlo[i] = cl
+        czhi[i] = ch
+
+    @numba.njit(cache=False)
+    def reset(i, n, lo, hi, zlo, zhi, xlo, xhi, Tp, Tn, Ta, gamma):
+        for a in range(n):
+            sh = 0.0
+            sl = 0.0
+            sm = 0.0
+            for b in range(n):
+                sh += Tp[i, a, b] * hi[b] - Tn[i, a, b] * lo[b]
+                sl += Tp[i, a, b] * lo[b] - Tn[i, a, b] * hi[b]
+                sm += Ta[i, a, b] * max(abs(lo[b]), abs(hi[b]))
+            zhi[i, a] = sh + gamma * sm
+            zlo[i, a] = sl - gamma * sm
+        for a in range(n):
+            xlo[i, a] = lo[a]
+            xhi[i, a] = hi[a]
+
+    @numba.njit(cache=False)
+    def interval(runs, samples, seed, h, U, hrow, Ax, bx, Xi, rot, omega, alo, ahi, plo, phi_hi,
+                 periodic, period, on, dur, x_lo, x_hi, sigma, a_noise, drive,
+                 mu, Tp, Tn, Ta, Tip, Tin, Tia, m, tb, tb_abs, c_pos, c_neg, c_mag, k_hi, k_lo, k_abs,
+                 r_abs, rowsum, model_a, model_b, e_rowsum, inv1me, h_e, gamma, V,
+                 guard, every, glen, reinit_on, undetermined_wrong):
+        np.random.seed(seed)
+        n = hrow.shape[0]
+        nh = omega.shape[0]
+        nhyp = mu.shape[0]
+        amp = np.empty(nh)
+        phase = np.empty(nh)
+        x = np.empty(n)
+        xi = np.empty(2 * nh)
+        xnew = np.empty(n)
+        zlo = np.empty((nhyp, n))
+        zhi = np.empty((nhyp, n))
+        xlo = np.empty((nhyp, n))
+        xhi = np.empty((nhyp, n))
+        zmag = np.empty((nhyp, n))
+        s1z = np.empty((nhyp, n))
+        s1 = np.empty(n)
+        xmag = np.empty(n)
+        xinf = np.empty(nhyp)
+        czmag = np.empty(nhyp)
+        czlo = np.empty(nhyp)
+        czhi = np.empty(nhyp)
+        cons = np.empty(nhyp, dtype=np.bool_)
+        rejected = np.empty(nhyp, dtype=np.bool_)
+        guarded = np.empty(nhyp, dtype=np.int64)
+        lo = np.empty(n)
+        hi = np.empty(n)
+        wrong = 0
+        total = 0
+        reinits = 0
+        for run in range(runs):
+            off, v = plant_start(n, nh, alo, ahi, plo, phi_hi, periodic, period, dur, x_lo, x_hi,
+                                 sigma, amp, phase, x)
+            for i in range(nhyp):
+                reset(i, n, x_lo, x_hi, zlo, zhi, xlo, xhi, Tp, Tn, Ta, gamma)
+                derived(i, n, zlo, zhi, zmag, s1z, Tia, c_mag, c_pos, c_neg, inv1me, xinf, czmag, czlo, czhi)
+                rejected[i] = False
+                guarded[i] = 0
+            for k in range(samples):
+                t = k * h
+                if periodic:
+                    active = ((t - off) % period) < on
+                else:
+                    active = t >= off
+                truth = 1 if active else 0
+                u = U[k]
+                y = v
+                for j in range(n):
+                    y += hrow[j] * x[j]
+                any_inc = False
+                for i in range(nhyp):
+                    # 1. test y against the envelope of the bounds of z_k
+                    slack = h_e[i] * xinf[i] + gamma * (czmag[i] + V)
+                    ok = (czlo[i] - V - slack <= y) and (y <= czhi[i] + V + slack)
+                    cons[i] = ok
+                    if not ok:
+                        rejected[i] = True
+                        any_inc = True
+                    # 2. allowances on |x_k|
+                    ssum = 0.0
+                    for j in range(n):
+                        xmag[j] = max(abs(xlo[i, j]), abs(xhi[i, j]))
+                        ssum += xmag[j]
+                    model = model_a[i] * ssum + model_b[i] * abs(u)
+                    for a in range(n):
+                        s = 0.0
+                        for b in range(n):
+                            s += r_abs[i, a, b] * xmag[b]
+                        s1[a] = s
+                    # 3. z_{k+1}
+                    for a in range(n):
+                        common = tb[i, a] * u + m[i, a] * y
+                        rnd = gamma * (mu[i, a] * zmag[i, a] + tb_abs[i, a] * abs(u)
+                                       + abs(m[i, a]) * abs(y) + k_abs[i, a])
+                        sl = s1[a] + rowsum[i, a] * model + rnd
+                        zhi[i, a] = mu[i, a] * zhi[i, a] + common + k_hi[i, a] + sl
+                        zlo[i, a] = mu[i, a] * zlo[i, a] + common + k_lo[i, a] - sl
+                    # 4. x_{k+1} (and the next envelope's terms)
+                    derived(i, n, zlo, zhi, zmag, s1z, Tia, c_mag, c_pos, c_neg, inv1me, xinf, czmag, czlo, czhi)
+                    for a in range(n):
+                        sh = 0.0
+                        sl = 0.0
+                        for b in range(n):
+                            sh += Tip[i, a, b] * zhi[i, b] - Tin[i, a, b] * zlo[i, b]
+                            sl += Tip[i, a, b] * zlo[i, b] - Tin[i, a, b] * zhi[i, b]
+                        extra = e_rowsum[i, a] * xinf[i] + gamma * s1z[i, a]
+                        xhi[i, a] = sh + extra
+                        xlo[i, a] = sl - extra
+                # 5. re-initialise the inconsistent observers from the hull, widened
+                if any_inc and reinit_on:
+                    for j in range(n):
+                        l = xlo[0, j]
+                        g = xhi[0, j]
+                        for i in range(1, nhyp):
+                            l = min(l, xlo[i, j])
+                            g = max(g, xhi[i, j])
+                        half = 0.5 * (x_hi[j] - x_lo[j])
+                        lo[j] = l - half
+                        hi[j] = g + half
+                    for i in range(nhyp):
+                        if not cons[i]:
+                            reinits += 1
+                            reset(i, n, lo, hi, zlo, zhi, xlo, xhi, Tp, Tn, Ta, gamma)
+                            derived(i, n, zlo, zhi, zmag, s1z, Tia, c_mag, c_pos, c_neg, inv1me, xinf, czmag,
+                                    czlo, czhi)
+                            guarded[i] = k + glen
+                # 6. decide
+                if k >= guard and (k - guard) % every == 0:
+                    count = 0
+                    which = -1
+                    for i in range(nhyp):
+                        if not rejected[i] and k >= guarded[i]:
+                            count += 1
+                            which = i
+                    if count == 1:
+                        if which != truth:
+                            wrong += 1
+                        total += 1
+                    elif undetermined_wrong:
+                        wrong += 1
+                        total += 1
+                    if reinit_on:
+                        for i in range(nhyp):
+                            rejected[i] = False
+                plant_advance(k, h, n, nh, truth, u, Ax, bx, Xi, rot, omega, amp, phase, x, xi, xnew)
+                v = a_noise * v + drive * np.random.standard_normal()
+        return wrong, total
+
+    return luenberger, interval
+
+
+def numba_args(su):
+    n, nh = su.n, su.nh
+    Ax = np.stack([p[:n, :n] for p in su.phi])
+    bx = np.stack([p[:n, -1] for p in su.phi])
+    Xi = np.stack([p[:n, n:n + 2 * nh] for p in su.phi])
+    rot = np.array([[su.rot[2 * j, 2 * j], su.rot[2 * j, 2 * j + 1]] for j in range(nh)]).reshape(nh, 2)
+    omega = np.array([x[3] for x in su.harm])
+    alo = np.array([x[1] for x in su.harm])
+    ahi = np.array([x[2] for x in su.harm])
+    plo = np.array([x[4] for x in su.harm])
+    phi_hi = np.array([x[5] for x in su.harm])
+    periodic, period, on = su.switching_code()
+    sw = su.switching
+    if periodic and sw["offset"] != "random":
+        sys.exit("a fixed switching offset is not implemented in the numba loops")
+    if not periodic and sw.get("at") != "random":
+        sys.exit("a fixed switching instant is not implemented in the numba loops")
+    dur = float(su.doc["simulation"]["duration"])
+    return (su.h, su.u, su.hrow, Ax, bx, Xi, rot, omega, alo, ahi, plo, phi_hi, bool(periodic), period, on,
+            dur, su.x_lo, su.x_hi, su.sigma, su.a_noise, su.drive)
+
+
+def numba_luenberger(su, runs, seed, kernels):
+    design = su.luenberger_design()
+    _, dec, guard, every = su.decision("luenberger")
+    window = max(int(round(float(dec["window"]) / su.h)), 1)
+    A = np.stack([d[0] for d in design])
+    B = np.stack([d[1] for d in design])
+    L = np.stack([d[2] for d in design])
+    common = numba_args(su)
+    kernels[0](1, 2, seed, *common, A, B, L, window, guard, every)  # compile (not timed)
+    t0 = time.perf_counter()
+    wrong, total = kernels[0](runs, su.samples, seed, *common, A, B, L, window, guard, every)
+    return time.perf_counter() - t0, wrong, total
+
+
+def numba_interval(su, runs, seed, kernels):
+    design = su.interval_design()
+    _, dec, guard, every = su.decision("interval")
+    reinit = dec.get("reinit", "on-inconsistency")
+    if reinit not in ("on-inconsistency", "never"):
+        sys.exit(f"reinit = {reinit!r} is not implemented here")
+    glen = int(round(float(dec.get("reinit_guard", dec["guard"])) / su.h))
+    st = lambda key: np.ascontiguousarray(np.stack([d[key] for d in design]))  # noqa: E731
+    common = numba_args(su)
+    consts = (st("mu"), st("Tp"), st("Tn"), st("Ta"), st("Tip"), st("Tin"), st("Tia"), st("m"), st("tb"),
+              st("tb_abs"), st("c_pos"), st("c_neg"), st("c_mag"), st("k_hi"), st("k_lo"), st("k_abs"),
+              st("r_abs"), st("rowsum"), st("model_a"), st("model_b"), st("e_rowsum"),
+              1.0 / (1.0 - st("e_norm")), st("h_e"), design[0]["gamma"], su.V,
+              guard, every, glen, reinit != "never", dec.get("undetermined", "error") == "error")
+    kernels[1](1, 2, seed, *common, *consts)  # compile (not timed)
+    t0 = time.perf_counter()
+    wrong, total = kernels[1](runs, su.samples, seed, *common, *consts)
+    return time.perf_counter() - t0, wrong, total
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--bank", choices=["luenberger", "interval"], required=True)
+    ap.add_argument("--runs", type=int, default=5000)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--numba", action="store_true", help="the same loops compiled by numba")
+    ap.add_argument("--plant", default=str(PLANT))
+    ap.add_argument("--fault-size", type=float, default=None,
+                    help="replace the magnitude of relative deviations (as dyndiag's --fault-size)")
+    ap.add_argument("--disturbance-scale", type=float, default=1.0,
+                    help="scale every harmonic amplitude and the bounds (as dyndiag's --disturbance-scale)")
+    args = ap.parse_args()
+    su = Setup(args.plant, args.fault_size, args.disturbance_scale)
+    if args.numba:
+        try:
+            import numba
+        except ImportError:
+            print("numba unavailable")
+            return 0
+        kernels = numba_kernels()
+        run = numba_luenberger if args.bank == "luenberger" else numba_interval
+        dt, wrong, total = run(su, args.runs, args.seed, kernels)
+        extra = f" numba {numba.__version__}"
+    else:
+        run = numpy_luenberger if args.bank == "luenberger" else numpy_interval
+        dt, wrong, total = run(su, args.runs, args.seed)
+        extra = ""
+    print(f"ms_per_run {1000.0 * dt / args.runs:.4f}")
+    print(f"samples {su.samples}")
+    print(f"wrong_decisions {wrong} of {total} ({100.0 * wrong / max(total, 1):.1f} %)")
+    print(f"versions numpy {np.__version__} control {control.__version__}{extra}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
