@@ -304,66 +304,86 @@ class Setup:
 
 # ---------------------------------------------------------------------------------------------------
 # NumPy: all runs at once, one Python loop over the samples
+#
+# Layout: the runs are the last, contiguous axis — states × runs (hypotheses × states × runs for the
+# banks) — and products are A @ X with X of shape n × runs. With runs × states, every operation that
+# broadcasts a per-state constant or a per-run value runs NumPy's inner loop over the n = 4 states
+# only, and the same step took 1.3–4× as long (measured, bench/README.md).
 # ---------------------------------------------------------------------------------------------------
 
 class Plant:
-    """The true plant of every run: state S = [x | generator states | u], runs × (n + 2·harmonics + 1)."""
+    """The true plant of every run: S = [x; generator states; u], (n + 2·harmonics + 1) × runs."""
 
     def __init__(self, su, rng, runs):
         n, nh = su.n, su.nh
         self.su, self.rng, self.runs, self.n, self.nh = su, rng, runs, n, nh
-        self.amp, self.phase, self.offset, x0, self.v = su.draw(rng, runs)
+        amp, phase, self.offset, x0, self.v = su.draw(rng, runs)
+        self.amp, self.phase = np.ascontiguousarray(amp.T), np.ascontiguousarray(phase.T)
         dim = n + 2 * nh + 1
-        self.S = np.zeros((runs, dim))
-        self.S[:, :n] = x0
-        # One product per sample gives both hypotheses' next x and the generators' next states:
-        # O = S @ W = [x_nominal' | x_fault' | ξ'].
-        W = np.zeros((dim, 2 * n + 2 * nh))
-        W[:, :n] = su.phi[0][:n, :].T
-        W[:, n:2 * n] = su.phi[1 if len(su.phi) > 1 else 0][:n, :].T
-        W[n:n + 2 * nh, 2 * n:] = su.rot.T
-        self.W = W
-        self.O = np.empty((runs, 2 * n + 2 * nh))
-        self.hpad = np.zeros(dim)
-        self.hpad[:n] = su.hrow
+        self.S = np.zeros((dim, runs))
+        self.S[:n] = x0.T
+        # One product per sample gives the nominal next x and what the fault adds to it:
+        # O = W @ S = [Φ0 s; (Φ1 − Φ0) s], x' = Φ0 s + active·(Φ1 − Φ0) s (the rows of x in Φ).
+        phi0 = su.phi[0][:n, :]
+        phi1 = su.phi[1 if len(su.phi) > 1 else 0][:n, :]
+        self.W = np.concatenate([phi0, phi1 - phi0])
+        self.O = np.empty((2 * n, runs))
+        # The generators rotate in place: (sin, cos)' = (sin c + cos s, cos c − sin s).
+        self.cr = np.array([su.rot[2 * j, 2 * j] for j in range(nh)])[:, None]
+        self.sr = np.array([su.rot[2 * j, 2 * j + 1] for j in range(nh)])[:, None]
+        self.t1 = np.empty((nh, runs))
+        self.t2 = np.empty((nh, runs))
         self.y = np.empty(runs)
         self.ph = np.empty(runs)
+        self.fl = np.empty(runs)
         self.active = np.zeros(runs, dtype=bool)
+        self.activef = np.zeros(runs)
         self.truth = np.zeros(runs, dtype=np.intp)
-        self.arg = np.empty((runs, nh))
+        self.arg = np.empty((nh, runs))
         self.noise = np.empty((NOISE_BLOCK, runs))
         sw = su.switching
         self.periodic = sw["kind"] == "periodic"
         if self.periodic:
-            self.period = float(sw["period"])
-            self.on = float(sw["duty"]) * self.period
+            self.inv_period = 1.0 / float(sw["period"])
+            self.duty = float(sw["duty"])
 
     def measure(self, k):
         """Truth (hypothesis index) and y at sample k."""
         t = k * self.su.h
         if self.periodic:
-            np.subtract(t, self.offset, out=self.ph)
-            np.mod(self.ph, self.period, out=self.ph)
-            np.less(self.ph, self.on, out=self.active)
+            # In force when frac((t − offset) / period) < duty (np.mod is 9× slower than floor).
+            ph, fl = self.ph, self.fl
+            np.subtract(t, self.offset, out=ph)
+            ph *= self.inv_period
+            np.floor(ph, out=fl)
+            ph -= fl
+            np.less(ph, self.duty, out=self.active)
         else:
             np.less_equal(self.offset, t, out=self.active)
         self.truth[:] = self.active
-        np.matmul(self.S, self.hpad, out=self.y)
+        self.activef[:] = self.active
+        np.matmul(self.su.hrow, self.S[:self.n], out=self.y)
         self.y += self.v
         return self.truth, self.y
 
     def advance(self, k):
         n, nh, S, O = self.n, self.nh, self.S, self.O
         if k % ANCHOR == 0:
-            np.multiply(self.su.omega, k * self.su.h, out=self.arg)
+            np.multiply(self.su.omega[:, None], k * self.su.h, out=self.arg)
             self.arg += self.phase
-            S[:, n:n + 2 * nh:2] = self.amp * np.sin(self.arg)
-            S[:, n + 1:n + 2 * nh:2] = self.amp * np.cos(self.arg)
-        S[:, -1] = self.su.u[k]
-        np.matmul(S, self.W, out=O)
-        S[:, :n] = O[:, :n]
-        np.copyto(S[:, :n], O[:, n:2 * n], where=self.active[:, None])
-        S[:, n:n + 2 * nh] = O[:, 2 * n:]
+            S[n:n + 2 * nh:2] = self.amp * np.sin(self.arg)
+            S[n + 1:n + 2 * nh:2] = self.amp * np.cos(self.arg)
+        S[-1] = self.su.u[k]
+        np.matmul(self.W, S, out=O)
+        O[n:] *= self.activef
+        np.add(O[:n], O[n:], out=S[:n])
+        sn, cs, t1, t2 = S[n:n + 2 * nh:2], S[n + 1:n + 2 * nh:2], self.t1, self.t2
+        np.multiply(sn, self.sr, out=t1)
+        np.multiply(cs, self.sr, out=t2)
+        sn *= self.cr
+        sn += t2
+        cs *= self.cr
+        cs -= t1
         j = k % NOISE_BLOCK
         if j == 0:
             self.rng.standard_normal(out=self.noise)
@@ -378,18 +398,18 @@ def numpy_luenberger(su, runs, seed):
     _, dec, guard, every = su.decision("luenberger")
     window = max(int(round(float(dec["window"]) / su.h)), 1)
     nhyp, n = len(design), su.n
-    AT = np.stack([A.T for A, _, _ in design])          # (H, n, n)
-    Bs = np.stack([B for _, B, _ in design])[:, None, :]  # (H, 1, n)
-    Ls = np.stack([L for _, _, L in design])[:, None, :]  # (H, 1, n)
+    A = np.stack([A for A, _, _ in design])                # (H, n, n)
+    Bs = np.stack([B for _, B, _ in design])[:, :, None]   # (H, n, 1)
+    Ls = np.stack([L for _, _, L in design])[:, :, None]   # (H, n, 1)
     hrow = su.hrow
     centre = 0.5 * (su.x_lo + su.x_hi)
-    t0 = time.perf_counter()
+    t0 = time.perf_counter(), time.process_time()
     plant = Plant(su, rng, runs)
-    xh = np.empty((nhyp, runs, n))
-    xh[:] = centre
+    xh = np.empty((nhyp, n, runs))
+    xh[:] = centre[:, None]
     xn = np.empty_like(xh)
     tmp = np.empty_like(xh)
-    uB = np.empty((nhyp, 1, n))
+    uB = np.empty((nhyp, n, 1))
     r = np.empty((nhyp, runs))
     ring = np.zeros((window, nhyp, runs))
     acc = np.zeros((nhyp, runs))
@@ -398,15 +418,15 @@ def numpy_luenberger(su, runs, seed):
     for k in range(su.samples):
         truth, y = plant.measure(k)
         u = su.u[k]
-        # Residuals from the predictions of x_k, then the predictor step.
-        np.matmul(xh, hrow, out=r)
+        # Residuals from the predictions of x_k, then the predictor step x̂' = A x̂ + B u + L r.
+        np.matmul(hrow, xh, out=r)
         np.subtract(y, r, out=r)
         slot = ring[k % window]
         acc -= slot
         np.multiply(r, r, out=slot)
         acc += slot
-        np.matmul(xh, AT, out=xn)
-        np.multiply(r[:, :, None], Ls, out=tmp)
+        np.matmul(A, xh, out=xn)
+        np.multiply(Ls, r[:, None, :], out=tmp)
         xn += tmp
         np.multiply(Bs, u, out=uB)
         xn += uB
@@ -417,7 +437,7 @@ def numpy_luenberger(su, runs, seed):
             wrong += int(np.count_nonzero(decided != truth))
             total += runs
         plant.advance(k)
-    return time.perf_counter() - t0, wrong, total
+    return (time.perf_counter() - t0[0], time.process_time() - t0[1]), wrong, total
 
 
 def numpy_interval(su, runs, seed):
@@ -427,79 +447,69 @@ def numpy_interval(su, runs, seed):
     reinit = dec.get("reinit", "on-inconsistency")
     if reinit not in ("on-inconsistency", "never"):
         sys.exit(f"reinit = {reinit!r} is not implemented here")
-    reinit_guard = dec.get("reinit_guard", dec["guard"] if reinit != "from-consistent" else 0.0)
-    glen = int(round(float(reinit_guard) / su.h))
+    glen = int(round(float(dec.get("reinit_guard", dec["guard"])) / su.h))
     undetermined_wrong = dec.get("undetermined", "error") == "error"
     nhyp, n, V = len(design), su.n, su.V
-    st = lambda key: np.stack([d[key] for d in design])  # noqa: E731
+    col = lambda key: np.stack([d[key] for d in design])[:, :, None]  # (H, n, 1)  # noqa: E731
+    per = lambda key: np.array([d[key] for d in design])[:, None]      # (H, 1)     # noqa: E731
     gamma = design[0]["gamma"]
-    # Interval arithmetic as block matrices on [lo | hi] rows:
-    # [x_lo | x_hi | cz_lo | cz_hi] = [z_lo | z_hi] @ XC,  XC = [[Ti⁺ᵀ, −Ti⁻ᵀ, c⁺ᵀ, −c⁻ᵀ], [−Ti⁻ᵀ, Ti⁺ᵀ, −c⁻ᵀ, c⁺ᵀ]].
-    XC = np.zeros((nhyp, 2 * n, 2 * n + 2))
-    TB = np.zeros((nhyp, 2 * n, 2 * n))   # [z_lo | z_hi] = [x_lo | x_hi] @ TB (the positive/negative parts of T)
-    Q1 = np.zeros((nhyp, n, n + 1))       # |z| @ Q1 = [|T⁻¹| |z| | c_mag·|z|]
-    RA = np.zeros((nhyp, n, n + 1))       # |x| @ RA = [r_abs |x| | model_a Σ|x|]
+    # Interval arithmetic as block matrices on stacked [lo; hi]:
+    # [x_lo; x_hi; cz_lo; cz_hi] = XC @ [z_lo; z_hi],  XC = [[Ti⁺, −Ti⁻], [−Ti⁻, Ti⁺], [c⁺, −c⁻], [−c⁻, c⁺]].
+    XC = np.zeros((nhyp, 2 * n + 2, 2 * n))
+    TB = np.zeros((nhyp, 2 * n, 2 * n))   # [z_lo; z_hi] = TB @ [x_lo; x_hi] (the positive/negative parts of T)
+    Q1 = np.zeros((nhyp, n + 1, n))       # Q1 @ |z| = [|T⁻¹| |z|; c_mag·|z|]
+    RA = np.zeros((nhyp, n + 1, n))       # RA @ |x| = [r_abs |x|; model_a Σ|x|]
     for i, d in enumerate(design):
-        XC[i, :n, :n], XC[i, :n, n:2 * n] = d["Tip"].T, -d["Tin"].T
-        XC[i, n:, :n], XC[i, n:, n:2 * n] = -d["Tin"].T, d["Tip"].T
-        XC[i, :n, 2 * n], XC[i, :n, 2 * n + 1] = d["c_pos"], -d["c_neg"]
-        XC[i, n:, 2 * n], XC[i, n:, 2 * n + 1] = -d["c_neg"], d["c_pos"]
-        TB[i, :n, :n], TB[i, :n, n:] = d["Tp"].T, -d["Tn"].T
-        TB[i, n:, :n], TB[i, n:, n:] = -d["Tn"].T, d["Tp"].T
-        Q1[i, :, :n], Q1[i, :, n] = d["Tia"].T, d["c_mag"]
-        RA[i, :, :n], RA[i, :, n] = d["r_abs"].T, d["model_a"]
-    gTaT = gamma * np.stack([d["Ta"].T for d in design])  # γ|T|ᵀ, for the reset's rounding slack
-    mu2 = np.concatenate([st("mu"), st("mu")], axis=1)[:, None, :]
-    kcat = np.concatenate([st("k_lo"), st("k_hi")], axis=1)[:, None, :]
-    m = st("m")[:, None, :]
-    gma = gamma * st("ma")[:, None, :]
-    gmu = gamma * st("mu")[:, None, :]
-    tb = st("tb")[:, None, :]
-    gtb_abs = gamma * st("tb_abs")[:, None, :]
-    gk_abs = gamma * st("k_abs")[:, None, :]
-    rowsum = st("rowsum")[:, None, :]
-    e_rowsum = st("e_rowsum")[:, None, :]
-    inv1me = (1.0 / (1.0 - st("e_norm")))[:, None]
-    h_e = st("h_e")[:, None]
-    model_b = st("model_b")[:, None]
+        XC[i, :n, :n], XC[i, :n, n:] = d["Tip"], -d["Tin"]
+        XC[i, n:2 * n, :n], XC[i, n:2 * n, n:] = -d["Tin"], d["Tip"]
+        XC[i, 2 * n, :n], XC[i, 2 * n, n:] = d["c_pos"], -d["c_neg"]
+        XC[i, 2 * n + 1, :n], XC[i, 2 * n + 1, n:] = -d["c_neg"], d["c_pos"]
+        TB[i, :n, :n], TB[i, :n, n:] = d["Tp"], -d["Tn"]
+        TB[i, n:, :n], TB[i, n:, n:] = -d["Tn"], d["Tp"]
+        Q1[i, :n], Q1[i, n] = d["Tia"], d["c_mag"]
+        RA[i, :n], RA[i, n] = d["r_abs"], d["model_a"]
+    gTa = gamma * np.stack([d["Ta"] for d in design])  # γ|T|, for the reset's rounding slack
+    mu2 = np.concatenate([col("mu"), col("mu")], axis=1)
+    kcat = np.concatenate([col("k_lo"), col("k_hi")], axis=1)
+    m, gma, gmu, tb = col("m"), gamma * col("ma"), gamma * col("mu"), col("tb")
+    gtb_abs, gk_abs = gamma * col("tb_abs"), gamma * col("k_abs")
+    rowsum, e_rowsum = col("rowsum"), col("e_rowsum")
+    inv1me = 1.0 / (1.0 - per("e_norm"))
+    h_e, model_b = per("h_e"), per("model_b")
     gV = gamma * V
-    half = 0.5 * (su.x_hi - su.x_lo)
-    box0 = np.concatenate([su.x_lo, su.x_hi])
+    half = (0.5 * (su.x_hi - su.x_lo))[:, None]
+    box0 = np.concatenate([su.x_lo, su.x_hi])[:, None]
 
-    t0 = time.perf_counter()
+    t0 = time.perf_counter(), time.process_time()
     plant = Plant(su, rng, runs)
-    Zb = np.empty((nhyp, runs, 2 * n))      # [z_lo | z_hi]
-    Gx = np.empty((nhyp, runs, 2 * n + 2))  # [x_lo | x_hi | cz_lo | cz_hi]
-    P = np.empty((nhyp, runs, n + 1))       # [|T⁻¹||z| | c_mag·|z|]
-    zmag = np.empty((nhyp, runs, n))
+    Zb = np.empty((nhyp, 2 * n, runs))      # [z_lo; z_hi]
+    Gx = np.empty((nhyp, 2 * n + 2, runs))  # [x_lo; x_hi; cz_lo; cz_hi]
+    P = np.empty((nhyp, n + 1, runs))       # [|T⁻¹||z|; c_mag·|z|]
+    zmag = np.empty((nhyp, n, runs))
     xinf = np.empty((nhyp, runs))
 
     def reset(box, Z):
-        """The bounds [z_lo | z_hi] of z = T x for the x boxes `box` (.., 2n), rounding slack included."""
-        np.matmul(box, TB, out=Z)
-        mag = np.maximum(np.abs(box[..., :n]), np.abs(box[..., n:]))
-        sl = mag @ gTaT
-        Z[..., :n] -= sl
-        Z[..., n:] += sl
+        """The bounds [z_lo; z_hi] of z = T x for the x boxes `box` (2n × r), rounding slack included."""
+        np.matmul(TB, box, out=Z)
+        sl = gTa @ np.maximum(np.abs(box[:n]), np.abs(box[n:]))
+        Z[:, :n] -= sl
+        Z[:, n:] += sl
 
     def derived(Z, G, Pz, zm, xi):
-        """From [z_lo | z_hi]: |z|, [|T⁻¹||z| | c_mag·|z|], the ‖x‖∞ bound, [x_lo | x_hi | cz_lo | cz_hi]
+        """From [z_lo; z_hi]: |z|, [|T⁻¹||z|; c_mag·|z|], the ‖x‖∞ bound, [x_lo; x_hi; cz_lo; cz_hi]
         (the x bounds without their allowance)."""
-        np.maximum(np.abs(Z[..., :n]), np.abs(Z[..., n:]), out=zm)
-        np.matmul(zm, Q1, out=Pz)
-        # max over a trailing axis of length n: pairwise maxima (a reduction over it is ~20× slower)
-        np.maximum(Pz[..., 0], Pz[..., min(1, n - 1)], out=xi)
-        for j in range(2, n):
-            np.maximum(xi, Pz[..., j], out=xi)
+        np.maximum(np.abs(Z[:, :n]), np.abs(Z[:, n:]), out=zm)
+        np.matmul(Q1, zm, out=Pz)
+        np.max(Pz[:, :n], axis=1, out=xi)
         xi *= inv1me
-        np.matmul(Z, XC, out=G)
+        np.matmul(XC, Z, out=G)
 
-    reset(np.broadcast_to(box0, (nhyp, runs, 2 * n)), Zb)
+    reset(np.broadcast_to(box0, (2 * n, runs)), Zb)
     derived(Zb, Gx, P, zmag, xinf)
-    Gx[..., :2 * n] = box0
-    absbuf = np.empty((nhyp, runs, 2 * n))
-    xmag = np.empty((nhyp, runs, n))
-    S1 = np.empty((nhyp, runs, n + 1))
+    Gx[:, :2 * n] = box0
+    absbuf = np.empty((nhyp, 2 * n, runs))
+    xmag = np.empty((nhyp, n, runs))
+    S1 = np.empty((nhyp, n + 1, runs))
     model = np.empty((nhyp, runs))
     sl = np.empty((nhyp, runs))
     t1 = np.empty((nhyp, runs))
@@ -512,78 +522,77 @@ def numpy_interval(su, runs, seed):
     cand = np.empty((nhyp, runs), dtype=bool)
     cnt = np.empty(runs, dtype=np.intp)
     decided = np.empty(runs, dtype=np.intp)
-    slk = np.empty((nhyp, runs, n))
-    tmp = np.empty((nhyp, runs, n))
-    cm = np.empty((nhyp, runs, n))
+    slk = np.empty((nhyp, n, runs))
+    tmp = np.empty((nhyp, n, runs))
+    cm = np.empty((nhyp, n, runs))
     absy = np.empty(runs)
-    Z4 = Zb.reshape(nhyp, runs, 2, n)
-    wrong = total = reinits = 0
+    Z4 = Zb.reshape(nhyp, 2, n, runs)
+    wrong = total = 0
     for k in range(su.samples):
         truth, y = plant.measure(k)
         u = su.u[k]
         # 1. The envelope of y_k from the bounds of z_k (γ and H·(I − T⁻¹T) allowances included).
         np.multiply(xinf, h_e, out=sl)
-        np.multiply(P[..., n], gamma, out=t1)
+        np.multiply(P[:, n], gamma, out=t1)
         sl += t1
         sl += gV
-        np.subtract(Gx[..., 2 * n], sl, out=ylo)
+        np.subtract(Gx[:, 2 * n], sl, out=ylo)
         ylo -= V
-        np.add(Gx[..., 2 * n + 1], sl, out=yhi)
+        np.add(Gx[:, 2 * n + 1], sl, out=yhi)
         yhi += V
         np.less_equal(ylo, y, out=cons)
         np.less_equal(y, yhi, out=c2)
         cons &= c2
         # 2. Allowances on |x_k|: Sylvester residual and model accuracy.
-        np.abs(Gx[..., :2 * n], out=absbuf)
-        np.maximum(absbuf[..., :n], absbuf[..., n:], out=xmag)
-        np.matmul(xmag, RA, out=S1)
-        np.add(S1[..., n], model_b * abs(u), out=model)
+        np.abs(Gx[:, :2 * n], out=absbuf)
+        np.maximum(absbuf[:, :n], absbuf[:, n:], out=xmag)
+        np.matmul(RA, xmag, out=S1)
+        np.add(S1[:, n], model_b * abs(u), out=model)
         # 3. The bounds of z_{k+1}: Λ z + T B u + M y ± (disturbance box, noise, allowances).
         np.multiply(zmag, gmu, out=slk)
-        slk += S1[..., :n]
-        np.multiply(model[..., None], rowsum, out=tmp)
+        slk += S1[:, :n]
+        np.multiply(model[:, None, :], rowsum, out=tmp)
         slk += tmp
         np.abs(y, out=absy)
-        np.multiply(absy[None, :, None], gma, out=tmp)
+        np.multiply(absy, gma, out=tmp)
         slk += tmp
         slk += gtb_abs * abs(u) + gk_abs
-        np.multiply(y[None, :, None], m, out=cm)
+        np.multiply(y, m, out=cm)
         cm += tb * u
         Zb *= mu2
         Zb += kcat
-        Z4 += cm[:, :, None, :]
-        Z4[:, :, 0, :] -= slk
-        Z4[:, :, 1, :] += slk
+        Z4 += cm[:, None]
+        Z4[:, 0] -= slk
+        Z4[:, 1] += slk
         # 4. The bounds of x_{k+1} (and of H x_{k+1} for the next test) from those of z_{k+1}.
         derived(Zb, Gx, P, zmag, xinf)
-        np.multiply(xinf[..., None], e_rowsum, out=slk)
-        np.multiply(P[..., :n], gamma, out=tmp)
+        np.multiply(xinf[:, None, :], e_rowsum, out=slk)
+        np.multiply(P[:, :n], gamma, out=tmp)
         slk += tmp
-        Gx[..., :n] -= slk
-        Gx[..., n:2 * n] += slk
+        Gx[:, :n] -= slk
+        Gx[:, n:2 * n] += slk
         # 5. Rejections; an inconsistent observer restarts from the hull of all bounds, widened.
         if not cons.all():
             inc = ~cons
             rejected |= inc
             if reinit != "never":
                 idx = np.flatnonzero(inc.any(axis=0))
-                reinits += int(np.count_nonzero(inc))
-                Xs = Gx[:, idx, :2 * n]
-                box = np.concatenate([Xs[..., :n].min(axis=0) - half, Xs[..., n:].max(axis=0) + half], axis=-1)
-                sel = inc[:, idx, None]
-                Zr = np.empty((nhyp, idx.size, 2 * n))
+                Xs = Gx[:, :2 * n, idx]
+                box = np.concatenate([Xs[:, :n].min(axis=0) - half, Xs[:, n:].max(axis=0) + half])
+                sel = inc[:, None, idx]
+                Zr = np.empty((nhyp, 2 * n, idx.size))
                 reset(box, Zr)
-                Zi = np.where(sel, Zr, Zb[:, idx])
-                Gi = np.empty((nhyp, idx.size, 2 * n + 2))
-                Pi = np.empty((nhyp, idx.size, n + 1))
-                zmi = np.empty((nhyp, idx.size, n))
+                Zi = np.where(sel, Zr, Zb[:, :, idx])
+                Gi = np.empty((nhyp, 2 * n + 2, idx.size))
+                Pi = np.empty((nhyp, n + 1, idx.size))
+                zmi = np.empty((nhyp, n, idx.size))
                 xii = np.empty((nhyp, idx.size))
                 derived(Zi, Gi, Pi, zmi, xii)
-                Gi[..., :2 * n] = np.where(sel, box, Xs)
-                Zb[:, idx] = Zi
-                Gx[:, idx] = Gi
-                P[:, idx] = Pi
-                zmag[:, idx] = zmi
+                Gi[:, :2 * n] = np.where(sel, box, Xs)
+                Zb[:, :, idx] = Zi
+                Gx[:, :, idx] = Gi
+                P[:, :, idx] = Pi
+                zmag[:, :, idx] = zmi
                 xinf[:, idx] = xii
                 guarded[:, idx] = np.where(inc[:, idx], k + glen, guarded[:, idx])
         # 6. The unique hypothesis neither rejected since the last instant nor in its guard.
@@ -603,7 +612,7 @@ def numpy_interval(su, runs, seed):
             if reinit != "never":
                 rejected[:] = False
         plant.advance(k)
-    return time.perf_counter() - t0, wrong, total
+    return (time.perf_counter() - t0[0], time.process_time() - t0[1]), wrong, total
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -613,17 +622,17 @@ def numpy_interval(su, runs, seed):
 def numba_kernels():
     import numba
 
-    @numba.njit(cache=False)
-    def plant_start(n, nh, alo, ahi, plo, phi_hi, periodic, period, dur, x_lo, x_hi, sigma, amp, phase, x):
+    @numba.njit(cache=False, inline='always')  # numba-level inlining: ~20 % faster, measured
+    def plant_start(rng, n, nh, alo, ahi, plo, phi_hi, periodic, period, dur, x_lo, x_hi, sigma, amp, phase, x):
         for j in range(nh):
-            amp[j] = alo[j] + (ahi[j] - alo[j]) * np.random.random()
-            phase[j] = plo[j] + (phi_hi[j] - plo[j]) * np.random.random()
-        off = (period if periodic else dur) * np.random.random()
+            amp[j] = alo[j] + (ahi[j] - alo[j]) * rng.random()
+            phase[j] = plo[j] + (phi_hi[j] - plo[j]) * rng.random()
+        off = (period if periodic else dur) * rng.random()
         for i in range(n):
-            x[i] = x_lo[i] + (x_hi[i] - x_lo[i]) * np.random.random()
-        return off, sigma * np.random.standard_normal()
+            x[i] = x_lo[i] + (x_hi[i] - x_lo[i]) * rng.random()
+        return off, sigma * rng.standard_normal()
 
-    @numba.njit(cache=False)
+    @numba.njit(cache=False, inline='always')  # numba-level inlining: ~20 % faster, measured
     def plant_advance(k, h, n, nh, truth, u, Ax, bx, Xi, rot, omega, amp, phase, x, xi, xnew):
         if k % 1000 == 0:
             t = k * h
@@ -647,10 +656,9 @@ def numba_kernels():
             xi[2 * j + 1] = cs * cr - sn * sr
 
     @numba.njit(cache=False)
-    def luenberger(runs, samples, seed, h, U, hrow, Ax, bx, Xi, rot, omega, alo, ahi, plo, phi_hi,
-                   periodic, period, on, dur, x_lo, x_hi, sigma, a_noise, drive,
+    def luenberger(rng, runs, samples, h, U, hrow, Ax, bx, Xi, rot, omega, alo, ahi, plo, phi_hi,
+                   periodic, period, inv_period, duty, dur, x_lo, x_hi, sigma, a_noise, drive,
                    A, B, L, window, guard, every):
-        np.random.seed(seed)
         n = hrow.shape[0]
         nh = omega.shape[0]
         nhyp = A.shape[0]
@@ -666,7 +674,7 @@ def numba_kernels():
         wrong = 0
         total = 0
         for run in range(runs):
-            off, v = plant_start(n, nh, alo, ahi, plo, phi_hi, periodic, period, dur, x_lo, x_hi,
+            off, v = plant_start(rng, n, nh, alo, ahi, plo, phi_hi, periodic, period, dur, x_lo, x_hi,
                                  sigma, amp, phase, x)
             for i in range(nhyp):
                 for j in range(n):
@@ -677,7 +685,8 @@ def numba_kernels():
             for k in range(samples):
                 t = k * h
                 if periodic:
-                    active = ((t - off) % period) < on
+                    ph = (t - off) * inv_period
+                    active = ph - math.floor(ph) < duty
                 else:
                     active = t >= off
                 truth = 1 if active else 0
@@ -708,10 +717,10 @@ def numba_kernels():
                         wrong += 1
                     total += 1
                 plant_advance(k, h, n, nh, truth, u, Ax, bx, Xi, rot, omega, amp, phase, x, xi, xnew)
-                v = a_noise * v + drive * np.random.standard_normal()
+                v = a_noise * v + drive * rng.standard_normal()
         return wrong, total
 
-    @numba.njit(cache=False)
+    @numba.njit(cache=False, inline='always')  # numba-level inlining: ~20 % faster, measured
     def derived(i, n, zlo, zhi, zmag, s1z, Tia, c_mag, c_pos, c_neg, inv1me, xinf, czmag, czlo, czhi):
         """Observer i, from its z bounds: |z|, |T⁻¹||z|, the ‖x‖∞ bound and the bounds of c·z."""
         cm = 0.0
@@ -735,7 +744,7 @@ def numba_kernels():
         czlo[i] = cl
         czhi[i] = ch
 
-    @numba.njit(cache=False)
+    @numba.njit(cache=False, inline='always')  # numba-level inlining: ~20 % faster, measured
     def reset(i, n, lo, hi, zlo, zhi, xlo, xhi, Tp, Tn, Ta, gamma):
         for a in range(n):
             sh = 0.0
@@ -752,12 +761,11 @@ def numba_kernels():
             xhi[i, a] = hi[a]
 
     @numba.njit(cache=False)
-    def interval(runs, samples, seed, h, U, hrow, Ax, bx, Xi, rot, omega, alo, ahi, plo, phi_hi,
-                 periodic, period, on, dur, x_lo, x_hi, sigma, a_noise, drive,
+    def interval(rng, runs, samples, h, U, hrow, Ax, bx, Xi, rot, omega, alo, ahi, plo, phi_hi,
+                 periodic, period, inv_period, duty, dur, x_lo, x_hi, sigma, a_noise, drive,
                  mu, Tp, Tn, Ta, Tip, Tin, Tia, m, tb, tb_abs, c_pos, c_neg, c_mag, k_hi, k_lo, k_abs,
                  r_abs, rowsum, model_a, model_b, e_rowsum, inv1me, h_e, gamma, V,
                  guard, every, glen, reinit_on, undetermined_wrong):
-        np.random.seed(seed)
         n = hrow.shape[0]
         nh = omega.shape[0]
         nhyp = mu.shape[0]
@@ -785,9 +793,8 @@ def numba_kernels():
         hi = np.empty(n)
         wrong = 0
         total = 0
-        reinits = 0
         for run in range(runs):
-            off, v = plant_start(n, nh, alo, ahi, plo, phi_hi, periodic, period, dur, x_lo, x_hi,
+            off, v = plant_start(rng, n, nh, alo, ahi, plo, phi_hi, periodic, period, dur, x_lo, x_hi,
                                  sigma, amp, phase, x)
             for i in range(nhyp):
                 reset(i, n, x_lo, x_hi, zlo, zhi, xlo, xhi, Tp, Tn, Ta, gamma)
@@ -797,7 +804,8 @@ def numba_kernels():
             for k in range(samples):
                 t = k * h
                 if periodic:
-                    active = ((t - off) % period) < on
+                    ph = (t - off) * inv_period
+                    active = ph - math.floor(ph) < duty
                 else:
                     active = t >= off
                 truth = 1 if active else 0
@@ -857,7 +865,6 @@ def numba_kernels():
                         hi[j] = g + half
                     for i in range(nhyp):
                         if not cons[i]:
-                            reinits += 1
                             reset(i, n, lo, hi, zlo, zhi, xlo, xhi, Tp, Tn, Ta, gamma)
                             derived(i, n, zlo, zhi, zmag, s1z, Tia, c_mag, c_pos, c_neg, inv1me, xinf, czmag,
                                     czlo, czhi)
@@ -881,7 +888,7 @@ def numba_kernels():
                         for i in range(nhyp):
                             rejected[i] = False
                 plant_advance(k, h, n, nh, truth, u, Ax, bx, Xi, rot, omega, amp, phase, x, xi, xnew)
-                v = a_noise * v + drive * np.random.standard_normal()
+                v = a_noise * v + drive * rng.standard_normal()
         return wrong, total
 
     return luenberger, interval
@@ -899,14 +906,15 @@ def numba_args(su):
     plo = np.array([x[4] for x in su.harm])
     phi_hi = np.array([x[5] for x in su.harm])
     periodic, period, on = su.switching_code()
+    inv_period, duty = (1.0 / period, on / period) if periodic else (0.0, 0.0)
     sw = su.switching
     if periodic and sw["offset"] != "random":
         sys.exit("a fixed switching offset is not implemented in the numba loops")
     if not periodic and sw.get("at") != "random":
         sys.exit("a fixed switching instant is not implemented in the numba loops")
     dur = float(su.doc["simulation"]["duration"])
-    return (su.h, su.u, su.hrow, Ax, bx, Xi, rot, omega, alo, ahi, plo, phi_hi, bool(periodic), period, on,
-            dur, su.x_lo, su.x_hi, su.sigma, su.a_noise, su.drive)
+    return (su.h, su.u, su.hrow, Ax, bx, Xi, rot, omega, alo, ahi, plo, phi_hi, bool(periodic), period,
+            inv_period, duty, dur, su.x_lo, su.x_hi, su.sigma, su.a_noise, su.drive)
 
 
 def numba_luenberger(su, runs, seed, kernels):
@@ -917,10 +925,10 @@ def numba_luenberger(su, runs, seed, kernels):
     B = np.stack([d[1] for d in design])
     L = np.stack([d[2] for d in design])
     common = numba_args(su)
-    kernels[0](1, 2, seed, *common, A, B, L, window, guard, every)  # compile (not timed)
-    t0 = time.perf_counter()
-    wrong, total = kernels[0](runs, su.samples, seed, *common, A, B, L, window, guard, every)
-    return time.perf_counter() - t0, wrong, total
+    kernels[0](np.random.default_rng(seed), 1, 2, *common, A, B, L, window, guard, every)  # compile (not timed)
+    t0 = time.perf_counter(), time.process_time()
+    wrong, total = kernels[0](np.random.default_rng(seed), runs, su.samples, *common, A, B, L, window, guard, every)
+    return (time.perf_counter() - t0[0], time.process_time() - t0[1]), wrong, total
 
 
 def numba_interval(su, runs, seed, kernels):
@@ -937,10 +945,10 @@ def numba_interval(su, runs, seed, kernels):
               st("r_abs"), st("rowsum"), st("model_a"), st("model_b"), st("e_rowsum"),
               1.0 / (1.0 - st("e_norm")), st("h_e"), design[0]["gamma"], su.V,
               guard, every, glen, reinit != "never", dec.get("undetermined", "error") == "error")
-    kernels[1](1, 2, seed, *common, *consts)  # compile (not timed)
-    t0 = time.perf_counter()
-    wrong, total = kernels[1](runs, su.samples, seed, *common, *consts)
-    return time.perf_counter() - t0, wrong, total
+    kernels[1](np.random.default_rng(seed), 1, 2, *common, *consts)  # compile (not timed)
+    t0 = time.perf_counter(), time.process_time()
+    wrong, total = kernels[1](np.random.default_rng(seed), runs, su.samples, *common, *consts)
+    return (time.perf_counter() - t0[0], time.process_time() - t0[1]), wrong, total
 
 
 def main():
@@ -970,8 +978,9 @@ def main():
         run = numpy_luenberger if args.bank == "luenberger" else numpy_interval
         dt, wrong, total = run(su, args.runs, args.seed)
         extra = ""
-    print(f"ms_per_run {1000.0 * dt / args.runs:.4f}")
+    print(f"ms_per_run {1000.0 * dt[0] / args.runs:.4f}")
     print(f"samples {su.samples}")
+    print(f"cpu_ms_per_run {1000.0 * dt[1] / args.runs:.4f}")
     print(f"wrong_decisions {wrong} of {total} ({100.0 * wrong / max(total, 1):.1f} %)")
     print(f"versions numpy {np.__version__} control {control.__version__}{extra}")
     return 0
