@@ -398,39 +398,38 @@ def numpy_luenberger(su, runs, seed):
     _, dec, guard, every = su.decision("luenberger")
     window = max(int(round(float(dec["window"]) / su.h)), 1)
     nhyp, n = len(design), su.n
-    A = np.stack([A for A, _, _ in design])                # (H, n, n)
+    # One product per sample and hypothesis gives the residual and the predictor step together:
+    # [x̂' − B u; r] = M @ [x̂; y],  M = [[A − L H, L], [−H, 1]]  (x̂' = A x̂ + B u + L r, r = y − H x̂).
+    M = np.zeros((nhyp, n + 1, n + 1))
+    for i, (A, B, L) in enumerate(design):
+        M[i, :n, :n] = A - np.outer(L, su.hrow)
+        M[i, :n, n] = L
+        M[i, n, :n] = -su.hrow
+        M[i, n, n] = 1.0
     Bs = np.stack([B for _, B, _ in design])[:, :, None]   # (H, n, 1)
-    Ls = np.stack([L for _, _, L in design])[:, :, None]   # (H, n, 1)
-    hrow = su.hrow
     centre = 0.5 * (su.x_lo + su.x_hi)
     t0 = time.perf_counter(), time.process_time()
     plant = Plant(su, rng, runs)
-    xh = np.empty((nhyp, n, runs))
-    xh[:] = centre[:, None]
-    xn = np.empty_like(xh)
-    tmp = np.empty_like(xh)
+    X = np.empty((nhyp, n + 1, runs))   # [x̂; y]
+    X[:, :n] = centre[:, None]
+    Xn = np.empty_like(X)
     uB = np.empty((nhyp, n, 1))
-    r = np.empty((nhyp, runs))
     ring = np.zeros((window, nhyp, runs))
     acc = np.zeros((nhyp, runs))
     decided = np.empty(runs, dtype=np.intp)
     wrong = total = 0
     for k in range(su.samples):
         truth, y = plant.measure(k)
-        u = su.u[k]
-        # Residuals from the predictions of x_k, then the predictor step x̂' = A x̂ + B u + L r.
-        np.matmul(hrow, xh, out=r)
-        np.subtract(y, r, out=r)
+        X[:, n] = y
+        np.matmul(M, X, out=Xn)
+        r = Xn[:, n]
         slot = ring[k % window]
         acc -= slot
         np.multiply(r, r, out=slot)
         acc += slot
-        np.matmul(A, xh, out=xn)
-        np.multiply(Ls, r[:, None, :], out=tmp)
-        xn += tmp
-        np.multiply(Bs, u, out=uB)
-        xn += uB
-        xh, xn = xn, xh
+        np.multiply(Bs, su.u[k], out=uB)
+        Xn[:, :n] += uB
+        X, Xn = Xn, X
         if k >= guard and (k - guard) % every == 0:
             # Smallest windowed RMS = smallest windowed sum of squares (same window length for all).
             np.argmin(acc, axis=0, out=decided)
@@ -458,7 +457,9 @@ def numpy_interval(su, runs, seed):
     XC = np.zeros((nhyp, 2 * n + 2, 2 * n))
     TB = np.zeros((nhyp, 2 * n, 2 * n))   # [z_lo; z_hi] = TB @ [x_lo; x_hi] (the positive/negative parts of T)
     Q1 = np.zeros((nhyp, n + 1, n))       # Q1 @ |z| = [|T⁻¹| |z|; c_mag·|z|]
-    RA = np.zeros((nhyp, n + 1, n))       # RA @ |x| = [r_abs |x|; model_a Σ|x|]
+    # The allowance of a step, K @ [|x|; |z|] = (r_abs + model_a·rowsum·1ᵀ)|x| + γ diag(μ)|z|, plus terms
+    # in |u| (per sample, the same in every run: cu below) and in |y| (γ|M||y|).
+    K = np.zeros((nhyp, n, 2 * n))
     for i, d in enumerate(design):
         XC[i, :n, :n], XC[i, :n, n:] = d["Tip"], -d["Tin"]
         XC[i, n:2 * n, :n], XC[i, n:2 * n, n:] = -d["Tin"], d["Tip"]
@@ -467,25 +468,29 @@ def numpy_interval(su, runs, seed):
         TB[i, :n, :n], TB[i, :n, n:] = d["Tp"], -d["Tn"]
         TB[i, n:, :n], TB[i, n:, n:] = -d["Tn"], d["Tp"]
         Q1[i, :n], Q1[i, n] = d["Tia"], d["c_mag"]
-        RA[i, :n], RA[i, n] = d["r_abs"], d["model_a"]
+        K[i, :, :n] = d["r_abs"] + d["model_a"] * d["rowsum"][:, None]
+        K[i, :, n:] = gamma * np.diag(d["mu"])
     gTa = gamma * np.stack([d["Ta"] for d in design])  # γ|T|, for the reset's rounding slack
     mu2 = np.concatenate([col("mu"), col("mu")], axis=1)
-    kcat = np.concatenate([col("k_lo"), col("k_hi")], axis=1)
-    m, gma, gmu, tb = col("m"), gamma * col("ma"), gamma * col("mu"), col("tb")
-    gtb_abs, gk_abs = gamma * col("tb_abs"), gamma * col("k_abs")
-    rowsum, e_rowsum = col("rowsum"), col("e_rowsum")
+    m, gma, e_rowsum = col("m"), gamma * col("ma"), col("e_rowsum")
     inv1me = 1.0 / (1.0 - per("e_norm"))
-    h_e, model_b = per("h_e"), per("model_b")
+    h_e = per("h_e")
     gV = gamma * V
     half = (0.5 * (su.x_hi - su.x_lo))[:, None]
     box0 = np.concatenate([su.x_lo, su.x_hi])[:, None]
 
     t0 = time.perf_counter(), time.process_time()
+    # What u adds to [z_lo; z_hi] at every sample: T B u + [k_lo; k_hi] ∓ (rowsum·model_b + γ|T B|)|u| ∓ γ k_abs.
+    au = np.abs(su.u)[:, None, None, None]
+    spread = (col("rowsum") * per("model_b")[:, :, None] + gamma * col("tb_abs")) * au + gamma * col("k_abs")
+    tbu = col("tb") * su.u[:, None, None, None]
+    cu = np.concatenate([tbu + col("k_lo") - spread, tbu + col("k_hi") + spread], axis=2)  # (samples, H, 2n, 1)
     plant = Plant(su, rng, runs)
     Zb = np.empty((nhyp, 2 * n, runs))      # [z_lo; z_hi]
     Gx = np.empty((nhyp, 2 * n + 2, runs))  # [x_lo; x_hi; cz_lo; cz_hi]
     P = np.empty((nhyp, n + 1, runs))       # [|T⁻¹||z|; c_mag·|z|]
-    zmag = np.empty((nhyp, n, runs))
+    MZ = np.empty((nhyp, 2 * n, runs))      # [|x|; |z|]
+    zmag = MZ[:, n:]
     xinf = np.empty((nhyp, runs))
 
     def reset(box, Z):
@@ -508,9 +513,7 @@ def numpy_interval(su, runs, seed):
     derived(Zb, Gx, P, zmag, xinf)
     Gx[:, :2 * n] = box0
     absbuf = np.empty((nhyp, 2 * n, runs))
-    xmag = np.empty((nhyp, n, runs))
-    S1 = np.empty((nhyp, n + 1, runs))
-    model = np.empty((nhyp, runs))
+    xmag = MZ[:, :n]
     sl = np.empty((nhyp, runs))
     t1 = np.empty((nhyp, runs))
     ylo = np.empty((nhyp, runs))
@@ -524,7 +527,7 @@ def numpy_interval(su, runs, seed):
     decided = np.empty(runs, dtype=np.intp)
     slk = np.empty((nhyp, n, runs))
     tmp = np.empty((nhyp, n, runs))
-    cm = np.empty((nhyp, n, runs))
+    ym = np.empty((nhyp, n, runs))
     absy = np.empty(runs)
     Z4 = Zb.reshape(nhyp, 2, n, runs)
     wrong = total = 0
@@ -543,27 +546,21 @@ def numpy_interval(su, runs, seed):
         np.less_equal(ylo, y, out=cons)
         np.less_equal(y, yhi, out=c2)
         cons &= c2
-        # 2. Allowances on |x_k|: Sylvester residual and model accuracy.
+        # 2. Allowances on |x_k| and |z_k|: Sylvester residual, model accuracy, rounding.
         np.abs(Gx[:, :2 * n], out=absbuf)
         np.maximum(absbuf[:, :n], absbuf[:, n:], out=xmag)
-        np.matmul(RA, xmag, out=S1)
-        np.add(S1[:, n], model_b * abs(u), out=model)
-        # 3. The bounds of z_{k+1}: Λ z + T B u + M y ± (disturbance box, noise, allowances).
-        np.multiply(zmag, gmu, out=slk)
-        slk += S1[:, :n]
-        np.multiply(model[:, None, :], rowsum, out=tmp)
-        slk += tmp
+        np.matmul(K, MZ, out=slk)
         np.abs(y, out=absy)
         np.multiply(absy, gma, out=tmp)
         slk += tmp
-        slk += gtb_abs * abs(u) + gk_abs
-        np.multiply(y, m, out=cm)
-        cm += tb * u
+        # 3. The bounds of z_{k+1}: Λ z + T B u + M y ± (disturbance box, noise, allowances).
+        np.multiply(y, m, out=ym)
         Zb *= mu2
-        Zb += kcat
-        Z4 += cm[:, None]
-        Z4[:, 0] -= slk
-        Z4[:, 1] += slk
+        Zb += cu[k]
+        np.subtract(ym, slk, out=tmp)
+        ym += slk
+        Z4[:, 0] += tmp
+        Z4[:, 1] += ym
         # 4. The bounds of x_{k+1} (and of H x_{k+1} for the next test) from those of z_{k+1}.
         derived(Zb, Gx, P, zmag, xinf)
         np.multiply(xinf[:, None, :], e_rowsum, out=slk)
