@@ -308,7 +308,8 @@ class Setup:
 # Layout: the runs are the last, contiguous axis — states × runs (hypotheses × states × runs for the
 # banks) — and products are A @ X with X of shape n × runs. With runs × states, every operation that
 # broadcasts a per-state constant or a per-run value runs NumPy's inner loop over the n = 4 states
-# only, and the same step took 1.3–4× as long (measured, bench/README.md).
+# only: at R = 5000 the runs × states version took 1.3× (Luenberger) and 2.3× (interval) as long
+# (bench/README.md).
 # ---------------------------------------------------------------------------------------------------
 
 class Plant:
