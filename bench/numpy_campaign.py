@@ -3,8 +3,9 @@
 
 Where bench/luenberger_bank.py simulates one run at a time with a per-sample Python loop, this script is
 what a capable NumPy user writes for a campaign: every run of the campaign advances together, in arrays
-of shape (hypotheses ×) runs × states, with one Python loop over the samples (and, with --numba, the
-same loops compiled by numba, over runs and samples). Per sample and run it does the work of dyndiag's
+of shape (hypotheses ×) states × runs (the runs on the contiguous axis, see the NumPy section), with one
+Python loop over the samples (and, with --numba, the same work compiled by numba as loops over runs and
+samples). Per sample and run it does the work of dyndiag's
 simulator (crates/functional/src/scenario.rs) and of one bank (crates/functional/src/bank.rs):
 
 - the plant: the exact zero-order-hold step of the true hypothesis (nominal or the file's first fault,
