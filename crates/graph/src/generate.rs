@@ -196,3 +196,20 @@ pub fn tangled(p: &Tangled) -> InformationGraph {
     InformationGraph::from_indices(names, (0..k_in).collect(), outputs, edges)
         .expect("tangled graphs put every module on an input→output walk")
 }
+
+/// The complete digraph on `n` modules (at least 2): every ordered pair of distinct modules an edge,
+/// `n (n − 1)` edges; module 0 (`M0`) is the only input and module `n − 1` the only output. One strongly
+/// connected component: the unbounded minimum cover is a single walk through every edge, the case that
+/// bounding the walk length is for.
+///
+/// # Complexity
+/// O(n²) time and memory.
+pub fn complete(n: usize) -> InformationGraph {
+    let n = n.max(2);
+    let edges = (0..n)
+        .flat_map(|a| (0..n).filter(move |&b| b != a).map(move |b| (a, b)))
+        .collect();
+    let names = (0..n).map(|i| format!("M{i}")).collect();
+    InformationGraph::from_indices(names, vec![0], vec![n - 1], edges)
+        .expect("a complete digraph puts every module on an input→output walk")
+}
