@@ -32,24 +32,30 @@ impl PathCover {
     /// Check that every path is a walk from an input to an output and that every edge is traversed.
     /// Returns a description of the first violation. O(total path length · max out-degree + E).
     pub fn check(&self, g: &InformationGraph) -> Result<(), String> {
-        let mut covered = vec![false; g.edges().len()];
-        for (i, p) in self.paths.iter().enumerate() {
-            if !g.is_walk(p) {
-                return Err(format!("path {i} is not an input→output walk"));
-            }
-            for w in p.windows(2) {
-                if let Some(e) = g.edge_id(w[0], w[1]) {
-                    covered[e] = true;
-                }
+        check_walks(g, &self.paths)
+    }
+}
+
+/// Check that every path is a walk from an input to an output and that every edge is traversed.
+/// O(total path length · max out-degree + E).
+pub(crate) fn check_walks(g: &InformationGraph, paths: &[Vec<ModuleId>]) -> Result<(), String> {
+    let mut covered = vec![false; g.edges().len()];
+    for (i, p) in paths.iter().enumerate() {
+        if !g.is_walk(p) {
+            return Err(format!("path {i} is not an input→output walk"));
+        }
+        for w in p.windows(2) {
+            if let Some(e) = g.edge_id(w[0], w[1]) {
+                covered[e] = true;
             }
         }
-        match covered.iter().position(|c| !c) {
-            Some(e) => {
-                let (a, b) = g.edges()[e];
-                Err(format!("edge {} -> {} is not covered", g.name(a), g.name(b)))
-            }
-            None => Ok(()),
+    }
+    match covered.iter().position(|c| !c) {
+        Some(e) => {
+            let (a, b) = g.edges()[e];
+            Err(format!("edge {} -> {} is not covered", g.name(a), g.name(b)))
         }
+        None => Ok(()),
     }
 }
 

@@ -9,11 +9,14 @@
 //! - [`parse_toml`], [`parse_dot_graph`], [`load`]: the native TOML format and a DOT subset, with errors
 //!   that name the file, line and item ([`Diagnostics`]).
 //! - [`min_path_cover`]: a minimum edge-covering set of walks with a certificate of minimality.
+//! - [`min_path_cover_bounded`]: an edge-covering set of walks of at most a given number of modules,
+//!   with a proven lower bound on their number.
 //! - [`generate`]: reproducible synthetic graphs for tests and benchmarks.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod bounded;
 pub mod cover;
 pub mod diagnostic;
 pub mod dot;
@@ -23,8 +26,10 @@ pub mod format_dot;
 pub mod format_toml;
 pub mod generate;
 pub mod graph;
+mod mincost;
 pub mod scc;
 
+pub use bounded::{BoundedCover, CoverError, WalkDistances, min_path_cover_bounded};
 pub use cover::{PathCover, min_path_cover};
 pub use diagnostic::{Diagnostic, DiagnosticKind, Diagnostics, Location};
 pub use format_dot::parse_dot_graph;
