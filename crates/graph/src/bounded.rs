@@ -97,7 +97,7 @@ impl fmt::Display for CoverError {
         match self {
             CoverError::TooShort { max_len } => write!(
                 f,
-                "a walk length of {max_len} module(s) is too short: a computational path that traverses an exchange has at least 2 modules"
+                "a path length of {max_len} is too short: a computational path that traverses an exchange has at least 2 modules"
             ),
             CoverError::EdgeTooFar {
                 from,
@@ -112,10 +112,7 @@ impl fmt::Display for CoverError {
                     "exchange {from} -> {to} lies on no input→output walk of at most {max_len} modules: the shortest walk through it has {shortest} modules"
                 )?;
                 if *too_far > 1 {
-                    write!(
-                        f,
-                        " ({too_far} exchanges do not fit; {shortest} modules is the smallest bound that fits them all)"
-                    )?;
+                    write!(f, ", the most of the {too_far} exchanges that do not fit")?;
                 }
                 Ok(())
             }

@@ -361,7 +361,10 @@ fn errors_name_the_edge_and_the_smallest_bound() {
     let text = e.to_string();
     assert!(text.contains(&format!("{from} -> {to}")), "{text}");
     assert!(text.contains("4 modules"), "{text}");
-    assert!(text.contains("3 exchanges do not fit"), "{text}");
+    assert!(
+        text.contains("the most of the 3 exchanges that do not fit"),
+        "{text}"
+    );
 
     // A chain: the edge furthest from both ends is named.
     let g = InformationGraph::new(
