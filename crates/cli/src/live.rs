@@ -25,11 +25,23 @@ pub struct LiveArgs {
     pub key_file: Option<PathBuf>,
     pub ports_file: Option<PathBuf>,
     pub no_model: bool,
+    pub max_len: Option<usize>,
 }
 
 /// Load a graph (and synthesise its model) or a model file.
-fn model_of(input: &Path, dims: WordDims, seed: u64) -> Result<dyndiag_parallel::synth::ParallelModel> {
+fn model_of(
+    input: &Path,
+    dims: WordDims,
+    seed: u64,
+    max_len: Option<usize>,
+) -> Result<dyndiag_parallel::synth::ParallelModel> {
     if input.extension().and_then(|e| e.to_str()) == Some("json") {
+        if let Some(n) = max_len {
+            bail!(
+                "--max-length {n}: {} is a model file, whose chains are fixed; give the graph to synthesise its model with paths of at most {n} modules",
+                input.display()
+            );
+        }
         let text =
             std::fs::read_to_string(input).map_err(|e| anyhow!("cannot read {}: {e}", input.display()))?;
         return Ok(dyndiag_parallel::export::from_json(&input.display().to_string(), &text)?.1);
@@ -39,6 +51,7 @@ fn model_of(input: &Path, dims: WordDims, seed: u64) -> Result<dyndiag_parallel:
         &dyndiag_graph::load(input).map_err(|d| anyhow!("{d}"))?,
         dims,
         seed,
+        max_len,
     )?
     .model)
 }
@@ -61,7 +74,7 @@ pub fn live(a: &LiveArgs) -> Result<()> {
             a.jitter_us
         );
     }
-    let model = model_of(&a.input, a.dims, a.seed)?;
+    let model = model_of(&a.input, a.dims, a.seed, a.max_len)?;
     let specs = a
         .inject
         .iter()

@@ -37,9 +37,15 @@ enum Command {
     /// Find a minimum set of computational paths covering every exchange of an information graph.
     ///
     /// Prints a table (path number, length in modules, modules) and the certificate of minimality.
+    /// With --max-length N, no path has more than N modules: more, shorter paths (shorter chains and
+    /// tests), with a proven lower bound on their number and whether it is met (docs/path-cover.md).
     Paths {
         /// The information graph file.
         graph: PathBuf,
+        /// Most modules a path may have (at least 2). An exchange on no input→output walk that short is
+        /// an error naming it and the smallest length that fits.
+        #[arg(long, value_name = "N")]
+        max_length: Option<usize>,
         /// Also write the paths as `dyndiag.paths.v1` JSON to FILE (`-` for standard output).
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
@@ -60,6 +66,10 @@ enum Command {
         /// Seed of the links and candidate tests (SplitMix64).
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Chains over paths of at most N modules (as `dyndiag paths --max-length N`): more, shorter
+        /// chains, shorter tests (default: the minimum number of paths, whatever their length).
+        #[arg(long, value_name = "N")]
+        max_length: Option<usize>,
         /// Write the model, tests and references as dyndiag.parallel-model.v1 JSON to FILE (`-`: stdout).
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
@@ -252,6 +262,10 @@ enum Command {
         /// Bits per test word (when synthesising from a graph).
         #[arg(long, value_name = "q", default_value_t = 1)]
         word_bits: usize,
+        /// Chains over paths of at most N modules (when synthesising from a graph; as `dyndiag paths
+        /// --max-length N`).
+        #[arg(long, value_name = "N")]
+        max_length: Option<usize>,
         /// Largest random delay before each send, in microseconds.
         #[arg(long, default_value_t = 200)]
         jitter_us: u64,
@@ -302,12 +316,17 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Check { graph } => commands::check(&graph),
-        Command::Paths { graph, json } => commands::paths(&graph, json.as_deref()),
+        Command::Paths {
+            graph,
+            max_length,
+            json,
+        } => commands::paths(&graph, max_length, json.as_deref()),
         Command::Synth {
             graph,
             link_dim,
             word_bits,
             seed,
+            max_length,
             json,
         } => model::synth(
             &graph,
@@ -316,6 +335,7 @@ fn main() -> ExitCode {
                 word: word_bits,
             },
             seed,
+            max_length,
             json.as_deref(),
         ),
         Command::Verify { model, json } => model::verify_cmd(&model, json.as_deref()),
@@ -332,6 +352,7 @@ fn main() -> ExitCode {
             json,
             link_dim,
             word_bits,
+            max_length,
             jitter_us,
             stall_timeout_ms,
             key_file,
@@ -353,6 +374,7 @@ fn main() -> ExitCode {
             key_file,
             ports_file,
             no_model,
+            max_len: max_length,
         }),
         Command::Simulate {
             plant,

@@ -8,36 +8,75 @@ use dyndiag_parallel::chain::WordDims;
 use dyndiag_parallel::export::{ModelDoc, from_json};
 use dyndiag_parallel::fault::FaultKind;
 use dyndiag_parallel::localise::{localise, resolution};
-use dyndiag_parallel::pipeline::{self, Built};
+use dyndiag_parallel::pipeline::{self, BuildError, BuildOptions, Built, Cover};
 use dyndiag_parallel::synth::{ParallelModel, SynthError, SynthOptions};
 use dyndiag_parallel::verify::{VerifyReport, verify};
 
 use crate::output::{files, refuse_same_files, write_atomic, write_json};
 
-/// The parallel model of the graph read from `graph` over its minimum path cover, verified and
-/// exported; errors name the flags (`--link-dim`, `--word-bits`) or the file.
-pub fn build(graph: &Path, g: &dyndiag_graph::InformationGraph, dims: WordDims, seed: u64) -> Result<Built> {
-    let opts = SynthOptions {
-        dims,
-        seed,
-        ..SynthOptions::default()
+/// The parallel model of the graph read from `graph` over its minimum path cover (or, with `max_len`,
+/// a cover by paths of at most that many modules), verified and exported; errors name the flags
+/// (`--link-dim`, `--word-bits`, `--max-length`) or the file.
+pub fn build(
+    graph: &Path,
+    g: &dyndiag_graph::InformationGraph,
+    dims: WordDims,
+    seed: u64,
+    max_len: Option<usize>,
+) -> Result<Built<Cover>> {
+    let opts = BuildOptions {
+        synth: SynthOptions {
+            dims,
+            seed,
+            ..SynthOptions::default()
+        },
+        max_len,
     };
-    pipeline::build(g, &opts).map_err(|e| match e {
-        SynthError::Dims { state, word } => anyhow!(
+    pipeline::build_with_options(g, &opts, &|_| {}).map_err(|e| match e {
+        BuildError::Cover(e) => crate::commands::cover_error(graph, max_len.unwrap_or(0), &e),
+        BuildError::Synth(SynthError::Dims { state, word }) => anyhow!(
             "--link-dim {state} --word-bits {word}: need 1 <= word bits <= link dimension <= 64, the word bits dividing the link dimension"
         ),
-        SynthError::TooLarge { .. } => anyhow!("{}: {e} (--link-dim {})", graph.display(), dims.state),
-        other => anyhow!("{}: {other}", graph.display()),
+        BuildError::Synth(e @ SynthError::TooLarge { .. }) => {
+            let bound = if max_len.is_none() {
+                "; --max-length bounds the chains' links"
+            } else {
+                ""
+            };
+            anyhow!("{}: {e} (--link-dim {}{bound})", graph.display(), dims.state)
+        }
+        BuildError::Synth(other) => anyhow!("{}: {other}", graph.display()),
     })
 }
 
-pub fn synth(graph: &Path, dims: WordDims, seed: u64, json: Option<&Path>) -> Result<()> {
+pub fn synth(
+    graph: &Path,
+    dims: WordDims,
+    seed: u64,
+    max_len: Option<usize>,
+    json: Option<&Path>,
+) -> Result<()> {
     refuse_same_files(&[graph], &files(&[json]))?;
     let g = dyndiag_graph::load(graph).map_err(|d| anyhow!("{d}"))?;
-    let s = build(graph, &g, dims, seed)?;
+    let s = build(graph, &g, dims, seed, max_len)?;
     if json != Some(Path::new("-")) {
         let mut out = io::stdout().lock();
         print_chains(&mut out, &s)?;
+        if let Cover::Bounded(c) = &s.cover {
+            writeln!(
+                out,
+                "paths of at most {} modules: {} chains, {} links in all; no cover by such paths has fewer than {} ({})",
+                c.max_len,
+                c.paths.len(),
+                c.total_modules(),
+                c.lower_bound,
+                if c.proved_minimum {
+                    "proved minimum"
+                } else {
+                    "not proved minimum"
+                }
+            )?;
+        }
         writeln!(out)?;
         print_verification(&mut out, &s.verification)?;
         writeln!(out)?;
@@ -49,7 +88,7 @@ pub fn synth(graph: &Path, dims: WordDims, seed: u64, json: Option<&Path>) -> Re
     Ok(())
 }
 
-pub fn print_chains(out: &mut impl Write, s: &Built) -> io::Result<()> {
+pub fn print_chains<C>(out: &mut impl Write, s: &Built<C>) -> io::Result<()> {
     let m = &s.model;
     let d = &s.doc;
     writeln!(

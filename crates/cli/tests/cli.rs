@@ -128,6 +128,226 @@ fn paths_json_to_stdout() {
     assert_eq!(v["format"], "dyndiag.paths.v1");
 }
 
+/// The paths of a `dyndiag.paths.v1` document, checked to be input→output walks of the graph it
+/// lists that together traverse every edge.
+fn checked_paths(v: &serde_json::Value) -> Vec<Vec<String>> {
+    let names = |x: &serde_json::Value| -> Vec<String> {
+        x.as_array()
+            .unwrap()
+            .iter()
+            .map(|n| n.as_str().unwrap().to_string())
+            .collect()
+    };
+    let edges: Vec<Vec<String>> = v["edges"].as_array().unwrap().iter().map(names).collect();
+    let (inputs, outputs) = (names(&v["inputs"]), names(&v["outputs"]));
+    let paths: Vec<Vec<String>> = v["paths"].as_array().unwrap().iter().map(names).collect();
+    let mut covered = vec![false; edges.len()];
+    for p in &paths {
+        assert!(
+            inputs.contains(&p[0]) && outputs.contains(p.last().unwrap()),
+            "{p:?}"
+        );
+        for w in p.windows(2) {
+            let i = edges.iter().position(|e| e[..] == w[..]).expect("an edge");
+            covered[i] = true;
+        }
+    }
+    assert!(covered.iter().all(|&c| c), "every edge covered");
+    paths
+}
+
+#[test]
+fn paths_max_length_adds_the_bound_and_its_lower_bound_to_the_json() {
+    let o = dyndiag(&["paths", "examples/auv/software.toml", "--json", "-"]);
+    let plain: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for field in ["max_length", "proved_minimum", "slot_bound", "traversal_bound"] {
+        assert!(plain.get(field).is_none(), "{field} only under a bound");
+    }
+    let unbounded = checked_paths(&plain);
+    let longest = unbounded.iter().map(Vec::len).max().unwrap();
+
+    // A bound below the longest path: more, shorter paths, with the bounds that prove how few.
+    let bound = (longest - 3).to_string();
+    let o = dyndiag(&[
+        "paths",
+        "examples/auv/software.toml",
+        "--max-length",
+        &bound,
+        "--json",
+        "-",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["format"], "dyndiag.paths.v1");
+    let paths = checked_paths(&v);
+    assert_eq!(v["max_length"].as_u64().unwrap() as usize, longest - 3);
+    assert!(paths.iter().all(|p| p.len() <= longest - 3));
+    let lower = v["lower_bound"].as_u64().unwrap() as usize;
+    assert!(lower >= unbounded.len() && lower <= paths.len());
+    assert_eq!(v["proved_minimum"].as_bool().unwrap(), lower == paths.len());
+    assert_eq!(v["certificate"], plain["certificate"]);
+    for field in ["slot_bound", "traversal_bound"] {
+        assert!(v[field].as_u64().unwrap() as usize <= lower, "{field}");
+    }
+    // The table says the bound and the lower bound.
+    let o = dyndiag(&["paths", "examples/auv/software.toml", "--max-length", &bound]);
+    let table = stdout(&o);
+    assert!(table.contains("path  length  modules"), "{table}");
+    assert!(table.contains(&format!("of at most {bound} modules")), "{table}");
+    assert!(table.contains(&format!("fewer than {lower} paths")), "{table}");
+    assert!(
+        table.contains("slot bound") && table.contains("traversal bound"),
+        "{table}"
+    );
+
+    // A bound the minimum cover meets: that cover, proved minimum.
+    let o = dyndiag(&[
+        "paths",
+        "examples/auv/software.toml",
+        "--max-length",
+        &longest.to_string(),
+        "--json",
+        "-",
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["paths"], plain["paths"]);
+    assert_eq!(v["proved_minimum"], true);
+    assert_eq!(v["lower_bound"], plain["lower_bound"]);
+    assert!(v.get("slot_bound").is_none());
+}
+
+#[test]
+fn a_max_length_no_exchange_fits_is_an_error_naming_the_file_and_the_exchange() {
+    let o = dyndiag(&["paths", "examples/auv/software.toml", "--max-length", "4"]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = stderr(&o);
+    assert!(
+        err.contains("examples/auv/software.toml: --max-length 4: exchange "),
+        "{err}"
+    );
+    assert!(
+        err.contains("lies on no input→output walk of at most 4 modules"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(stdout(&o).is_empty());
+    // The smallest length that fits, which the message gives, is accepted.
+    let fits = err
+        .split("use --max-length ")
+        .nth(1)
+        .and_then(|t| t.split(' ').next())
+        .expect("the message gives a length that fits");
+    let o = dyndiag(&["paths", "examples/auv/software.toml", "--max-length", fits]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let below = (fits.parse::<usize>().unwrap() - 1).to_string();
+    assert_eq!(
+        dyndiag(&["paths", "examples/auv/software.toml", "--max-length", &below])
+            .status
+            .code(),
+        Some(1)
+    );
+
+    let o = dyndiag(&["paths", "examples/auv/software.toml", "--max-length", "1"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("too short"), "{}", stderr(&o));
+    let o = dyndiag(&["paths", "examples/auv/software.toml", "--max-length", "-3"]);
+    assert_eq!(o.status.code(), Some(2), "a usage error");
+
+    // The same for the commands that build a model; nothing is written.
+    let dir = tempfile::tempdir().unwrap();
+    let m = dir.path().join("m.json");
+    let o = dyndiag(&[
+        "synth",
+        "examples/auv/software.toml",
+        "--max-length",
+        "4",
+        "--json",
+        m.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("software.toml: --max-length 4: exchange "),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!m.exists());
+    let o = dyndiag(&[
+        "live",
+        "examples/auv/software.toml",
+        "--transport",
+        "lockstep",
+        "--max-length",
+        "4",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("--max-length 4: exchange "), "{}", stderr(&o));
+}
+
+#[test]
+fn synth_and_live_build_chains_over_bounded_paths() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = dir.path().join("m.json");
+    let ms = m.to_str().unwrap();
+    let o = dyndiag(&[
+        "paths",
+        "examples/auv/software.toml",
+        "--max-length",
+        "10",
+        "--json",
+        "-",
+    ]);
+    let p: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let o = dyndiag(&[
+        "synth",
+        "examples/auv/software.toml",
+        "--max-length",
+        "10",
+        "--json",
+        ms,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&m).unwrap()).unwrap();
+    assert_eq!(v["summary"]["missed"], 0);
+    let chains: Vec<&serde_json::Value> = v["chains"].as_array().unwrap().iter().collect();
+    assert_eq!(chains.len(), p["paths"].as_array().unwrap().len());
+    for (c, path) in chains.iter().zip(p["paths"].as_array().unwrap()) {
+        assert_eq!(&c["path"], path, "the chains follow the bounded paths");
+        assert!(c["path"].as_array().unwrap().len() <= 10);
+    }
+    let o = dyndiag(&["synth", "examples/auv/software.toml", "--max-length", "10"]);
+    assert!(
+        stdout(&o).contains("paths of at most 10 modules"),
+        "{}",
+        stdout(&o)
+    );
+    assert!(dyndiag(&["verify", ms]).status.success());
+
+    let o = dyndiag(&[
+        "live",
+        "examples/auv/software.toml",
+        "--transport",
+        "lockstep",
+        "--periods",
+        "30",
+        "--max-length",
+        "10",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).starts_with("verdict: no fault"), "{}", stdout(&o));
+    // A model file has its chains already.
+    let o = dyndiag(&["live", ms, "--transport", "lockstep", "--max-length", "10"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("is a model file"), "{}", stderr(&o));
+}
+
+#[test]
+fn max_length_is_in_the_help() {
+    for sub in ["paths", "synth", "live"] {
+        let o = dyndiag(&[sub, "--help"]);
+        assert!(stdout(&o).contains("--max-length <N>"), "{sub}");
+    }
+}
+
 #[test]
 fn failed_write_keeps_the_old_file() {
     let dir = tempfile::tempdir().unwrap();
