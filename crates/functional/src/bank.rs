@@ -696,7 +696,8 @@ impl BankRun {
     }
 }
 
-fn decision_instants(decision: &Decision, h: f64, samples: usize) -> (usize, usize) {
+/// The first decision instant (the guard, in samples, at most `samples`) and the samples between two.
+pub(crate) fn decision_instants(decision: &Decision, h: f64, samples: usize) -> (usize, usize) {
     let guard = (decision.guard() / h).round() as usize;
     let every = ((decision.decide_every() / h).round() as usize).max(1);
     (guard.min(samples), every)
@@ -755,20 +756,7 @@ pub fn run_bank(plant: &Plant, design: &BankDesign, traj: &Trajectory, trace: bo
                 }
                 if k >= guard && (k - guard) % every == 0 {
                     let n = (k + 1).min(w) as f64;
-                    let rms: Vec<f64> = sum.iter().map(|s| (s.max(0.0) / n).sqrt()).collect();
-                    let decided = match &dec.rule {
-                        LuenbergerRule::SmallestResidual => rms
-                            .iter()
-                            .enumerate()
-                            .min_by(|a, b| a.1.total_cmp(b.1))
-                            .map(|(i, _)| i),
-                        LuenbergerRule::Threshold { threshold, .. } => {
-                            let quiet: Vec<usize> =
-                                (0..rms.len()).filter(|&i| rms[i] <= threshold * v).collect();
-                            (quiet.len() == 1).then(|| quiet[0])
-                        }
-                        _ => None,
-                    };
+                    let decided = luenberger_decision(&dec.rule, sum.iter().copied(), n, v);
                     current = decided;
                     decisions.push(DecisionRecord {
                         k,
@@ -781,10 +769,7 @@ pub fn run_bank(plant: &Plant, design: &BankDesign, traj: &Trajectory, trace: bo
                     t.decision.push(current);
                 }
             }
-            let undetermined = match &dec.rule {
-                LuenbergerRule::Threshold { undetermined, .. } => *undetermined,
-                _ => Undetermined::Error,
-            };
+            let undetermined = luenberger_undetermined(dec);
             BankRun {
                 decisions,
                 undetermined,
@@ -866,6 +851,53 @@ pub fn run_bank(plant: &Plant, design: &BankDesign, traj: &Trajectory, trace: bo
             trace: tr,
         },
     }
+}
+
+/// How a Luenberger bank's undetermined decisions count.
+pub(crate) fn luenberger_undetermined(dec: &dyndiag_plant::LuenbergerDecision) -> Undetermined {
+    match &dec.rule {
+        LuenbergerRule::Threshold { undetermined, .. } => *undetermined,
+        _ => Undetermined::Error,
+    }
+}
+
+/// A Luenberger bank's decision from the windowed sums of squared residuals of its hypotheses
+/// (`n` samples in the window, noise bound `v`): the RMS of each is `√(max(sum, 0) / n)`;
+/// `smallest-residual` decides the first hypothesis with the smallest RMS (by `total_cmp`),
+/// `threshold` the unique one with RMS ≤ threshold·V. O(hypotheses), no allocation.
+pub(crate) fn luenberger_decision(
+    rule: &LuenbergerRule,
+    sums: impl Iterator<Item = f64>,
+    n: f64,
+    v: f64,
+) -> Option<usize> {
+    let rms = sums.map(|s| (s.max(0.0) / n).sqrt());
+    match rule {
+        LuenbergerRule::SmallestResidual => {
+            rms.enumerate().min_by(|a, b| a.1.total_cmp(&b.1)).map(|(i, _)| i)
+        }
+        LuenbergerRule::Threshold { threshold, .. } => {
+            let mut quiet = rms.enumerate().filter(|&(_, r)| r <= threshold * v);
+            match (quiet.next(), quiet.next()) {
+                (Some((i, _)), None) => Some(i),
+                _ => None,
+            }
+        }
+        _ => None,
+    }
+}
+
+/// Run a bank over a block of trajectories: for every `trajs[i]` exactly what
+/// [`run_bank`]`(plant, design, &trajs[i], false)` gives (decisions, tallies), bit for bit.
+///
+/// Luenberger banks run [`crate::batch::LANES`] trajectories at a time in lanes
+/// ([`crate::batch`]: the per-run arithmetic vectorised across runs) when the block's trajectories
+/// have one length and finite inputs and outputs (as every complete simulated run has); other
+/// blocks and other kinds of bank run one trajectory at a time.
+///
+/// Complexity: O(trajectories · samples · hypotheses · n²), as many calls of [`run_bank`].
+pub fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) -> Vec<BankRun> {
+    crate::batch::run_bank_block(plant, design, trajs)
 }
 
 /// The interval bank's decisions (see [`run_bank`]) for any bounding observer.

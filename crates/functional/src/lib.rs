@@ -4,12 +4,15 @@
 //!
 //! - [`scenario`]: the hypotheses of a plant and an exact simulator of runs;
 //! - [`bank`]: bank design (discretisation + observers per hypothesis) and decisions;
+//! - [`batch`]: blocks of runs simulated and run through a bank together, vectorised across runs
+//!   (bit-identical to the one-at-a-time path);
 //! - [`rng`]: the named random source (SplitMix64) of every run.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod bank;
+pub mod batch;
 pub mod rng;
 pub mod scenario;
 pub mod stochastic;

@@ -11,7 +11,7 @@
 //! are conservative, the truth here is exact). Fault switches take effect at the first sample at or after
 //! the switching instant.
 
-use dyndiag_plant::{FaultHypothesis, Lti, Plant};
+use dyndiag_plant::{FaultHypothesis, Lti, Plant, SwitchingRealisation};
 use nalgebra::{DMatrix, DVector};
 
 use crate::rng::Rng;
@@ -126,6 +126,22 @@ pub struct Trajectory {
     pub diverged: Option<Divergence>,
 }
 
+impl Trajectory {
+    /// A trajectory without samples (to be filled by [`Simulator::run_block_into`]).
+    pub fn empty() -> Self {
+        Trajectory {
+            t: Vec::new(),
+            u: Vec::new(),
+            y: Vec::new(),
+            x: Vec::new(),
+            truth: Vec::new(),
+            noise_outside: 0,
+            d_bound: Vec::new(),
+            diverged: None,
+        }
+    }
+}
+
 /// The largest magnitude a simulated state or output may reach: 10¹⁵⁰.
 ///
 /// Beyond it the observers' arithmetic is no longer meaningful: the squares of residuals, the products
@@ -158,7 +174,7 @@ impl Divergence {
     }
 }
 
-fn out_of_range(v: f64) -> bool {
+pub(crate) fn out_of_range(v: f64) -> bool {
     !v.is_finite() || v.abs() > MAX_STATE_MAGNITUDE
 }
 
@@ -202,11 +218,68 @@ impl Simulator {
         &self.hyps
     }
 
-    /// Simulate one run. What is drawn, in order: the harmonic phases not given in the file (channel by
-    /// channel), the fault's switching, the initial state, then per sample one normal deviate of noise.
-    /// A run whose state or output leaves the finite range ([`MAX_STATE_MAGNITUDE`]) stops there and
-    /// says so in [`Trajectory::diverged`]; callers must not use such a run as a complete one.
-    pub fn run(&self, plant: &Plant, s: &RunSettings, rng: &mut Rng) -> Trajectory {
+    /// Simulate one run per source of `rngs` (run `i` from `rngs[i]`), in blocks of
+    /// [`crate::batch::LANES`] runs advanced together with the arithmetic vectorised across runs.
+    ///
+    /// # Guarantees
+    /// Trajectory `i` is bit for bit the one [`Simulator::run`] gives with `rngs[i]` (same
+    /// operations in the same order, same draws), diverged runs included (they stop where the scalar
+    /// run stops), and `rngs[i]` is left in the same state; the result does not depend on the number
+    /// of runs or their order. Runs that keep their states are simulated one at a time.
+    ///
+    /// # Complexity
+    /// `O(runs · samples · n (n + H))` for H harmonics, as many scalar runs, in time about that of
+    /// the normal deviates plus the vectorised arithmetic; memory: the trajectories.
+    pub fn run_block(&self, plant: &Plant, s: &RunSettings, rngs: &mut [Rng]) -> Vec<Trajectory> {
+        let mut out = Vec::new();
+        self.run_block_into(plant, s, rngs, &mut out);
+        out
+    }
+
+    /// [`Simulator::run_block`] into `out`, which is resized to one trajectory per source; the
+    /// trajectories already there are overwritten and their buffers reused (a caller that simulates
+    /// block after block keeps its memory instead of allocating — and the system zeroing — fresh
+    /// pages for every block). The same guarantees and complexity.
+    pub fn run_block_into(
+        &self,
+        plant: &Plant,
+        s: &RunSettings,
+        rngs: &mut [Rng],
+        out: &mut Vec<Trajectory>,
+    ) {
+        crate::batch::simulate_block(self, plant, s, rngs, out);
+    }
+
+    /// The state dimension n.
+    pub(crate) fn n(&self) -> usize {
+        self.hyps[0].lti.f.nrows()
+    }
+
+    /// The sample time h.
+    pub(crate) fn sample_time(&self) -> f64 {
+        self.h
+    }
+
+    /// The exact one-step maps of hypothesis `i`, row-major: `A` (n × n), `b` (n), the harmonics'
+    /// responses (n × 2·harmonics).
+    pub(crate) fn stepper_rows(&self, i: usize) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let st = &self.steppers[i];
+        let row_major = |m: &DMatrix<f64>| {
+            (0..m.nrows())
+                .flat_map(|r| (0..m.ncols()).map(move |c| m[(r, c)]))
+                .collect::<Vec<f64>>()
+        };
+        (
+            row_major(&st.a),
+            st.b.iter().copied().collect(),
+            row_major(&st.xi),
+        )
+    }
+
+    /// What a run draws before its first sample, in the order [`Simulator::run`] documents: the
+    /// harmonic phases (and amplitudes drawn from intervals), the fault's switching, the initial
+    /// state, then the first noise sample.
+    pub(crate) fn start(&self, plant: &Plant, s: &RunSettings, rng: &mut Rng) -> RunStart {
         let mut uni = || rng.uniform();
         let realised: Vec<_> = plant
             .disturbances
@@ -219,13 +292,53 @@ impl Simulator {
                 .switching
                 .realise(plant.simulation.duration, &mut uni)
         });
-        let mut x = plant.initial.realise(&mut uni);
-        let samples = plant.simulation.samples();
+        let x = plant.initial.realise(&mut uni);
+        let v = plant.noise.sigma * rng.normal();
+        RunStart {
+            terms,
+            switching,
+            x,
+            v,
+        }
+    }
+
+    /// The noise's autoregression over one sample and its bound.
+    pub(crate) fn noise_steps(&self, plant: &Plant) -> NoiseSteps {
         let noise = &plant.noise;
         let a_noise = (-std::f64::consts::TAU * noise.bandwidth * self.h).exp();
-        let drive = noise.sigma * (1.0 - a_noise * a_noise).sqrt();
-        let bound = noise.bound();
-        let mut v = noise.sigma * rng.normal();
+        NoiseSteps {
+            a_noise,
+            drive: noise.sigma * (1.0 - a_noise * a_noise).sqrt(),
+            bound: noise.bound(),
+        }
+    }
+
+    /// The rotation `(cos ω h, sin ω h)` that advances each harmonic's generator by one sample.
+    pub(crate) fn rotations(&self, terms: &[(f64, f64, f64)]) -> Vec<(f64, f64)> {
+        terms
+            .iter()
+            .map(|&(_, w, _)| ((w * self.h).cos(), (w * self.h).sin()))
+            .collect()
+    }
+
+    /// Simulate one run. What is drawn, in order: the harmonic phases not given in the file (channel by
+    /// channel), the fault's switching, the initial state, then per sample one normal deviate of noise.
+    /// A run whose state or output leaves the finite range ([`MAX_STATE_MAGNITUDE`]) stops there and
+    /// says so in [`Trajectory::diverged`]; callers must not use such a run as a complete one.
+    pub fn run(&self, plant: &Plant, s: &RunSettings, rng: &mut Rng) -> Trajectory {
+        let RunStart {
+            terms,
+            switching,
+            mut x,
+            mut v,
+        } = self.start(plant, s, rng);
+        let samples = plant.simulation.samples();
+        let noise = &plant.noise;
+        let NoiseSteps {
+            a_noise,
+            drive,
+            bound,
+        } = self.noise_steps(plant);
         let hrow = &self.hyps[0].lti.h;
         let mut out = Trajectory {
             t: Vec::with_capacity(samples),
@@ -234,26 +347,16 @@ impl Simulator {
             x: Vec::with_capacity(samples),
             truth: Vec::with_capacity(samples),
             noise_outside: 0,
-            d_bound: plant
-                .disturbances
-                .iter()
-                .map(|d| d.bound() * s.disturbance_scale)
-                .collect(),
+            d_bound: d_bounds(plant, s),
             diverged: None,
         };
         let mut xi = DVector::zeros(2 * self.harm.len());
         let mut next = DVector::zeros(x.len());
-        let rotation: Vec<(f64, f64)> = terms
-            .iter()
-            .map(|&(_, w, _)| ((w * self.h).cos(), (w * self.h).sin()))
-            .collect();
+        let rotation = self.rotations(&terms);
         for k in 0..samples {
             let t = k as f64 * self.h;
             let active = switching.as_ref().is_some_and(|sw| sw.active(t));
-            let truth = match (active, s.fault) {
-                (true, Some(i)) => 1 + i,
-                _ => 0,
-            };
+            let truth = truth_of(active, s.fault);
             let u = plant.input.value(t);
             if noise.clip {
                 v = v.clamp(-bound, bound);
@@ -306,6 +409,42 @@ impl Simulator {
             v = a_noise * v + drive * rng.normal();
         }
         out
+    }
+}
+
+/// What a run draws before its first sample ([`Simulator::start`]).
+pub(crate) struct RunStart {
+    /// (amplitude, angular frequency, phase) of every harmonic, in channel order.
+    pub(crate) terms: Vec<(f64, f64, f64)>,
+    /// The fault's switching (`None` for a fault-free run).
+    pub(crate) switching: Option<SwitchingRealisation>,
+    /// The initial state.
+    pub(crate) x: DVector<f64>,
+    /// The first noise sample.
+    pub(crate) v: f64,
+}
+
+/// The noise's autoregression `v ← a v + drive ξ` and its bound V.
+pub(crate) struct NoiseSteps {
+    pub(crate) a_noise: f64,
+    pub(crate) drive: f64,
+    pub(crate) bound: f64,
+}
+
+/// The disturbance bound of each channel of a run (amplitude sums times the scale).
+pub(crate) fn d_bounds(plant: &Plant, s: &RunSettings) -> Vec<f64> {
+    plant
+        .disturbances
+        .iter()
+        .map(|d| d.bound() * s.disturbance_scale)
+        .collect()
+}
+
+/// The true hypothesis of a sample: the fault's (1 + its index) while it is active, else nominal.
+pub(crate) fn truth_of(active: bool, fault: Option<usize>) -> usize {
+    match (active, fault) {
+        (true, Some(i)) => 1 + i,
+        _ => 0,
     }
 }
 

@@ -342,13 +342,23 @@ impl HarmonicForcing {
     /// phases within [`PHASE_ROUNDING`] (consecutive samples advance them by a rotation).
     /// `O(H n)`, no allocation.
     pub fn add_known(&mut self, k: u64, out: &mut DVector<f64>) {
+        self.known_terms(k, |a, v| out.axpy(a, v, 1.0));
+    }
+
+    /// The terms of the known part `f_k = Σ a_j v_j` at sample `k`, in the order in which
+    /// [`add_known`](Self::add_known) adds them (it adds `a_j v_j` to its output for every call
+    /// `term(a_j, v_j)`, one after the other): a caller that adds them the same way, in the same
+    /// order, gets bit for bit what `add_known` gives. The responses `v_j` and their order are the
+    /// same at every sample; the coefficients advance the phases as `add_known` does (so the two
+    /// must not be mixed on one forcing for different runs). `O(H)`, no allocation.
+    pub fn known_terms(&mut self, k: u64, mut term: impl FnMut(f64, &DVector<f64>)) {
         for (c, ph) in self.comps.iter().zip(self.phasors.iter_mut()) {
             if !c.feed || c.r_c == 0.0 {
                 continue;
             }
             let (sn, cs) = ph.at(k, c.omega, self.h, c.phi_c);
-            out.axpy(c.r_c * sn, &c.s, 1.0);
-            out.axpy(c.r_c * cs, &c.c, 1.0);
+            term(c.r_c * sn, &c.s);
+            term(c.r_c * cs, &c.c);
         }
     }
 

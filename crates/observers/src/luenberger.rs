@@ -158,6 +158,17 @@ impl LuenbergerObserver {
         &self.l
     }
 
+    /// The sampled model the observer runs on: `(A, B, H)`.
+    pub fn model(&self) -> (&nalgebra::DMatrix<f64>, &DVector<f64>, &RowDVector<f64>) {
+        (&self.a, &self.b, &self.h)
+    }
+
+    /// The harmonic forcing fed forward, if any ([`with_forcing`](Self::with_forcing)), in its
+    /// current state (its phases as the steps so far left them).
+    pub fn forcing(&self) -> Option<&HarmonicForcing> {
+        self.forcing.as_deref()
+    }
+
     /// Feed the known part `f_k` of a harmonic disturbance forward:
     /// `x̂_{k+1} = A x̂_k + B u_k + f_k + L r_k`, with `k` the observer's clock (the number of steps
     /// since construction or [`set_clock`](Self::set_clock); [`reset`](PointObserver::reset)

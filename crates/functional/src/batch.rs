@@ -1,0 +1,654 @@
+//! Runs in lanes: blocks of simulated runs advanced together, sample by sample.
+//!
+//! The state of a block of [`LANES`] runs is kept as a structure of arrays — for every state
+//! component one array with a lane per run — so that the arithmetic of all lanes is the same
+//! instruction on adjacent memory and the compiler vectorises it. The common small state
+//! dimensions (n ≤ [`MAX_FIXED_DIM`]) get kernels whose loops have constant bounds (no bounds
+//! checks, fully unrolled over the state); other dimensions use the same code with a runtime
+//! dimension.
+//!
+//! # Bit-identity
+//! Every lane performs exactly the floating-point operations of the one-at-a-time code for its run,
+//! in the same order: [`crate::scenario::Simulator::run`] for the plant (each row of `A x`
+//! accumulated column by column as `nalgebra`'s `gemv` does, then `u b`, then the harmonics'
+//! responses; the generators advanced by the same rotation and re-anchored at the same samples)
+//! and [`crate::bank::run_bank`] for the banks (the observer's residual, update and windowed RMS).
+//! Rust does not contract `a * b + c` into a fused multiply-add, so the same operations in the same
+//! order give the same bits. Each run draws from its own [`Rng`], in the order that `Simulator::run`
+//! documents. A block therefore gives, run by run, the trajectories and decisions of the scalar path
+//! bit for bit, whatever the block size, the position of a run in its block or the other runs in it.
+//!
+//! # Runs that end early
+//! A run that diverges ([`Trajectory::diverged`]) stops recording at the sample where the scalar
+//! path stops (its lane is masked: zeroed, no longer drawing from its source, whose state is left
+//! where the scalar run would leave it); the other lanes go on. A bank is run in lanes only over
+//! trajectories of one length with finite inputs and outputs; any other block is run one
+//! trajectory at a time by [`crate::bank::run_bank`] (the same results, at the scalar cost).
+//!
+//! # Extending to other banks
+//! A kind of bank runs in lanes by implementing [`BankLanes`] (advance every lane by one sample,
+//! decide for one lane); [`run_lanes`] drives it over a block of trajectories and records the
+//! decisions exactly as [`crate::bank::run_bank`] does. The Luenberger bank is the only kind
+//! implemented so far; interval, Tang and Kalman banks are run one trajectory at a time.
+
+use dyndiag_observers::{HarmonicForcing, LuenbergerObserver, PointObserver};
+use dyndiag_plant::{Decision, LuenbergerDecision, LuenbergerRule, Plant, Undetermined};
+
+use crate::bank::{BankDesign, BankRun, DecisionRecord, Observers, luenberger_decision, run_bank};
+use crate::rng::Rng;
+use crate::scenario::{
+    Divergence, MAX_STATE_MAGNITUDE, NoiseSteps, RunSettings, RunStart, Simulator, Trajectory, d_bounds,
+    out_of_range, truth_of,
+};
+
+/// Runs per block of lanes: 8 (two to four vector registers of `f64` per state component on
+/// x86-64; measured against 4 on the gravimeter, see `crates/functional/benches/bank.rs`).
+pub const LANES: usize = 8;
+
+/// The largest state dimension with a kernel of its own (constant loop bounds); larger plants use
+/// the same kernel with a runtime dimension.
+pub const MAX_FIXED_DIM: usize = 6;
+
+/// One value per lane.
+type Lane<const B: usize> = [f64; B];
+
+/// Calls `$f::<$b, N>($args)` with `N = $n` for `1 ≤ $n ≤ MAX_FIXED_DIM`, else `N = 0` (the
+/// runtime dimension).
+macro_rules! by_dim {
+    ($n:expr, $f:ident::<$b:ident>($($arg:expr),* $(,)?)) => {
+        match $n {
+            1 => $f::<$b, 1>($($arg),*),
+            2 => $f::<$b, 2>($($arg),*),
+            3 => $f::<$b, 3>($($arg),*),
+            4 => $f::<$b, 4>($($arg),*),
+            5 => $f::<$b, 5>($($arg),*),
+            6 => $f::<$b, 6>($($arg),*),
+            _ => $f::<$b, 0>($($arg),*),
+        }
+    };
+}
+
+/// The state dimension a kernel works with: `N`, or the runtime `n` when `N` is 0 (a constant
+/// after monomorphisation, so that loops over it have constant bounds).
+#[inline(always)]
+fn dim<const N: usize>(n: usize) -> usize {
+    if N == 0 {
+        n
+    } else {
+        debug_assert_eq!(n, N);
+        N
+    }
+}
+
+/// Simulate one run per source in `rngs`, [`LANES`] at a time, into `out` (one trajectory per
+/// source; the trajectories already in `out` are overwritten and their buffers reused): for every
+/// `rngs[i]` the trajectory that [`Simulator::run`] gives with it, bit for bit, and `rngs[i]` left in
+/// the same state. Runs whose states are kept ([`RunSettings::keep_states`]) are simulated one at a
+/// time.
+///
+/// Complexity: `O(runs · samples · n (n + harmonics))`, as the scalar path, with the per-lane
+/// arithmetic vectorised; memory `O(runs · samples)` for the trajectories.
+pub(crate) fn simulate_block(
+    sim: &Simulator,
+    plant: &Plant,
+    s: &RunSettings,
+    rngs: &mut [Rng],
+    out: &mut Vec<Trajectory>,
+) {
+    out.truncate(rngs.len());
+    out.resize_with(rngs.len(), Trajectory::empty);
+    if s.keep_states {
+        for (o, r) in out.iter_mut().zip(rngs) {
+            *o = sim.run(plant, s, r);
+        }
+        return;
+    }
+    // The time and input of every sample: the same in every run.
+    let samples = plant.simulation.samples();
+    let h = sim.sample_time();
+    let t: Vec<f64> = (0..samples).map(|k| k as f64 * h).collect();
+    let u: Vec<f64> = t.iter().map(|&t| plant.input.value(t)).collect();
+    let common = Common { t: &t, u: &u };
+    let mut spare: Vec<Trajectory> = Vec::new();
+    for (chunk, outs) in rngs.chunks_mut(LANES).zip(out.chunks_mut(LANES)) {
+        // A short block is filled with copies of its first run, whose results are dropped.
+        let real = chunk.len();
+        let mut lanes: [Rng; LANES] = std::array::from_fn(|l| chunk[if l < real { l } else { 0 }].clone());
+        spare.resize_with(LANES - real, Trajectory::empty);
+        let mut it = outs.iter_mut().chain(spare.iter_mut());
+        let mut targets: [&mut Trajectory; LANES] =
+            std::array::from_fn(|_| it.next().expect("LANES targets"));
+        by_dim!(
+            sim.n(),
+            simulate_lanes::<LANES>(sim, plant, s, &common, &mut lanes, &mut targets)
+        );
+        for (slot, rng) in chunk.iter_mut().zip(lanes) {
+            *slot = rng;
+        }
+    }
+}
+
+/// What every run of a block shares: the sample times and the input.
+struct Common<'a> {
+    t: &'a [f64],
+    u: &'a [f64],
+}
+
+/// The coefficients of the exact one-step map of one hypothesis, column-major (the order in which
+/// [`plant_step`] reads them).
+struct StepColumns {
+    a: Vec<f64>,
+    b: Vec<f64>,
+    xi: Vec<f64>,
+}
+
+/// The plant of `B` runs advanced by one sample: `next = A x + u b + Ξ ξ` per lane, with every
+/// lane's own coefficients (its run's hypothesis at this sample; `ca[j·n + i]` is `A[i, j]`,
+/// `cxi[c·n + i]` is `Ξ[i, c]`). For every row the operations of `Stepper`'s `gemv`/`axpy` calls in
+/// [`Simulator::run`], in their order: `A[i,0] x_0`, then `A[i,j] x_j + acc` for j = 1…n−1,
+/// `u b_i + acc`, `Ξ[i,c] ξ_c + acc` for every generator state c. (Column by column, as `gemv`:
+/// each `x_j` and `ξ_c` is loaded once and the rows' sums stay in registers.)
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn plant_step<const B: usize>(
+    n: usize,
+    m2: usize,
+    ca: &[Lane<B>],
+    cb: &[Lane<B>],
+    cxi: &[Lane<B>],
+    x: &[Lane<B>],
+    xi: &[Lane<B>],
+    u: f64,
+    next: &mut [Lane<B>],
+) {
+    let (ca, cb, cxi) = (&ca[..n * n], &cb[..n], &cxi[..n * m2]);
+    let (x, xi, next) = (&x[..n], &xi[..m2], &mut next[..n]);
+    for (acc, c) in next.iter_mut().zip(&ca[..n]) {
+        for l in 0..B {
+            acc[l] = c[l] * x[0][l];
+        }
+    }
+    for (col, xj) in ca.chunks_exact(n).zip(x).skip(1) {
+        for (acc, c) in next.iter_mut().zip(col) {
+            for l in 0..B {
+                acc[l] += c[l] * xj[l];
+            }
+        }
+    }
+    for (acc, b) in next.iter_mut().zip(cb) {
+        for l in 0..B {
+            acc[l] += u * b[l];
+        }
+    }
+    for (col, g) in cxi.chunks_exact(n).zip(xi) {
+        for (acc, c) in next.iter_mut().zip(col) {
+            for l in 0..B {
+                acc[l] += c[l] * g[l];
+            }
+        }
+    }
+}
+
+/// [`simulate_block`] for one full block of `B` runs and state dimension `N` (0: runtime), into
+/// `outs`.
+fn simulate_lanes<const B: usize, const N: usize>(
+    sim: &Simulator,
+    plant: &Plant,
+    s: &RunSettings,
+    common: &Common<'_>,
+    rngs: &mut [Rng; B],
+    outs: &mut [&mut Trajectory; B],
+) {
+    let n = dim::<N>(sim.n());
+    let starts: Vec<RunStart> = rngs.iter_mut().map(|r| sim.start(plant, s, r)).collect();
+    let m2 = 2 * starts[0].terms.len();
+    let samples = common.t.len();
+    let NoiseSteps {
+        a_noise,
+        drive,
+        bound,
+    } = sim.noise_steps(plant);
+    let clip = plant.noise.clip;
+    let hrow: Vec<f64> = sim.hypotheses()[0].lti.h.iter().copied().collect();
+    let hrow = &hrow[..n];
+    // The rotations depend on the harmonics' frequencies only: the same in every run.
+    let rotation = sim.rotations(&starts[0].terms);
+    let steppers: Vec<StepColumns> = (0..sim.hypotheses().len())
+        .map(|i| {
+            let (a, b, xi) = sim.stepper_rows(i);
+            let m = xi.len() / n.max(1);
+            StepColumns {
+                a: (0..n * n).map(|k| a[(k % n) * n + k / n]).collect(),
+                b,
+                xi: (0..n * m).map(|k| xi[(k % n) * m + k / n]).collect(),
+            }
+        })
+        .collect();
+    let mut x: Vec<Lane<B>> = (0..n).map(|i| std::array::from_fn(|l| starts[l].x[i])).collect();
+    let mut next = vec![[0.0; B]; n];
+    let mut xi = vec![[0.0; B]; m2];
+    // Each lane's coefficients: its run's hypothesis, reloaded when that changes.
+    let mut ca = vec![[0.0; B]; n * n];
+    let mut cb = vec![[0.0; B]; n];
+    let mut cxi = vec![[0.0; B]; n * m2];
+    let mut loaded = [usize::MAX; B];
+    let mut v: Lane<B> = std::array::from_fn(|l| starts[l].v);
+    // Per lane: switch instants passed so far (t only grows: `SwitchingRealisation::active`'s
+    // count, found incrementally).
+    let mut passed = [0usize; B];
+    let mut alive = [true; B];
+    let mut live = B;
+    for o in outs.iter_mut() {
+        o.y.clear();
+        o.y.reserve(samples);
+        o.truth.clear();
+        o.truth.reserve(samples);
+        o.noise_outside = 0;
+        o.diverged = None;
+    }
+    for (k, (&t, &u)) in common.t.iter().zip(common.u).enumerate() {
+        let mut truth = [0usize; B];
+        for l in 0..B {
+            let active = starts[l].switching.as_ref().is_some_and(|sw| {
+                let at = sw.instants();
+                while passed[l] < at.len() && at[passed[l]] <= t {
+                    passed[l] += 1;
+                }
+                sw.initially_active() ^ (passed[l] % 2 == 1)
+            });
+            truth[l] = truth_of(active, s.fault);
+            if truth[l] != loaded[l] {
+                let st = &steppers[truth[l]];
+                for (c, &a) in ca.iter_mut().zip(&st.a) {
+                    c[l] = a;
+                }
+                for (c, &b) in cb.iter_mut().zip(&st.b) {
+                    c[l] = b;
+                }
+                for (c, &g) in cxi.iter_mut().zip(&st.xi) {
+                    c[l] = g;
+                }
+                loaded[l] = truth[l];
+            }
+        }
+        if clip {
+            for vl in &mut v {
+                *vl = vl.clamp(-bound, bound);
+            }
+        } else {
+            for l in 0..B {
+                outs[l].noise_outside += usize::from(alive[l] && v[l].abs() > bound);
+            }
+        }
+        // y = H x + v (H x as `gemv`: h_0 x_0, then h_j x_j + acc).
+        let mut y: Lane<B> = std::array::from_fn(|l| hrow[0] * x[0][l]);
+        for (hj, xj) in hrow.iter().zip(&x).skip(1) {
+            for l in 0..B {
+                y[l] += hj * xj[l];
+            }
+        }
+        for l in 0..B {
+            y[l] += v[l];
+        }
+        // `!(|z| ≤ MAX)` is `out_of_range(z)`: true for infinities and NaN too.
+        let mut ok = [true; B];
+        for xj in &x {
+            for l in 0..B {
+                ok[l] &= xj[l].abs() <= MAX_STATE_MAGNITUDE;
+            }
+        }
+        for l in 0..B {
+            ok[l] &= y[l].abs() <= MAX_STATE_MAGNITUDE;
+        }
+        if (0..B).any(|l| alive[l] && !ok[l]) {
+            for l in 0..B {
+                if !alive[l] || ok[l] {
+                    continue;
+                }
+                let (what, value) = (0..n)
+                    .find(|&i| out_of_range(x[i][l]))
+                    .map(|i| (format!("x{i}"), x[i][l]))
+                    .unwrap_or_else(|| ("y".to_string(), y[l]));
+                outs[l].diverged = Some(Divergence {
+                    sample: k,
+                    time: t,
+                    what,
+                    value,
+                    truth: truth[l],
+                });
+                alive[l] = false;
+                live -= 1;
+                for c in x.iter_mut().chain(xi.iter_mut()) {
+                    c[l] = 0.0;
+                }
+                v[l] = 0.0;
+            }
+            if live == 0 {
+                break;
+            }
+        }
+        for l in 0..B {
+            if alive[l] {
+                outs[l].y.push(y[l]);
+                outs[l].truth.push(truth[l]);
+            }
+        }
+        // The generators re-anchored on their exact values every 1000 samples, as the scalar run.
+        if k % 1000 == 0 {
+            for l in (0..B).filter(|&l| alive[l]) {
+                for (k2, &(a, w, phi)) in starts[l].terms.iter().enumerate() {
+                    let (sn, cs) = (w * t + phi).sin_cos();
+                    xi[2 * k2][l] = a * sn;
+                    xi[2 * k2 + 1][l] = a * cs;
+                }
+            }
+        }
+        plant_step::<B>(n, m2, &ca, &cb, &cxi, &x, &xi, u, &mut next);
+        std::mem::swap(&mut x, &mut next);
+        for (pair, &(cr, sr)) in xi.chunks_exact_mut(2).zip(&rotation) {
+            let [sn_l, cs_l] = pair else { continue };
+            for l in 0..B {
+                let (sn, cs) = (sn_l[l], cs_l[l]);
+                sn_l[l] = sn * cr + cs * sr;
+                cs_l[l] = cs * cr - sn * sr;
+            }
+        }
+        let mut z = [0.0; B];
+        for l in 0..B {
+            if alive[l] {
+                z[l] = rngs[l].normal();
+            }
+        }
+        for l in 0..B {
+            v[l] = a_noise * v[l] + drive * z[l];
+        }
+    }
+    let d_bound = d_bounds(plant, s);
+    for o in outs.iter_mut() {
+        let len = o.y.len();
+        o.t.clear();
+        o.t.extend_from_slice(&common.t[..len]);
+        o.u.clear();
+        o.u.extend_from_slice(&common.u[..len]);
+        o.x.clear();
+        o.d_bound.clone_from(&d_bound);
+    }
+}
+
+/// A kind of bank whose observers advance `B` runs (lanes) at once.
+///
+/// An implementation must perform for every lane exactly the floating-point operations that
+/// [`run_bank`] performs for that lane's run, in the same order, so that [`run_lanes`] gives the
+/// scalar path's decisions bit for bit.
+pub trait BankLanes<const B: usize> {
+    /// Take in sample `k` (0, 1, 2, … in order) of every lane: input `u[l]` (held over the step)
+    /// and measurement `y[l]`, all finite.
+    fn step(&mut self, k: usize, u: &[f64; B], y: &[f64; B]);
+
+    /// The decision of lane `lane` at the decision instant `k`, after [`step`](Self::step) took in
+    /// sample `k` (`None`: undetermined).
+    fn decide(&mut self, k: usize, lane: usize) -> Option<usize>;
+}
+
+/// Drive `bank` over `B` trajectories of one length, recording the decisions at the instants
+/// `k ≥ guard` with `(k − guard) % every == 0`, as [`run_bank`] does (without trace).
+///
+/// Complexity: `samples` calls of [`BankLanes::step`], and one of [`BankLanes::decide`] per lane and
+/// decision instant.
+pub fn run_lanes<const B: usize, K: BankLanes<B>>(
+    bank: &mut K,
+    trajs: &[&Trajectory; B],
+    (guard, every): (usize, usize),
+    undetermined: Undetermined,
+) -> Vec<BankRun> {
+    let samples = trajs[0].t.len();
+    debug_assert!(
+        trajs
+            .iter()
+            .all(|t| t.t.len() == samples && t.u.len() == samples && t.y.len() == samples)
+    );
+    let mut decisions: Vec<Vec<DecisionRecord>> = (0..B).map(|_| Vec::new()).collect();
+    for k in 0..samples {
+        let u: Lane<B> = std::array::from_fn(|l| trajs[l].u[k]);
+        let y: Lane<B> = std::array::from_fn(|l| trajs[l].y[k]);
+        bank.step(k, &u, &y);
+        if k >= guard && (k - guard) % every == 0 {
+            for (l, d) in decisions.iter_mut().enumerate() {
+                d.push(DecisionRecord {
+                    k,
+                    decided: bank.decide(k, l),
+                    truth: trajs[l].truth[k],
+                });
+            }
+        }
+    }
+    decisions
+        .into_iter()
+        .map(|decisions| BankRun {
+            decisions,
+            undetermined,
+            trace: None,
+        })
+        .collect()
+}
+
+/// Run a bank over a block of trajectories: for every `trajs[i]` the result of
+/// `run_bank(plant, design, &trajs[i], false)`, bit for bit. Luenberger banks run [`LANES`]
+/// trajectories at a time when the block's trajectories have one length and finite inputs and
+/// outputs; anything else runs one trajectory at a time.
+///
+/// Complexity: as [`run_bank`] for each trajectory, with the per-lane arithmetic vectorised.
+pub(crate) fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) -> Vec<BankRun> {
+    let one_length = trajs.windows(2).all(|w| w[0].t.len() == w[1].t.len());
+    let finite = || {
+        trajs.iter().all(|t| {
+            t.u.iter().chain(&t.y).all(|v| v.is_finite())
+                && t.u.len() == t.t.len()
+                && t.y.len() == t.t.len()
+                && t.truth.len() == t.t.len()
+        })
+    };
+    match (&design.observers, &design.bank.decision) {
+        (Observers::Luenberger(obs), Decision::Luenberger(dec))
+            if !trajs.is_empty()
+                && one_length
+                && matches!(
+                    dec.rule,
+                    LuenbergerRule::SmallestResidual | LuenbergerRule::Threshold { .. }
+                )
+                && finite() =>
+        {
+            let h = plant.simulation.sample_time;
+            let instants = crate::bank::decision_instants(&design.bank.decision, h, trajs[0].t.len());
+            let undetermined = crate::bank::luenberger_undetermined(dec);
+            let mut out = Vec::with_capacity(trajs.len());
+            for chunk in trajs.chunks(LANES) {
+                let lanes: [&Trajectory; LANES] =
+                    std::array::from_fn(|l| &chunk[if l < chunk.len() { l } else { 0 }]);
+                let runs = by_dim!(
+                    plant.n(),
+                    luenberger_lanes::<LANES>(plant, obs, dec, &lanes, instants, undetermined)
+                );
+                out.extend(runs.into_iter().take(chunk.len()));
+            }
+            out
+        }
+        _ => trajs.iter().map(|t| run_bank(plant, design, t, false)).collect(),
+    }
+}
+
+/// The Luenberger bank in lanes for state dimension `N` (0: runtime).
+fn luenberger_lanes<const B: usize, const N: usize>(
+    plant: &Plant,
+    obs: &[LuenbergerObserver],
+    dec: &LuenbergerDecision,
+    trajs: &[&Trajectory; B],
+    instants: (usize, usize),
+    undetermined: Undetermined,
+) -> Vec<BankRun> {
+    let mut bank = LuenbergerLanes::<B, N>::new(plant, obs, dec);
+    run_lanes(&mut bank, trajs, instants, undetermined)
+}
+
+/// The known harmonic forcing of one observer, advanced once per sample for all lanes (it does
+/// not depend on the run).
+struct ForcingLanes {
+    forcing: HarmonicForcing,
+    /// The observer's clock: the sample index of the next step.
+    clock: u64,
+    /// The responses `v_j` of [`HarmonicForcing::known_terms`], row-major (n × terms).
+    responses: Vec<f64>,
+    terms: usize,
+    /// This sample's coefficients `a_j`.
+    coefs: Vec<f64>,
+}
+
+/// One Luenberger observer of a bank, over `B` lanes.
+struct ObserverLanes<const B: usize> {
+    /// `A` row-major, `B`, `H`, `L`.
+    a: Vec<f64>,
+    b: Vec<f64>,
+    h: Vec<f64>,
+    l: Vec<f64>,
+    /// The estimate of every lane, and room for the next one.
+    x: Vec<Lane<B>>,
+    next: Vec<Lane<B>>,
+    forcing: Option<ForcingLanes>,
+}
+
+impl<const B: usize> ObserverLanes<B> {
+    fn new(o: &LuenbergerObserver, x0: &[f64]) -> Self {
+        let (a, b, h) = o.model();
+        let n = a.nrows();
+        let forcing = o.forcing().map(|f| {
+            let mut dry = f.clone();
+            let mut resp: Vec<Vec<f64>> = Vec::new();
+            dry.known_terms(o.clock(), |_, v| resp.push(v.iter().copied().collect()));
+            let terms = resp.len();
+            ForcingLanes {
+                forcing: f.clone(),
+                clock: o.clock(),
+                responses: (0..n).flat_map(|i| resp.iter().map(move |r| r[i])).collect(),
+                terms,
+                coefs: Vec::with_capacity(terms),
+            }
+        });
+        ObserverLanes {
+            a: (0..n).flat_map(|i| (0..n).map(move |j| a[(i, j)])).collect(),
+            b: b.iter().copied().collect(),
+            h: h.iter().copied().collect(),
+            l: o.gain().iter().copied().collect(),
+            x: x0.iter().map(|&v| [v; B]).collect(),
+            next: vec![[0.0; B]; n],
+            forcing,
+        }
+    }
+
+    /// `r = y − H x̂`, then `x̂ ← A x̂ + B u + L r (+ f_k)` in every lane; returns `r`. The operations
+    /// of [`LuenbergerObserver`]'s step: `H x̂` as `nalgebra`'s `dot` of a row (`0 + h_0 x_0`, then
+    /// `acc + h_j x_j`), `A x̂` as `gemv`, `u B`, `r L` and each known term `a_j v_j` as `axpy`.
+    #[inline(always)]
+    fn step(&mut self, n: usize, u: &Lane<B>, y: &Lane<B>) -> Lane<B> {
+        if let Some(f) = self.forcing.as_mut() {
+            f.coefs.clear();
+            let coefs = &mut f.coefs;
+            f.forcing.known_terms(f.clock, |c, _| coefs.push(c));
+            f.clock += 1;
+        }
+        let (a, b, h, g) = (&self.a[..n * n], &self.b[..n], &self.h[..n], &self.l[..n]);
+        let x = &self.x[..n];
+        let next = &mut self.next[..n];
+        // `dot` starts from 0 and adds +0 pairs of its unrolled accumulators before each term:
+        // after the first term the sum is never −0, so those additions change nothing.
+        let mut hx: Lane<B> = std::array::from_fn(|l| 0.0 + h[0] * x[0][l]);
+        for (hj, xj) in h.iter().zip(x).skip(1) {
+            for l in 0..B {
+                hx[l] += hj * xj[l];
+            }
+        }
+        let r: Lane<B> = std::array::from_fn(|l| y[l] - hx[l]);
+        for (i, out) in next.iter_mut().enumerate() {
+            let row = &a[i * n..i * n + n];
+            let mut acc: Lane<B> = std::array::from_fn(|l| row[0] * x[0][l]);
+            for (c, xj) in row.iter().zip(x).skip(1) {
+                for l in 0..B {
+                    acc[l] += c * xj[l];
+                }
+            }
+            for l in 0..B {
+                acc[l] += u[l] * b[i];
+            }
+            for l in 0..B {
+                acc[l] += r[l] * g[i];
+            }
+            if let Some(f) = &self.forcing {
+                let resp = &f.responses[i * f.terms..(i + 1) * f.terms];
+                for (c, v) in f.coefs.iter().zip(resp) {
+                    let cv = c * v;
+                    for a in &mut acc {
+                        *a += cv;
+                    }
+                }
+            }
+            *out = acc;
+        }
+        std::mem::swap(&mut self.x, &mut self.next);
+        r
+    }
+}
+
+/// A Luenberger bank over `B` lanes, state dimension `N` (0: runtime): per observer the estimate of
+/// every lane, per observer and lane the window of squared residuals and its running sum.
+struct LuenbergerLanes<const B: usize, const N: usize> {
+    n: usize,
+    obs: Vec<ObserverLanes<B>>,
+    /// Window length in samples.
+    w: usize,
+    /// Squared residuals, `[observer · w + slot]`.
+    ring: Vec<Lane<B>>,
+    /// Their sums, per observer.
+    sum: Vec<Lane<B>>,
+    rule: LuenbergerRule,
+    v: f64,
+}
+
+impl<const B: usize, const N: usize> LuenbergerLanes<B, N> {
+    /// Every observer of the bank starts from the centre of the initial box, as in [`run_bank`].
+    fn new(plant: &Plant, obs: &[LuenbergerObserver], dec: &LuenbergerDecision) -> Self {
+        let h = plant.simulation.sample_time;
+        let centre = plant.initial.centre();
+        let centre: Vec<f64> = centre.iter().copied().collect();
+        let w = ((dec.window / h).round() as usize).max(1);
+        let n = dim::<N>(obs.first().map_or(plant.n(), |o| o.n()));
+        LuenbergerLanes {
+            n,
+            obs: obs.iter().map(|o| ObserverLanes::new(o, &centre)).collect(),
+            w,
+            ring: vec![[0.0; B]; obs.len() * w],
+            sum: vec![[0.0; B]; obs.len()],
+            rule: dec.rule.clone(),
+            v: plant.noise.bound(),
+        }
+    }
+}
+
+impl<const B: usize, const N: usize> BankLanes<B> for LuenbergerLanes<B, N> {
+    fn step(&mut self, k: usize, u: &Lane<B>, y: &Lane<B>) {
+        let n = dim::<N>(self.n);
+        let slot = k % self.w;
+        for (i, o) in self.obs.iter_mut().enumerate() {
+            let r = o.step(n, u, y);
+            let (ring, sum) = (&mut self.ring[i * self.w + slot], &mut self.sum[i]);
+            for l in 0..B {
+                let rr = r[l] * r[l];
+                sum[l] += rr - ring[l];
+                ring[l] = rr;
+            }
+        }
+    }
+
+    fn decide(&mut self, k: usize, lane: usize) -> Option<usize> {
+        let count = (k + 1).min(self.w) as f64;
+        luenberger_decision(&self.rule, self.sum.iter().map(|s| s[lane]), count, self.v)
+    }
+}

@@ -1,0 +1,326 @@
+//! Runs in lanes against the one-at-a-time path: the same trajectories bit for bit, the same
+//! decisions and tallies, for blocks of any size, on the gravimeter and on generated plants of other
+//! state dimensions (fixed-size kernels and the runtime-dimension fallback alike).
+
+use dyndiag_functional::bank::{BankDesign, BankRun, design, run_bank, run_bank_block};
+use dyndiag_functional::batch::{LANES, MAX_FIXED_DIM};
+use dyndiag_functional::rng::Rng;
+use dyndiag_functional::scenario::{RunSettings, Simulator, Trajectory, hypotheses};
+use dyndiag_plant::Plant;
+
+fn gravimeter(duration: f64) -> Plant {
+    let mut p = Plant::load(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/auv/gravimeter.toml"
+    ))
+    .unwrap();
+    p.simulation.duration = duration;
+    p
+}
+
+/// A stable chain of `n` states (`ẋ_i = −a_i x_i + x_{i+1}`, input into the last, output the first:
+/// observable), two disturbance channels (one harmonic with a known phase, one with a random phase
+/// and an amplitude interval), a periodic fault on `a0`, and Luenberger banks with each rule and
+/// with the harmonics fed forward.
+fn chain(n: usize, clip: bool) -> Plant {
+    let names: Vec<String> = (0..n).map(|i| format!("\"s{i}\"")).collect();
+    let params: String = (0..n)
+        .map(|i| format!("a{i} = {}\n", 1.0 + 0.7 * i as f64))
+        .collect();
+    let f: Vec<String> = (0..n)
+        .map(|i| {
+            let row: Vec<String> = (0..n)
+                .map(|j| {
+                    if j == i {
+                        format!("\"-a{i}\"")
+                    } else if j == i + 1 {
+                        "\"1\"".into()
+                    } else {
+                        "\"0\"".into()
+                    }
+                })
+                .collect();
+            format!("[{}]", row.join(", "))
+        })
+        .collect();
+    let g: Vec<String> = (0..n)
+        .map(|i| if i + 1 == n { "2".into() } else { "0".into() })
+        .collect();
+    let h: Vec<String> = (0..n)
+        .map(|i| if i == 0 { "1".into() } else { "0".into() })
+        .collect();
+    let e: Vec<String> = (0..n)
+        .map(|i| format!("[{}, {}]", u8::from(i == 0), u8::from(i + 1 == n)))
+        .collect();
+    let lo: Vec<String> = (0..n).map(|_| "-0.01".into()).collect();
+    let hi: Vec<String> = (0..n).map(|_| "0.02".into()).collect();
+    let poles: Vec<String> = (0..n).map(|i| format!("{}", -4.0 - 3.0 * i as f64)).collect();
+    let text = format!(
+        r#"
+name = "chain {n}"
+states = [{names}]
+[parameters]
+{params}
+[model]
+F = [{f}]
+G = [{g}]
+H = [{h}]
+E = [{e}]
+[input]
+kind = "square"
+amplitude = 0.3
+frequency = 0.2
+[[disturbances]]
+name = "d1"
+harmonics = [ {{ amplitude = 0.01, period = 3.0, phase = 0.4 }}, {{ amplitude = 0.004, period = 1.3 }} ]
+[[disturbances]]
+name = "d2"
+harmonics = [ {{ amplitude = [0.002, 0.006], period = 5.0 }} ]
+[noise]
+sigma = 2e-4
+bandwidth = 8.0
+k = 3.0
+clip = {clip}
+[initial]
+lo = [{lo}]
+hi = [{hi}]
+[[faults]]
+name = "a0"
+deviations = {{ a0 = "+40%" }}
+switching = {{ kind = "periodic", period = 3.0, duty = 0.5, offset = "random" }}
+[simulation]
+sample_time = 0.01
+duration = 12.5
+[observers]
+poles = [{poles}]
+[[banks]]
+name = "smallest"
+kind = "luenberger"
+decision = {{ rule = "smallest-residual", window = 0.5, guard = 1.0, decide_every = 0.1 }}
+[[banks]]
+name = "threshold"
+kind = "luenberger"
+decision = {{ rule = "threshold", threshold = 1.5, undetermined = "skip", window = 0.3, guard = 0.5, decide_every = 0.05 }}
+[[banks]]
+name = "feed-forward"
+kind = "luenberger"
+decision = {{ rule = "smallest-residual", window = 0.5, guard = 1.0, decide_every = 0.1, disturbance = "feed-forward" }}
+"#,
+        names = names.join(", "),
+        f = f.join(", "),
+        g = g.join(", "),
+        h = h.join(", "),
+        e = e.join(", "),
+        lo = lo.join(", "),
+        hi = hi.join(", "),
+        poles = poles.join(", "),
+    );
+    Plant::from_toml(&format!("chain{n}.toml"), &text).unwrap()
+}
+
+/// The same length and bits, or the first sample that differs.
+fn assert_same_bits(a: &[f64], b: &[f64], what: &str) {
+    assert_eq!(a.len(), b.len(), "{what}: lengths");
+    if let Some(k) = (0..a.len()).find(|&k| a[k].to_bits() != b[k].to_bits()) {
+        panic!("{what}: first difference at sample {k}: {:e} vs {:e}", a[k], b[k]);
+    }
+}
+
+/// Bit for bit, field by field.
+fn assert_same_trajectory(a: &Trajectory, b: &Trajectory, what: &str) {
+    assert_same_bits(&a.t, &b.t, &format!("{what}: t"));
+    assert_same_bits(&a.u, &b.u, &format!("{what}: u"));
+    assert_same_bits(&a.y, &b.y, &format!("{what}: y"));
+    assert!(a.truth == b.truth, "{what}: truth");
+    assert_eq!(a.noise_outside, b.noise_outside, "{what}: noise outside");
+    assert_same_bits(&a.d_bound, &b.d_bound, &format!("{what}: d_bound"));
+    assert_eq!(a.diverged, b.diverged, "{what}: divergence");
+    assert!(a.x.is_empty() && b.x.is_empty());
+}
+
+fn assert_same_run(a: &BankRun, b: &BankRun, what: &str) {
+    assert_eq!(a.decisions.len(), b.decisions.len(), "{what}: decisions");
+    if let Some(i) = (0..a.decisions.len()).find(|&i| a.decisions[i] != b.decisions[i]) {
+        panic!(
+            "{what}: decision {i}: {:?} vs {:?}",
+            a.decisions[i], b.decisions[i]
+        );
+    }
+    assert_eq!(a.undetermined, b.undetermined, "{what}: undetermined");
+    assert_eq!(a.tally(), b.tally(), "{what}: tally");
+}
+
+/// The state of a source, as the draws it gives next.
+fn next_draws(r: &Rng) -> (f64, u64) {
+    let mut r = r.clone();
+    (r.normal(), r.next_u64())
+}
+
+/// `runs` runs of `plant` simulated and run through every bank one at a time, then in blocks of
+/// each size of `blocks`: the same trajectories, decisions, tallies and sources' states.
+fn check(plant: &Plant, size: f64, settings: &RunSettings, runs: u64, blocks: &[usize]) {
+    let hyps = hypotheses(plant, Some(size)).unwrap();
+    let sim = Simulator::new(plant, hyps.clone());
+    let designs: Vec<BankDesign> = plant
+        .banks
+        .iter()
+        .map(|b| design(plant, b, &hyps, settings.disturbance_scale).unwrap())
+        .collect();
+    let mut scalar_rngs: Vec<Rng> = (0..runs).map(|r| Rng::for_run(7, 3, r)).collect();
+    let scalar: Vec<Trajectory> = scalar_rngs
+        .iter_mut()
+        .map(|r| sim.run(plant, settings, r))
+        .collect();
+    let scalar_runs: Vec<Vec<BankRun>> = designs
+        .iter()
+        .map(|d| scalar.iter().map(|t| run_bank(plant, d, t, false)).collect())
+        .collect();
+    for &block in blocks {
+        let mut rngs: Vec<Rng> = (0..runs).map(|r| Rng::for_run(7, 3, r)).collect();
+        let mut trajs = Vec::new();
+        for chunk in rngs.chunks_mut(block) {
+            trajs.extend(sim.run_block(plant, settings, chunk));
+        }
+        assert_eq!(trajs.len(), scalar.len());
+        for (r, (a, b)) in trajs.iter().zip(&scalar).enumerate() {
+            let what = format!("{}, block {block}, run {r}", plant.name);
+            assert_same_trajectory(a, b, &what);
+            assert_eq!(
+                next_draws(&rngs[r]),
+                next_draws(&scalar_rngs[r]),
+                "{what}: source"
+            );
+        }
+        for (d, expected) in designs.iter().zip(&scalar_runs) {
+            let mut got = Vec::new();
+            for chunk in trajs.chunks(block) {
+                got.extend(run_bank_block(plant, d, chunk));
+            }
+            assert_eq!(got.len(), expected.len());
+            for (r, (a, b)) in got.iter().zip(expected).enumerate() {
+                assert_same_run(
+                    a,
+                    b,
+                    &format!("{}, bank {}, block {block}, run {r}", plant.name, d.bank.name),
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn gravimeter_blocks_are_bit_identical_to_single_runs() {
+    // 11 runs: not a multiple of the lanes; blocks of 1, 3, a full block and all at once. Every bank
+    // of the example (the interval, Tang and Kalman banks go one trajectory at a time).
+    let p = gravimeter(6.0);
+    let fault = RunSettings {
+        fault: Some(0),
+        disturbance_scale: 1.0,
+        keep_states: false,
+    };
+    check(&p, 0.5, &fault, 11, &[1, 3, LANES, 11]);
+    // The Luenberger bank alone on more runs and full-length runs, fault-free too.
+    let mut p = gravimeter(60.0);
+    p.banks.retain(|b| b.name == "luenberger");
+    check(
+        &p,
+        0.1,
+        &fault,
+        2 * LANES as u64 + 3,
+        &[1, 3, LANES, 2 * LANES + 3],
+    );
+    let free = RunSettings {
+        fault: None,
+        disturbance_scale: 0.1,
+        ..fault
+    };
+    check(&p, 1.0, &free, 5, &[2, LANES]);
+}
+
+#[test]
+fn other_state_dimensions_are_bit_identical_to_single_runs() {
+    let settings = RunSettings {
+        fault: Some(0),
+        disturbance_scale: 0.5,
+        keep_states: false,
+    };
+    // Fixed-size kernels (n ≤ MAX_FIXED_DIM) and the runtime dimension beyond.
+    for n in [1, 2, 3, 5, MAX_FIXED_DIM + 1] {
+        check(&chain(n, n % 2 == 0), 0.4, &settings, 13, &[1, 3, LANES, 13]);
+    }
+}
+
+/// A one-state plant growing like e^{50 t} (e^{55 t} once the fault switches on at a random instant)
+/// from a random start: it leaves the finite range at a different sample in every run.
+fn unstable() -> Plant {
+    let text = r#"
+name = "unstable"
+states = ["x"]
+[parameters]
+a = 50.0
+[model]
+F = [["a"]]
+G = [1]
+H = [1]
+[input]
+kind = "constant"
+value = 1.0
+[noise]
+sigma = 1e-3
+bandwidth = 10.0
+k = 3.0
+[initial]
+lo = [0.0]
+hi = [1.0]
+[[faults]]
+name = "a"
+deviations = { a = "+10%" }
+switching = { kind = "abrupt", at = "random" }
+[simulation]
+sample_time = 0.01
+duration = 10.0
+[observers]
+poles = [-60.0]
+[[banks]]
+name = "luenberger"
+kind = "luenberger"
+decision = { rule = "smallest-residual", window = 0.5, guard = 1.0, decide_every = 0.1 }
+"#;
+    Plant::from_toml("unstable.toml", text).unwrap()
+}
+
+#[test]
+fn diverging_runs_stop_where_single_runs_stop() {
+    let p = unstable();
+    let settings = RunSettings {
+        fault: Some(0),
+        disturbance_scale: 1.0,
+        keep_states: false,
+    };
+    let hyps = hypotheses(&p, Some(0.1)).unwrap();
+    let sim = Simulator::new(&p, hyps);
+    let mut rngs: Vec<Rng> = (0..LANES as u64 + 2).map(|r| Rng::for_run(1, 0, r)).collect();
+    let singles: Vec<(Trajectory, Rng)> = rngs
+        .iter()
+        .map(|r| {
+            let mut r = r.clone();
+            (sim.run(&p, &settings, &mut r), r)
+        })
+        .collect();
+    // The runs diverge, at different samples.
+    let at: Vec<usize> = singles
+        .iter()
+        .map(|(t, _)| t.diverged.as_ref().expect("diverges").sample)
+        .collect();
+    assert!(at.iter().any(|&k| k != at[0]), "{at:?}");
+    let block = sim.run_block(&p, &settings, &mut rngs);
+    for (r, (b, (s, sr))) in block.iter().zip(&singles).enumerate() {
+        assert_same_trajectory(b, s, &format!("run {r}"));
+        assert_eq!(next_draws(&rngs[r]), next_draws(sr), "run {r}: source");
+    }
+    // Banks over trajectories of different lengths go one at a time: the same results.
+    let d = design(&p, &p.banks[0], sim.hypotheses(), 1.0).unwrap();
+    for (a, (t, _)) in run_bank_block(&p, &d, &block).iter().zip(&singles) {
+        assert_same_run(a, &run_bank(&p, &d, t, false), "diverged");
+    }
+}
