@@ -33,6 +33,7 @@
 
 use dyndiag_observers::{HarmonicForcing, LuenbergerObserver, PointObserver};
 use dyndiag_plant::{Decision, LuenbergerDecision, LuenbergerRule, Plant, Undetermined};
+use wide::{CmpLe, f64x4};
 
 use crate::bank::{BankDesign, BankRun, DecisionRecord, Observers, luenberger_decision, run_bank};
 use crate::rng::Rng;
@@ -41,29 +42,29 @@ use crate::scenario::{
     out_of_range, truth_of,
 };
 
-/// Runs per block of lanes: 8 (two to four vector registers of `f64` per state component on
-/// x86-64; measured against 4 on the gravimeter, see `crates/functional/benches/bank.rs`).
-pub const LANES: usize = 8;
+/// Runs per block of lanes: 4, one 4-wide vector of `f64` per state component (two SSE2
+/// registers on x86-64, one AVX register where the build enables AVX).
+pub const LANES: usize = 4;
 
 /// The largest state dimension with a kernel of its own (constant loop bounds); larger plants use
 /// the same kernel with a runtime dimension.
 pub const MAX_FIXED_DIM: usize = 6;
 
-/// One value per lane.
-type Lane<const B: usize> = [f64; B];
+/// One value per lane. Its `+`, `−`, `×` are the IEEE operations lane by lane (never fused).
+type V = f64x4;
 
-/// Calls `$f::<$b, N>($args)` with `N = $n` for `1 ≤ $n ≤ MAX_FIXED_DIM`, else `N = 0` (the
-/// runtime dimension).
+/// Calls `$f::<N>($args)` with `N = $n` for `1 ≤ $n ≤ MAX_FIXED_DIM`, else `N = 0` (the runtime
+/// dimension).
 macro_rules! by_dim {
-    ($n:expr, $f:ident::<$b:ident>($($arg:expr),* $(,)?)) => {
+    ($n:expr, $f:ident($($arg:expr),* $(,)?)) => {
         match $n {
-            1 => $f::<$b, 1>($($arg),*),
-            2 => $f::<$b, 2>($($arg),*),
-            3 => $f::<$b, 3>($($arg),*),
-            4 => $f::<$b, 4>($($arg),*),
-            5 => $f::<$b, 5>($($arg),*),
-            6 => $f::<$b, 6>($($arg),*),
-            _ => $f::<$b, 0>($($arg),*),
+            1 => $f::<1>($($arg),*),
+            2 => $f::<2>($($arg),*),
+            3 => $f::<3>($($arg),*),
+            4 => $f::<4>($($arg),*),
+            5 => $f::<5>($($arg),*),
+            6 => $f::<6>($($arg),*),
+            _ => $f::<0>($($arg),*),
         }
     };
 }
@@ -78,6 +79,18 @@ fn dim<const N: usize>(n: usize) -> usize {
         debug_assert_eq!(n, N);
         N
     }
+}
+
+/// Lane `l` of `v`.
+#[inline(always)]
+fn lane(v: &V, l: usize) -> f64 {
+    v.as_array_ref()[l]
+}
+
+/// Set lane `l` of `v`.
+#[inline(always)]
+fn set_lane(v: &mut V, l: usize, x: f64) {
+    v.as_array_mut()[l] = x;
 }
 
 /// Simulate one run per source in `rngs`, [`LANES`] at a time, into `out` (one trajectory per
@@ -120,7 +133,7 @@ pub(crate) fn simulate_block(
             std::array::from_fn(|_| it.next().expect("LANES targets"));
         by_dim!(
             sim.n(),
-            simulate_lanes::<LANES>(sim, plant, s, &common, &mut lanes, &mut targets)
+            simulate_lanes(sim, plant, s, &common, &mut lanes, &mut targets)
         );
         for (slot, rng) in chunk.iter_mut().zip(lanes) {
             *slot = rng;
@@ -142,63 +155,79 @@ struct StepColumns {
     xi: Vec<f64>,
 }
 
-/// The plant of `B` runs advanced by one sample: `next = A x + u b + Ξ ξ` per lane, with every
+/// The plant of [`LANES`] runs advanced by one sample: `next = A x + u b + Ξ ξ` per lane, with every
 /// lane's own coefficients (its run's hypothesis at this sample; `ca[j·n + i]` is `A[i, j]`,
 /// `cxi[c·n + i]` is `Ξ[i, c]`). For every row the operations of `Stepper`'s `gemv`/`axpy` calls in
 /// [`Simulator::run`], in their order: `A[i,0] x_0`, then `A[i,j] x_j + acc` for j = 1…n−1,
 /// `u b_i + acc`, `Ξ[i,c] ξ_c + acc` for every generator state c. (Column by column, as `gemv`:
-/// each `x_j` and `ξ_c` is loaded once and the rows' sums stay in registers.)
+/// each `x_j` and `ξ_c` is loaded once, and for `N > 0` the rows' sums stay in registers.)
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn plant_step<const B: usize>(
+fn plant_step<const N: usize>(
     n: usize,
     m2: usize,
-    ca: &[Lane<B>],
-    cb: &[Lane<B>],
-    cxi: &[Lane<B>],
-    x: &[Lane<B>],
-    xi: &[Lane<B>],
+    ca: &[V],
+    cb: &[V],
+    cxi: &[V],
+    x: &[V],
+    xi: &[V],
     u: f64,
-    next: &mut [Lane<B>],
+    next: &mut [V],
 ) {
-    let (ca, cb, cxi) = (&ca[..n * n], &cb[..n], &cxi[..n * m2]);
-    let (x, xi, next) = (&x[..n], &xi[..m2], &mut next[..n]);
-    for (acc, c) in next.iter_mut().zip(&ca[..n]) {
-        for l in 0..B {
-            acc[l] = c[l] * x[0][l];
+    let u = V::splat(u);
+    if N == 0 {
+        let (ca, cb, x, next) = (&ca[..n * n], &cb[..n], &x[..n], &mut next[..n]);
+        for i in 0..n {
+            next[i] = ca[i] * x[0];
         }
-    }
-    for (col, xj) in ca.chunks_exact(n).zip(x).skip(1) {
-        for (acc, c) in next.iter_mut().zip(col) {
-            for l in 0..B {
-                acc[l] += c[l] * xj[l];
+        for j in 1..n {
+            let col = &ca[j * n..j * n + n];
+            for i in 0..n {
+                next[i] = col[i] * x[j] + next[i];
             }
         }
-    }
-    for (acc, b) in next.iter_mut().zip(cb) {
-        for l in 0..B {
-            acc[l] += u * b[l];
+        for i in 0..n {
+            next[i] = u * cb[i] + next[i];
         }
-    }
-    for (col, g) in cxi.chunks_exact(n).zip(xi) {
-        for (acc, c) in next.iter_mut().zip(col) {
-            for l in 0..B {
-                acc[l] += c[l] * g[l];
+        for (c, &g) in xi[..m2].iter().enumerate() {
+            let col = &cxi[c * n..c * n + n];
+            for i in 0..n {
+                next[i] = col[i] * g + next[i];
             }
         }
+        return;
     }
+    let x: [V; N] = std::array::from_fn(|j| x[j]);
+    let ca = &ca[..N * N];
+    let mut acc: [V; N] = std::array::from_fn(|i| ca[i] * x[0]);
+    for j in 1..N {
+        for i in 0..N {
+            acc[i] = ca[j * N + i] * x[j] + acc[i];
+        }
+    }
+    for i in 0..N {
+        acc[i] = u * cb[i] + acc[i];
+    }
+    for (c, &g) in xi[..m2].iter().enumerate() {
+        let col: &[V; N] = cxi[c * N..c * N + N].try_into().expect("N coefficients");
+        for i in 0..N {
+            acc[i] = col[i] * g + acc[i];
+        }
+    }
+    next[..N].copy_from_slice(&acc);
 }
 
-/// [`simulate_block`] for one full block of `B` runs and state dimension `N` (0: runtime), into
-/// `outs`.
-fn simulate_lanes<const B: usize, const N: usize>(
+/// [`simulate_block`] for one full block of [`LANES`] runs and state dimension `N` (0: runtime),
+/// into `outs`.
+fn simulate_lanes<const N: usize>(
     sim: &Simulator,
     plant: &Plant,
     s: &RunSettings,
     common: &Common<'_>,
-    rngs: &mut [Rng; B],
-    outs: &mut [&mut Trajectory; B],
+    rngs: &mut [Rng; LANES],
+    outs: &mut [&mut Trajectory; LANES],
 ) {
+    const B: usize = LANES;
     let n = dim::<N>(sim.n());
     let starts: Vec<RunStart> = rngs.iter_mut().map(|r| sim.start(plant, s, r)).collect();
     let m2 = 2 * starts[0].terms.len();
@@ -209,10 +238,14 @@ fn simulate_lanes<const B: usize, const N: usize>(
         bound,
     } = sim.noise_steps(plant);
     let clip = plant.noise.clip;
-    let hrow: Vec<f64> = sim.hypotheses()[0].lti.h.iter().copied().collect();
+    let hrow: Vec<V> = sim.hypotheses()[0].lti.h.iter().map(|&h| V::splat(h)).collect();
     let hrow = &hrow[..n];
     // The rotations depend on the harmonics' frequencies only: the same in every run.
-    let rotation = sim.rotations(&starts[0].terms);
+    let rotation: Vec<(V, V)> = sim
+        .rotations(&starts[0].terms)
+        .into_iter()
+        .map(|(c, s)| (V::splat(c), V::splat(s)))
+        .collect();
     let steppers: Vec<StepColumns> = (0..sim.hypotheses().len())
         .map(|i| {
             let (a, b, xi) = sim.stepper_rows(i);
@@ -224,15 +257,18 @@ fn simulate_lanes<const B: usize, const N: usize>(
             }
         })
         .collect();
-    let mut x: Vec<Lane<B>> = (0..n).map(|i| std::array::from_fn(|l| starts[l].x[i])).collect();
-    let mut next = vec![[0.0; B]; n];
-    let mut xi = vec![[0.0; B]; m2];
+    let mut x: Vec<V> = (0..n)
+        .map(|i| V::new(std::array::from_fn(|l| starts[l].x[i])))
+        .collect();
+    let mut next = vec![V::ZERO; n];
+    let mut xi = vec![V::ZERO; m2];
     // Each lane's coefficients: its run's hypothesis, reloaded when that changes.
-    let mut ca = vec![[0.0; B]; n * n];
-    let mut cb = vec![[0.0; B]; n];
-    let mut cxi = vec![[0.0; B]; n * m2];
+    let mut ca = vec![V::ZERO; n * n];
+    let mut cb = vec![V::ZERO; n];
+    let mut cxi = vec![V::ZERO; n * m2];
     let mut loaded = [usize::MAX; B];
-    let mut v: Lane<B> = std::array::from_fn(|l| starts[l].v);
+    let mut v = V::new(std::array::from_fn(|l| starts[l].v));
+    let (a_noise, drive, max) = (V::splat(a_noise), V::splat(drive), V::splat(MAX_STATE_MAGNITUDE));
     // Per lane: switch instants passed so far (t only grows: `SwitchingRealisation::active`'s
     // count, found incrementally).
     let mut passed = [0usize; B];
@@ -260,55 +296,47 @@ fn simulate_lanes<const B: usize, const N: usize>(
             if truth[l] != loaded[l] {
                 let st = &steppers[truth[l]];
                 for (c, &a) in ca.iter_mut().zip(&st.a) {
-                    c[l] = a;
+                    set_lane(c, l, a);
                 }
                 for (c, &b) in cb.iter_mut().zip(&st.b) {
-                    c[l] = b;
+                    set_lane(c, l, b);
                 }
                 for (c, &g) in cxi.iter_mut().zip(&st.xi) {
-                    c[l] = g;
+                    set_lane(c, l, g);
                 }
                 loaded[l] = truth[l];
             }
         }
         if clip {
-            for vl in &mut v {
+            for vl in v.as_array_mut() {
                 *vl = vl.clamp(-bound, bound);
             }
         } else {
-            for l in 0..B {
-                outs[l].noise_outside += usize::from(alive[l] && v[l].abs() > bound);
+            for (l, o) in outs.iter_mut().enumerate() {
+                o.noise_outside += usize::from(alive[l] && lane(&v, l).abs() > bound);
             }
         }
         // y = H x + v (H x as `gemv`: h_0 x_0, then h_j x_j + acc).
-        let mut y: Lane<B> = std::array::from_fn(|l| hrow[0] * x[0][l]);
-        for (hj, xj) in hrow.iter().zip(&x).skip(1) {
-            for l in 0..B {
-                y[l] += hj * xj[l];
-            }
+        let mut y = hrow[0] * x[0];
+        for (&hj, &xj) in hrow.iter().zip(&x).skip(1) {
+            y = hj * xj + y;
         }
-        for l in 0..B {
-            y[l] += v[l];
-        }
+        y += v;
         // `!(|z| ≤ MAX)` is `out_of_range(z)`: true for infinities and NaN too.
-        let mut ok = [true; B];
+        let mut ok = y.abs().cmp_le(max);
         for xj in &x {
-            for l in 0..B {
-                ok[l] &= xj[l].abs() <= MAX_STATE_MAGNITUDE;
-            }
+            ok &= xj.abs().cmp_le(max);
         }
-        for l in 0..B {
-            ok[l] &= y[l].abs() <= MAX_STATE_MAGNITUDE;
-        }
-        if (0..B).any(|l| alive[l] && !ok[l]) {
+        let ok = ok.move_mask();
+        if (0..B).any(|l| alive[l] && ok & (1 << l) == 0) {
             for l in 0..B {
-                if !alive[l] || ok[l] {
+                if !alive[l] || ok & (1 << l) != 0 {
                     continue;
                 }
                 let (what, value) = (0..n)
-                    .find(|&i| out_of_range(x[i][l]))
-                    .map(|i| (format!("x{i}"), x[i][l]))
-                    .unwrap_or_else(|| ("y".to_string(), y[l]));
+                    .find(|&i| out_of_range(lane(&x[i], l)))
+                    .map(|i| (format!("x{i}"), lane(&x[i], l)))
+                    .unwrap_or_else(|| ("y".to_string(), lane(&y, l)));
                 outs[l].diverged = Some(Divergence {
                     sample: k,
                     time: t,
@@ -319,18 +347,18 @@ fn simulate_lanes<const B: usize, const N: usize>(
                 alive[l] = false;
                 live -= 1;
                 for c in x.iter_mut().chain(xi.iter_mut()) {
-                    c[l] = 0.0;
+                    set_lane(c, l, 0.0);
                 }
-                v[l] = 0.0;
+                set_lane(&mut v, l, 0.0);
             }
             if live == 0 {
                 break;
             }
         }
-        for l in 0..B {
+        for (l, o) in outs.iter_mut().enumerate() {
             if alive[l] {
-                outs[l].y.push(y[l]);
-                outs[l].truth.push(truth[l]);
+                o.y.push(lane(&y, l));
+                o.truth.push(truth[l]);
             }
         }
         // The generators re-anchored on their exact values every 1000 samples, as the scalar run.
@@ -338,20 +366,17 @@ fn simulate_lanes<const B: usize, const N: usize>(
             for l in (0..B).filter(|&l| alive[l]) {
                 for (k2, &(a, w, phi)) in starts[l].terms.iter().enumerate() {
                     let (sn, cs) = (w * t + phi).sin_cos();
-                    xi[2 * k2][l] = a * sn;
-                    xi[2 * k2 + 1][l] = a * cs;
+                    set_lane(&mut xi[2 * k2], l, a * sn);
+                    set_lane(&mut xi[2 * k2 + 1], l, a * cs);
                 }
             }
         }
-        plant_step::<B>(n, m2, &ca, &cb, &cxi, &x, &xi, u, &mut next);
+        plant_step::<N>(n, m2, &ca, &cb, &cxi, &x, &xi, u, &mut next);
         std::mem::swap(&mut x, &mut next);
         for (pair, &(cr, sr)) in xi.chunks_exact_mut(2).zip(&rotation) {
-            let [sn_l, cs_l] = pair else { continue };
-            for l in 0..B {
-                let (sn, cs) = (sn_l[l], cs_l[l]);
-                sn_l[l] = sn * cr + cs * sr;
-                cs_l[l] = cs * cr - sn * sr;
-            }
+            let (sn, cs) = (pair[0], pair[1]);
+            pair[0] = sn * cr + cs * sr;
+            pair[1] = cs * cr - sn * sr;
         }
         let mut z = [0.0; B];
         for l in 0..B {
@@ -359,9 +384,7 @@ fn simulate_lanes<const B: usize, const N: usize>(
                 z[l] = rngs[l].normal();
             }
         }
-        for l in 0..B {
-            v[l] = a_noise * v[l] + drive * z[l];
-        }
+        v = a_noise * v + drive * V::new(z);
     }
     let d_bound = d_bounds(plant, s);
     for o in outs.iter_mut() {
@@ -375,42 +398,44 @@ fn simulate_lanes<const B: usize, const N: usize>(
     }
 }
 
-/// A kind of bank whose observers advance `B` runs (lanes) at once.
+/// A kind of bank whose observers advance [`LANES`] runs (lanes) at once.
 ///
 /// An implementation must perform for every lane exactly the floating-point operations that
 /// [`run_bank`] performs for that lane's run, in the same order, so that [`run_lanes`] gives the
 /// scalar path's decisions bit for bit.
-pub trait BankLanes<const B: usize> {
+pub trait BankLanes {
     /// Take in sample `k` (0, 1, 2, … in order) of every lane: input `u[l]` (held over the step)
     /// and measurement `y[l]`, all finite.
-    fn step(&mut self, k: usize, u: &[f64; B], y: &[f64; B]);
+    fn step(&mut self, k: usize, u: &[f64; LANES], y: &[f64; LANES]);
 
     /// The decision of lane `lane` at the decision instant `k`, after [`step`](Self::step) took in
     /// sample `k` (`None`: undetermined).
     fn decide(&mut self, k: usize, lane: usize) -> Option<usize>;
 }
 
-/// Drive `bank` over `B` trajectories of one length, recording the decisions at the instants
+/// Drive `bank` over [`LANES`] trajectories of one length, recording the decisions at the instants
 /// `k ≥ guard` with `(k − guard) % every == 0`, as [`run_bank`] does (without trace).
 ///
 /// Complexity: `samples` calls of [`BankLanes::step`], and one of [`BankLanes::decide`] per lane and
 /// decision instant.
-pub fn run_lanes<const B: usize, K: BankLanes<B>>(
+pub fn run_lanes<K: BankLanes>(
     bank: &mut K,
-    trajs: &[&Trajectory; B],
+    trajs: &[&Trajectory; LANES],
     (guard, every): (usize, usize),
     undetermined: Undetermined,
 ) -> Vec<BankRun> {
     let samples = trajs[0].t.len();
-    debug_assert!(
-        trajs
-            .iter()
-            .all(|t| t.t.len() == samples && t.u.len() == samples && t.y.len() == samples)
+    assert!(
+        trajs.iter().all(|t| t.t.len() == samples
+            && t.u.len() == samples
+            && t.y.len() == samples
+            && t.truth.len() == samples),
+        "the trajectories of a block of lanes have one length"
     );
-    let mut decisions: Vec<Vec<DecisionRecord>> = (0..B).map(|_| Vec::new()).collect();
+    let mut decisions: Vec<Vec<DecisionRecord>> = (0..LANES).map(|_| Vec::new()).collect();
     for k in 0..samples {
-        let u: Lane<B> = std::array::from_fn(|l| trajs[l].u[k]);
-        let y: Lane<B> = std::array::from_fn(|l| trajs[l].y[k]);
+        let u: [f64; LANES] = std::array::from_fn(|l| trajs[l].u[k]);
+        let y: [f64; LANES] = std::array::from_fn(|l| trajs[l].y[k]);
         bank.step(k, &u, &y);
         if k >= guard && (k - guard) % every == 0 {
             for (l, d) in decisions.iter_mut().enumerate() {
@@ -440,12 +465,13 @@ pub fn run_lanes<const B: usize, K: BankLanes<B>>(
 /// Complexity: as [`run_bank`] for each trajectory, with the per-lane arithmetic vectorised.
 pub(crate) fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) -> Vec<BankRun> {
     let one_length = trajs.windows(2).all(|w| w[0].t.len() == w[1].t.len());
-    let finite = || {
+    let complete = || {
         trajs.iter().all(|t| {
-            t.u.iter().chain(&t.y).all(|v| v.is_finite())
-                && t.u.len() == t.t.len()
-                && t.y.len() == t.t.len()
-                && t.truth.len() == t.t.len()
+            let k = t.t.len();
+            t.u.len() == k
+                && t.y.len() == k
+                && t.truth.len() == k
+                && t.u.iter().chain(&t.y).all(|v| v.is_finite())
         })
     };
     match (&design.observers, &design.bank.decision) {
@@ -456,18 +482,19 @@ pub(crate) fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajec
                     dec.rule,
                     LuenbergerRule::SmallestResidual | LuenbergerRule::Threshold { .. }
                 )
-                && finite() =>
+                && complete() =>
         {
             let h = plant.simulation.sample_time;
             let instants = crate::bank::decision_instants(&design.bank.decision, h, trajs[0].t.len());
             let undetermined = crate::bank::luenberger_undetermined(dec);
             let mut out = Vec::with_capacity(trajs.len());
             for chunk in trajs.chunks(LANES) {
+                // A short block is filled with its first trajectory, whose results are dropped.
                 let lanes: [&Trajectory; LANES] =
                     std::array::from_fn(|l| &chunk[if l < chunk.len() { l } else { 0 }]);
                 let runs = by_dim!(
                     plant.n(),
-                    luenberger_lanes::<LANES>(plant, obs, dec, &lanes, instants, undetermined)
+                    luenberger_lanes(plant, obs, dec, &lanes, instants, undetermined)
                 );
                 out.extend(runs.into_iter().take(chunk.len()));
             }
@@ -478,15 +505,15 @@ pub(crate) fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajec
 }
 
 /// The Luenberger bank in lanes for state dimension `N` (0: runtime).
-fn luenberger_lanes<const B: usize, const N: usize>(
+fn luenberger_lanes<const N: usize>(
     plant: &Plant,
     obs: &[LuenbergerObserver],
     dec: &LuenbergerDecision,
-    trajs: &[&Trajectory; B],
+    trajs: &[&Trajectory; LANES],
     instants: (usize, usize),
     undetermined: Undetermined,
 ) -> Vec<BankRun> {
-    let mut bank = LuenbergerLanes::<B, N>::new(plant, obs, dec);
+    let mut bank = LuenbergerLanes::<N>::new(plant, obs, dec);
     run_lanes(&mut bank, trajs, instants, undetermined)
 }
 
@@ -503,20 +530,20 @@ struct ForcingLanes {
     coefs: Vec<f64>,
 }
 
-/// One Luenberger observer of a bank, over `B` lanes.
-struct ObserverLanes<const B: usize> {
-    /// `A` row-major, `B`, `H`, `L`.
-    a: Vec<f64>,
-    b: Vec<f64>,
-    h: Vec<f64>,
-    l: Vec<f64>,
+/// One Luenberger observer of a bank, over [`LANES`] lanes; its coefficients splatted to every lane.
+struct ObserverLanes {
+    /// `A` column-major (`a[j·n + i]` is `A[i, j]`), `B`, `H`, `L`.
+    a: Vec<V>,
+    b: Vec<V>,
+    h: Vec<V>,
+    l: Vec<V>,
     /// The estimate of every lane, and room for the next one.
-    x: Vec<Lane<B>>,
-    next: Vec<Lane<B>>,
+    x: Vec<V>,
+    next: Vec<V>,
     forcing: Option<ForcingLanes>,
 }
 
-impl<const B: usize> ObserverLanes<B> {
+impl ObserverLanes {
     fn new(o: &LuenbergerObserver, x0: &[f64]) -> Self {
         let (a, b, h) = o.model();
         let n = a.nrows();
@@ -533,122 +560,162 @@ impl<const B: usize> ObserverLanes<B> {
                 coefs: Vec::with_capacity(terms),
             }
         });
+        let splat = |v: &mut dyn Iterator<Item = f64>| v.map(V::splat).collect::<Vec<V>>();
         ObserverLanes {
-            a: (0..n).flat_map(|i| (0..n).map(move |j| a[(i, j)])).collect(),
-            b: b.iter().copied().collect(),
-            h: h.iter().copied().collect(),
-            l: o.gain().iter().copied().collect(),
-            x: x0.iter().map(|&v| [v; B]).collect(),
-            next: vec![[0.0; B]; n],
+            a: splat(&mut (0..n * n).map(|k| a[(k % n, k / n)])),
+            b: splat(&mut b.iter().copied()),
+            h: splat(&mut h.iter().copied()),
+            l: splat(&mut o.gain().iter().copied()),
+            x: x0.iter().map(|&v| V::splat(v)).collect(),
+            next: vec![V::ZERO; n],
             forcing,
         }
     }
 
     /// `r = y − H x̂`, then `x̂ ← A x̂ + B u + L r (+ f_k)` in every lane; returns `r`. The operations
-    /// of [`LuenbergerObserver`]'s step: `H x̂` as `nalgebra`'s `dot` of a row (`0 + h_0 x_0`, then
-    /// `acc + h_j x_j`), `A x̂` as `gemv`, `u B`, `r L` and each known term `a_j v_j` as `axpy`.
+    /// of [`LuenbergerObserver`]'s step, in its order: `H x̂` as `nalgebra`'s `dot` of a row
+    /// (`0 + h_0 x_0`, then `acc + h_j x_j`), `A x̂` as `gemv` (`A[i,0] x_0`, then `A[i,j] x_j + acc`),
+    /// then `u B_i + acc`, `r L_i + acc` and each known term `(a_j v_j,i) + acc` as `axpy`.
     #[inline(always)]
-    fn step(&mut self, n: usize, u: &Lane<B>, y: &Lane<B>) -> Lane<B> {
+    fn step<const N: usize>(&mut self, n: usize, u: V, y: V) -> V {
         if let Some(f) = self.forcing.as_mut() {
             f.coefs.clear();
             let coefs = &mut f.coefs;
             f.forcing.known_terms(f.clock, |c, _| coefs.push(c));
             f.clock += 1;
         }
+        let r = if N == 0 {
+            self.update_dyn(n, u, y)
+        } else {
+            self.update::<N>(u, y)
+        };
+        std::mem::swap(&mut self.x, &mut self.next);
+        r
+    }
+
+    /// [`ObserverLanes::step`]'s arithmetic for state dimension `N > 0`, the sums in registers.
+    #[inline(always)]
+    fn update<const N: usize>(&mut self, u: V, y: V) -> V {
+        let (a, b, h, g) = (&self.a[..N * N], &self.b[..N], &self.h[..N], &self.l[..N]);
+        let x: [V; N] = std::array::from_fn(|j| self.x[j]);
+        // `dot` starts from 0 and adds +0 pairs of its unrolled accumulators before each term:
+        // after the first term the sum is never −0, so those additions change nothing.
+        let mut hx = V::ZERO + h[0] * x[0];
+        for j in 1..N {
+            hx += h[j] * x[j];
+        }
+        let r = y - hx;
+        let mut acc: [V; N] = std::array::from_fn(|i| a[i] * x[0]);
+        for j in 1..N {
+            for i in 0..N {
+                acc[i] = a[j * N + i] * x[j] + acc[i];
+            }
+        }
+        for i in 0..N {
+            acc[i] = u * b[i] + acc[i];
+        }
+        for i in 0..N {
+            acc[i] = r * g[i] + acc[i];
+        }
+        if let Some(f) = &self.forcing {
+            for (i, acc) in acc.iter_mut().enumerate() {
+                let resp = &f.responses[i * f.terms..(i + 1) * f.terms];
+                for (c, v) in f.coefs.iter().zip(resp) {
+                    *acc = V::splat(c * v) + *acc;
+                }
+            }
+        }
+        self.next[..N].copy_from_slice(&acc);
+        r
+    }
+
+    /// [`ObserverLanes::step`]'s arithmetic for a runtime dimension `n`: the same operations.
+    fn update_dyn(&mut self, n: usize, u: V, y: V) -> V {
         let (a, b, h, g) = (&self.a[..n * n], &self.b[..n], &self.h[..n], &self.l[..n]);
         let x = &self.x[..n];
         let next = &mut self.next[..n];
-        // `dot` starts from 0 and adds +0 pairs of its unrolled accumulators before each term:
-        // after the first term the sum is never −0, so those additions change nothing.
-        let mut hx: Lane<B> = std::array::from_fn(|l| 0.0 + h[0] * x[0][l]);
-        for (hj, xj) in h.iter().zip(x).skip(1) {
-            for l in 0..B {
-                hx[l] += hj * xj[l];
+        let mut hx = V::ZERO + h[0] * x[0];
+        for j in 1..n {
+            hx += h[j] * x[j];
+        }
+        let r = y - hx;
+        for i in 0..n {
+            next[i] = a[i] * x[0];
+        }
+        for j in 1..n {
+            let col = &a[j * n..j * n + n];
+            for i in 0..n {
+                next[i] = col[i] * x[j] + next[i];
             }
         }
-        let r: Lane<B> = std::array::from_fn(|l| y[l] - hx[l]);
-        for (i, out) in next.iter_mut().enumerate() {
-            let row = &a[i * n..i * n + n];
-            let mut acc: Lane<B> = std::array::from_fn(|l| row[0] * x[0][l]);
-            for (c, xj) in row.iter().zip(x).skip(1) {
-                for l in 0..B {
-                    acc[l] += c * xj[l];
-                }
-            }
-            for l in 0..B {
-                acc[l] += u[l] * b[i];
-            }
-            for l in 0..B {
-                acc[l] += r[l] * g[i];
-            }
-            if let Some(f) = &self.forcing {
+        for i in 0..n {
+            next[i] = u * b[i] + next[i];
+        }
+        for i in 0..n {
+            next[i] = r * g[i] + next[i];
+        }
+        if let Some(f) = &self.forcing {
+            for (i, acc) in next.iter_mut().enumerate() {
                 let resp = &f.responses[i * f.terms..(i + 1) * f.terms];
                 for (c, v) in f.coefs.iter().zip(resp) {
-                    let cv = c * v;
-                    for a in &mut acc {
-                        *a += cv;
-                    }
+                    *acc = V::splat(c * v) + *acc;
                 }
             }
-            *out = acc;
         }
-        std::mem::swap(&mut self.x, &mut self.next);
         r
     }
 }
 
-/// A Luenberger bank over `B` lanes, state dimension `N` (0: runtime): per observer the estimate of
-/// every lane, per observer and lane the window of squared residuals and its running sum.
-struct LuenbergerLanes<const B: usize, const N: usize> {
+/// A Luenberger bank over [`LANES`] lanes, state dimension `N` (0: runtime): per observer the
+/// estimate of every lane, per observer and lane the window of squared residuals and its sum.
+struct LuenbergerLanes<const N: usize> {
     n: usize,
-    obs: Vec<ObserverLanes<B>>,
+    obs: Vec<ObserverLanes>,
     /// Window length in samples.
     w: usize,
     /// Squared residuals, `[observer · w + slot]`.
-    ring: Vec<Lane<B>>,
+    ring: Vec<V>,
     /// Their sums, per observer.
-    sum: Vec<Lane<B>>,
+    sum: Vec<V>,
     rule: LuenbergerRule,
     v: f64,
 }
 
-impl<const B: usize, const N: usize> LuenbergerLanes<B, N> {
+impl<const N: usize> LuenbergerLanes<N> {
     /// Every observer of the bank starts from the centre of the initial box, as in [`run_bank`].
     fn new(plant: &Plant, obs: &[LuenbergerObserver], dec: &LuenbergerDecision) -> Self {
         let h = plant.simulation.sample_time;
-        let centre = plant.initial.centre();
-        let centre: Vec<f64> = centre.iter().copied().collect();
+        let centre: Vec<f64> = plant.initial.centre().iter().copied().collect();
         let w = ((dec.window / h).round() as usize).max(1);
         let n = dim::<N>(obs.first().map_or(plant.n(), |o| o.n()));
         LuenbergerLanes {
             n,
             obs: obs.iter().map(|o| ObserverLanes::new(o, &centre)).collect(),
             w,
-            ring: vec![[0.0; B]; obs.len() * w],
-            sum: vec![[0.0; B]; obs.len()],
+            ring: vec![V::ZERO; obs.len() * w],
+            sum: vec![V::ZERO; obs.len()],
             rule: dec.rule.clone(),
             v: plant.noise.bound(),
         }
     }
 }
 
-impl<const B: usize, const N: usize> BankLanes<B> for LuenbergerLanes<B, N> {
-    fn step(&mut self, k: usize, u: &Lane<B>, y: &Lane<B>) {
+impl<const N: usize> BankLanes for LuenbergerLanes<N> {
+    fn step(&mut self, k: usize, u: &[f64; LANES], y: &[f64; LANES]) {
         let n = dim::<N>(self.n);
         let slot = k % self.w;
+        let (u, y) = (V::new(*u), V::new(*y));
         for (i, o) in self.obs.iter_mut().enumerate() {
-            let r = o.step(n, u, y);
-            let (ring, sum) = (&mut self.ring[i * self.w + slot], &mut self.sum[i]);
-            for l in 0..B {
-                let rr = r[l] * r[l];
-                sum[l] += rr - ring[l];
-                ring[l] = rr;
-            }
+            let r = o.step::<N>(n, u, y);
+            let rr = r * r;
+            let ring = &mut self.ring[i * self.w + slot];
+            self.sum[i] += rr - *ring;
+            *ring = rr;
         }
     }
 
-    fn decide(&mut self, k: usize, lane: usize) -> Option<usize> {
+    fn decide(&mut self, k: usize, lane_: usize) -> Option<usize> {
         let count = (k + 1).min(self.w) as f64;
-        luenberger_decision(&self.rule, self.sum.iter().map(|s| s[lane]), count, self.v)
+        luenberger_decision(&self.rule, self.sum.iter().map(|s| lane(s, lane_)), count, self.v)
     }
 }
