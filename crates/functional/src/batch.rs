@@ -36,7 +36,7 @@ use dyndiag_plant::{Decision, LuenbergerDecision, LuenbergerRule, Plant, Undeter
 use wide::{CmpLe, f64x4};
 
 use crate::bank::{BankDesign, BankRun, DecisionRecord, Observers, luenberger_decision, run_bank};
-use crate::rng::Rng;
+use crate::rng::{Rng, normal_lanes};
 use crate::scenario::{
     Divergence, MAX_STATE_MAGNITUDE, NoiseSteps, RunSettings, RunStart, Simulator, Trajectory, d_bounds,
     out_of_range, truth_of,
@@ -378,12 +378,8 @@ fn simulate_lanes<const N: usize>(
             pair[0] = sn * cr + cs * sr;
             pair[1] = cs * cr - sn * sr;
         }
-        let mut z = [0.0; B];
-        for l in 0..B {
-            if alive[l] {
-                z[l] = rngs[l].normal();
-            }
-        }
+        // Each live lane's next deviate, `rngs[l].normal()`'s, the lanes' transforms together.
+        let z = normal_lanes(rngs, &alive);
         v = a_noise * v + drive * V::new(z);
     }
     let d_bound = d_bounds(plant, s);
@@ -425,6 +421,7 @@ pub fn run_lanes<K: BankLanes>(
     undetermined: Undetermined,
 ) -> Vec<BankRun> {
     let samples = trajs[0].t.len();
+    assert!(every >= 1, "decision instants at least one sample apart");
     assert!(
         trajs.iter().all(|t| t.t.len() == samples
             && t.u.len() == samples
@@ -432,12 +429,20 @@ pub fn run_lanes<K: BankLanes>(
             && t.truth.len() == samples),
         "the trajectories of a block of lanes have one length"
     );
-    let mut decisions: Vec<Vec<DecisionRecord>> = (0..LANES).map(|_| Vec::new()).collect();
+    let mut decisions: Vec<Vec<DecisionRecord>> = (0..LANES)
+        .map(|_| Vec::with_capacity(samples.saturating_sub(guard).div_ceil(every.max(1))))
+        .collect();
+    // Samples to the next decision instant (`k ≥ guard`, `(k − guard) % every == 0`), counted down
+    // instead of divided.
+    let mut to_next = guard;
     for k in 0..samples {
         let u: [f64; LANES] = std::array::from_fn(|l| trajs[l].u[k]);
         let y: [f64; LANES] = std::array::from_fn(|l| trajs[l].y[k]);
         bank.step(k, &u, &y);
-        if k >= guard && (k - guard) % every == 0 {
+        if to_next > 0 {
+            to_next -= 1;
+        } else {
+            to_next = every - 1;
             for (l, d) in decisions.iter_mut().enumerate() {
                 d.push(DecisionRecord {
                     k,
@@ -675,6 +680,8 @@ struct LuenbergerLanes<const N: usize> {
     w: usize,
     /// Squared residuals, `[observer · w + slot]`.
     ring: Vec<V>,
+    /// The slot of the next sample, `k % w`.
+    slot: usize,
     /// Their sums, per observer.
     sum: Vec<V>,
     rule: LuenbergerRule,
@@ -693,6 +700,7 @@ impl<const N: usize> LuenbergerLanes<N> {
             obs: obs.iter().map(|o| ObserverLanes::new(o, &centre)).collect(),
             w,
             ring: vec![V::ZERO; obs.len() * w],
+            slot: 0,
             sum: vec![V::ZERO; obs.len()],
             rule: dec.rule.clone(),
             v: plant.noise.bound(),
@@ -703,7 +711,9 @@ impl<const N: usize> LuenbergerLanes<N> {
 impl<const N: usize> BankLanes for LuenbergerLanes<N> {
     fn step(&mut self, k: usize, u: &[f64; LANES], y: &[f64; LANES]) {
         let n = dim::<N>(self.n);
-        let slot = k % self.w;
+        debug_assert_eq!(self.slot, k % self.w);
+        let slot = self.slot;
+        self.slot = if slot + 1 == self.w { 0 } else { slot + 1 };
         let (u, y) = (V::new(*u), V::new(*y));
         for (i, o) in self.obs.iter_mut().enumerate() {
             let r = o.step::<N>(n, u, y);
