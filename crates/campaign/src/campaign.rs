@@ -5,7 +5,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use dyndiag_functional::bank::{BankDesign, BankError, BankRun, design, run_bank, tuning_grid};
+use dyndiag_functional::bank::{BankDesign, BankError, BankRun, design, run_bank_block, tuning_grid};
 use dyndiag_functional::rng::Rng;
 use dyndiag_functional::scenario::{RunSettings, Simulator, Trajectory, hypotheses};
 use dyndiag_plant::Plant;
@@ -336,6 +336,13 @@ pub const MAX_RUNS: usize = 1_000_000;
 /// start.
 pub const MAX_WORKERS: usize = 256;
 
+/// The most runs a worker simulates and runs through the banks together: 8, two blocks of
+/// [`dyndiag_functional::batch::LANES`] lanes (the runs of one cell and fault hypothesis, evaluated side
+/// by side: [`dyndiag_functional::scenario::Simulator::run_block`],
+/// [`dyndiag_functional::bank::run_bank_block`]). Fewer when the memory budget cannot hold that many
+/// runs per worker ([`Plan::block`]). The results do not depend on it.
+pub const RUN_BLOCK: usize = 8;
+
 /// Bytes kept per evaluated run and bank (see [`MAX_RUNS`]).
 const BYTES_PER_RUN_AND_BANK: u64 = 8;
 
@@ -348,8 +355,8 @@ pub struct MemoryEstimate {
     pub designs: u64,
     /// The per-run counts of the evaluated runs and the per-cell sums.
     pub tallies: u64,
-    /// One worker: one run (samples × [`dyndiag_plant::limits::RUN_BYTES_PER_SAMPLE`]) and one copy of a
-    /// bank's design.
+    /// One worker: one block of [`Plan::block`] runs (samples ×
+    /// [`dyndiag_plant::limits::RUN_BYTES_PER_SAMPLE`] each) and one copy of a bank's design.
     pub per_worker: u64,
     /// Samples per run.
     pub samples: usize,
@@ -395,6 +402,9 @@ pub struct Plan {
     /// Worker threads: `threads`, at most one per run, at most [`MAX_WORKERS`], and no more than fit
     /// in the budget.
     pub workers: usize,
+    /// Runs a worker evaluates together: [`RUN_BLOCK`], or fewer (at least 1) when that many runs per
+    /// worker would not fit in the budget beside the workers.
+    pub block: usize,
     /// Deviations that make a parameter 0 or reverse its sign at some fault size of the grid without
     /// being refused (absolute and set deviations, which ignore the size): one line each, naming the
     /// plant file, the fault hypothesis, the parameter, the sizes and the value.
@@ -506,18 +516,22 @@ pub fn plan(plant: &Plant, opts: &CampaignOptions) -> Result<Plan, CampaignError
         .saturating_mul(nb as u64 * BYTES_PER_RUN_AND_BANK)
         .saturating_add(cells as u64 * nb as u64 * 4096);
     let samples = plant.simulation.samples();
-    let per_worker = samples as u64 * dyndiag_plant::limits::RUN_BYTES_PER_SAMPLE
-        + plant
-            .banks
-            .iter()
-            .map(|b| dyndiag_functional::bank::design_bytes_bound(plant, b, hyps))
-            .max()
-            .unwrap_or(0);
+    let run_bytes = samples as u64 * dyndiag_plant::limits::RUN_BYTES_PER_SAMPLE;
+    let design_bytes = plant
+        .banks
+        .iter()
+        .map(|b| dyndiag_functional::bank::design_bytes_bound(plant, b, hyps))
+        .max()
+        .unwrap_or(0);
     let budget = dyndiag_plant::limits::MEMORY_BUDGET;
     let room = budget.saturating_sub(designs.saturating_add(tallies));
-    let fit = (room / per_worker.max(1)) as usize;
+    // The workers that fit with one run each; then as many runs per worker as still fit.
+    let fit = (room / (run_bytes + design_bytes).max(1)) as usize;
     let runs_total = cells * (k * opts.runs + opts.fault_free_runs + k * opts.tuning_runs);
     let workers = opts.threads.clamp(1, MAX_WORKERS).min(runs_total.max(1)).min(fit);
+    let per_block = (room / workers.max(1) as u64).saturating_sub(design_bytes) / run_bytes.max(1);
+    let block = (per_block as usize).clamp(1, RUN_BLOCK);
+    let per_worker = block as u64 * run_bytes + design_bytes;
     let memory = MemoryEstimate {
         cells,
         designs,
@@ -533,6 +547,7 @@ pub fn plan(plant: &Plant, opts: &CampaignOptions) -> Result<Plan, CampaignError
     Ok(Plan {
         memory,
         workers,
+        block,
         warnings,
     })
 }
@@ -609,22 +624,84 @@ pub fn check_designs(plant: &Plant, opts: &CampaignOptions) -> Result<(), Campai
     Ok(())
 }
 
-/// Run `work(item)` for every item in `0..total` on `threads` threads.
-fn parallel(total: usize, threads: usize, work: &(dyn Fn(usize) + Sync)) {
+/// Run `work(state, item)` for every item in `0..total` on `threads` threads, each with a state of
+/// its own (`S::default()`, kept from item to item: a worker's buffers).
+fn parallel<S: Default>(total: usize, threads: usize, work: &(dyn Fn(&mut S, usize) + Sync)) {
     let next = AtomicUsize::new(0);
     std::thread::scope(|s| {
         for _ in 0..threads.min(total.max(1)) {
             s.spawn(|| {
+                let mut state = S::default();
                 loop {
                     let item = next.fetch_add(1, Ordering::Relaxed);
                     if item >= total {
                         break;
                     }
-                    work(item);
+                    work(&mut state, item);
                 }
             });
         }
     });
+}
+
+/// Groups of `per` runs cut into blocks of at most `block` consecutive runs: the number of blocks
+/// and, for block `j`, its group, first run in the group and number of runs.
+#[derive(Clone, Copy)]
+struct Blocks {
+    per: usize,
+    block: usize,
+    per_group: usize,
+}
+
+impl Blocks {
+    fn new(per: usize, block: usize) -> Self {
+        let block = block.max(1);
+        Blocks {
+            per,
+            block,
+            per_group: per.div_ceil(block),
+        }
+    }
+
+    fn count(&self, groups: usize) -> usize {
+        groups * self.per_group
+    }
+
+    /// (group, first run, runs) of block `j`.
+    fn get(&self, j: usize) -> (usize, usize, usize) {
+        let (g, b) = (j / self.per_group, j % self.per_group);
+        let first = b * self.block;
+        (g, first, self.block.min(self.per - first))
+    }
+}
+
+/// Simulate runs `first..first + count` of cell `c` (drawn from `Rng::for_run(seed, c, run)`) into
+/// the worker's buffers; the diverged ones are recorded under their items (`item + lane`), and then
+/// the block is not to be evaluated (`false`).
+fn simulate(
+    plant: &Plant,
+    sim: &Simulator,
+    w: &mut Worker,
+    first_div: &FirstDivergence,
+    (c, settings, seed): (usize, &RunSettings, u64),
+    (item, first, count): (usize, usize, usize),
+) -> bool {
+    w.rngs.clear();
+    w.rngs
+        .extend((first..first + count).map(|r| Rng::for_run(seed, c as u64, r as u64)));
+    sim.run_block_into(plant, settings, &mut w.rngs, &mut w.trajs);
+    let mut ok = true;
+    for (lane, traj) in w.trajs.iter().enumerate() {
+        ok &= !first_div.record(item + lane, traj, sim.hypotheses());
+    }
+    ok
+}
+
+/// A worker's buffers: the sources and trajectories of its current block, reused from block to block.
+#[derive(Default)]
+struct Worker {
+    rngs: Vec<Rng>,
+    trajs: Vec<Trajectory>,
 }
 
 /// The Wilson score interval at 95 % for `k` successes in `n` trials.
@@ -813,7 +890,26 @@ pub fn evaluate(
     opts: &CampaignOptions,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Results, CampaignError> {
+    evaluate_in_blocks(plant, opts, RUN_BLOCK, progress)
+}
+
+/// [`evaluate`] with at most `block` runs (at least 1, at most what the plan allows: [`Plan::block`])
+/// simulated and evaluated together by a worker: the same results whatever `block` (and the
+/// number of threads), which is what this entry point is for (tests, measurements); `progress` is
+/// called once per block.
+///
+/// The runs of a block belong to one cell and one fault hypothesis (or to the fault-free runs of
+/// one cell); they are simulated side by side ([`Simulator::run_block_into`]) and every bank runs
+/// over the block ([`run_bank_block`]: Luenberger banks in lanes, other kinds one run at a time);
+/// their counts are added to the cell's integer sums.
+pub fn evaluate_in_blocks(
+    plant: &Plant,
+    opts: &CampaignOptions,
+    block: usize,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Results, CampaignError> {
     let plan = plan(plant, opts)?;
+    let block = block.clamp(1, plan.block);
     let t0 = Instant::now();
     // Per cell: the simulator (hypotheses at the cell's fault size) and every bank's design.
     let mut cells: Vec<(f64, f64, Simulator, Vec<BankDesign>)> = Vec::new();
@@ -877,39 +973,57 @@ pub fn evaluate(
         })
         .collect();
     let first = FirstDivergence::new();
-    parallel(tune_total, threads, &|item| {
-        if first.skip(item) {
-            return;
-        }
-        let (c, i, r) = split(item, tune_runs);
-        let (_, d, sim, designs) = &cells[c];
-        let mut rng = Rng::for_run(fault_stream(opts.seed ^ TUNING_SALT, i), c as u64, r as u64);
-        let traj = sim.run(plant, &fault_settings(i, *d), &mut rng);
-        if first.record(item, &traj, sim.hypotheses()) {
-            return;
-        }
-        let out: Vec<Vec<(u64, u64)>> = tunable
-            .iter()
-            .map(|&(b, grid)| {
-                grid.iter()
-                    .map(|&v| {
-                        let des = designs[b].clone().with_tuned(v);
-                        let (counted, wrong, _) = run_bank(plant, &des, &traj, false).tally();
-                        (wrong as u64, counted as u64)
-                    })
-                    .collect()
-            })
-            .collect();
-        if let Ok(mut sums) = tune_sums[c].lock() {
-            for (acc, row) in sums.iter_mut().zip(&out) {
-                for (a, x) in acc.iter_mut().zip(row) {
-                    a.0 += x.0;
-                    a.1 += x.1;
+    let tune_blocks = Blocks::new(tune_runs, block);
+    parallel(
+        tune_blocks.count(cells.len() * k),
+        threads,
+        &|w: &mut Worker, j| {
+            let (g, r0, count) = tune_blocks.get(j);
+            let item = g * tune_runs + r0;
+            if first.skip(item) {
+                return;
+            }
+            let (c, i) = (g / k, g % k);
+            let settings = fault_settings(i, cells[c].1);
+            let seed = fault_stream(opts.seed ^ TUNING_SALT, i);
+            if !simulate(
+                plant,
+                &cells[c].2,
+                w,
+                &first,
+                (c, &settings, seed),
+                (item, r0, count),
+            ) {
+                return;
+            }
+            let designs = &cells[c].3;
+            let out: Vec<Vec<(u64, u64)>> = tunable
+                .iter()
+                .map(|&(b, grid)| {
+                    grid.iter()
+                        .map(|&v| {
+                            let des = designs[b].clone().with_tuned(v);
+                            run_bank_block(plant, &des, &w.trajs)
+                                .iter()
+                                .map(|run| run.tally())
+                                .fold((0, 0), |(e, n), (counted, wrong, _)| {
+                                    (e + wrong as u64, n + counted as u64)
+                                })
+                        })
+                        .collect()
+                })
+                .collect();
+            if let Ok(mut sums) = tune_sums[c].lock() {
+                for (acc, row) in sums.iter_mut().zip(&out) {
+                    for (a, x) in acc.iter_mut().zip(row) {
+                        a.0 += x.0;
+                        a.1 += x.1;
+                    }
                 }
             }
-        }
-        progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-    });
+            progress(done.fetch_add(count, Ordering::Relaxed) + count, total);
+        },
+    );
     if let Some((item, detail)) = first.take() {
         let (c, i, r) = split(item, tune_runs);
         return Err(diverged("tuning", c, Some(i), r, detail));
@@ -937,69 +1051,86 @@ pub fn evaluate(
         .map(|_| Mutex::new((0..nb).map(|_| Sums::new(k)).collect()))
         .collect();
     let first = FirstDivergence::new();
-    parallel(fault_total + free_total, threads, &|item| {
+    let fault_blocks = Blocks::new(opts.runs, block);
+    let free_blocks = Blocks::new(opts.fault_free_runs, block);
+    let fault_jobs = fault_blocks.count(cells.len() * k);
+    let free_jobs = free_blocks.count(cells.len());
+    parallel(fault_jobs + free_jobs, threads, &|w: &mut Worker, j| {
+        // (cell, fault hypothesis, first item, first run, runs, seed)
+        let (c, fault, item, r0, count, seed) = if j >= fault_jobs {
+            let (c, r0, count) = free_blocks.get(j - fault_jobs);
+            let item = fault_total + c * opts.fault_free_runs + r0;
+            (c, None, item, r0, count, opts.seed ^ FAULT_FREE_SALT)
+        } else {
+            let (g, r0, count) = fault_blocks.get(j);
+            let i = g % k;
+            (
+                g / k,
+                Some(i),
+                g * opts.runs + r0,
+                r0,
+                count,
+                fault_stream(opts.seed, i),
+            )
+        };
         if first.skip(item) {
             return;
         }
-        let free = item >= fault_total;
-        let (c, fault, r, seed) = if free {
-            let j = item - fault_total;
-            (
-                j / opts.fault_free_runs,
-                None,
-                j % opts.fault_free_runs,
-                opts.seed ^ FAULT_FREE_SALT,
-            )
-        } else {
-            let (c, i, r) = split(item, opts.runs);
-            (c, Some(i), r, fault_stream(opts.seed, i))
-        };
-        let (_, d, sim, designs) = &cells[c];
-        let mut rng = Rng::for_run(seed, c as u64, r as u64);
         let settings = RunSettings {
             fault,
-            disturbance_scale: *d,
+            disturbance_scale: cells[c].1,
             keep_states: false,
         };
-        let traj = sim.run(plant, &settings, &mut rng);
-        if first.record(item, &traj, sim.hypotheses()) {
+        if !simulate(
+            plant,
+            &cells[c].2,
+            w,
+            &first,
+            (c, &settings, seed),
+            (item, r0, count),
+        ) {
             return;
         }
+        let designs = &cells[c].3;
         let mut out = vec![Tally::default(); nb];
-        let mut lat = vec![Vec::new(); nb];
+        let mut lat: Vec<Vec<usize>> = vec![Vec::new(); nb];
         for (b, des) in designs.iter().enumerate() {
-            let run = run_bank(plant, des, &traj, false);
-            if free {
-                // Errors here are decisions of a fault (undetermined ones are counted apart).
-                let wrong = run
-                    .decisions
-                    .iter()
-                    .filter(|x| x.decided.is_some_and(|i| i != x.truth))
-                    .count();
-                let und = run.decisions.iter().filter(|x| x.decided.is_none()).count();
-                out[b] = Tally {
-                    decisions: run.decisions.len() as u64,
-                    errors: wrong as u64,
-                    undetermined: und as u64,
-                    switches: 0,
-                    detected: 0,
+            let runs = run_bank_block(plant, des, &w.trajs);
+            for (lane, (run, traj)) in runs.iter().zip(&w.trajs).enumerate() {
+                let t = if fault.is_none() {
+                    // Errors here are decisions of a fault (undetermined ones are counted apart).
+                    let wrong = run
+                        .decisions
+                        .iter()
+                        .filter(|x| x.decided.is_some_and(|i| i != x.truth))
+                        .count();
+                    let und = run.decisions.iter().filter(|x| x.decided.is_none()).count();
+                    Tally {
+                        decisions: run.decisions.len() as u64,
+                        errors: wrong as u64,
+                        undetermined: und as u64,
+                        switches: 0,
+                        detected: 0,
+                    }
+                } else {
+                    let (counted, wrong, und) = run.tally();
+                    let (switches, l) = latencies(run, traj);
+                    // Counts per run fit in 32 bits: a run has at most MAX_SAMPLES decisions.
+                    per_run[(item + lane) * nb + b].store(
+                        ((wrong as u64) << 32) | (counted as u64 & 0xFFFF_FFFF),
+                        Ordering::Relaxed,
+                    );
+                    let detected = l.len() as u64;
+                    lat[b].extend(l);
+                    Tally {
+                        decisions: counted as u64,
+                        errors: wrong as u64,
+                        undetermined: und as u64,
+                        switches,
+                        detected,
+                    }
                 };
-            } else {
-                let (counted, wrong, und) = run.tally();
-                let (switches, l) = latencies(&run, &traj);
-                out[b] = Tally {
-                    decisions: counted as u64,
-                    errors: wrong as u64,
-                    undetermined: und as u64,
-                    switches,
-                    detected: l.len() as u64,
-                };
-                lat[b] = l;
-                // Counts per run fit in 32 bits: a run has at most MAX_SAMPLES decisions.
-                per_run[item * nb + b].store(
-                    ((wrong as u64) << 32) | (counted as u64 & 0xFFFF_FFFF),
-                    Ordering::Relaxed,
-                );
+                out[b].add(&t);
             }
         }
         if let Ok(mut cell) = sums[c].lock() {
@@ -1019,7 +1150,7 @@ pub fn evaluate(
                 }
             }
         }
-        progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+        progress(done.fetch_add(count, Ordering::Relaxed) + count, total);
     });
     if let Some((item, detail)) = first.take() {
         return Err(if item >= fault_total {

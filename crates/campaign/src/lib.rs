@@ -11,6 +11,6 @@ mod svg;
 
 pub use campaign::{
     CampaignError, CampaignOptions, Cell, FAULT_SALT, MAX_RUNS, MAX_WORKERS, MemoryEstimate, PerFault, Plan,
-    Results, check_designs, evaluate, fault_stream, plan, to_csv, wilson,
+    RUN_BLOCK, Results, check_designs, evaluate, evaluate_in_blocks, fault_stream, plan, to_csv, wilson,
 };
 pub use run_plot::{PlotBank, RunPlot, run_svg};
