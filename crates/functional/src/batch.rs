@@ -33,10 +33,10 @@
 
 use dyndiag_observers::{HarmonicForcing, LuenbergerObserver, PointObserver};
 use dyndiag_plant::{Decision, LuenbergerDecision, LuenbergerRule, Plant, Undetermined};
-use wide::{CmpLe, f64x4};
+use wide::{CmpGe, CmpGt, CmpLe, CmpLt, f64x4};
 
 use crate::bank::{BankDesign, BankRun, DecisionRecord, Observers, luenberger_decision, run_bank};
-use crate::rng::{Rng, normal_lanes};
+use crate::rng::{Rng, normals_ahead};
 use crate::scenario::{
     Divergence, MAX_STATE_MAGNITUDE, NoiseSteps, RunSettings, RunStart, Simulator, Trajectory, d_bounds,
     out_of_range, truth_of,
@@ -266,12 +266,12 @@ fn simulate_lanes<const N: usize>(
     let mut ca = vec![V::ZERO; n * n];
     let mut cb = vec![V::ZERO; n];
     let mut cxi = vec![V::ZERO; n * m2];
-    let mut loaded = [usize::MAX; B];
     let mut v = V::new(std::array::from_fn(|l| starts[l].v));
     let (a_noise, drive, max) = (V::splat(a_noise), V::splat(drive), V::splat(MAX_STATE_MAGNITUDE));
     // Per lane: switch instants passed so far (t only grows: `SwitchingRealisation::active`'s
     // count, found incrementally).
     let mut passed = [0usize; B];
+    let mut ahead = Ahead::default();
     let mut alive = [true; B];
     let mut live = B;
     for o in outs.iter_mut() {
@@ -282,39 +282,35 @@ fn simulate_lanes<const N: usize>(
         o.noise_outside = 0;
         o.diverged = None;
     }
+    // Per lane: the next switch instant (∞ when none is left).
+    let mut next_switch = V::splat(f64::NEG_INFINITY);
+    let mut truth = [0usize; B];
+    // Noise samples outside ±V, per lane (exact counts in doubles: below 2⁵³).
+    let mut outside = V::ZERO;
+    let alive_mask = |alive: &[bool; B]| V::new(std::array::from_fn(|l| if alive[l] { 1.0 } else { 0.0 }));
+    let mut counting = alive_mask(&alive);
+    // The lanes' y and truth, sample by sample (copied into the trajectories at the end).
+    let mut y_all: Vec<V> = Vec::with_capacity(samples);
+    let mut truth_all: Vec<[usize; B]> = Vec::with_capacity(samples);
+    let mut len = [samples; B];
     for (k, (&t, &u)) in common.t.iter().zip(common.u).enumerate() {
-        let mut truth = [0usize; B];
-        for l in 0..B {
-            let active = starts[l].switching.as_ref().is_some_and(|sw| {
-                let at = sw.instants();
-                while passed[l] < at.len() && at[passed[l]] <= t {
-                    passed[l] += 1;
-                }
-                sw.initially_active() ^ (passed[l] % 2 == 1)
-            });
-            truth[l] = truth_of(active, s.fault);
-            if truth[l] != loaded[l] {
-                let st = &steppers[truth[l]];
-                for (c, &a) in ca.iter_mut().zip(&st.a) {
-                    set_lane(c, l, a);
-                }
-                for (c, &b) in cb.iter_mut().zip(&st.b) {
-                    set_lane(c, l, b);
-                }
-                for (c, &g) in cxi.iter_mut().zip(&st.xi) {
-                    set_lane(c, l, g);
-                }
-                loaded[l] = truth[l];
-            }
+        // A lane's truth changes only at its switch instants.
+        if V::splat(t).cmp_ge(next_switch).move_mask() != 0 {
+            switch_lanes(
+                t,
+                s.fault,
+                &starts,
+                (&mut passed, &mut next_switch, &mut truth),
+                &steppers,
+                (&mut ca, &mut cb, &mut cxi),
+            );
         }
         if clip {
             for vl in v.as_array_mut() {
                 *vl = vl.clamp(-bound, bound);
             }
         } else {
-            for (l, o) in outs.iter_mut().enumerate() {
-                o.noise_outside += usize::from(alive[l] && lane(&v, l).abs() > bound);
-            }
+            outside += v.abs().cmp_gt(V::splat(bound)) & counting;
         }
         // y = H x + v (H x as `gemv`: h_0 x_0, then h_j x_j + acc).
         let mut y = hrow[0] * x[0];
@@ -346,21 +342,20 @@ fn simulate_lanes<const N: usize>(
                 });
                 alive[l] = false;
                 live -= 1;
+                len[l] = k;
+                ahead.rewind(rngs, l, k);
                 for c in x.iter_mut().chain(xi.iter_mut()) {
                     set_lane(c, l, 0.0);
                 }
                 set_lane(&mut v, l, 0.0);
             }
+            counting = alive_mask(&alive);
             if live == 0 {
                 break;
             }
         }
-        for (l, o) in outs.iter_mut().enumerate() {
-            if alive[l] {
-                o.y.push(lane(&y, l));
-                o.truth.push(truth[l]);
-            }
-        }
+        y_all.push(y);
+        truth_all.push(truth);
         // The generators re-anchored on their exact values every 1000 samples, as the scalar run.
         if k % 1000 == 0 {
             for l in (0..B).filter(|&l| alive[l]) {
@@ -378,19 +373,109 @@ fn simulate_lanes<const N: usize>(
             pair[0] = sn * cr + cs * sr;
             pair[1] = cs * cr - sn * sr;
         }
-        // Each live lane's next deviate, `rngs[l].normal()`'s, the lanes' transforms together.
-        let z = normal_lanes(rngs, &alive);
+        // Each live lane's next deviate, `rngs[l].normal()`'s: drawn `AHEAD` samples at a time.
+        if ahead.next == ahead.z.len() {
+            ahead.refill(rngs, &alive, k, samples);
+        }
+        let z = ahead.z[ahead.next];
+        ahead.next += 1;
         v = a_noise * v + drive * V::new(z);
     }
     let d_bound = d_bounds(plant, s);
-    for o in outs.iter_mut() {
-        let len = o.y.len();
+    let outside = outside.to_array();
+    for (l, o) in outs.iter_mut().enumerate() {
+        let len = len[l];
+        o.y.extend(y_all[..len].iter().map(|y| lane(y, l)));
+        o.truth.extend(truth_all[..len].iter().map(|t| t[l]));
+        o.noise_outside = outside[l] as usize;
         o.t.clear();
         o.t.extend_from_slice(&common.t[..len]);
         o.u.clear();
         o.u.extend_from_slice(&common.u[..len]);
         o.x.clear();
         o.d_bound.clone_from(&d_bound);
+    }
+}
+
+/// The lanes at or past their next switch instant at time `t` (every lane at the first sample):
+/// their truth (as `SwitchingRealisation::active` gives it: the instants passed so far, counted
+/// incrementally since `t` only grows), their next instant (∞ when none is left) and their
+/// coefficients (the exact map of their hypothesis).
+#[allow(clippy::type_complexity)]
+fn switch_lanes(
+    t: f64,
+    fault: Option<usize>,
+    starts: &[RunStart],
+    (passed, next_switch, truth): (&mut [usize; LANES], &mut V, &mut [usize; LANES]),
+    steppers: &[StepColumns],
+    (ca, cb, cxi): (&mut [V], &mut [V], &mut [V]),
+) {
+    for l in 0..LANES {
+        if t < lane(next_switch, l) {
+            continue;
+        }
+        let sw = starts[l].switching.as_ref();
+        let active = sw.is_some_and(|sw| {
+            let at = sw.instants();
+            while passed[l] < at.len() && at[passed[l]] <= t {
+                passed[l] += 1;
+            }
+            sw.initially_active() ^ (passed[l] % 2 == 1)
+        });
+        set_lane(
+            next_switch,
+            l,
+            sw.and_then(|sw| sw.instants().get(passed[l]).copied())
+                .unwrap_or(f64::INFINITY),
+        );
+        truth[l] = truth_of(active, fault);
+        // (Re)load the lane's coefficients: at the first sample and at every switch.
+        let st = &steppers[truth[l]];
+        for (c, &a) in ca.iter_mut().zip(&st.a) {
+            set_lane(c, l, a);
+        }
+        for (c, &b) in cb.iter_mut().zip(&st.b) {
+            set_lane(c, l, b);
+        }
+        for (c, &g) in cxi.iter_mut().zip(&st.xi) {
+            set_lane(c, l, g);
+        }
+    }
+}
+
+/// The noise deviates of a block drawn ahead, `AHEAD` samples at a time
+/// ([`normals_ahead`]), and what it takes to leave a run's source where the scalar run leaves it
+/// when the run stops inside a batch of drawn samples.
+#[derive(Default)]
+struct Ahead {
+    /// The deviates of samples `k0, k0 + 1, …`; the next to use.
+    z: Vec<[f64; LANES]>,
+    next: usize,
+    /// `k0` and the sources before the batch was drawn (`None` before the first batch).
+    start: Option<(usize, [Rng; LANES])>,
+}
+
+/// Samples of noise deviates drawn at a time.
+const AHEAD: usize = 64;
+
+impl Ahead {
+    /// Draw the deviates of samples `k, k + 1, …` (at most `AHEAD`, not past `samples`).
+    fn refill(&mut self, rngs: &mut [Rng; LANES], alive: &[bool; LANES], k: usize, samples: usize) {
+        self.start = Some((k, rngs.clone()));
+        self.z.clear();
+        self.next = 0;
+        normals_ahead(rngs, alive, AHEAD.min(samples - k), &mut self.z);
+    }
+
+    /// Lane `l` stops at sample `k` (before drawing that sample's deviate): its source as after
+    /// the draws of the samples before `k` only.
+    fn rewind(&mut self, rngs: &mut [Rng; LANES], l: usize, k: usize) {
+        if let Some((k0, start)) = &self.start {
+            rngs[l] = start[l].clone();
+            for _ in *k0..k {
+                rngs[l].normal();
+            }
+        }
     }
 }
 
@@ -410,7 +495,10 @@ pub trait BankLanes {
 }
 
 /// Drive `bank` over [`LANES`] trajectories of one length, recording the decisions at the instants
-/// `k ≥ guard` with `(k − guard) % every == 0`, as [`run_bank`] does (without trace).
+/// `k ≥ guard` with `(k − guard) % every == 0` (`every ≥ 1`), as [`run_bank`] does (without trace).
+/// `None` if an input or a measurement is not finite (the scalar path's handling of those — an
+/// observer that refuses the sample — is not reproduced in lanes: run those trajectories one at a
+/// time).
 ///
 /// Complexity: `samples` calls of [`BankLanes::step`], and one of [`BankLanes::decide`] per lane and
 /// decision instant.
@@ -419,7 +507,7 @@ pub fn run_lanes<K: BankLanes>(
     trajs: &[&Trajectory; LANES],
     (guard, every): (usize, usize),
     undetermined: Undetermined,
-) -> Vec<BankRun> {
+) -> Option<Vec<BankRun>> {
     let samples = trajs[0].t.len();
     assert!(every >= 1, "decision instants at least one sample apart");
     assert!(
@@ -429,15 +517,24 @@ pub fn run_lanes<K: BankLanes>(
             && t.truth.len() == samples),
         "the trajectories of a block of lanes have one length"
     );
+    // Sliced to their length once, so that indexing them by sample needs no further checks.
+    let us: [&[f64]; LANES] = std::array::from_fn(|l| &trajs[l].u[..samples]);
+    let ys: [&[f64]; LANES] = std::array::from_fn(|l| &trajs[l].y[..samples]);
+    let truths: [&[usize]; LANES] = std::array::from_fn(|l| &trajs[l].truth[..samples]);
     let mut decisions: Vec<Vec<DecisionRecord>> = (0..LANES)
-        .map(|_| Vec::with_capacity(samples.saturating_sub(guard).div_ceil(every.max(1))))
+        .map(|_| Vec::with_capacity(samples.saturating_sub(guard).div_ceil(every)))
         .collect();
     // Samples to the next decision instant (`k ≥ guard`, `(k − guard) % every == 0`), counted down
     // instead of divided.
     let mut to_next = guard;
+    let inf = V::splat(f64::INFINITY);
     for k in 0..samples {
-        let u: [f64; LANES] = std::array::from_fn(|l| trajs[l].u[k]);
-        let y: [f64; LANES] = std::array::from_fn(|l| trajs[l].y[k]);
+        let u: [f64; LANES] = std::array::from_fn(|l| us[l][k]);
+        let y: [f64; LANES] = std::array::from_fn(|l| ys[l][k]);
+        // Finite: |z| < ∞ (false for NaN).
+        if (V::new(u).abs().cmp_lt(inf) & V::new(y).abs().cmp_lt(inf)).move_mask() != (1 << LANES) - 1 {
+            return None;
+        }
         bank.step(k, &u, &y);
         if to_next > 0 {
             to_next -= 1;
@@ -447,19 +544,21 @@ pub fn run_lanes<K: BankLanes>(
                 d.push(DecisionRecord {
                     k,
                     decided: bank.decide(k, l),
-                    truth: trajs[l].truth[k],
+                    truth: truths[l][k],
                 });
             }
         }
     }
-    decisions
-        .into_iter()
-        .map(|decisions| BankRun {
-            decisions,
-            undetermined,
-            trace: None,
-        })
-        .collect()
+    Some(
+        decisions
+            .into_iter()
+            .map(|decisions| BankRun {
+                decisions,
+                undetermined,
+                trace: None,
+            })
+            .collect(),
+    )
 }
 
 /// Run a bank over a block of trajectories: for every `trajs[i]` the result of
@@ -470,24 +569,19 @@ pub fn run_lanes<K: BankLanes>(
 /// Complexity: as [`run_bank`] for each trajectory, with the per-lane arithmetic vectorised.
 pub(crate) fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) -> Vec<BankRun> {
     let one_length = trajs.windows(2).all(|w| w[0].t.len() == w[1].t.len());
-    let complete = || {
-        trajs.iter().all(|t| {
-            let k = t.t.len();
-            t.u.len() == k
-                && t.y.len() == k
-                && t.truth.len() == k
-                && t.u.iter().chain(&t.y).all(|v| v.is_finite())
-        })
-    };
+    let consistent = trajs.iter().all(|t| {
+        let k = t.t.len();
+        t.u.len() == k && t.y.len() == k && t.truth.len() == k
+    });
     match (&design.observers, &design.bank.decision) {
         (Observers::Luenberger(obs), Decision::Luenberger(dec))
             if !trajs.is_empty()
                 && one_length
+                && consistent
                 && matches!(
                     dec.rule,
                     LuenbergerRule::SmallestResidual | LuenbergerRule::Threshold { .. }
-                )
-                && complete() =>
+                ) =>
         {
             let h = plant.simulation.sample_time;
             let instants = crate::bank::decision_instants(&design.bank.decision, h, trajs[0].t.len());
@@ -497,11 +591,13 @@ pub(crate) fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajec
                 // A short block is filled with its first trajectory, whose results are dropped.
                 let lanes: [&Trajectory; LANES] =
                     std::array::from_fn(|l| &chunk[if l < chunk.len() { l } else { 0 }]);
-                let runs = by_dim!(
+                match by_dim!(
                     plant.n(),
                     luenberger_lanes(plant, obs, dec, &lanes, instants, undetermined)
-                );
-                out.extend(runs.into_iter().take(chunk.len()));
+                ) {
+                    Some(runs) => out.extend(runs.into_iter().take(chunk.len())),
+                    None => out.extend(chunk.iter().map(|t| run_bank(plant, design, t, false))),
+                }
             }
             out
         }
@@ -517,7 +613,7 @@ fn luenberger_lanes<const N: usize>(
     trajs: &[&Trajectory; LANES],
     instants: (usize, usize),
     undetermined: Undetermined,
-) -> Vec<BankRun> {
+) -> Option<Vec<BankRun>> {
     let mut bank = LuenbergerLanes::<N>::new(plant, obs, dec);
     run_lanes(&mut bank, trajs, instants, undetermined)
 }

@@ -78,15 +78,28 @@ impl Rng {
     }
 }
 
+/// [`normal_lanes`] for `count` samples in a row, appended to `out`: the deviates that `count` calls
+/// would give, one call per sample. Drawn together, the samples' transforms overlap in the
+/// processor (one sample's logarithm, division and square root are a long chain of dependent
+/// operations; several samples' chains are independent), which one call per sample cannot.
+pub(crate) fn normals_ahead(
+    rngs: &mut [Rng; LANES],
+    draw: &[bool; LANES],
+    count: usize,
+    out: &mut Vec<[f64; LANES]>,
+) {
+    out.extend((0..count).map(|_| normal_lanes(rngs, draw)));
+}
+
 /// A standard normal deviate from each of `LANES` sources: for every lane, the value
 /// `rngs[l].normal()` returns (bit for bit, the sources left in the same states), for the lanes
 /// with `draw[l]` (the others get 0 and their sources are not touched). The transforms of the lanes
 /// that need a new pair are evaluated together.
+#[inline(always)]
 pub(crate) fn normal_lanes(rngs: &mut [Rng; LANES], draw: &[bool; LANES]) -> [f64; LANES] {
     let mut out = [0.0; LANES];
     let mut need = [false; LANES];
-    let mut ln = [LogArg::new(1.0); LANES];
-    let mut turn = [TurnArg::new(0.0); LANES];
+    let (mut u1, mut u2) = ([1.0; LANES], [0.0; LANES]);
     for l in 0..LANES {
         if !draw[l] {
             continue;
@@ -94,29 +107,85 @@ pub(crate) fn normal_lanes(rngs: &mut [Rng; LANES], draw: &[bool; LANES]) -> [f6
         match rngs[l].spare.take() {
             Some(z) => out[l] = z,
             None => {
-                let (u1, u2) = rngs[l].pair_uniforms();
-                (ln[l], turn[l]) = (LogArg::new(u1), TurnArg::new(u2));
+                (u1[l], u2[l]) = rngs[l].pair_uniforms();
                 need[l] = true;
             }
         }
     }
     if need.iter().any(|&n| n) {
-        let (f, k, g) = (ln.map(|a| a.f), ln.map(|a| a.k), turn.map(|a| a.g));
-        let log = log_core(LaneV::new(f), LaneV::new(k));
-        let r = (LaneV::splat(-2.0) * log).sqrt();
-        let (s, c) = sin_cos_core(LaneV::new(g));
-        let (r, s, c) = (r.to_array(), s.to_array(), c.to_array());
-        for l in (0..LANES).filter(|&l| need[l]) {
-            let (s, c) = turn[l].finish((s[l], c[l]));
-            rngs[l].spare = Some(r[l] * s);
-            out[l] = r[l] * c;
+        // The reductions of `LogArg` and `TurnArg`, lane by lane the same exact operations.
+        let (f, k) = log_arg_lanes(LaneV::new(u1));
+        let r = (LaneV::splat(-2.0) * log_core(f, k)).sqrt();
+        let turn = TurnLanes::new(LaneV::new(u2));
+        let (s, c) = turn.finish(sin_cos_core(turn.g));
+        let (zs, zc) = ((r * s).to_array(), (r * c).to_array());
+        for l in 0..LANES {
+            if need[l] {
+                rngs[l].spare = Some(zs[l]);
+                out[l] = zc[l];
+            }
         }
     }
     out
 }
 
+/// [`LogArg::new`] on every lane: the same integer operations on the bits, the exponent converted
+/// exactly (`2⁵² + k` read as a double, less `2⁵² + 1023`).
+#[inline(always)]
+fn log_arg_lanes(x: LaneV) -> (LaneV, LaneV) {
+    let bits: U64V = bytemuck::cast(x);
+    let c = U64V::splat;
+    let high = bits >> 32;
+    let hx = high & c(0x000f_ffff);
+    let i = (hx + c(0x95f64)) & c(0x0010_0000);
+    let m = ((hx | (i ^ c(0x3ff0_0000))) << 32) | (bits & c(0xffff_ffff));
+    let f = bytemuck::cast::<U64V, LaneV>(m) - LaneV::splat(1.0);
+    let biased = (high >> 20) + (i >> 20);
+    let k = bytemuck::cast::<U64V, LaneV>(biased + c(0x4330_0000_0000_0000))
+        - LaneV::splat(4_503_599_627_371_519.0);
+    (f, k)
+}
+
+/// [`TurnArg`] on every lane, its integers as masks: the quadrant `q` counted by comparisons
+/// (`4u ≥ 1, 2, 3`), the same `g`, swaps and sign changes.
+struct TurnLanes {
+    g: LaneV,
+    swap: LaneV,
+    sin_sign: LaneV,
+    cos_sign: LaneV,
+}
+
+impl TurnLanes {
+    #[inline(always)]
+    fn new(u: LaneV) -> Self {
+        let c = LaneV::splat;
+        let t = c(4.0) * u;
+        let (ge1, ge2, ge3) = (t.cmp_ge(c(1.0)), t.cmp_ge(c(2.0)), t.cmp_ge(c(3.0)));
+        let one = c(1.0);
+        let q = (ge1 & one) + (ge2 & one) + (ge3 & one);
+        let f = t - q;
+        let sign = c(-0.0);
+        TurnLanes {
+            g: f.min(one - f),
+            swap: (ge1 ^ ge2 ^ ge3) ^ f.cmp_gt(c(0.5)),
+            sin_sign: ge2 & sign,
+            cos_sign: (ge1 ^ ge3) & sign,
+        }
+    }
+
+    #[inline(always)]
+    fn finish(&self, (s, c): (LaneV, LaneV)) -> (LaneV, LaneV) {
+        (
+            self.swap.blend(c, s) ^ self.sin_sign,
+            self.swap.blend(s, c) ^ self.cos_sign,
+        )
+    }
+}
+
 use crate::batch::LANES;
 type LaneV = wide::f64x4;
+type U64V = wide::u64x4;
+use wide::{CmpGe, CmpGt};
 
 /// What the arithmetic of the transform needs: `+ − × ÷` (IEEE, correctly rounded), on one value or
 /// on every lane.
@@ -371,5 +440,15 @@ mod tests {
         for l in 0..LANES {
             assert_eq!(lanes[l].next_u64(), single[l].next_u64());
         }
+        // Ahead, many samples at once: the same.
+        let mut ahead = Vec::new();
+        normals_ahead(&mut lanes, &[true, false, true, true], 77, &mut ahead);
+        for z in &ahead {
+            for l in [0, 2, 3] {
+                assert_eq!(z[l].to_bits(), single[l].normal().to_bits());
+            }
+            assert_eq!(z[1], 0.0);
+        }
+        assert_eq!(lanes[1].next_u64(), single[1].next_u64());
     }
 }
