@@ -6,12 +6,17 @@
 //! `examples/auv/gravimeter-paper.toml` alone, with the harmonics (time-varying bounds, feed-forward)
 //! and without (amplitude-sum box, no feed-forward), as nanoseconds per sample beyond the simulation.
 //!
+//! Then milliseconds per run of the plant + Luenberger bank, one run at a time against blocks of runs
+//! in lanes (`Simulator::run_block_into`, `run_bank_block`), same run, one thread, 2 000 runs of
+//! the gravimeter, with their decisions checked equal.
+//!
 //! Run: `cargo bench -p dyndiag-functional --bench bank`.
 
 use std::process::Command;
 use std::time::Instant;
 
-use dyndiag_functional::bank::{design, run_bank};
+use dyndiag_functional::bank::{BankDesign, design, run_bank, run_bank_block};
+use dyndiag_functional::batch::LANES;
 use dyndiag_functional::rng::Rng;
 use dyndiag_functional::scenario::{RunSettings, Simulator, hypotheses};
 use dyndiag_plant::{BankKind, Plant};
@@ -85,6 +90,87 @@ fn main() {
         None => println!("(python3 with numpy, scipy and control not available: no comparison)"),
     }
     knowledge_cost(root);
+    lanes_against_single_runs(&plant, &sim, &banks[luenberger], &settings);
+}
+
+/// CPU time of this thread so far (Linux: `/proc/thread-self/schedstat`), `None` elsewhere: on a
+/// machine shared with other jobs it is steadier than the wall clock.
+fn thread_cpu() -> Option<std::time::Duration> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: u64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(std::time::Duration::from_nanos(ns))
+}
+
+/// Wall and CPU seconds of `f`.
+fn timed(f: impl FnOnce()) -> (f64, Option<f64>) {
+    let (t, c) = (Instant::now(), thread_cpu());
+    f();
+    let wall = t.elapsed().as_secs_f64();
+    (wall, c.zip(thread_cpu()).map(|(a, b)| (b - a).as_secs_f64()))
+}
+
+/// Milliseconds per run of the plant + Luenberger bank, one run at a time and in blocks of
+/// `2 · LANES` runs (as a campaign's workers), in alternating rounds over the same runs.
+fn lanes_against_single_runs(plant: &Plant, sim: &Simulator, bank: &BankDesign, settings: &RunSettings) {
+    let (rounds, per_round) = (4, 500u64);
+    let block = 2 * LANES as u64;
+    let mut single = (0.0, 0.0, 0usize);
+    let mut lanes = (0.0, 0.0, 0usize);
+    let (mut trajs, mut rngs) = (Vec::new(), Vec::new());
+    for round in 0..rounds {
+        let runs = round * per_round..(round + 1) * per_round;
+        let (wall, cpu) = timed(|| {
+            for r in runs.clone() {
+                let traj = sim.run(plant, settings, &mut Rng::for_run(1, 0, r));
+                single.2 += run_bank(plant, bank, &traj, false).tally().1;
+            }
+        });
+        single.0 += wall;
+        single.1 += cpu.unwrap_or(wall);
+        let (wall, cpu) = timed(|| {
+            let mut r0 = runs.start;
+            while r0 < runs.end {
+                rngs.clear();
+                rngs.extend((r0..(r0 + block).min(runs.end)).map(|r| Rng::for_run(1, 0, r)));
+                sim.run_block_into(plant, settings, &mut rngs, &mut trajs);
+                lanes.2 += run_bank_block(plant, bank, &trajs)
+                    .iter()
+                    .map(|b| b.tally().1)
+                    .sum::<usize>();
+                r0 += block;
+            }
+        });
+        lanes.0 += wall;
+        lanes.1 += cpu.unwrap_or(wall);
+    }
+    assert_eq!(single.2, lanes.2, "the same wrong decisions either way");
+    let ms = |s: f64| s * 1e3 / (rounds * per_round) as f64;
+    println!();
+    println!(
+        "plant + Luenberger bank, gravimeter, {} runs of {} samples, one thread (ms per run):",
+        rounds * per_round,
+        plant.simulation.samples()
+    );
+    println!();
+    println!("| path | wall | CPU |");
+    println!("|---|---:|---:|");
+    println!(
+        "| one run at a time (`Simulator::run`, `run_bank`) | {:.3} | {:.3} |",
+        ms(single.0),
+        ms(single.1)
+    );
+    println!(
+        "| blocks of {block} runs in lanes of {LANES} (`run_block_into`, `run_bank_block`) | {:.3} | {:.3} |",
+        ms(lanes.0),
+        ms(lanes.1)
+    );
+    println!();
+    println!(
+        "lanes / one at a time: x{:.2} (wall), x{:.2} (CPU); wrong decisions: {} either way",
+        single.0 / lanes.0,
+        single.1 / lanes.1,
+        single.2
+    );
 }
 
 /// Nanoseconds per sample of each bank of the paper-regime plant beyond the simulation, in one run.

@@ -1,22 +1,25 @@
 //! Runs in lanes: blocks of simulated runs advanced together, sample by sample.
 //!
 //! The state of a block of [`LANES`] runs is kept as a structure of arrays — for every state
-//! component one array with a lane per run — so that the arithmetic of all lanes is the same
-//! instruction on adjacent memory and the compiler vectorises it. The common small state
-//! dimensions (n ≤ [`MAX_FIXED_DIM`]) get kernels whose loops have constant bounds (no bounds
-//! checks, fully unrolled over the state); other dimensions use the same code with a runtime
-//! dimension.
+//! component one 4-wide vector (`wide::f64x4`) with a lane per run — so that the arithmetic of all
+//! lanes is one vector instruction. The common small state dimensions (n ≤ [`MAX_FIXED_DIM`]) get
+//! kernels whose loops have constant bounds (no bounds checks, fully unrolled over the state, the
+//! rows' sums in registers); other dimensions use the same operations with a runtime dimension.
+//! The noise deviates are drawn 64 samples ahead, their transforms evaluated for the four lanes
+//! at once (`crate::rng`).
 //!
 //! # Bit-identity
 //! Every lane performs exactly the floating-point operations of the one-at-a-time code for its run,
 //! in the same order: [`crate::scenario::Simulator::run`] for the plant (each row of `A x`
 //! accumulated column by column as `nalgebra`'s `gemv` does, then `u b`, then the harmonics'
 //! responses; the generators advanced by the same rotation and re-anchored at the same samples)
-//! and [`crate::bank::run_bank`] for the banks (the observer's residual, update and windowed RMS).
-//! Rust does not contract `a * b + c` into a fused multiply-add, so the same operations in the same
-//! order give the same bits. Each run draws from its own [`Rng`], in the order that `Simulator::run`
-//! documents. A block therefore gives, run by run, the trajectories and decisions of the scalar path
-//! bit for bit, whatever the block size, the position of a run in its block or the other runs in it.
+//! and [`crate::bank::run_bank`] for the banks (the observer's residual, update and windowed RMS,
+//! the same decision rule). The vector operations are the IEEE operations lane by lane, and Rust
+//! does not contract `a * b + c` into a fused multiply-add, so the same operations in the same
+//! order give the same bits (with or without AVX enabled in the build). Each run draws from its
+//! own [`Rng`], in the order that `Simulator::run` documents. A block therefore gives, run by run,
+//! the trajectories and decisions of the scalar path bit for bit, whatever the block size, the
+//! position of a run in its block or the other runs in it (`tests/batch.rs`).
 //!
 //! # Runs that end early
 //! A run that diverges ([`Trajectory::diverged`]) stops recording at the sample where the scalar
@@ -25,11 +28,18 @@
 //! trajectories of one length with finite inputs and outputs; any other block is run one
 //! trajectory at a time by [`crate::bank::run_bank`] (the same results, at the scalar cost).
 //!
+//! # Cost
+//! Gravimeter (n = 4, 5 harmonics, 6001 samples), one thread, plant + Luenberger bank:
+//! about 0.25 ms per run against 1.3 ms one run at a time (`benches/bank.rs`). The same
+//! `O(samples · n (n + harmonics))` per run as the scalar path; the block's trajectories are held
+//! (`O(runs · samples)`).
+//!
 //! # Extending to other banks
 //! A kind of bank runs in lanes by implementing [`BankLanes`] (advance every lane by one sample,
 //! decide for one lane); [`run_lanes`] drives it over a block of trajectories and records the
-//! decisions exactly as [`crate::bank::run_bank`] does. The Luenberger bank is the only kind
-//! implemented so far; interval, Tang and Kalman banks are run one trajectory at a time.
+//! decisions exactly as [`crate::bank::run_bank`] does, and [`crate::bank::run_bank_block`]
+//! dispatches to it. The Luenberger bank is the only kind implemented so far; interval, Tang and
+//! Kalman banks are run one trajectory at a time.
 
 use dyndiag_observers::{HarmonicForcing, LuenbergerObserver, PointObserver};
 use dyndiag_plant::{Decision, LuenbergerDecision, LuenbergerRule, Plant, Undetermined};
