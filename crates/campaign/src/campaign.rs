@@ -878,7 +878,9 @@ impl FirstDivergence {
 /// `Rng::for_run(fault_stream(seed, i), c, r)` ([`fault_stream`]: the first hypothesis' runs are those
 /// of `Rng::for_run(seed, c, r)`) and is evaluated by every bank (common random numbers: the banks are
 /// compared on the same runs). The results are sums of integers in a fixed order, so they are
-/// identical for any number of threads.
+/// identical for any number of threads. Workers take blocks of up to [`RUN_BLOCK`] runs of one cell
+/// and hypothesis, simulated side by side and run through the banks together (Luenberger banks in
+/// lanes, bit for bit what one run at a time gives: [`evaluate_in_blocks`]).
 ///
 /// The options are checked and the memory planned first ([`plan`]; its warnings are kept in
 /// [`Results::warnings`]); a run that diverges (its state leaves the finite range) ends the campaign
