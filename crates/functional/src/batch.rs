@@ -120,6 +120,9 @@ pub(crate) fn simulate_block(
 ) {
     out.truncate(rngs.len());
     out.resize_with(rngs.len(), Trajectory::empty);
+    if rngs.is_empty() {
+        return;
+    }
     if s.keep_states {
         for (o, r) in out.iter_mut().zip(rngs) {
             *o = sim.run(plant, s, r);

@@ -324,3 +324,35 @@ fn diverging_runs_stop_where_single_runs_stop() {
         assert_same_run(a, &run_bank(&p, &d, t, false), "diverged");
     }
 }
+
+#[test]
+fn no_runs_states_kept_and_reused_buffers() {
+    let p = gravimeter(3.0);
+    let hyps = hypotheses(&p, Some(0.5)).unwrap();
+    let sim = Simulator::new(&p, hyps);
+    let mut settings = RunSettings {
+        fault: Some(0),
+        disturbance_scale: 1.0,
+        keep_states: false,
+    };
+    assert!(sim.run_block(&p, &settings, &mut []).is_empty());
+    // Buffers of a longer block, reused for a shorter one: overwritten, then truncated.
+    let mut out = Vec::new();
+    let mut rngs: Vec<Rng> = (0..6).map(|r| Rng::for_run(2, 0, r)).collect();
+    sim.run_block_into(&p, &settings, &mut rngs, &mut out);
+    let mut rngs: Vec<Rng> = (10..13).map(|r| Rng::for_run(2, 0, r)).collect();
+    sim.run_block_into(&p, &settings, &mut rngs, &mut out);
+    assert_eq!(out.len(), 3);
+    for (i, t) in out.iter().enumerate() {
+        let single = sim.run(&p, &settings, &mut Rng::for_run(2, 0, 10 + i as u64));
+        assert_same_trajectory(t, &single, &format!("reused {i}"));
+    }
+    // Runs that keep their states are simulated one at a time: the states are there.
+    settings.keep_states = true;
+    let mut rngs = vec![Rng::for_run(2, 0, 0)];
+    let kept = sim.run_block(&p, &settings, &mut rngs);
+    let single = sim.run(&p, &settings, &mut Rng::for_run(2, 0, 0));
+    assert_eq!(kept[0].x.len(), kept[0].t.len());
+    assert_eq!(kept[0].x, single.x);
+    assert_eq!(kept[0].y, single.y);
+}
