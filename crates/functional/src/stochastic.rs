@@ -498,12 +498,190 @@ struct Track {
 /// alive: an early wrong decision does not corrupt the disturbance estimate of the history that
 /// later wins.
 ///
-/// Complexity: `O(samples · tracks · hypotheses · N² )` (spawning at every grid instant).
+/// # Implementation
+/// Every track has its own estimate, but all tracks are at the same position of their filters' gain
+/// schedules (every history starts from the bank's filters and steps at every sample; a child
+/// continues its parent's position), so the tracks in one state share one filter design at every
+/// sample. Their estimates are kept by component, one block per state, and advanced together by
+/// [`KalmanFilter::step_columns`] (the inner loops over tracks are vector instructions); the blocks
+/// are rebuilt only at the grid instants, where tracks spawn and are pruned. The result is that of
+/// [`run_tracks_one_by_one`] (one filter per track, the reference) bit for bit — the same
+/// operations per track in the same order, the same order of tracks for sorting and ties
+/// (`tests/tracks.rs`); if the bank's filters are not all at one position of their schedules or
+/// not of one dimension, [`run_tracks_one_by_one`] runs instead.
+///
+/// Complexity: `O(samples · tracks · (nnz(A) + N))` for the filters plus, every `grid` samples,
+/// `O(tracks · hypotheses · (N + log(tracks · hypotheses)))` to spawn, sort, prune and re-lay the
+/// estimates; memory `O(tracks · hypotheses · N)`.
 ///
 /// Reference: D. B. Reid, "An algorithm for tracking multiple targets", IEEE TAC 24 (1979) 843–854;
 /// the switching-model view is that of Y. Bar-Shalom, X. R. Li, T. Kirubarajan, *Estimation with
 /// Applications to Tracking and Navigation* (2001), ch. 11.
 pub fn run_tracks(
+    bank: &KalmanBank,
+    u: &[f64],
+    y: &[f64],
+    s: &TrackSettings,
+) -> (Vec<(usize, usize)>, Vec<Option<usize>>) {
+    let filters = &bank.filters;
+    let nh = filters.len();
+    let Some(first) = filters.first() else {
+        return run_tracks_one_by_one(bank, u, y, s);
+    };
+    let (n, mut steps) = (first.n(), first.steps());
+    if filters.iter().any(|f| f.n() != n || f.steps() != steps) {
+        return run_tracks_one_by_one(bank, u, y, s);
+    }
+    let samples = y.len();
+    let grid = s.grid.max(1);
+    let keep = s.tracks.max(1);
+    // The tracks in the order of the reference's list; `col` is the track's column in the block of
+    // its state.
+    let mut tracks: Vec<TrackMeta> = (0..nh)
+        .map(|i| TrackMeta {
+            mode: i,
+            col: 0,
+            score: 0.0,
+            last_switch: 0,
+        })
+        .collect();
+    let mut blocks: Vec<Columns> = filters
+        .iter()
+        .map(|f| {
+            let mut b = Columns::default();
+            b.lay_out(n, 1);
+            for (i, &v) in f.estimate().iter().enumerate() {
+                b.x[i * b.stride] = v;
+            }
+            b
+        })
+        .collect();
+    let mut spare: Vec<Columns> = (0..nh).map(|_| Columns::default()).collect();
+    let mut candidates: Vec<(TrackMeta, (usize, usize))> = Vec::new();
+    let mut decisions = Vec::new();
+    let mut per_sample = vec![None; samples];
+    for k in 0..samples {
+        if k > 0 && k.is_multiple_of(grid) {
+            // Every track, then its children in the order the reference appends them; each with
+            // the block and column its estimate comes from.
+            candidates.clear();
+            candidates.extend(tracks.iter().map(|t| (*t, (t.mode, t.col))));
+            for t in &tracks {
+                for j in (0..nh).filter(|&j| j != t.mode) {
+                    candidates.push((
+                        TrackMeta {
+                            mode: j,
+                            col: 0,
+                            score: t.score - s.penalty,
+                            last_switch: k,
+                        },
+                        (t.mode, t.col),
+                    ));
+                }
+            }
+            candidates.sort_by(|a, b| b.0.score.total_cmp(&a.0.score));
+            tracks.clear();
+            let mut from: Vec<(usize, usize)> = Vec::with_capacity(keep);
+            for (t, src) in candidates.drain(..) {
+                if tracks.len() >= keep {
+                    break;
+                }
+                let old = k - t.last_switch >= s.merge_after;
+                let dup = old
+                    && tracks
+                        .iter()
+                        .any(|q| q.mode == t.mode && k - q.last_switch >= s.merge_after);
+                if !dup {
+                    tracks.push(t);
+                    from.push(src);
+                }
+            }
+            // The kept estimates into fresh blocks, in the order of the tracks.
+            let mut count = vec![0usize; nh];
+            for t in tracks.iter_mut() {
+                t.col = count[t.mode];
+                count[t.mode] += 1;
+            }
+            for (b, &m) in spare.iter_mut().zip(&count) {
+                b.lay_out(n, m);
+            }
+            for (t, &(bm, bc)) in tracks.iter().zip(&from) {
+                let (src, dst) = (&blocks[bm], &mut spare[t.mode]);
+                for i in 0..n {
+                    dst.x[i * dst.stride + t.col] = src.x[i * src.stride + bc];
+                }
+            }
+            std::mem::swap(&mut blocks, &mut spare);
+        }
+        let mut advanced = true;
+        for (f, b) in filters.iter().zip(blocks.iter_mut()) {
+            if b.m > 0 {
+                advanced &= f.step_columns(steps, (u[k], y[k]), &b.x, &mut b.next, &mut b.r, b.stride);
+                std::mem::swap(&mut b.x, &mut b.next);
+            }
+        }
+        if advanced {
+            steps = steps.saturating_add(1);
+        }
+        for t in tracks.iter_mut() {
+            t.score += filters[t.mode].log_likelihood_after(steps, blocks[t.mode].r[t.col]);
+        }
+        if k >= s.guard {
+            let best = tracks
+                .iter()
+                .max_by(|a, b| a.score.total_cmp(&b.score))
+                .map_or(0, |t| t.mode);
+            if (k - s.guard).is_multiple_of(s.every.max(1)) {
+                decisions.push((k, best));
+            }
+            per_sample[k] = Some(best);
+        }
+    }
+    (decisions, per_sample)
+}
+
+/// A track of [`run_tracks`]: its state, the column of its estimate in that state's block, its
+/// score and the sample of its last switch.
+#[derive(Clone, Copy, Debug)]
+struct TrackMeta {
+    mode: usize,
+    col: usize,
+    score: f64,
+    last_switch: usize,
+}
+
+/// The estimates of the tracks in one state, by component (`x[i · stride + col]`), with room for
+/// the next ones and the innovations ([`KalmanFilter::step_columns`]'s layout).
+#[derive(Default)]
+struct Columns {
+    m: usize,
+    stride: usize,
+    x: Vec<f64>,
+    next: Vec<f64>,
+    r: Vec<f64>,
+}
+
+impl Columns {
+    /// Room for `m` estimates of dimension `n`, zeroed (the buffers are reused).
+    fn lay_out(&mut self, n: usize, m: usize) {
+        let w = dyndiag_observers::COLUMN_CHUNK;
+        self.m = m;
+        self.stride = m.div_ceil(w) * w;
+        for v in [&mut self.x, &mut self.next] {
+            v.clear();
+            v.resize(n * self.stride, 0.0);
+        }
+        self.r.clear();
+        self.r.resize(self.stride, 0.0);
+    }
+}
+
+/// [`run_tracks`] with one [`KalmanFilter`] per track, stepped one at a time: the reference
+/// implementation, which [`run_tracks`] reproduces bit for bit (kept for tests and as the
+/// benchmark's baseline).
+///
+/// Complexity: `O(samples · tracks · (nnz(A) + N))`, plus the spawning and pruning.
+pub fn run_tracks_one_by_one(
     bank: &KalmanBank,
     u: &[f64],
     y: &[f64],

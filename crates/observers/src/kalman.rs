@@ -481,13 +481,146 @@ impl KalmanFilter {
 
     /// `log N(r; 0, S)` for the innovation `r` of the step just taken.
     pub fn log_likelihood(&self, r: f64) -> f64 {
-        let (s, log_2pi_s) = match self.step.checked_sub(1).and_then(|k| self.d.schedule.get(k)) {
+        self.log_likelihood_after(self.step, r)
+    }
+
+    /// `log N(r; 0, S)` for the innovation `r` of the step that brought a filter of this design to
+    /// position `steps` of its gain schedule ([`steps`](Self::steps) after that step):
+    /// [`log_likelihood`](Self::log_likelihood) of such a filter, for estimates advanced by
+    /// [`step_columns`](Self::step_columns). O(1).
+    pub fn log_likelihood_after(&self, steps: usize, r: f64) -> f64 {
+        let (s, log_2pi_s) = match steps.checked_sub(1).and_then(|k| self.d.schedule.get(k)) {
             Some((_, s, l)) => (*s, *l),
             None => (self.d.s, self.d.log_2pi_s),
         };
         -0.5 * (log_2pi_s + r * r / s)
     }
+
+    /// Advance several estimates of this filter's design by one sample with the same input `u` and
+    /// measurement `y`, all at position `steps` of the gain schedule (as [`steps`](Self::steps)
+    /// reports for a filter holding that estimate).
+    ///
+    /// The estimates are stored by component: component `i` of estimate `t` is `x[i · stride + t]`,
+    /// for `t < stride`; `stride` is a multiple of [`COLUMN_CHUNK`] (columns beyond those in use are
+    /// advanced too and should hold finite values, e.g. zeros). The next estimates are written to
+    /// `next` in the same layout and the innovations to `r[t]`.
+    ///
+    /// # Guarantee
+    /// For every column, exactly the floating-point operations of [`PointObserver::step`] on a
+    /// filter holding that estimate, in the same order, so the results are the same bits: the
+    /// innovation `y − Σ c_j x_j` (summed from −0 in the order of `j`), then `A x` (compressed rows
+    /// summed from −0 in the order of the row's entries, or the dense product column by column),
+    /// `u b_i + ·`, `r k_i + ·`. If `u` or `y` is not finite the step is refused as there: every
+    /// innovation is `+∞`, `next` is a copy of `x`, and the caller must not advance its position in
+    /// the schedule.
+    ///
+    /// # Complexity
+    /// `O(stride · (nnz(A) + 3n))` with no allocation; the inner loops run over [`COLUMN_CHUNK`]
+    /// consecutive columns with one coefficient, which compile to vector instructions. Returns
+    /// `false` for a refused step.
+    ///
+    /// # Panics
+    /// If `stride` is not a multiple of [`COLUMN_CHUNK`] or a slice is shorter than `n · stride`
+    /// (`r`: `stride`).
+    pub fn step_columns(
+        &self,
+        steps: usize,
+        (u, y): (f64, f64),
+        x: &[f64],
+        next: &mut [f64],
+        r: &mut [f64],
+        stride: usize,
+    ) -> bool {
+        const W: usize = COLUMN_CHUNK;
+        let d = &*self.d;
+        let n = d.a.nrows();
+        assert!(
+            stride.is_multiple_of(W),
+            "stride {stride} is not a multiple of {W}"
+        );
+        let (x, next, r) = (&x[..n * stride], &mut next[..n * stride], &mut r[..stride]);
+        if !(u.is_finite() && y.is_finite()) {
+            r.fill(f64::INFINITY);
+            next.copy_from_slice(x);
+            return false;
+        }
+        let gain = match d.schedule.get(steps) {
+            Some((k, _, _)) => k,
+            None => &d.k,
+        };
+        // Eight columns at a time where there are eight, then the last four: the sums of a chunk
+        // stay in registers.
+        let mut c = 0;
+        while c + 2 * W <= stride {
+            columns_chunk::<{ 2 * W }>(d, gain, (u, y), x, next, r, (stride, c));
+            c += 2 * W;
+        }
+        if c < stride {
+            columns_chunk::<W>(d, gain, (u, y), x, next, r, (stride, c));
+        }
+        true
+    }
 }
+
+/// [`KalmanFilter::step_columns`] for the `C` columns from `c0`.
+#[inline(always)]
+fn columns_chunk<const C: usize>(
+    d: &Design,
+    gain: &DVector<f64>,
+    (u, y): (f64, f64),
+    x: &[f64],
+    next: &mut [f64],
+    r: &mut [f64],
+    (stride, c0): (usize, usize),
+) {
+    let n = d.a.nrows();
+    let col = |j: usize| -> &[f64; C] { x[j * stride + c0..][..C].try_into().expect("C columns") };
+    // The innovations.
+    let mut cx = [-0.0f64; C];
+    for (j, &cj) in d.c.iter().enumerate() {
+        let xj = col(j);
+        for l in 0..C {
+            cx[l] += cj * xj[l];
+        }
+    }
+    let rc: [f64; C] = std::array::from_fn(|l| y - cx[l]);
+    r[c0..c0 + C].copy_from_slice(&rc);
+    // The next estimate, row by row.
+    for i in 0..n {
+        let mut acc = [-0.0f64; C];
+        match &d.sparse_a {
+            Some(sa) => {
+                for &(j, v) in &sa.entries[sa.starts[i]..sa.starts[i + 1]] {
+                    let xj = col(j);
+                    for l in 0..C {
+                        acc[l] += v * xj[l];
+                    }
+                }
+            }
+            None => {
+                // `gemv(1, A, x, 0)`: A[i,0] x_0, then A[i,j] x_j + acc.
+                let (ai0, x0) = (d.a[(i, 0)], col(0));
+                for l in 0..C {
+                    acc[l] = ai0 * x0[l];
+                }
+                for j in 1..n {
+                    let (aij, xj) = (d.a[(i, j)], col(j));
+                    for l in 0..C {
+                        acc[l] += aij * xj[l];
+                    }
+                }
+            }
+        }
+        let (ub, gi) = (u * d.b[i], gain[i]);
+        let out: &mut [f64; C] = (&mut next[i * stride + c0..][..C]).try_into().expect("C columns");
+        for l in 0..C {
+            out[l] = rc[l] * gi + (ub + acc[l]);
+        }
+    }
+}
+
+/// The columns [`KalmanFilter::step_columns`] advances at a time: its `stride` is a multiple of it.
+pub const COLUMN_CHUNK: usize = 4;
 
 impl PointObserver for KalmanFilter {
     fn n(&self) -> usize {

@@ -67,7 +67,9 @@ pub use discretise::{Discrete, DiscretiseOptions, MAX_SCALED_NORM, Majorant, dis
 pub use error::{DesignError, DiscretiseError, InputError, PlacementError, RankError, Route, SearchError};
 pub use harmonic::{HarmonicBound, HarmonicForcing, PHASE_ROUNDING, ProjectedForcing};
 pub use interval::{IntervalObserver, IntervalOptions, SteadyState};
-pub use kalman::{KalmanError, KalmanFilter, MAX_SCHEDULE_BYTES, filter_riccati, riccati_residual, van_loan};
+pub use kalman::{
+    COLUMN_CHUNK, KalmanError, KalmanFilter, MAX_SCHEDULE_BYTES, filter_riccati, riccati_residual, van_loan,
+};
 pub use luenberger::LuenbergerObserver;
 pub use nalgebra::Complex;
 pub use optimise::{

@@ -251,3 +251,105 @@ fn a_sparse_a_steps_as_the_explicit_recursion_and_copies_are_independent() {
     }
     assert_eq!(copy.estimate(), f.estimate());
 }
+
+/// A small deterministic source for the generated cases below.
+struct Lcg(u64);
+
+impl Lcg {
+    fn unit(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((self.0 >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0
+    }
+}
+
+/// A random filter of dimension `n`: `A` with a share `zeros` of zero entries off the diagonal
+/// (a share above one half is stepped by compressed rows, below by the dense product), spectral
+/// radius below 1, a time-varying gain schedule from a prior (`with_prior`).
+fn random_filter(g: &mut Lcg, n: usize, zeros: f64) -> KalmanFilter {
+    let mut a = DMatrix::<f64>::zeros(n, n);
+    for i in 0..n {
+        for j in 0..n {
+            if i == j || (g.unit() + 1.0) / 2.0 >= zeros {
+                a[(i, j)] = g.unit() * 0.9 / n as f64 + if i == j { 0.5 } else { 0.0 };
+            }
+        }
+    }
+    let b = DVector::from_fn(n, |_, _| g.unit());
+    let c = RowDVector::from_fn(n, |_, _| g.unit() + if g.unit() > 0.0 { 0.5 } else { -0.5 });
+    let q = DMatrix::<f64>::identity(n, n) * 1e-3;
+    let p0 = DMatrix::<f64>::identity(n, n);
+    KalmanFilter::with_prior(&a, &b, &c, &q, 1e-2, &p0, 300).unwrap()
+}
+
+/// `step_columns` against `step` of one filter per column: the same innovations, estimates and
+/// likelihoods bit for bit, at every position of the gain schedule and past it, for dense and
+/// compressed-row `A`, any number of columns (strides of one and several chunks, unused columns),
+/// and a refused step (non-finite input or measurement) that leaves every estimate and the position
+/// unchanged.
+#[test]
+fn columns_step_as_one_filter_per_column_bit_for_bit() {
+    let mut g = Lcg(17);
+    for case in 0..24 {
+        let n = 1 + case % 9;
+        let zeros = if case % 2 == 0 { 0.8 } else { 0.1 };
+        let f = random_filter(&mut g, n, zeros);
+        assert!(f.schedule_len() > 0, "case {case}: a schedule to walk through");
+        let m = 1 + (case * 5) % 19;
+        let stride = m.div_ceil(dyndiag_observers::COLUMN_CHUNK) * dyndiag_observers::COLUMN_CHUNK;
+        let mut scalar: Vec<KalmanFilter> = (0..m)
+            .map(|_| {
+                let mut s = f.clone();
+                s.reset(&DVector::from_fn(n, |_, _| g.unit())).unwrap();
+                s
+            })
+            .collect();
+        let mut x = vec![0.0; n * stride];
+        for (t, s) in scalar.iter().enumerate() {
+            for i in 0..n {
+                x[i * stride + t] = s.estimate()[i];
+            }
+        }
+        let (mut next, mut r) = (vec![0.0; n * stride], vec![0.0; stride]);
+        let mut steps = 0;
+        let last = f.schedule_len() + 20;
+        for k in 0..last {
+            let (mut u, mut y) = (g.unit(), g.unit());
+            if k == 7 {
+                y = f64::NAN;
+            }
+            if k == 11 {
+                u = f64::INFINITY;
+            }
+            let advanced = f.step_columns(steps, (u, y), &x, &mut next, &mut r, stride);
+            assert_eq!(advanced, u.is_finite() && y.is_finite(), "case {case}, step {k}");
+            if advanced {
+                steps += 1;
+            }
+            std::mem::swap(&mut x, &mut next);
+            for (t, s) in scalar.iter_mut().enumerate() {
+                let rs = s.step(u, y).unwrap_or(f64::INFINITY);
+                assert_eq!(s.steps(), steps, "case {case}, step {k}");
+                assert_eq!(
+                    r[t].to_bits(),
+                    rs.to_bits(),
+                    "case {case}, step {k}, column {t}: innovation"
+                );
+                assert_eq!(
+                    f.log_likelihood_after(steps, r[t]).to_bits(),
+                    s.log_likelihood(rs).to_bits(),
+                    "case {case}, step {k}, column {t}: likelihood"
+                );
+                for i in 0..n {
+                    assert_eq!(
+                        x[i * stride + t].to_bits(),
+                        s.estimate()[i].to_bits(),
+                        "case {case} (n = {n}, zeros {zeros}), step {k}, column {t}, component {i}"
+                    );
+                }
+            }
+        }
+    }
+}
