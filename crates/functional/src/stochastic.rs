@@ -558,6 +558,8 @@ pub fn run_tracks(
         .collect();
     let mut spare: Vec<Columns> = (0..nh).map(|_| Columns::default()).collect();
     let mut candidates: Vec<(TrackMeta, (usize, usize))> = Vec::new();
+    // This sample's input and measurement, once per column.
+    let (mut ucol, mut ycol) = (Vec::new(), Vec::new());
     let mut decisions = Vec::new();
     let mut per_sample = vec![None; samples];
     for k in 0..samples {
@@ -614,9 +616,14 @@ pub fn run_tracks(
             std::mem::swap(&mut blocks, &mut spare);
         }
         let mut advanced = true;
+        let widest = blocks.iter().map(|b| b.stride).max().unwrap_or(0);
+        ucol.clear();
+        ucol.resize(widest, u[k]);
+        ycol.clear();
+        ycol.resize(widest, y[k]);
         for (f, b) in filters.iter().zip(blocks.iter_mut()) {
             if b.m > 0 {
-                advanced &= f.step_columns(steps, (u[k], y[k]), &b.x, &mut b.next, &mut b.r, b.stride);
+                advanced &= f.step_columns(steps, (&ucol, &ycol), &b.x, &mut b.next, &mut b.r, b.stride);
                 std::mem::swap(&mut b.x, &mut b.next);
             }
         }

@@ -496,9 +496,10 @@ impl KalmanFilter {
         -0.5 * (log_2pi_s + r * r / s)
     }
 
-    /// Advance several estimates of this filter's design by one sample with the same input `u` and
-    /// measurement `y`, all at position `steps` of the gain schedule (as [`steps`](Self::steps)
-    /// reports for a filter holding that estimate).
+    /// Advance several estimates of this filter's design by one sample, estimate `t` with input
+    /// `u[t]` and measurement `y[t]`, all at position `steps` of the gain schedule (as
+    /// [`steps`](Self::steps) reports for a filter holding that estimate): several histories of one
+    /// run (the same `u`, `y` in every column) or several runs.
     ///
     /// The estimates are stored by component: component `i` of estimate `t` is `x[i · stride + t]`,
     /// for `t < stride`; `stride` is a multiple of [`COLUMN_CHUNK`] (columns beyond those in use are
@@ -510,9 +511,10 @@ impl KalmanFilter {
     /// filter holding that estimate, in the same order, so the results are the same bits: the
     /// innovation `y − Σ c_j x_j` (summed from −0 in the order of `j`), then `A x` (compressed rows
     /// summed from −0 in the order of the row's entries, or the dense product column by column),
-    /// `u b_i + ·`, `r k_i + ·`. If `u` or `y` is not finite the step is refused as there: every
-    /// innovation is `+∞`, `next` is a copy of `x`, and the caller must not advance its position in
-    /// the schedule.
+    /// `u b_i + ·`, `r k_i + ·`. If an input or a measurement of a column (`t < stride`, unused
+    /// columns included) is not finite the step is refused, for every column (as `step` refuses it
+    /// when the columns hold one run's histories): every innovation is `+∞`, `next` is a copy of
+    /// `x`, and the caller must not advance its position in the schedule.
     ///
     /// # Complexity
     /// `O(stride · (nnz(A) + 3n))` with no allocation; the inner loops run over [`COLUMN_CHUNK`]
@@ -521,11 +523,11 @@ impl KalmanFilter {
     ///
     /// # Panics
     /// If `stride` is not a multiple of [`COLUMN_CHUNK`] or a slice is shorter than `n · stride`
-    /// (`r`: `stride`).
+    /// (`r`, `u`, `y`: `stride`).
     pub fn step_columns(
         &self,
         steps: usize,
-        (u, y): (f64, f64),
+        (u, y): (&[f64], &[f64]),
         x: &[f64],
         next: &mut [f64],
         r: &mut [f64],
@@ -539,7 +541,8 @@ impl KalmanFilter {
             "stride {stride} is not a multiple of {W}"
         );
         let (x, next, r) = (&x[..n * stride], &mut next[..n * stride], &mut r[..stride]);
-        if !(u.is_finite() && y.is_finite()) {
+        let (u, y) = (&u[..stride], &y[..stride]);
+        if !u.iter().chain(y).all(|v| v.is_finite()) {
             r.fill(f64::INFINITY);
             next.copy_from_slice(x);
             return false;
@@ -567,7 +570,7 @@ impl KalmanFilter {
 fn columns_chunk<const C: usize>(
     d: &Design,
     gain: &DVector<f64>,
-    (u, y): (f64, f64),
+    (u, y): (&[f64], &[f64]),
     x: &[f64],
     next: &mut [f64],
     r: &mut [f64],
@@ -583,7 +586,11 @@ fn columns_chunk<const C: usize>(
             cx[l] += cj * xj[l];
         }
     }
-    let rc: [f64; C] = std::array::from_fn(|l| y - cx[l]);
+    let (u, y): (&[f64; C], &[f64; C]) = (
+        u[c0..c0 + C].try_into().expect("C inputs"),
+        y[c0..c0 + C].try_into().expect("C measurements"),
+    );
+    let rc: [f64; C] = std::array::from_fn(|l| y[l] - cx[l]);
     r[c0..c0 + C].copy_from_slice(&rc);
     // The next estimate, row by row.
     for i in 0..n {
@@ -611,10 +618,10 @@ fn columns_chunk<const C: usize>(
                 }
             }
         }
-        let (ub, gi) = (u * d.b[i], gain[i]);
+        let (bi, gi) = (d.b[i], gain[i]);
         let out: &mut [f64; C] = (&mut next[i * stride + c0..][..C]).try_into().expect("C columns");
         for l in 0..C {
-            out[l] = rc[l] * gi + (ub + acc[l]);
+            out[l] = rc[l] * gi + (u[l] * bi + acc[l]);
         }
     }
 }

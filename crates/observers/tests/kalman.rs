@@ -287,7 +287,7 @@ fn random_filter(g: &mut Lcg, n: usize, zeros: f64) -> KalmanFilter {
 /// `step_columns` against `step` of one filter per column: the same innovations, estimates and
 /// likelihoods bit for bit, at every position of the gain schedule and past it, for dense and
 /// compressed-row `A`, any number of columns (strides of one and several chunks, unused columns),
-/// and a refused step (non-finite input or measurement) that leaves every estimate and the position
+/// every column with its own input and measurement, and a refused step (non-finite input or measurement) that leaves every estimate and the position
 /// unchanged.
 #[test]
 fn columns_step_as_one_filter_per_column_bit_for_bit() {
@@ -316,21 +316,23 @@ fn columns_step_as_one_filter_per_column_bit_for_bit() {
         let mut steps = 0;
         let last = f.schedule_len() + 20;
         for k in 0..last {
-            let (mut u, mut y) = (g.unit(), g.unit());
+            // Every column its own input and measurement; refused samples in every column.
+            let mut us: Vec<f64> = (0..stride).map(|_| g.unit()).collect();
+            let mut ys: Vec<f64> = (0..stride).map(|_| g.unit()).collect();
             if k == 7 {
-                y = f64::NAN;
+                ys.fill(f64::NAN);
             }
             if k == 11 {
-                u = f64::INFINITY;
+                us.fill(f64::INFINITY);
             }
-            let advanced = f.step_columns(steps, (u, y), &x, &mut next, &mut r, stride);
-            assert_eq!(advanced, u.is_finite() && y.is_finite(), "case {case}, step {k}");
+            let advanced = f.step_columns(steps, (&us, &ys), &x, &mut next, &mut r, stride);
+            assert_eq!(advanced, k != 7 && k != 11, "case {case}, step {k}");
             if advanced {
                 steps += 1;
             }
             std::mem::swap(&mut x, &mut next);
             for (t, s) in scalar.iter_mut().enumerate() {
-                let rs = s.step(u, y).unwrap_or(f64::INFINITY);
+                let rs = s.step(us[t], ys[t]).unwrap_or(f64::INFINITY);
                 assert_eq!(s.steps(), steps, "case {case}, step {k}");
                 assert_eq!(
                     r[t].to_bits(),
