@@ -1,11 +1,13 @@
 //! The discrete-time interval observer in diagonalising coordinates (Mazenc–Bernard type).
 
 use nalgebra::{Complex, DMatrix, DVector, RowDVector};
+use wide::f64x4;
 
 use crate::checks::{check_non_negative, check_plant, check_pole, check_pole_count};
 use crate::discretise::Discrete;
 use crate::error::{DesignError, InputError};
 use crate::harmonic::{HarmonicForcing, ProjectedForcing};
+use crate::lanes::{BoundingLanes, Lanes, LanesConsistency, amax, gemv, gemv_sub, read_lane, write_lane};
 use crate::place::sylvester_form;
 use crate::rank::{default_rank_tolerance, observability_matrix};
 use crate::traits::{BoundingObserver, Consistency};
@@ -628,57 +630,181 @@ impl IntervalObserver {
         SteadyState { z, x, y }
     }
 
-    /// The componentwise magnitude of the current x box, into `s3`.
-    fn x_magnitude(&mut self) {
-        for i in 0..self.n {
-            self.s3[i] = self.x_lo[i].abs().max(self.x_hi[i].abs());
+    /// The consistency interval of the next measurement from the bounds `z_lo`, `z_hi` of one run
+    /// or of lanes (no scratch): `[c⁺ z_lo − c⁻ z_hi − V − s, c⁺ z_hi − c⁻ z_lo + V + s]` with the
+    /// rounding allowance `s`. `O(n²)`.
+    fn y_interval_of<T: Lanes>(&self, z_lo: &[T], z_hi: &[T]) -> (T, T) {
+        let n = self.n;
+        let t_inv_abs = self.t_inv_abs.as_slice();
+        let zmag = |j: usize| z_lo[j].abs().max(z_hi[j].abs());
+        let mut x_inf = T::splat(0.0);
+        for i in 0..n {
+            // As `Iterator::sum` of `f64`, which starts from −0.
+            let mut row = T::splat(-0.0);
+            for j in 0..n {
+                row = row + T::splat(t_inv_abs[j * n + i]) * zmag(j);
+            }
+            x_inf = x_inf.max(row);
         }
-    }
-
-    /// From the z bounds: `s1 = |T⁻¹| |z|` and the bound `‖x‖_∞ ≤ ‖s1‖_∞ / (1 − ‖E‖_∞)` with
-    /// `E = I − T⁻¹ T` (its computed bound).
-    fn x_inf_from_z(&mut self) -> f64 {
-        for i in 0..self.n {
-            self.s2[i] = self.z_lo[i].abs().max(self.z_hi[i].abs());
+        x_inf = x_inf / T::splat(1.0 - self.e_norm);
+        let (mut cz_lo, mut cz_hi, mut cz_mag) = (T::splat(0.0), T::splat(0.0), T::splat(0.0));
+        for j in 0..n {
+            let (cp, cn) = (T::splat(self.c_pos[j]), T::splat(self.c_neg[j]));
+            cz_hi = cz_hi + (cp * z_hi[j] - cn * z_lo[j]);
+            cz_lo = cz_lo + (cp * z_lo[j] - cn * z_hi[j]);
+            cz_mag = cz_mag + T::splat(self.c_mag[j]) * zmag(j);
         }
-        self.s1.gemv(1.0, &self.t_inv_abs, &self.s2, 0.0);
-        self.s1.amax() / (1.0 - self.e_norm)
+        let v = T::splat(self.v);
+        let slack = T::splat(self.h_e) * x_inf + T::splat(self.gamma) * (cz_mag + v);
+        (cz_lo - v - slack, cz_hi + v + slack)
     }
 
     /// The consistency interval of the next measurement from the current z bounds (no scratch).
     fn y_interval(&self) -> (f64, f64) {
-        let n = self.n;
-        let zmag = |j: usize| self.z_lo[j].abs().max(self.z_hi[j].abs());
-        let mut x_inf = 0.0_f64;
-        for i in 0..n {
-            let row: f64 = (0..n).map(|j| self.t_inv_abs[(i, j)] * zmag(j)).sum();
-            x_inf = x_inf.max(row);
+        self.y_interval_of(self.z_lo.as_slice(), self.z_hi.as_slice())
+    }
+
+    /// Recompute the x box from the z box: `x_hi = (T⁻¹)⁺ z_hi − (T⁻¹)⁻ z_lo`,
+    /// `x_lo = (T⁻¹)⁺ z_lo − (T⁻¹)⁻ z_hi`, widened by `e_i ‖x‖∞ + γ s1_i` with `s1 = |T⁻¹| |z|` and
+    /// `‖x‖_∞ ≤ ‖s1‖_∞ / (1 − ‖E‖_∞)`, `E = I − T⁻¹ T` (its computed bound). `O(n²)`.
+    fn x_from_z_of<T: Lanes>(&self, st: &mut IntervalState<'_, T>) {
+        for i in 0..self.n {
+            st.s2[i] = st.z_lo[i].abs().max(st.z_hi[i].abs());
         }
-        x_inf /= 1.0 - self.e_norm;
-        let (mut cz_lo, mut cz_hi, mut cz_mag) = (0.0, 0.0, 0.0);
-        for j in 0..n {
-            cz_hi += self.c_pos[j] * self.z_hi[j] - self.c_neg[j] * self.z_lo[j];
-            cz_lo += self.c_pos[j] * self.z_lo[j] - self.c_neg[j] * self.z_hi[j];
-            cz_mag += self.c_mag[j] * zmag(j);
+        gemv(self.t_inv_abs.as_slice(), st.s2, st.s1);
+        let x_inf = amax(st.s1) / T::splat(1.0 - self.e_norm);
+        let (pos, neg) = (self.t_inv_pos.as_slice(), self.t_inv_neg.as_slice());
+        gemv(pos, st.z_hi, st.x_hi);
+        gemv_sub(neg, st.z_lo, st.x_hi);
+        gemv(pos, st.z_lo, st.x_lo);
+        gemv_sub(neg, st.z_hi, st.x_lo);
+        for i in 0..self.n {
+            let slack = T::splat(self.e_rowsum[i]) * x_inf + T::splat(self.gamma) * st.s1[i];
+            st.x_hi[i] = st.x_hi[i] + slack;
+            st.x_lo[i] = st.x_lo[i] - slack;
         }
-        let slack = self.h_e * x_inf + self.gamma * (cz_mag + self.v);
-        (cz_lo - self.v - slack, cz_hi + self.v + slack)
+    }
+
+    /// One step of the bounds of one run or of lanes, in the order documented at
+    /// [`IntervalObserver`]: the consistency interval of `y` from the current bounds, then the
+    /// bounds of the next state (with the harmonic ranges already set in `self.harmonic` for this
+    /// sample). Returns the lanes in which `y` is consistent (bit `l`) and the interval.
+    /// `O(n²)`, no allocation.
+    fn advance<T: Lanes>(&self, st: &mut IntervalState<'_, T>, u: T, y: T) -> (u32, T, T) {
+        // 1. Consistency of y_k with the bounds on z_k.
+        let (y_lo, y_hi) = self.y_interval_of(st.z_lo, st.z_hi);
+        let consistent = y.within(y_lo, y_hi);
+
+        // 2. Allowances: Sylvester residual and model accuracy, applied to |x_k|.
+        for i in 0..self.n {
+            st.s3[i] = st.x_lo[i].abs().max(st.x_hi[i].abs());
+        }
+        gemv(self.r_abs.as_slice(), st.s3, st.s1);
+        // As `nalgebra`'s `sum`, from +0.
+        let mut s3_sum = T::splat(0.0);
+        for &s in st.s3.iter() {
+            s3_sum = s3_sum + s;
+        }
+        let model = T::splat(self.model_a) * s3_sum + T::splat(self.model_b) * u.abs();
+
+        // 3. z_{k+1} bounds (with the harmonic disturbance's range at this sample, if any).
+        let gamma = T::splat(self.gamma);
+        for i in 0..self.n {
+            let (h_lo, h_hi) = match &self.harmonic {
+                Some(hm) => (hm.lo[i] - hm.model[i], hm.hi[i] + hm.model[i]),
+                None => (0.0, 0.0),
+            };
+            let mu = T::splat(self.mu[i]);
+            let common = T::splat(self.tb[i]) * u + T::splat(self.m[i]) * y;
+            let round = gamma
+                * (mu * st.z_hi[i].abs().max(st.z_lo[i].abs())
+                    + T::splat(self.tb_abs[i]) * u.abs()
+                    + T::splat(self.m[i].abs()) * y.abs()
+                    + T::splat(self.k_abs[i]));
+            let slack = st.s1[i] + T::splat(self.t_rowsum[i]) * model + round;
+            st.z_hi[i] = mu * st.z_hi[i] + common + T::splat(self.k_hi[i]) + T::splat(h_hi) + slack;
+            st.z_lo[i] = mu * st.z_lo[i] + common + T::splat(self.k_lo[i]) + T::splat(h_lo) - slack;
+        }
+
+        // 4. x_{k+1} bounds.
+        self.x_from_z_of(st);
+        (consistent, y_lo, y_hi)
+    }
+
+    /// Sets the harmonic ranges of sample `clock` (if any) for [`advance`](Self::advance).
+    fn harmonic_ranges(&mut self, clock: u64) {
+        if let Some(hm) = self.harmonic.as_mut() {
+            let HarmonicTerm { proj, lo, hi, .. } = &mut **hm;
+            proj.range(clock, lo, hi);
+        }
+    }
+
+    /// The z box of the x box `[x_lo, x_hi]` (checked by the caller):
+    /// `z_hi = T⁺ x_hi − T⁻ x_lo`, `z_lo = T⁺ x_lo − T⁻ x_hi`, widened by `γ |T| |x|`. `O(n²)`.
+    fn box_to_z(
+        &self,
+        x_lo: &DVector<f64>,
+        x_hi: &DVector<f64>,
+        z_lo: &mut DVector<f64>,
+        z_hi: &mut DVector<f64>,
+    ) {
+        z_hi.gemv(1.0, &self.t_pos, x_hi, 0.0);
+        z_hi.gemv(-1.0, &self.t_neg, x_lo, 1.0);
+        z_lo.gemv(1.0, &self.t_pos, x_lo, 0.0);
+        z_lo.gemv(-1.0, &self.t_neg, x_hi, 1.0);
+        let mag = x_lo.zip_map(x_hi, |l, u| l.abs().max(u.abs()));
+        let slack = (self.t.abs() * mag) * self.gamma;
+        *z_hi += &slack;
+        *z_lo -= &slack;
+    }
+
+    /// Runs `f` on the observer's constants and its own bounds (moved out meanwhile, no copy).
+    fn with_state<R>(&mut self, f: impl FnOnce(&Self, &mut IntervalState<'_, f64>) -> R) -> R {
+        use std::mem::take;
+        let mut v = [
+            take(&mut self.z_lo),
+            take(&mut self.z_hi),
+            take(&mut self.x_lo),
+            take(&mut self.x_hi),
+            take(&mut self.s1),
+            take(&mut self.s2),
+            take(&mut self.s3),
+        ];
+        let r = {
+            let [z_lo, z_hi, x_lo, x_hi, s1, s2, s3] = &mut v;
+            let mut st = IntervalState {
+                z_lo: z_lo.as_mut_slice(),
+                z_hi: z_hi.as_mut_slice(),
+                x_lo: x_lo.as_mut_slice(),
+                x_hi: x_hi.as_mut_slice(),
+                s1: s1.as_mut_slice(),
+                s2: s2.as_mut_slice(),
+                s3: s3.as_mut_slice(),
+            };
+            f(self, &mut st)
+        };
+        let [z_lo, z_hi, x_lo, x_hi, s1, s2, s3] = v;
+        (self.z_lo, self.z_hi, self.x_lo, self.x_hi) = (z_lo, z_hi, x_lo, x_hi);
+        (self.s1, self.s2, self.s3) = (s1, s2, s3);
+        r
     }
 
     /// Recompute the x box from the z box.
     fn x_from_z(&mut self) {
-        let x_inf = self.x_inf_from_z();
-        // s1 = |T⁻¹||z| is the magnitude of the product; allowance e_i ‖x‖∞ + γ s1_i.
-        self.x_hi.gemv(1.0, &self.t_inv_pos, &self.z_hi, 0.0);
-        self.x_hi.gemv(-1.0, &self.t_inv_neg, &self.z_lo, 1.0);
-        self.x_lo.gemv(1.0, &self.t_inv_pos, &self.z_lo, 0.0);
-        self.x_lo.gemv(-1.0, &self.t_inv_neg, &self.z_hi, 1.0);
-        for i in 0..self.n {
-            let slack = self.e_rowsum[i] * x_inf + self.gamma * self.s1[i];
-            self.x_hi[i] += slack;
-            self.x_lo[i] -= slack;
-        }
+        self.with_state(|o, st| o.x_from_z_of(st));
     }
+}
+
+/// The bounds of an interval observer, borrowed: of one run (`T = f64`) or of [`LANES`](crate::LANES) runs
+/// (`T = f64x4`), with the scratch of a step.
+struct IntervalState<'a, T> {
+    z_lo: &'a mut [T],
+    z_hi: &'a mut [T],
+    x_lo: &'a mut [T],
+    x_hi: &'a mut [T],
+    s1: &'a mut [T],
+    s2: &'a mut [T],
+    s3: &'a mut [T],
 }
 
 impl BoundingObserver for IntervalObserver {
@@ -688,14 +814,9 @@ impl BoundingObserver for IntervalObserver {
 
     fn reset(&mut self, x_lo: &DVector<f64>, x_hi: &DVector<f64>) -> Result<(), InputError> {
         check_box(x_lo, x_hi, self.n)?;
-        self.z_hi.gemv(1.0, &self.t_pos, x_hi, 0.0);
-        self.z_hi.gemv(-1.0, &self.t_neg, x_lo, 1.0);
-        self.z_lo.gemv(1.0, &self.t_pos, x_lo, 0.0);
-        self.z_lo.gemv(-1.0, &self.t_neg, x_hi, 1.0);
-        let mag = x_lo.zip_map(x_hi, |l, u| l.abs().max(u.abs()));
-        let slack = (self.t.abs() * mag) * self.gamma;
-        self.z_hi += &slack;
-        self.z_lo -= &slack;
+        let (mut z_lo, mut z_hi) = (std::mem::take(&mut self.z_lo), std::mem::take(&mut self.z_hi));
+        self.box_to_z(x_lo, x_hi, &mut z_lo, &mut z_hi);
+        (self.z_lo, self.z_hi) = (z_lo, z_hi);
         self.x_lo.copy_from(x_lo);
         self.x_hi.copy_from(x_hi);
         self.all_consistent = true;
@@ -712,39 +833,9 @@ impl BoundingObserver for IntervalObserver {
         if !y.is_finite() {
             return Err(InputError::NonFinite { what: "y" });
         }
-        // 1. Consistency of y_k with the bounds on z_k.
-        let (y_lo, y_hi) = self.y_interval();
-        let consistent = y_lo <= y && y <= y_hi;
-
-        // 2. Allowances: Sylvester residual and model accuracy, applied to |x_k|.
-        self.x_magnitude();
-        self.s1.gemv(1.0, &self.r_abs, &self.s3, 0.0);
-        let model = self.model_a * self.s3.sum() + self.model_b * u.abs();
-
-        // 3. z_{k+1} bounds (with the harmonic disturbance's range at this sample, if any).
-        if let Some(hm) = self.harmonic.as_mut() {
-            let HarmonicTerm { proj, lo, hi, .. } = &mut **hm;
-            proj.range(self.clock, lo, hi);
-        }
-        for i in 0..self.n {
-            let (h_lo, h_hi) = match &self.harmonic {
-                Some(hm) => (hm.lo[i] - hm.model[i], hm.hi[i] + hm.model[i]),
-                None => (0.0, 0.0),
-            };
-            let mu = self.mu[i];
-            let common = self.tb[i] * u + self.m[i] * y;
-            let round = self.gamma
-                * (mu * self.z_hi[i].abs().max(self.z_lo[i].abs())
-                    + self.tb_abs[i] * u.abs()
-                    + self.m[i].abs() * y.abs()
-                    + self.k_abs[i]);
-            let slack = self.s1[i] + self.t_rowsum[i] * model + round;
-            self.z_hi[i] = mu * self.z_hi[i] + common + self.k_hi[i] + h_hi + slack;
-            self.z_lo[i] = mu * self.z_lo[i] + common + self.k_lo[i] + h_lo - slack;
-        }
-
-        // 4. x_{k+1} bounds.
-        self.x_from_z();
+        self.harmonic_ranges(self.clock);
+        let (consistent, y_lo, y_hi) = self.with_state(|o, st| o.advance(st, u, y));
+        let consistent = consistent != 0;
         self.all_consistent &= consistent;
         self.steps += 1;
         self.clock += 1;
@@ -789,5 +880,107 @@ impl BoundingObserver for IntervalObserver {
         }
         self.all_consistent &= nonempty;
         Ok(nonempty)
+    }
+}
+
+/// [`LANES`](crate::LANES) runs of one [`IntervalObserver`] advanced together ([`BoundingLanes`]): the bounds of
+/// every run as one [`f64x4`] per component, the constants, harmonic ranges and clock shared (the
+/// clock is the plant's sample index, the same in every run).
+///
+/// # Guarantee
+/// Every lane performs the operations of [`IntervalObserver`]'s `reset`, `step` and `bounds` for
+/// its run, in the same order (the step's arithmetic is one implementation, generic over
+/// [`Lanes`]), so its bounds and verdicts are those of a scalar observer fed the same data, bit for
+/// bit. The lanes keep no consistency record or step count (see
+/// [`consistent`](BoundingObserver::consistent), [`steps`](IntervalObserver::steps)).
+///
+/// # Complexity
+/// Each [`step`](BoundingLanes::step) `O(n²)` vector operations (plus `O(H n)` scalar ones for `H`
+/// harmonic components, shared by the lanes), no allocation; memory `O(n²)` (a copy of the
+/// observer).
+#[derive(Debug, Clone)]
+pub struct IntervalLanes {
+    obs: IntervalObserver,
+    z_lo: Vec<f64x4>,
+    z_hi: Vec<f64x4>,
+    x_lo: Vec<f64x4>,
+    x_hi: Vec<f64x4>,
+    s1: Vec<f64x4>,
+    s2: Vec<f64x4>,
+    s3: Vec<f64x4>,
+    /// Scratch of a lane's reset.
+    zl: DVector<f64>,
+    zh: DVector<f64>,
+}
+
+impl IntervalLanes {
+    /// Every lane in the state of `obs` (its bounds and clock). `O(n²)`.
+    pub fn new(obs: &IntervalObserver) -> Self {
+        let splat = |v: &DVector<f64>| v.iter().map(|&x| f64x4::splat(x)).collect::<Vec<_>>();
+        let n = obs.n;
+        IntervalLanes {
+            z_lo: splat(&obs.z_lo),
+            z_hi: splat(&obs.z_hi),
+            x_lo: splat(&obs.x_lo),
+            x_hi: splat(&obs.x_hi),
+            s1: vec![f64x4::ZERO; n],
+            s2: vec![f64x4::ZERO; n],
+            s3: vec![f64x4::ZERO; n],
+            zl: DVector::zeros(n),
+            zh: DVector::zeros(n),
+            obs: obs.clone(),
+        }
+    }
+
+    /// The sample index of the next measurement (every lane's).
+    pub fn clock(&self) -> u64 {
+        self.obs.clock
+    }
+}
+
+impl BoundingLanes for IntervalLanes {
+    fn n(&self) -> usize {
+        self.obs.n
+    }
+
+    fn reset_lane(
+        &mut self,
+        lane: usize,
+        x_lo: &DVector<f64>,
+        x_hi: &DVector<f64>,
+    ) -> Result<(), InputError> {
+        check_box(x_lo, x_hi, self.obs.n)?;
+        self.obs.box_to_z(x_lo, x_hi, &mut self.zl, &mut self.zh);
+        write_lane(&mut self.z_lo, lane, self.zl.as_slice());
+        write_lane(&mut self.z_hi, lane, self.zh.as_slice());
+        write_lane(&mut self.x_lo, lane, x_lo.as_slice());
+        write_lane(&mut self.x_hi, lane, x_hi.as_slice());
+        Ok(())
+    }
+
+    fn step(&mut self, u: f64x4, y: f64x4) -> LanesConsistency {
+        let clock = self.obs.clock;
+        self.obs.harmonic_ranges(clock);
+        let mut st = IntervalState {
+            z_lo: &mut self.z_lo,
+            z_hi: &mut self.z_hi,
+            x_lo: &mut self.x_lo,
+            x_hi: &mut self.x_hi,
+            s1: &mut self.s1,
+            s2: &mut self.s2,
+            s3: &mut self.s3,
+        };
+        let (consistent, y_lo, y_hi) = self.obs.advance(&mut st, u, y);
+        self.obs.clock += 1;
+        LanesConsistency {
+            consistent,
+            y_lo,
+            y_hi,
+        }
+    }
+
+    fn lane_bounds(&self, lane: usize, x_lo: &mut [f64], x_hi: &mut [f64]) {
+        read_lane(&self.x_lo, lane, x_lo);
+        read_lane(&self.x_hi, lane, x_hi);
     }
 }

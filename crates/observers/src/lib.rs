@@ -55,6 +55,7 @@ mod error;
 mod harmonic;
 mod interval;
 mod kalman;
+mod lanes;
 mod luenberger;
 mod optimise;
 mod place;
@@ -66,8 +67,9 @@ mod util;
 pub use discretise::{Discrete, DiscretiseOptions, MAX_SCALED_NORM, Majorant, discretise, discretise_with};
 pub use error::{DesignError, DiscretiseError, InputError, PlacementError, RankError, Route, SearchError};
 pub use harmonic::{HarmonicBound, HarmonicForcing, PHASE_ROUNDING, ProjectedForcing};
-pub use interval::{IntervalObserver, IntervalOptions, SteadyState};
+pub use interval::{IntervalLanes, IntervalObserver, IntervalOptions, SteadyState};
 pub use kalman::{KalmanError, KalmanFilter, MAX_SCHEDULE_BYTES, filter_riccati, riccati_residual, van_loan};
+pub use lanes::{BoundingLanes, LANES, Lanes, LanesConsistency};
 pub use luenberger::LuenbergerObserver;
 pub use nalgebra::Complex;
 pub use optimise::{
@@ -79,5 +81,5 @@ pub use rank::{
     controllability_matrix, controllability_rank, default_rank_tolerance, is_controllable, is_observable,
     observability_matrix, observability_rank,
 };
-pub use tang::{MAX_HORIZON_BYTES, TANG_TAIL_NORM, TangObserver, TangOptions, TangSteadyState};
+pub use tang::{MAX_HORIZON_BYTES, TANG_TAIL_NORM, TangLanes, TangObserver, TangOptions, TangSteadyState};
 pub use traits::{BoundingObserver, Consistency, PointObserver};

@@ -2,12 +2,14 @@
 //! the interval hull of the reachable set of the error dynamics (no positivity condition).
 
 use nalgebra::{Complex, DMatrix, DVector, RowDVector};
+use wide::f64x4;
 
 use crate::checks::{check_non_negative, check_plant, check_pole, check_pole_count};
 use crate::dd::{DdMatrix, UNIT_ROUNDOFF};
 use crate::discretise::Discrete;
 use crate::error::{DesignError, InputError};
 use crate::harmonic::{HarmonicForcing, PHASE_ROUNDING};
+use crate::lanes::{BoundingLanes, LANES, Lanes, LanesConsistency, amax, gemv, read_lane, write_lane};
 use crate::place::{Placement, PlacementOptions, place_observer_with};
 use crate::traits::{BoundingObserver, Consistency};
 use crate::util::{all_finite, check_box, exp_complex, max_abs, norm_inf};
@@ -211,9 +213,9 @@ pub struct TangObserver {
     pow: Vec<f64>,
     /// `|H P̃_i| + γ |H| |P̃_i| + |H| Ē ≥ |H M^i|` for `i < K`, `n` each.
     out_pow: Vec<f64>,
-    /// `D_k` bounds for `k < K`, `n` each.
+    /// `D_k` bounds for `k < K`, `n` each, then `D_∞` (at `k = K`).
     d_pre: Vec<f64>,
-    /// `S_k` bounds for `k < K`.
+    /// `S_k` bounds for `k < K`, then `S_∞` (at `k = K`).
     s_pre: Vec<f64>,
     d_inf: DVector<f64>,
     s_inf: f64,
@@ -259,17 +261,6 @@ pub struct TangObserver {
 /// of products.
 fn gamma(k: usize) -> f64 {
     (k as f64 + 1.0) * f64::EPSILON
-}
-
-/// `y ← M x` for an `n × n` column-major block of `data` starting at `offset`.
-fn block_gemv(data: &[f64], offset: usize, n: usize, x: &DVector<f64>, y: &mut DVector<f64>) {
-    y.fill(0.0);
-    for (c, &xc) in x.iter().enumerate() {
-        let col = &data[offset + c * n..offset + (c + 1) * n];
-        for (yr, &m) in y.iter_mut().zip(col) {
-            *yr += m * xc;
-        }
-    }
 }
 
 impl TangObserver {
@@ -702,8 +693,9 @@ impl TangObserver {
             v: v_bound,
             pow,
             out_pow,
-            d_pre,
-            s_pre,
+            // D_∞ and S_∞ after the partial sums: the tables indexed by min(k, K).
+            d_pre: d_pre.iter().chain(d_inf.iter()).copied().collect(),
+            s_pre: s_pre.iter().copied().chain([s_inf]).collect(),
             d_inf,
             s_inf,
             carry,
@@ -734,7 +726,7 @@ impl TangObserver {
             steps: 0,
             s1: DVector::zeros(n),
         };
-        obs.refresh();
+        obs.with_state(|o, st, _| o.refresh_of(st));
         Ok(obs)
     }
 
@@ -825,44 +817,54 @@ impl TangObserver {
         }
     }
 
-    /// Recompute `ρ_k`, `σ_k`, the box and the consistency interval from `x̂_k`, `r_0`, `β_k`.
-    /// `O(n²)`, no allocation.
-    fn refresh(&mut self) {
+    /// Recompute `ρ_k`, `σ_k`, the box and the consistency interval from `x̂_k`, `r_0`, `β_k`, for
+    /// one run or for lanes (each lane with its own `k` and carry-over index). `O(n²)`, no
+    /// allocation.
+    fn refresh_of<T: Lanes>(&self, st: &mut TangState<'_, T>) {
         let n = self.n;
-        let i = self.since_carry;
-        block_gemv(&self.pow, i * n * n, n, &self.r0, &mut self.rho);
-        let out_row = &self.out_pow[i * n..(i + 1) * n];
-        let mut sigma: f64 = out_row.iter().zip(self.r0.iter()).map(|(c, r)| c * r).sum();
-        let k = self.since_reset;
-        let d = if k < self.horizon {
-            &self.d_pre[k * n..(k + 1) * n]
-        } else {
-            self.d_inf.as_slice()
-        };
-        sigma += self.output_sum(k) + self.h_norm * self.beta;
-        self.sigma = sigma * (1.0 + self.gamma_sum);
-        let mut hx = 0.0;
-        let mut hx_mag = 0.0;
-        for (j, &dj) in d.iter().enumerate() {
-            let rho = (self.rho[j] + dj + self.beta) * (1.0 + self.gamma_sum);
-            self.rho[j] = rho;
-            let xh = self.x_hat[j];
-            let out = rho + 2.0 * f64::EPSILON * (xh.abs() + rho);
-            self.x_lo[j] = xh - out;
-            self.x_hi[j] = xh + out;
-            hx += self.h[j] * xh;
-            hx_mag += self.h_abs[j] * xh.abs();
+        let one_g = T::splat(1.0 + self.gamma_sum);
+        let i = *st.since_carry;
+        // ρ = |M^i| r_0 as `block_gemv`: from +0, column by column.
+        for r in st.rho.iter_mut() {
+            *r = T::splat(0.0);
         }
-        let half = self.sigma + self.v;
-        let slack = self.gamma_sum * (hx_mag + half);
-        self.y_lo = hx - half - slack;
-        self.y_hi = hx + half + slack;
+        for (c, &xc) in st.r0.iter().enumerate() {
+            for (row, yr) in st.rho.iter_mut().enumerate() {
+                *yr = *yr + T::gather(&self.pow, i, n * n, c * n + row) * xc;
+            }
+        }
+        // As `Iterator::sum` of `f64`, which starts from −0.
+        let mut sigma = T::splat(-0.0);
+        for (j, &r) in st.r0.iter().enumerate() {
+            sigma = sigma + T::gather(&self.out_pow, i, n, j) * r;
+        }
+        let k = *st.since_reset;
+        sigma = sigma + (T::gather(&self.s_pre, k, 1, 0) + T::splat(self.h_norm) * *st.beta);
+        *st.sigma = sigma * one_g;
+        let mut hx = T::splat(0.0);
+        let mut hx_mag = T::splat(0.0);
+        let two_eps = T::splat(2.0 * f64::EPSILON);
+        for j in 0..n {
+            let dj = T::gather(&self.d_pre, k, n, j);
+            let rho = (st.rho[j] + dj + *st.beta) * one_g;
+            st.rho[j] = rho;
+            let xh = st.x_hat[j];
+            let out = rho + two_eps * (xh.abs() + rho);
+            st.x_lo[j] = xh - out;
+            st.x_hi[j] = xh + out;
+            hx = hx + T::splat(self.h[j]) * xh;
+            hx_mag = hx_mag + T::splat(self.h_abs[j]) * xh.abs();
+        }
+        let half = *st.sigma + T::splat(self.v);
+        let slack = T::splat(self.gamma_sum) * (hx_mag + half);
+        *st.y_lo = hx - half - slack;
+        *st.y_hi = hx + half + slack;
     }
 
-    /// Restart the recursion from the box `[x_lo, x_hi]` (checked by the caller): centre, radius
-    /// rounded outwards, `k = 0`, no allowance. Returns `false` (state unchanged) if the radius
-    /// overflows.
-    fn restart(&mut self, x_lo: &DVector<f64>, x_hi: &DVector<f64>) -> bool {
+    /// Restart the recursion of one run from the box `[x_lo, x_hi]` (checked by the caller):
+    /// centre, radius rounded outwards, `k = 0`, no allowance. Returns `false` (state unchanged but
+    /// the scratch) if the radius overflows.
+    fn restart_of(&self, st: &mut TangState<'_, f64>, x_lo: &DVector<f64>, x_hi: &DVector<f64>) -> bool {
         let n = self.n;
         for i in 0..n {
             let c = 0.5 * x_lo[i] + 0.5 * x_hi[i];
@@ -870,18 +872,179 @@ impl TangObserver {
             if !r.is_finite() {
                 return false;
             }
-            self.s1[i] = r;
+            st.s1[i] = r;
         }
         for i in 0..n {
-            self.x_hat[i] = 0.5 * x_lo[i] + 0.5 * x_hi[i];
+            st.x_hat[i] = 0.5 * x_lo[i] + 0.5 * x_hi[i];
         }
-        std::mem::swap(&mut self.r0, &mut self.s1);
-        self.since_carry = 0;
-        self.since_reset = 0;
-        self.beta = 0.0;
-        self.refresh();
+        st.r0.copy_from_slice(st.s1);
+        *st.since_carry = [0];
+        *st.since_reset = [0];
+        *st.beta = 0.0;
+        self.refresh_of(st);
         true
     }
+
+    /// Restart the recursion from the box `[x_lo, x_hi]` (checked by the caller). Returns `false`
+    /// (state unchanged) if the radius overflows.
+    fn restart(&mut self, x_lo: &DVector<f64>, x_hi: &DVector<f64>) -> bool {
+        self.with_state(|o, st, _| o.restart_of(st, x_lo, x_hi))
+    }
+
+    /// One step of one run or of lanes, in the order documented at [`TangObserver`]: the
+    /// consistency of `y` with the current interval, then the estimate's update (with the known
+    /// harmonic part of sample `clock` from `forcing`), the allowance, the indices, the carry-over
+    /// of the initial radius and the refreshed bounds. Returns the lanes in which `y` is consistent
+    /// (bit `l`) and the interval. `O(n²)`, no allocation.
+    fn advance<T: Lanes>(
+        &self,
+        st: &mut TangState<'_, T>,
+        u: T,
+        y: T,
+        forcing: Option<&mut HarmonicForcing>,
+        clock: u64,
+    ) -> (u32, T, T) {
+        let n = self.n;
+        // 1. Consistency of y_k.
+        let (y_lo, y_hi) = (*st.y_lo, *st.y_hi);
+        let consistent = y.within(y_lo, y_hi);
+
+        // 2. The per-step allowance: model accuracy on |x_k| ≤ |x̂_k| + ρ_k and |u_k|, and the
+        //    rounding of the update below (in the ∞-norm). H x̂ as `nalgebra`'s `dot` of rows: from
+        //    0, then acc + h_j x̂_j (its +0 partial sums change nothing after the first term).
+        let mut hx = T::splat(0.0) + T::splat(self.h[0]) * st.x_hat[0];
+        for j in 1..n {
+            hx = hx + T::splat(self.h[j]) * st.x_hat[j];
+        }
+        let r = y - hx;
+        let x_inf = amax(st.x_hat);
+        let mut x_1 = T::splat(-0.0);
+        for (&x, &p) in st.x_hat.iter().zip(st.rho.iter()) {
+            x_1 = x_1 + (x.abs() + p);
+        }
+        let alpha = T::splat(self.model_a) * x_1
+            + T::splat(self.model_b) * u.abs()
+            + T::splat(self.gamma_update)
+                * (T::splat(self.a_norm) * x_inf
+                    + T::splat(self.b_norm) * u.abs()
+                    + T::splat(self.l_norm) * (r.abs() + y.abs() + T::splat(self.h_norm) * x_inf)
+                    + T::splat(self.cw_norm));
+
+        // 3. x̂_{k+1} = A x̂_k + B u_k + L r_k + c_w (+ f_k), as `gemv`, `axpy`, `+=`, `axpy`.
+        gemv(self.a.as_slice(), st.x_hat, st.s1);
+        for i in 0..n {
+            st.s1[i] = u * T::splat(self.b[i]) + st.s1[i];
+        }
+        for i in 0..n {
+            st.s1[i] = r * T::splat(self.gain[i]) + st.s1[i];
+        }
+        for i in 0..n {
+            st.s1[i] = st.s1[i] + T::splat(self.c_w[i]);
+        }
+        if let Some(f) = forcing {
+            let s1 = &mut *st.s1;
+            f.known_terms(clock, |a, v| {
+                for (s, &vi) in s1.iter_mut().zip(v.iter()) {
+                    *s = T::splat(a * vi) + *s;
+                }
+            });
+        }
+        st.x_hat.copy_from_slice(st.s1);
+        *st.beta = (T::splat(self.theta) * *st.beta + T::splat(self.c_beta) * alpha)
+            * T::splat(1.0 + 4.0 * f64::EPSILON);
+
+        // 4. Indices, carry-over of the initial radius (in the lanes whose count reaches K), radii
+        //    and bounds.
+        let mut carried = 0u32;
+        for (l, (k, c)) in st
+            .since_reset
+            .as_mut()
+            .iter_mut()
+            .zip(st.since_carry.as_mut().iter_mut())
+            .enumerate()
+        {
+            *k = (*k + 1).min(self.horizon);
+            *c += 1;
+            if *c == self.horizon {
+                *c = 0;
+                carried |= 1 << l;
+            }
+        }
+        if carried != 0 {
+            gemv(self.carry.as_slice(), st.r0, st.s1);
+            let one_g = T::splat(1.0 + self.gamma_sum);
+            for (r, &s) in st.r0.iter_mut().zip(st.s1.iter()) {
+                let s = s * one_g;
+                for l in (0..T::WIDTH).filter(|l| carried & (1 << l) != 0) {
+                    r.set_lane(l, s.lane(l));
+                }
+            }
+        }
+        self.refresh_of(st);
+        (consistent, y_lo, y_hi)
+    }
+
+    /// Runs `f` on the observer's constants, its own state and its forcing (moved out meanwhile,
+    /// no copy).
+    fn with_state<R>(
+        &mut self,
+        f: impl FnOnce(&Self, &mut TangState<'_, f64>, Option<&mut HarmonicForcing>) -> R,
+    ) -> R {
+        use std::mem::take;
+        let mut v = [
+            take(&mut self.x_hat),
+            take(&mut self.r0),
+            take(&mut self.rho),
+            take(&mut self.x_lo),
+            take(&mut self.x_hi),
+            take(&mut self.s1),
+        ];
+        let mut forcing = self.forcing.take();
+        let (mut since_carry, mut since_reset) = ([self.since_carry], [self.since_reset]);
+        let (mut beta, mut sigma, mut y_lo, mut y_hi) = (self.beta, self.sigma, self.y_lo, self.y_hi);
+        let r = {
+            let [x_hat, r0, rho, x_lo, x_hi, s1] = &mut v;
+            let mut st = TangState {
+                x_hat: x_hat.as_mut_slice(),
+                r0: r0.as_mut_slice(),
+                rho: rho.as_mut_slice(),
+                x_lo: x_lo.as_mut_slice(),
+                x_hi: x_hi.as_mut_slice(),
+                s1: s1.as_mut_slice(),
+                beta: &mut beta,
+                sigma: &mut sigma,
+                y_lo: &mut y_lo,
+                y_hi: &mut y_hi,
+                since_carry: &mut since_carry,
+                since_reset: &mut since_reset,
+            };
+            f(self, &mut st, forcing.as_deref_mut())
+        };
+        let [x_hat, r0, rho, x_lo, x_hi, s1] = v;
+        (self.x_hat, self.r0, self.rho, self.x_lo, self.x_hi, self.s1) = (x_hat, r0, rho, x_lo, x_hi, s1);
+        self.forcing = forcing;
+        [self.since_carry] = since_carry;
+        [self.since_reset] = since_reset;
+        (self.beta, self.sigma, self.y_lo, self.y_hi) = (beta, sigma, y_lo, y_hi);
+        r
+    }
+}
+
+/// The state of a Tang observer, borrowed: of one run (`T = f64`) or of [`LANES`](crate::LANES)
+/// runs (`T = f64x4`), with the scratch of a step.
+struct TangState<'a, T: Lanes> {
+    x_hat: &'a mut [T],
+    r0: &'a mut [T],
+    rho: &'a mut [T],
+    x_lo: &'a mut [T],
+    x_hi: &'a mut [T],
+    s1: &'a mut [T],
+    beta: &'a mut T,
+    sigma: &'a mut T,
+    y_lo: &'a mut T,
+    y_hi: &'a mut T,
+    since_carry: &'a mut T::Counts,
+    since_reset: &'a mut T::Counts,
 }
 
 impl BoundingObserver for TangObserver {
@@ -910,50 +1073,10 @@ impl BoundingObserver for TangObserver {
         if !y.is_finite() {
             return Err(InputError::NonFinite { what: "y" });
         }
-        // 1. Consistency of y_k.
-        let (y_lo, y_hi) = (self.y_lo, self.y_hi);
-        let consistent = y_lo <= y && y <= y_hi;
-
-        // 2. The per-step allowance: model accuracy on |x_k| ≤ |x̂_k| + ρ_k and |u_k|, and the
-        //    rounding of the update below (in the ∞-norm).
-        let r = y - self.h.dot(&self.x_hat.transpose());
-        let x_inf = self.x_hat.amax();
-        let x_1: f64 = self
-            .x_hat
-            .iter()
-            .zip(self.rho.iter())
-            .map(|(x, p)| x.abs() + p)
-            .sum();
-        let alpha = self.model_a * x_1
-            + self.model_b * u.abs()
-            + self.gamma_update
-                * (self.a_norm * x_inf
-                    + self.b_norm * u.abs()
-                    + self.l_norm * (r.abs() + y.abs() + self.h_norm * x_inf)
-                    + self.cw_norm);
-
-        // 3. x̂_{k+1} = A x̂_k + B u_k + L r_k + c_w.
-        self.s1.gemv(1.0, &self.a, &self.x_hat, 0.0);
-        self.s1.axpy(u, &self.b, 1.0);
-        self.s1.axpy(r, &self.gain, 1.0);
-        self.s1 += &self.c_w;
-        if let Some(f) = self.forcing.as_mut() {
-            f.add_known(self.clock, &mut self.s1);
-        }
+        let clock = self.clock;
+        let (consistent, y_lo, y_hi) = self.with_state(|o, st, f| o.advance(st, u, y, f, clock));
+        let consistent = consistent != 0;
         self.clock += 1;
-        std::mem::swap(&mut self.x_hat, &mut self.s1);
-        self.beta = (self.theta * self.beta + self.c_beta * alpha) * (1.0 + 4.0 * f64::EPSILON);
-
-        // 4. Indices, carry-over of the initial radius, radii and bounds.
-        self.since_reset = (self.since_reset + 1).min(self.horizon);
-        self.since_carry += 1;
-        if self.since_carry == self.horizon {
-            self.s1.gemv(1.0, &self.carry, &self.r0, 0.0);
-            self.s1 *= 1.0 + self.gamma_sum;
-            std::mem::swap(&mut self.r0, &mut self.s1);
-            self.since_carry = 0;
-        }
-        self.refresh();
         self.all_consistent &= consistent;
         self.steps += 1;
         Ok(Consistency {
@@ -994,5 +1117,155 @@ impl BoundingObserver for TangObserver {
             });
         }
         Ok(true)
+    }
+}
+
+/// [`LANES`](crate::LANES) runs of one [`TangObserver`] advanced together ([`BoundingLanes`]):
+/// the estimate, radii and bounds of every run as one [`f64x4`] per component, each run with its
+/// own indices into the stored sums (they differ once runs restart at different samples); the
+/// constants, the known harmonic part and the clock shared (the clock is the plant's sample index,
+/// the same in every run).
+///
+/// # Guarantee
+/// Every lane performs the operations of [`TangObserver`]'s `reset`, `step` and `bounds` for its
+/// run, in the same order (the step's arithmetic is one implementation, generic over [`Lanes`]),
+/// so its bounds and verdicts are those of a scalar observer fed the same data, bit for bit. The
+/// lanes keep no consistency record or step count.
+///
+/// # Complexity
+/// Each [`step`](BoundingLanes::step) `O(n²)` vector operations (the stored sums gathered per lane;
+/// plus `O(H n)` for `H` known harmonic components, shared), no allocation; memory: a copy of the
+/// observer, `O(K n²)` for its horizon `K`.
+#[derive(Debug, Clone)]
+pub struct TangLanes {
+    obs: TangObserver,
+    forcing: Option<Box<HarmonicForcing>>,
+    clock: u64,
+    x_hat: Vec<f64x4>,
+    r0: Vec<f64x4>,
+    rho: Vec<f64x4>,
+    x_lo: Vec<f64x4>,
+    x_hi: Vec<f64x4>,
+    s1: Vec<f64x4>,
+    beta: f64x4,
+    sigma: f64x4,
+    y_lo: f64x4,
+    y_hi: f64x4,
+    since_carry: [usize; LANES],
+    since_reset: [usize; LANES],
+    /// A lane's state during its restart: x̂, r_0, ρ, x_lo, x_hi, scratch.
+    one: [DVector<f64>; 6],
+}
+
+impl TangLanes {
+    /// Every lane in the state of `obs` (its estimate, radii, indices and clock). `O(n²)`.
+    pub fn new(obs: &TangObserver) -> Self {
+        let splat = |v: &DVector<f64>| v.iter().map(|&x| f64x4::splat(x)).collect::<Vec<_>>();
+        let n = obs.n;
+        let mut own = obs.clone();
+        let forcing = own.forcing.take();
+        TangLanes {
+            forcing,
+            clock: obs.clock,
+            x_hat: splat(&obs.x_hat),
+            r0: splat(&obs.r0),
+            rho: splat(&obs.rho),
+            x_lo: splat(&obs.x_lo),
+            x_hi: splat(&obs.x_hi),
+            s1: vec![f64x4::ZERO; n],
+            beta: f64x4::splat(obs.beta),
+            sigma: f64x4::splat(obs.sigma),
+            y_lo: f64x4::splat(obs.y_lo),
+            y_hi: f64x4::splat(obs.y_hi),
+            since_carry: [obs.since_carry; LANES],
+            since_reset: [obs.since_reset; LANES],
+            one: std::array::from_fn(|_| DVector::zeros(n)),
+            obs: own,
+        }
+    }
+
+    /// The sample index of the next measurement (every lane's).
+    pub fn clock(&self) -> u64 {
+        self.clock
+    }
+}
+
+impl BoundingLanes for TangLanes {
+    fn n(&self) -> usize {
+        self.obs.n
+    }
+
+    fn reset_lane(
+        &mut self,
+        lane: usize,
+        x_lo: &DVector<f64>,
+        x_hi: &DVector<f64>,
+    ) -> Result<(), InputError> {
+        check_box(x_lo, x_hi, self.obs.n)?;
+        let (mut since_carry, mut since_reset) = ([0], [0]);
+        let (mut beta, mut sigma, mut y_lo, mut y_hi) = (0.0, 0.0, 0.0, 0.0);
+        let [x_hat, r0, rho, lo, hi, s1] = &mut self.one;
+        let mut st = TangState {
+            x_hat: x_hat.as_mut_slice(),
+            r0: r0.as_mut_slice(),
+            rho: rho.as_mut_slice(),
+            x_lo: lo.as_mut_slice(),
+            x_hi: hi.as_mut_slice(),
+            s1: s1.as_mut_slice(),
+            beta: &mut beta,
+            sigma: &mut sigma,
+            y_lo: &mut y_lo,
+            y_hi: &mut y_hi,
+            since_carry: &mut since_carry,
+            since_reset: &mut since_reset,
+        };
+        if !self.obs.restart_of(&mut st, x_lo, x_hi) {
+            return Err(InputError::NonFinite {
+                what: "x_hi − x_lo"
+            });
+        }
+        write_lane(&mut self.x_hat, lane, x_hat.as_slice());
+        write_lane(&mut self.r0, lane, r0.as_slice());
+        write_lane(&mut self.rho, lane, rho.as_slice());
+        write_lane(&mut self.x_lo, lane, lo.as_slice());
+        write_lane(&mut self.x_hi, lane, hi.as_slice());
+        self.beta.set_lane(lane, beta);
+        self.sigma.set_lane(lane, sigma);
+        self.y_lo.set_lane(lane, y_lo);
+        self.y_hi.set_lane(lane, y_hi);
+        self.since_carry[lane] = since_carry[0];
+        self.since_reset[lane] = since_reset[0];
+        Ok(())
+    }
+
+    fn step(&mut self, u: f64x4, y: f64x4) -> LanesConsistency {
+        let mut st = TangState {
+            x_hat: &mut self.x_hat,
+            r0: &mut self.r0,
+            rho: &mut self.rho,
+            x_lo: &mut self.x_lo,
+            x_hi: &mut self.x_hi,
+            s1: &mut self.s1,
+            beta: &mut self.beta,
+            sigma: &mut self.sigma,
+            y_lo: &mut self.y_lo,
+            y_hi: &mut self.y_hi,
+            since_carry: &mut self.since_carry,
+            since_reset: &mut self.since_reset,
+        };
+        let (consistent, y_lo, y_hi) =
+            self.obs
+                .advance(&mut st, u, y, self.forcing.as_deref_mut(), self.clock);
+        self.clock += 1;
+        LanesConsistency {
+            consistent,
+            y_lo,
+            y_hi,
+        }
+    }
+
+    fn lane_bounds(&self, lane: usize, x_lo: &mut [f64], x_hi: &mut [f64]) {
+        read_lane(&self.x_lo, lane, x_lo);
+        read_lane(&self.x_hi, lane, x_hi);
     }
 }
