@@ -900,6 +900,54 @@ pub fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) 
     crate::batch::run_bank_block(plant, design, trajs)
 }
 
+/// The box a rejected observer of an interval bank restarts from (`reinit` other than `never`,
+/// unless `from-consistent` applies): the hull of every observer's current bounds (components
+/// with a non-finite end left out; the initial box where none is finite), widened on each side by
+/// half the initial box `(x_lo, x_hi)`. A heuristic: the guarantee holds between
+/// re-initialisations. `O(observers · n)`.
+pub(crate) fn restart_box<'a>(
+    (x_lo, x_hi): (&DVector<f64>, &DVector<f64>),
+    bounds: impl Iterator<Item = (&'a [f64], &'a [f64])>,
+) -> (DVector<f64>, DVector<f64>) {
+    let n = x_lo.len();
+    let mut lo = DVector::from_element(n, f64::INFINITY);
+    let mut hi = DVector::from_element(n, f64::NEG_INFINITY);
+    for (l, u) in bounds {
+        for r in 0..n {
+            if l[r].is_finite() && u[r].is_finite() {
+                lo[r] = lo[r].min(l[r]);
+                hi[r] = hi[r].max(u[r]);
+            }
+        }
+    }
+    for r in 0..n {
+        let half = 0.5 * (x_hi[r] - x_lo[r]);
+        if !lo[r].is_finite() {
+            lo[r] = x_lo[r];
+            hi[r] = x_hi[r];
+        }
+        lo[r] -= half;
+        hi[r] += half;
+    }
+    (lo, hi)
+}
+
+/// An interval bank's decision from its candidates (hypotheses neither rejected since the previous
+/// instant nor in their guard, in order): `unique-consistent` decides the only one; none or several
+/// is undetermined. `O(1)`.
+pub(crate) fn interval_decision(
+    rule: &IntervalRule,
+    mut candidates: impl Iterator<Item = usize>,
+) -> Option<usize> {
+    match rule {
+        IntervalRule::UniqueConsistent => match (candidates.next(), candidates.next()) {
+            (Some(i), None) => Some(i),
+            _ => None,
+        },
+        _ => None,
+    }
+}
+
 /// The interval bank's decisions (see [`run_bank`]) for any bounding observer.
 fn run_interval<O: BoundingObserver + Clone>(
     obs: &[O],
@@ -953,28 +1001,11 @@ fn run_interval<O: BoundingObserver + Clone>(
                 }
             }
         } else if dec.reinit != Reinit::Never && cons.iter().any(|c| !c) {
-            // The hull of all current bounds and the initial box's size, around the hull's centre.
-            let n = x_lo.len();
-            let mut lo = DVector::from_element(n, f64::INFINITY);
-            let mut hi = DVector::from_element(n, f64::NEG_INFINITY);
-            for o in &obs {
-                let (l, u) = o.bounds();
-                for r in 0..n {
-                    if l[r].is_finite() && u[r].is_finite() {
-                        lo[r] = lo[r].min(l[r]);
-                        hi[r] = hi[r].max(u[r]);
-                    }
-                }
-            }
-            for r in 0..n {
-                let half = 0.5 * (x_hi[r] - x_lo[r]);
-                if !lo[r].is_finite() {
-                    lo[r] = x_lo[r];
-                    hi[r] = x_hi[r];
-                }
-                lo[r] -= half;
-                hi[r] += half;
-            }
+            let (lo, hi) = restart_box(
+                (x_lo, x_hi),
+                obs.iter()
+                    .map(|o| (o.bounds().0.as_slice(), o.bounds().1.as_slice())),
+            );
             for (i, o) in obs.iter_mut().enumerate() {
                 if !cons[i] {
                     let _ = o.reset(&lo, &hi);
@@ -983,13 +1014,10 @@ fn run_interval<O: BoundingObserver + Clone>(
             }
         }
         if k >= guard && (k - guard) % every == 0 {
-            let candidates: Vec<usize> = (0..obs.len())
-                .filter(|&i| !rejected[i] && k >= guarded_until[i])
-                .collect();
-            let decided = match dec.rule {
-                IntervalRule::UniqueConsistent => (candidates.len() == 1).then(|| candidates[0]),
-                _ => None,
-            };
+            let decided = interval_decision(
+                &dec.rule,
+                (0..obs.len()).filter(|&i| !rejected[i] && k >= guarded_until[i]),
+            );
             current = decided;
             decisions.push(DecisionRecord {
                 k,

@@ -614,6 +614,9 @@ pub(crate) fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajec
             }
             out
         }
+        (Observers::Interval(_) | Observers::Tang(_), _) if !trajs.is_empty() && one_length && consistent => {
+            crate::batch_interval::run_interval_block(plant, design, trajs)
+        }
         _ => trajs.iter().map(|t| run_bank(plant, design, t, false)).collect(),
     }
 }

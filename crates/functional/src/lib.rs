@@ -13,6 +13,7 @@
 
 pub mod bank;
 pub mod batch;
+mod batch_interval;
 pub mod rng;
 pub mod scenario;
 pub mod stochastic;

@@ -6,7 +6,7 @@ use dyndiag_functional::bank::{BankDesign, BankRun, design, run_bank, run_bank_b
 use dyndiag_functional::batch::{LANES, MAX_FIXED_DIM};
 use dyndiag_functional::rng::Rng;
 use dyndiag_functional::scenario::{RunSettings, Simulator, Trajectory, hypotheses};
-use dyndiag_plant::Plant;
+use dyndiag_plant::{Bank, Decision, IntervalDisturbance, Plant, Reinit};
 
 fn gravimeter(duration: f64) -> Plant {
     let mut p = Plant::load(concat!(
@@ -23,6 +23,11 @@ fn gravimeter(duration: f64) -> Plant {
 /// and an amplitude interval), a periodic fault on `a0`, and Luenberger banks with each rule and
 /// with the harmonics fed forward.
 fn chain(n: usize, clip: bool) -> Plant {
+    Plant::from_toml(&format!("chain{n}.toml"), &chain_text(n, clip)).unwrap()
+}
+
+/// The text of [`chain`]'s plant.
+fn chain_text(n: usize, clip: bool) -> String {
     let names: Vec<String> = (0..n).map(|i| format!("\"s{i}\"")).collect();
     let params: String = (0..n)
         .map(|i| format!("a{i} = {}\n", 1.0 + 0.7 * i as f64))
@@ -55,7 +60,7 @@ fn chain(n: usize, clip: bool) -> Plant {
     let lo: Vec<String> = (0..n).map(|_| "-0.01".into()).collect();
     let hi: Vec<String> = (0..n).map(|_| "0.02".into()).collect();
     let poles: Vec<String> = (0..n).map(|i| format!("{}", -4.0 - 3.0 * i as f64)).collect();
-    let text = format!(
+    format!(
         r#"
 name = "chain {n}"
 states = [{names}]
@@ -114,8 +119,7 @@ decision = {{ rule = "smallest-residual", window = 0.5, guard = 1.0, decide_ever
         lo = lo.join(", "),
         hi = hi.join(", "),
         poles = poles.join(", "),
-    );
-    Plant::from_toml(&format!("chain{n}.toml"), &text).unwrap()
+    )
 }
 
 /// The same length and bits, or the first sample that differs.
@@ -211,7 +215,7 @@ fn check(plant: &Plant, size: f64, settings: &RunSettings, runs: u64, blocks: &[
 #[test]
 fn gravimeter_blocks_are_bit_identical_to_single_runs() {
     // 11 runs: not a multiple of the lanes; blocks of 1, 3, a full block and all at once. Every bank
-    // of the example (the interval, Tang and Kalman banks go one trajectory at a time).
+    // of the example (the Kalman banks go one trajectory at a time).
     let p = gravimeter(6.0);
     let fault = RunSettings {
         fault: Some(0),
@@ -355,4 +359,133 @@ fn no_runs_states_kept_and_reused_buffers() {
     assert_eq!(kept[0].x.len(), kept[0].t.len());
     assert_eq!(kept[0].x, single.x);
     assert_eq!(kept[0].y, single.y);
+}
+
+/// Variations of the interval and Tang interval banks of `plant`: each reinit policy, with a guard of
+/// its own or none, with the harmonics' time-varying bounds (and known part) or the amplitude-sum box.
+fn interval_variants(plant: &Plant) -> Vec<Bank> {
+    let mut out = Vec::new();
+    for b in plant
+        .banks
+        .iter()
+        .filter(|b| matches!(b.decision, Decision::Interval(_) | Decision::TangInterval(_)))
+    {
+        for (v, (reinit, guard, disturbance)) in [
+            (Reinit::OnInconsistency, None, IntervalDisturbance::AmplitudeSum),
+            (Reinit::OnInconsistency, Some(0.3), IntervalDisturbance::Harmonics),
+            (
+                Reinit::FromConsistent,
+                Some(0.0),
+                IntervalDisturbance::AmplitudeSum,
+            ),
+            (Reinit::FromConsistent, Some(0.2), IntervalDisturbance::Harmonics),
+            (Reinit::Never, None, IntervalDisturbance::Harmonics),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let mut b = b.clone();
+            b.name = format!("{}-{v}", b.name);
+            let (Decision::Interval(d) | Decision::TangInterval(d)) = &mut b.decision else {
+                unreachable!()
+            };
+            d.reinit = reinit;
+            if let Some(g) = guard {
+                d.reinit_guard = g;
+            }
+            d.disturbance = disturbance;
+            out.push(b);
+        }
+    }
+    out
+}
+
+/// `interval` and `tang` banks for the chain plant's text, and a second fault (three hypotheses).
+const CHAIN_INTERVAL_BANKS: &str = r#"
+[[faults]]
+name = "a1"
+deviations = { a1 = "-30%" }
+switching = { kind = "periodic", period = 2.0, duty = 0.5, offset = "random" }
+[[banks]]
+name = "interval"
+kind = "interval"
+decision = { rule = "unique-consistent", undetermined = "skip", reinit = "on-inconsistency", guard = 0.5, decide_every = 0.05 }
+[[banks]]
+name = "tang"
+kind = "tang-interval"
+decision = { rule = "unique-consistent", undetermined = "error", reinit = "on-inconsistency", guard = 0.5, decide_every = 0.1 }
+"#;
+
+#[test]
+fn interval_banks_are_bit_identical_to_single_runs() {
+    // The gravimeter's interval, Tang and separating Tang banks, varied; fault on and off.
+    let mut p = gravimeter(8.0);
+    p.banks = interval_variants(&p);
+    let fault = RunSettings {
+        fault: Some(0),
+        disturbance_scale: 1.0,
+        keep_states: false,
+    };
+    check(&p, 0.5, &fault, 7, &[1, 2, 3, LANES, 5, 6, 7]);
+    let free = RunSettings {
+        fault: None,
+        disturbance_scale: 0.3,
+        ..fault
+    };
+    check(&p, 0.1, &free, 5, &[LANES, 5]);
+    // Other state dimensions (fixed-size kernels and the runtime dimension), three hypotheses.
+    for n in [2, 3, MAX_FIXED_DIM + 1] {
+        let mut p = chain(n, false);
+        let extra = Plant::from_toml(
+            "extra.toml",
+            &format!("{}{CHAIN_INTERVAL_BANKS}", chain_text(n, false)),
+        )
+        .unwrap();
+        p.faults = extra.faults.clone();
+        p.banks = interval_variants(&extra);
+        p.simulation.duration = 6.0;
+        let settings = RunSettings {
+            fault: Some(1),
+            disturbance_scale: 0.5,
+            keep_states: false,
+        };
+        check(&p, 0.4, &settings, 6, &[3, LANES, 6]);
+    }
+}
+
+/// The runs above are not trivial (the test can fail): the gravimeter's interval and Tang banks
+/// reject hypotheses, re-initialise and decide both ways.
+#[test]
+fn interval_bank_runs_are_not_trivial() {
+    let mut p = gravimeter(8.0);
+    p.banks = interval_variants(&p);
+    let hyps = hypotheses(&p, Some(0.5)).unwrap();
+    let sim = Simulator::new(&p, hyps.clone());
+    let settings = RunSettings {
+        fault: Some(0),
+        disturbance_scale: 1.0,
+        keep_states: false,
+    };
+    let trajs: Vec<Trajectory> = (0..7)
+        .map(|r| sim.run(&p, &settings, &mut Rng::for_run(7, 3, r)))
+        .collect();
+    let (mut rejections, mut decided, mut undetermined) = (0, 0, 0);
+    for b in &p.banks {
+        let d = design(&p, b, &hyps, 1.0).unwrap();
+        for t in &trajs {
+            let run = run_bank(&p, &d, t, true);
+            decided += run.decisions.iter().filter(|x| x.decided.is_some()).count();
+            undetermined += run.decisions.iter().filter(|x| x.decided.is_none()).count();
+            rejections += run
+                .trace
+                .unwrap()
+                .consistent
+                .iter()
+                .flatten()
+                .filter(|c| !**c)
+                .count();
+        }
+    }
+    eprintln!("rejections {rejections}, decided {decided}, undetermined {undetermined}");
+    assert!(rejections > 0 && decided > 0 && undetermined > 0);
 }
