@@ -6,9 +6,10 @@
 //! `examples/auv/gravimeter-paper.toml` alone, with the harmonics (time-varying bounds, feed-forward)
 //! and without (amplitude-sum box, no feed-forward), as nanoseconds per sample beyond the simulation.
 //!
-//! Then milliseconds per run of the plant + Luenberger bank, one run at a time against blocks of runs
-//! in lanes (`Simulator::run_block_into`, `run_bank_block`), same run, one thread, 2 000 runs of
-//! the gravimeter, with their decisions checked equal.
+//! Then milliseconds per run of the plant + Luenberger bank (2 000 runs of the gravimeter), the
+//! plant + interval bank and the plant + Tang bank (1 000 runs each), one run at a time against
+//! blocks of runs in lanes (`Simulator::run_block_into`, `run_bank_block`), same runs, one thread,
+//! with their decisions checked equal.
 //!
 //! Run: `cargo bench -p dyndiag-functional --bench bank`.
 
@@ -90,7 +91,15 @@ fn main() {
         None => println!("(python3 with numpy, scipy and control not available: no comparison)"),
     }
     knowledge_cost(root);
-    lanes_against_single_runs(&plant, &sim, &banks[luenberger], &settings);
+    lanes_against_single_runs(&plant, &sim, &banks[luenberger], &settings, (4, 500));
+    for kind in [BankKind::Interval, BankKind::TangInterval] {
+        let b = plant
+            .banks
+            .iter()
+            .position(|b| b.kind() == kind)
+            .expect("a bank of the kind");
+        lanes_against_single_runs(&plant, &sim, &banks[b], &settings, (4, 250));
+    }
 }
 
 /// CPU time of this thread so far (Linux: `/proc/thread-self/schedstat`), `None` elsewhere: on a
@@ -109,10 +118,16 @@ fn timed(f: impl FnOnce()) -> (f64, Option<f64>) {
     (wall, c.zip(thread_cpu()).map(|(a, b)| (b - a).as_secs_f64()))
 }
 
-/// Milliseconds per run of the plant + Luenberger bank, one run at a time and in blocks of
-/// `2 · LANES` runs (as a campaign's workers), in alternating rounds over the same runs.
-fn lanes_against_single_runs(plant: &Plant, sim: &Simulator, bank: &BankDesign, settings: &RunSettings) {
-    let (rounds, per_round) = (4, 500u64);
+/// Milliseconds per run of the plant + `bank` (Luenberger, interval, Tang), one run at a time and in
+/// blocks of `2 · LANES` runs (as a campaign's workers), in `rounds` alternating rounds of
+/// `per_round` runs over the same runs; the wrong decisions are checked equal.
+fn lanes_against_single_runs(
+    plant: &Plant,
+    sim: &Simulator,
+    bank: &BankDesign,
+    settings: &RunSettings,
+    (rounds, per_round): (u64, u64),
+) {
     let block = 2 * LANES as u64;
     let mut single = (0.0, 0.0, 0usize);
     let mut lanes = (0.0, 0.0, 0usize);
@@ -147,7 +162,9 @@ fn lanes_against_single_runs(plant: &Plant, sim: &Simulator, bank: &BankDesign, 
     let ms = |s: f64| s * 1e3 / (rounds * per_round) as f64;
     println!();
     println!(
-        "plant + Luenberger bank, gravimeter, {} runs of {} samples, one thread (ms per run):",
+        "plant + {} bank ({:?}), gravimeter, {} runs of {} samples, one thread (ms per run):",
+        bank.bank.name,
+        bank.bank.kind(),
         rounds * per_round,
         plant.simulation.samples()
     );

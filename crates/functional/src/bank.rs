@@ -890,10 +890,11 @@ pub(crate) fn luenberger_decision(
 /// Run a bank over a block of trajectories: for every `trajs[i]` exactly what
 /// [`run_bank`]`(plant, design, &trajs[i], false)` gives (decisions, tallies), bit for bit.
 ///
-/// Luenberger banks run [`crate::batch::LANES`] trajectories at a time in lanes
-/// ([`crate::batch`]: the per-run arithmetic vectorised across runs) when the block's trajectories
-/// have one length and finite inputs and outputs (as every complete simulated run has); other
-/// blocks and other kinds of bank run one trajectory at a time.
+/// Luenberger, interval and Tang interval banks run [`crate::batch::LANES`] trajectories at a time
+/// in lanes ([`crate::batch`]: the per-run arithmetic vectorised across runs; for the interval
+/// kinds every reinit policy, guard and harmonic setting) when the block's trajectories have one
+/// length and finite inputs and outputs (as every complete simulated run has); other blocks and
+/// Kalman banks run one trajectory at a time.
 ///
 /// Complexity: O(trajectories · samples · hypotheses · n²), as many calls of [`run_bank`].
 pub fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) -> Vec<BankRun> {

@@ -38,8 +38,10 @@
 //! A kind of bank runs in lanes by implementing [`BankLanes`] (advance every lane by one sample,
 //! decide for one lane); [`run_lanes`] drives it over a block of trajectories and records the
 //! decisions exactly as [`crate::bank::run_bank`] does, and [`crate::bank::run_bank_block`]
-//! dispatches to it. The Luenberger bank is the only kind implemented so far; interval, Tang and
-//! Kalman banks are run one trajectory at a time.
+//! dispatches to it. Luenberger banks (here), interval and Tang interval banks
+//! (`crate::batch_interval`: each observer's step is the observer's own, generic over one run or
+//! four — `dyndiag_observers::IntervalLanes`, `TangLanes` — with every reinit policy, guard and
+//! harmonic setting) run in lanes; Kalman banks run one trajectory at a time.
 
 use dyndiag_observers::{HarmonicForcing, LuenbergerObserver, PointObserver};
 use dyndiag_plant::{Decision, LuenbergerDecision, LuenbergerRule, Plant, Undetermined};
@@ -575,9 +577,9 @@ pub fn run_lanes<K: BankLanes>(
 }
 
 /// Run a bank over a block of trajectories: for every `trajs[i]` the result of
-/// `run_bank(plant, design, &trajs[i], false)`, bit for bit. Luenberger banks run [`LANES`]
-/// trajectories at a time when the block's trajectories have one length and finite inputs and
-/// outputs; anything else runs one trajectory at a time.
+/// `run_bank(plant, design, &trajs[i], false)`, bit for bit. Luenberger, interval and Tang
+/// interval banks run [`LANES`] trajectories at a time when the block's trajectories have one
+/// length and finite inputs and outputs; anything else runs one trajectory at a time.
 ///
 /// Complexity: as [`run_bank`] for each trajectory, with the per-lane arithmetic vectorised.
 pub(crate) fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) -> Vec<BankRun> {
