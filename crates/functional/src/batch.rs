@@ -30,7 +30,8 @@
 //!
 //! # Cost
 //! Gravimeter (n = 4, 5 harmonics, 6001 samples), one thread, plant + Luenberger bank:
-//! about 0.25 ms per run against 1.3 ms one run at a time (`benches/bank.rs`). The same
+//! about 0.27 ms per run against 1.34 ms one run at a time; plant + interval bank 1.15 ms against
+//! 4.0 ms; plant + Tang bank 0.95 ms against 3.4 ms (`benches/bank.rs`, release). The same
 //! `O(samples · n (n + harmonics))` per run as the scalar path; the block's trajectories are held
 //! (`O(runs · samples)`).
 //!
