@@ -30,7 +30,8 @@
 //!
 //! # Cost
 //! Gravimeter (n = 4, 5 harmonics, 6001 samples), one thread, plant + Luenberger bank:
-//! about 0.25 ms per run against 1.3 ms one run at a time (`benches/bank.rs`). The same
+//! about 0.27 ms per run against 1.34 ms one run at a time; plant + interval bank 1.15 ms against
+//! 4.0 ms; plant + Tang bank 0.95 ms against 3.4 ms (`benches/bank.rs`, release). The same
 //! `O(samples · n (n + harmonics))` per run as the scalar path; the block's trajectories are held
 //! (`O(runs · samples)`).
 //!
@@ -38,8 +39,10 @@
 //! A kind of bank runs in lanes by implementing [`BankLanes`] (advance every lane by one sample,
 //! decide for one lane); [`run_lanes`] drives it over a block of trajectories and records the
 //! decisions exactly as [`crate::bank::run_bank`] does, and [`crate::bank::run_bank_block`]
-//! dispatches to it. The Luenberger bank is the only kind implemented so far; interval, Tang and
-//! Kalman banks are run one trajectory at a time.
+//! dispatches to it. Luenberger banks (here), interval and Tang interval banks
+//! (`crate::batch_interval`: each observer's step is the observer's own, generic over one run or
+//! four — `dyndiag_observers::IntervalLanes`, `TangLanes` — with every reinit policy, guard and
+//! harmonic setting) run in lanes; Kalman banks run one trajectory at a time.
 
 use dyndiag_observers::{HarmonicForcing, LuenbergerObserver, PointObserver};
 use dyndiag_plant::{Decision, LuenbergerDecision, LuenbergerRule, Plant, Undetermined};
@@ -575,9 +578,9 @@ pub fn run_lanes<K: BankLanes>(
 }
 
 /// Run a bank over a block of trajectories: for every `trajs[i]` the result of
-/// `run_bank(plant, design, &trajs[i], false)`, bit for bit. Luenberger banks run [`LANES`]
-/// trajectories at a time when the block's trajectories have one length and finite inputs and
-/// outputs; anything else runs one trajectory at a time.
+/// `run_bank(plant, design, &trajs[i], false)`, bit for bit. Luenberger, interval and Tang
+/// interval banks run [`LANES`] trajectories at a time when the block's trajectories have one
+/// length and finite inputs and outputs; anything else runs one trajectory at a time.
 ///
 /// Complexity: as [`run_bank`] for each trajectory, with the per-lane arithmetic vectorised.
 pub(crate) fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) -> Vec<BankRun> {
@@ -613,6 +616,9 @@ pub(crate) fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajec
                 }
             }
             out
+        }
+        (Observers::Interval(_) | Observers::Tang(_), _) if !trajs.is_empty() && one_length && consistent => {
+            crate::batch_interval::run_interval_block(plant, design, trajs)
         }
         _ => trajs.iter().map(|t| run_bank(plant, design, t, false)).collect(),
     }
