@@ -12,7 +12,8 @@ use nalgebra::DVector;
 
 use crate::scenario::{Hypothesis, Trajectory};
 use crate::stochastic::{
-    DisturbanceModel, GlrSettings, KalmanBank, TrackSettings, run_glr, run_posterior, run_tracks,
+    DisturbanceModel, GlrSettings, KalmanBank, TrackSettings, run_glr, run_posterior, run_posterior_runs,
+    run_tracks,
 };
 
 /// Why a bank could not be built.
@@ -893,11 +894,43 @@ pub(crate) fn luenberger_decision(
 /// Luenberger, interval and Tang interval banks run [`crate::batch::LANES`] trajectories at a time
 /// in lanes ([`crate::batch`]: the per-run arithmetic vectorised across runs; for the interval
 /// kinds every reinit policy, guard and harmonic setting) when the block's trajectories have one
-/// length and finite inputs and outputs (as every complete simulated run has); other blocks and
-/// Kalman banks run one trajectory at a time.
+/// length and finite inputs and outputs (as every complete simulated run has). Kalman banks with
+/// the `posterior` rule advance the block's runs together, one column per run
+/// ([`run_posterior_runs`]), on the same condition; the `tracks` rule advances the histories of
+/// one run together within [`run_tracks`] in any case. Other blocks and the `glr` rule run one
+/// trajectory at a time.
 ///
 /// Complexity: O(trajectories · samples · hypotheses · n²), as many calls of [`run_bank`].
 pub fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) -> Vec<BankRun> {
+    if let (Observers::Kalman(kb), Decision::Kalman(dec)) = (&design.observers, &design.bank.decision)
+        && let KalmanRule::Posterior { switch_probability } = dec.rule
+        && let Some(first) = trajs.first()
+    {
+        let h = plant.simulation.sample_time;
+        let (guard, every) = decision_instants(&design.bank.decision, h, first.t.len());
+        let runs: Vec<(&[f64], &[f64])> = trajs.iter().map(|t| (&t.u[..], &t.y[..])).collect();
+        let consistent = trajs.iter().all(|t| t.truth.len() == t.y.len());
+        if consistent
+            && let Some(all) = run_posterior_runs(kb, &runs, design.tunable(switch_probability), guard, every)
+        {
+            return all
+                .into_iter()
+                .zip(trajs)
+                .map(|(list, traj)| BankRun {
+                    decisions: list
+                        .into_iter()
+                        .map(|(k, a)| DecisionRecord {
+                            k,
+                            decided: Some(a),
+                            truth: traj.truth[k],
+                        })
+                        .collect(),
+                    undetermined: Undetermined::Error,
+                    trace: None,
+                })
+                .collect();
+        }
+    }
     crate::batch::run_bank_block(plant, design, trajs)
 }
 

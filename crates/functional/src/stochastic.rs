@@ -437,20 +437,9 @@ pub fn run_posterior(
             let r = fi.step(u[k], y[k]).unwrap_or(f64::INFINITY);
             lls[i] = fi.log_likelihood(r);
         }
-        let top = lls.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let mut total = 0.0;
-        for i in 0..nh {
-            let prior = (1.0 - switch_prob) * p[i] + spread * (1.0 - p[i]);
-            p[i] = prior * (lls[i] - top).exp();
-            total += p[i];
-        }
-        if total > 0.0 && total.is_finite() {
-            p.iter_mut().for_each(|x| *x /= total);
-        } else {
-            p.iter_mut().for_each(|x| *x = 1.0 / nh as f64);
-        }
+        posterior_update(&mut p, &lls, switch_prob, spread);
         if k >= guard {
-            let a = (0..nh).max_by(|&i, &j| p[i].total_cmp(&p[j])).unwrap_or(0);
+            let a = most_probable(&p);
             if (k - guard).is_multiple_of(every.max(1)) {
                 decisions.push((k, a));
             }
@@ -458,6 +447,105 @@ pub fn run_posterior(
         }
     }
     (decisions, per_sample)
+}
+
+/// One sample of [`run_posterior`]'s Bayes update: the Markov prior (`spread` to each other
+/// hypothesis), times the likelihoods `exp(lls − max)`, normalised (uniform if the total is not a
+/// positive finite number). O(hypotheses).
+fn posterior_update(p: &mut [f64], lls: &[f64], switch_prob: f64, spread: f64) {
+    let nh = p.len();
+    let top = lls.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let mut total = 0.0;
+    for i in 0..nh {
+        let prior = (1.0 - switch_prob) * p[i] + spread * (1.0 - p[i]);
+        p[i] = prior * (lls[i] - top).exp();
+        total += p[i];
+    }
+    if total > 0.0 && total.is_finite() {
+        p.iter_mut().for_each(|x| *x /= total);
+    } else {
+        p.iter_mut().for_each(|x| *x = 1.0 / nh as f64);
+    }
+}
+
+/// The most probable hypothesis (the last of equals, as `max_by`).
+fn most_probable(p: &[f64]) -> usize {
+    (0..p.len()).max_by(|&i, &j| p[i].total_cmp(&p[j])).unwrap_or(0)
+}
+
+/// [`run_posterior`] for several runs at once: `runs[t] = (u, y)` of run `t`, all of one length and
+/// finite. Each hypothesis's filter advances the estimates of every run together
+/// ([`KalmanFilter::step_columns`], one column per run), then each run's posterior is updated as in
+/// [`run_posterior`]; the decisions of every run are those of [`run_posterior`] on it, bit for bit
+/// (`tests/tracks.rs`). `None` (nothing computed) if the runs are not all of one length and finite,
+/// or the bank's filters are not all at one position of their gain schedules.
+///
+/// Complexity: as [`run_posterior`] for every run, `O(runs · samples · hypotheses · (nnz(A) + N))`,
+/// with the filters' loops over runs vectorised; memory `O(runs · hypotheses · N)`.
+pub fn run_posterior_runs(
+    bank: &KalmanBank,
+    runs: &[(&[f64], &[f64])],
+    switch_prob: f64,
+    guard: usize,
+    every: usize,
+) -> Option<Vec<Vec<(usize, usize)>>> {
+    let filters = &bank.filters;
+    let nh = filters.len();
+    let first = filters.first()?;
+    let (n, mut steps) = (first.n(), first.steps());
+    let samples = runs.first()?.1.len();
+    let usable = filters.iter().all(|f| f.n() == n && f.steps() == steps)
+        && runs.iter().all(|(u, y)| {
+            u.len() == samples && y.len() == samples && u.iter().chain(y.iter()).all(|v| v.is_finite())
+        });
+    if !usable {
+        return None;
+    }
+    let m = runs.len();
+    let mut blocks: Vec<Columns> = filters
+        .iter()
+        .map(|f| {
+            let mut b = Columns::default();
+            b.lay_out(n, m);
+            for (i, &v) in f.estimate().iter().enumerate() {
+                b.x[i * b.stride..i * b.stride + m].fill(v);
+            }
+            b
+        })
+        .collect();
+    let stride = blocks[0].stride;
+    let spread = if nh > 1 {
+        switch_prob / (nh - 1) as f64
+    } else {
+        0.0
+    };
+    let mut p = vec![vec![1.0 / nh as f64; nh]; m];
+    let mut lls = vec![0.0; nh];
+    let mut decisions: Vec<Vec<(usize, usize)>> = vec![Vec::new(); m];
+    // The runs' inputs and measurements of this sample, one per column (zeros in unused columns).
+    let (mut ucol, mut ycol) = (vec![0.0; stride], vec![0.0; stride]);
+    for k in 0..samples {
+        for (t, (u, y)) in runs.iter().enumerate() {
+            ucol[t] = u[k];
+            ycol[t] = y[k];
+        }
+        for (f, b) in filters.iter().zip(blocks.iter_mut()) {
+            f.step_columns(steps, (&ucol, &ycol), &b.x, &mut b.next, &mut b.r, stride);
+            std::mem::swap(&mut b.x, &mut b.next);
+        }
+        steps = steps.saturating_add(1);
+        let decide = k >= guard && (k - guard).is_multiple_of(every.max(1));
+        for (t, pt) in p.iter_mut().enumerate() {
+            for (i, l) in lls.iter_mut().enumerate() {
+                *l = filters[i].log_likelihood_after(steps, blocks[i].r[t]);
+            }
+            posterior_update(pt, &lls, switch_prob, spread);
+            if decide {
+                decisions[t].push((k, most_probable(pt)));
+            }
+        }
+    }
+    Some(decisions)
 }
 
 /// Settings of the multiple-hypothesis decision ([`run_tracks`]), in samples.

@@ -3,11 +3,15 @@
 //! decisions at every sample, over generated settings (penalties, grids, numbers of tracks, merging,
 //! guards), on the gravimeter's Kalman banks (both disturbance models, with and without the fault)
 //! and on hand-made banks with dense matrices and three hypotheses, including refused samples.
+//! Likewise the posterior decision with several runs advanced together (`run_posterior_runs`, and
+//! `run_bank_block` on the example's `mmae` bank) against `run_posterior` one run at a time.
 
-use dyndiag_functional::bank::{Observers, design};
+use dyndiag_functional::bank::{Observers, design, run_bank, run_bank_block};
 use dyndiag_functional::rng::Rng;
 use dyndiag_functional::scenario::{RunSettings, Simulator, hypotheses};
-use dyndiag_functional::stochastic::{KalmanBank, TrackSettings, run_tracks, run_tracks_one_by_one};
+use dyndiag_functional::stochastic::{
+    KalmanBank, TrackSettings, run_posterior, run_posterior_runs, run_tracks, run_tracks_one_by_one,
+};
 use dyndiag_observers::{KalmanFilter, PointObserver};
 use dyndiag_plant::Plant;
 use nalgebra::{DMatrix, DVector, RowDVector};
@@ -134,4 +138,59 @@ fn tracks_together_decide_as_one_filter_per_track_with_dense_models() {
         .map(|k| 0.3 * unit() + if (k / 80) % 2 == 0 { 1.0 } else { -1.0 })
         .collect();
     check(&bank, &u, &y, "dense, 3 hypotheses");
+}
+
+/// The posterior decision, runs together against one at a time: every switch probability and
+/// decision instants of the generated settings, blocks of 1 to 9 runs, with and without the fault;
+/// a block with a non-finite measurement is refused (`None`) and `run_bank_block` then gives the
+/// one-at-a-time result.
+#[test]
+fn runs_together_decide_as_one_run_at_a_time_for_the_posterior() {
+    let plant = gravimeter(4.0);
+    let hyps = hypotheses(&plant, Some(0.5)).unwrap();
+    let sim = Simulator::new(&plant, hyps.clone());
+    let mut banks = 0;
+    for b in &plant.banks {
+        let d = design(&plant, b, &hyps, 1.0).unwrap();
+        let Observers::Kalman(kb) = &d.observers else {
+            continue;
+        };
+        banks += 1;
+        let trajs: Vec<_> = (0..9)
+            .map(|r| {
+                let settings = RunSettings {
+                    fault: (r % 3 != 0).then_some(0),
+                    disturbance_scale: 1.0,
+                    keep_states: false,
+                };
+                sim.run(&plant, &settings, &mut Rng::for_run(11, 4, r))
+            })
+            .collect();
+        for (switch, guard, every) in [(1e-3, 50usize, 10usize), (0.0, 0, 1), (0.2, 7, 3)] {
+            for m in [1usize, 4, 5, 9] {
+                let runs: Vec<(&[f64], &[f64])> =
+                    trajs[..m].iter().map(|t| (&t.u[..], &t.y[..])).collect();
+                let together = run_posterior_runs(kb, &runs, switch, guard, every).unwrap();
+                for (t, got) in together.iter().enumerate() {
+                    let one = run_posterior(kb, &trajs[t].u, &trajs[t].y, switch, guard, every);
+                    assert_eq!(got, &one.0, "{}: {m} runs, run {t}, switch {switch}", b.name);
+                }
+            }
+        }
+        // Through the bank: the block path against `run_bank` (for posterior banks the block path
+        // runs the runs together), and a block with a NaN falls back.
+        let mut with_nan = trajs.clone();
+        with_nan[2].y[77] = f64::NAN;
+        let runs: Vec<(&[f64], &[f64])> = with_nan.iter().map(|t| (&t.u[..], &t.y[..])).collect();
+        assert!(run_posterior_runs(kb, &runs, 1e-3, 0, 1).is_none());
+        for block in [&trajs, &with_nan] {
+            let got = run_bank_block(&plant, &d, block);
+            for (t, traj) in block.iter().enumerate() {
+                let one = run_bank(&plant, &d, traj, false);
+                assert_eq!(got[t].decisions, one.decisions, "{}: run {t}", b.name);
+                assert_eq!(got[t].tally(), one.tally(), "{}: run {t}", b.name);
+            }
+        }
+    }
+    assert!(banks >= 3, "the example's Kalman banks are exercised");
 }
