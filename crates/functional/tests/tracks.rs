@@ -168,8 +168,7 @@ fn runs_together_decide_as_one_run_at_a_time_for_the_posterior() {
             .collect();
         for (switch, guard, every) in [(1e-3, 50usize, 10usize), (0.0, 0, 1), (0.2, 7, 3)] {
             for m in [1usize, 4, 5, 9] {
-                let runs: Vec<(&[f64], &[f64])> =
-                    trajs[..m].iter().map(|t| (&t.u[..], &t.y[..])).collect();
+                let runs: Vec<(&[f64], &[f64])> = trajs[..m].iter().map(|t| (&t.u[..], &t.y[..])).collect();
                 let together = run_posterior_runs(kb, &runs, switch, guard, every).unwrap();
                 for (t, got) in together.iter().enumerate() {
                     let one = run_posterior(kb, &trajs[t].u, &trajs[t].y, switch, guard, every);

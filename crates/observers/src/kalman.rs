@@ -388,7 +388,11 @@ impl KalmanFilter {
     /// The schedule also stops after [`MAX_SCHEDULE_BYTES`] of gains (`8 n + 40` bytes a step), so that
     /// a long run does not hold a gain per sample: for n = 15 that is 52 428 steps.
     ///
-    /// Complexity: design `O((steps + 40) n³)`, memory `O(steps · n)`; each step `O(n²)`.
+    /// The recursion runs in plain loops with fixed operations (`riccati_schedule`: the same bits on
+    /// every machine) and through `A`'s compressed rows when it is mostly zeros.
+    ///
+    /// Complexity: design `O(40 n³ + steps · n · (nnz(A) + n))`, memory `O(steps · n)`; each step
+    /// `O(nnz(A) + n)`.
     pub fn with_prior(
         a: &DMatrix<f64>,
         b: &DVector<f64>,
@@ -413,23 +417,9 @@ impl KalmanFilter {
                 why: "non-finite entry",
             });
         }
-        let pss = d.p.clone();
-        let scale = pss.amax().max(f64::MIN_POSITIVE);
-        let mut p = (p0 + p0.transpose()) * 0.5;
-        let mut schedule = Vec::new();
         let per_step = 8 * n + 40;
-        for _ in 0..max_steps.min(MAX_SCHEDULE_BYTES / per_step) {
-            if (&p - &pss).amax() <= 1e-6 * scale {
-                break;
-            }
-            let pc = &p * c.transpose();
-            let s = (c * &pc)[(0, 0)] + r;
-            let k = a * &pc / s;
-            let next = a * &p * a.transpose() + q - &k * k.transpose() * s;
-            p = (&next + next.transpose()) * 0.5;
-            schedule.push((k, s, (std::f64::consts::TAU * s).ln()));
-        }
-        d.schedule = schedule;
+        let steps = max_steps.min(MAX_SCHEDULE_BYTES / per_step);
+        d.schedule = riccati_schedule(&d, q, r, p0, steps);
         Ok(KalmanFilter::of(d))
     }
 
@@ -563,6 +553,85 @@ impl KalmanFilter {
         }
         true
     }
+}
+
+/// The gains, innovation variances and `ln(2π S_k)` of the Riccati recursion from `p0`
+/// ([`KalmanFilter::with_prior`]): `S_k = c P_k cᵀ + r`, `K_k = A P_k cᵀ / S_k`,
+/// `P_{k+1} = sym(A P_k Aᵀ + Q − K_k S_k K_kᵀ)` (`sym(M) = (M + Mᵀ)/2`), until `P_k` is within
+/// `1e-6` (relative, largest entry) of the steady state or for `steps` steps.
+///
+/// Plain loops over row-major buffers allocated once, with `A` by compressed rows when the design
+/// keeps them: `A P` and `(A P) Aᵀ` cost `2 n · nnz(A)` multiply-adds a step instead of `2 n³`.
+/// The operations and their order are fixed here (no fused multiply-add, no library kernel chosen
+/// by the processor), so the schedule is the same bits on every machine.
+///
+/// Complexity: `O(steps · n · (nnz(A) + n))` time, `O(n²)` scratch plus the schedule.
+fn riccati_schedule(
+    d: &Design,
+    q: &DMatrix<f64>,
+    r: f64,
+    p0: &DMatrix<f64>,
+    steps: usize,
+) -> Vec<(DVector<f64>, f64, f64)> {
+    let n = d.a.nrows();
+    // A by rows as (column, value): the compressed rows, or every entry of a dense A.
+    let rows: Vec<Vec<(usize, f64)>> = (0..n)
+        .map(|i| match &d.sparse_a {
+            Some(sa) => sa.entries[sa.starts[i]..sa.starts[i + 1]].to_vec(),
+            None => (0..n).map(|j| (j, d.a[(i, j)])).collect(),
+        })
+        .collect();
+    let scale = d.p.amax().max(f64::MIN_POSITIVE);
+    let pss: Vec<f64> = (0..n * n).map(|k| d.p[(k / n, k % n)]).collect();
+    let qr: Vec<f64> = (0..n * n).map(|k| q[(k / n, k % n)]).collect();
+    let c: Vec<f64> = d.c.iter().copied().collect();
+    let mut p: Vec<f64> = (0..n * n)
+        .map(|k| {
+            let (i, j) = (k / n, k % n);
+            (p0[(i, j)] + p0[(j, i)]) * 0.5
+        })
+        .collect();
+    let (mut ap, mut next, mut pc) = (vec![0.0; n * n], vec![0.0; n * n], vec![0.0; n]);
+    let mut schedule = Vec::new();
+    for _ in 0..steps {
+        let off = p.iter().zip(&pss).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        if off <= 1e-6 * scale {
+            break;
+        }
+        for (i, v) in pc.iter_mut().enumerate() {
+            *v = p[i * n..(i + 1) * n].iter().zip(&c).map(|(a, b)| a * b).sum();
+        }
+        let s = c.iter().zip(&pc).map(|(a, b)| a * b).sum::<f64>() + r;
+        let k = DVector::from_iterator(
+            n,
+            rows.iter()
+                .map(|row| row.iter().map(|&(j, v)| v * pc[j]).sum::<f64>() / s),
+        );
+        // A P, row by row: row i is Σ v · (row j of P) over the entries (j, v) of A's row i.
+        for (i, row) in rows.iter().enumerate() {
+            let out = &mut ap[i * n..(i + 1) * n];
+            out.fill(0.0);
+            for &(j, v) in row {
+                for (o, &pj) in out.iter_mut().zip(&p[j * n..(j + 1) * n]) {
+                    *o += v * pj;
+                }
+            }
+        }
+        // (A P) Aᵀ + Q − K S Kᵀ: entry (i, l) is Σ (A P)[i, j] v over the entries (j, v) of row l.
+        for i in 0..n {
+            for (l, row) in rows.iter().enumerate() {
+                let apat: f64 = row.iter().map(|&(j, v)| ap[i * n + j] * v).sum();
+                next[i * n + l] = apat + qr[i * n + l] - k[i] * k[l] * s;
+            }
+        }
+        for i in 0..n {
+            for l in 0..n {
+                p[i * n + l] = (next[i * n + l] + next[l * n + i]) * 0.5;
+            }
+        }
+        schedule.push((k, s, (std::f64::consts::TAU * s).ln()));
+    }
+    schedule
 }
 
 /// [`KalmanFilter::step_columns`] for the `C` columns from `c0`.

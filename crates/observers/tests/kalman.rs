@@ -355,3 +355,41 @@ fn columns_step_as_one_filter_per_column_bit_for_bit() {
         }
     }
 }
+
+/// The gain schedule (computed through `A`'s compressed rows when it is mostly zeros) against the
+/// Riccati recursion written densely with nalgebra: the same innovation variances and gains to
+/// rounding, step by step, for sparse and dense `A`.
+#[test]
+fn the_schedule_through_compressed_rows_is_the_dense_recursion() {
+    let mut g = Lcg(5);
+    for case in 0..12 {
+        let n = 2 + case % 8;
+        let zeros = if case % 2 == 0 { 0.8 } else { 0.0 };
+        let mut a = DMatrix::<f64>::zeros(n, n);
+        for i in 0..n {
+            for j in 0..n {
+                if i == j || (g.unit() + 1.0) / 2.0 >= zeros {
+                    a[(i, j)] = g.unit() * 0.9 / n as f64 + if i == j { 0.5 } else { 0.0 };
+                }
+            }
+        }
+        let b = DVector::from_element(n, 1.0);
+        let c = RowDVector::from_fn(n, |_, j| if j == 0 { 1.0 } else { 0.2 * g.unit() });
+        let q = DMatrix::<f64>::identity(n, n) * 1e-3;
+        let p0 = DMatrix::<f64>::identity(n, n) * 2.0;
+        let mut f = KalmanFilter::with_prior(&a, &b, &c, &q, 1e-2, &p0, 200).unwrap();
+        let mut p = p0.clone();
+        for k in 0..f.schedule_len() {
+            let s = (&c * &p * c.transpose())[(0, 0)] + 1e-2;
+            let got = f.innovation_variance();
+            assert!(
+                (got - s).abs() <= 1e-11 * s,
+                "case {case}, step {k}: {got} vs {s}"
+            );
+            let kk = &a * &p * c.transpose() / s;
+            let next = &a * &p * a.transpose() + &q - &kk * kk.transpose() * s;
+            p = (&next + next.transpose()) * 0.5;
+            f.step(0.0, 0.0).unwrap();
+        }
+    }
+}
