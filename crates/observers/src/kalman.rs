@@ -541,17 +541,54 @@ impl KalmanFilter {
             Some((k, _, _)) => k,
             None => &d.k,
         };
-        // Eight columns at a time where there are eight, then the last four: the sums of a chunk
-        // stay in registers.
-        let mut c = 0;
-        while c + 2 * W <= stride {
-            columns_chunk::<{ 2 * W }>(d, gain, (u, y), x, next, r, (stride, c));
-            c += 2 * W;
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: `columns_avx` only requires AVX, which the processor has (checked above).
+            unsafe { columns_avx(d, gain, (u, y), x, next, r, stride) };
+            return true;
         }
-        if c < stride {
-            columns_chunk::<W>(d, gain, (u, y), x, next, r, (stride, c));
-        }
+        columns(d, gain, (u, y), x, next, r, stride);
         true
+    }
+}
+
+/// [`columns`] compiled for processors with AVX (four columns per instruction instead of two).
+/// AVX changes the width of the instructions, not the operations: no fused multiply-add is
+/// enabled (Rust does not contract `a * b + c` in any case), so the results are the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn columns_avx(
+    d: &Design,
+    gain: &DVector<f64>,
+    inputs: (&[f64], &[f64]),
+    x: &[f64],
+    next: &mut [f64],
+    r: &mut [f64],
+    stride: usize,
+) {
+    columns(d, gain, inputs, x, next, r, stride);
+}
+
+/// [`KalmanFilter::step_columns`]'s arithmetic over every column: eight columns at a time where
+/// there are eight, then the last four, so that the sums of a chunk stay in registers.
+#[inline(always)]
+fn columns(
+    d: &Design,
+    gain: &DVector<f64>,
+    inputs: (&[f64], &[f64]),
+    x: &[f64],
+    next: &mut [f64],
+    r: &mut [f64],
+    stride: usize,
+) {
+    const W: usize = COLUMN_CHUNK;
+    let mut c = 0;
+    while c + 2 * W <= stride {
+        columns_chunk::<{ 2 * W }>(d, gain, inputs, x, next, r, (stride, c));
+        c += 2 * W;
+    }
+    if c < stride {
+        columns_chunk::<W>(d, gain, inputs, x, next, r, (stride, c));
     }
 }
 
@@ -746,5 +783,53 @@ impl PointObserver for KalmanFilter {
 
     fn estimate(&self) -> &DVector<f64> {
         &self.x
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The AVX build of the column step gives the bits of the baseline build (the path taken on
+    /// processors without AVX), on a sparse and a dense design, every chunk size.
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn the_avx_columns_are_the_baseline_columns() {
+        if !std::arch::is_x86_feature_detected!("avx") {
+            return;
+        }
+        let mut seed = 3u64;
+        let mut unit = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64) / ((1u64 << 53) as f64) - 0.5
+        };
+        for (n, sparse) in [(9usize, true), (5, false)] {
+            let a = DMatrix::from_fn(n, n, |i, j| {
+                if sparse && (i + 2 * j) % 3 != 0 && i != j {
+                    0.0
+                } else {
+                    0.3 * unit()
+                }
+            });
+            let b = DVector::from_fn(n, |_, _| unit());
+            let c = RowDVector::from_fn(n, |_, _| unit());
+            let q = DMatrix::<f64>::identity(n, n) * 1e-3;
+            let f = KalmanFilter::new(&a, &b, &c, &q, 1e-2).unwrap();
+            assert_eq!(f.d.sparse_a.is_some(), sparse);
+            for stride in [4usize, 8, 12, 20] {
+                let x: Vec<f64> = (0..n * stride).map(|_| unit()).collect();
+                let (u, y): (Vec<f64>, Vec<f64>) = (0..stride).map(|_| (unit(), unit())).unzip();
+                let (mut n1, mut r1) = (vec![0.0; n * stride], vec![0.0; stride]);
+                let (mut n2, mut r2) = (vec![0.0; n * stride], vec![0.0; stride]);
+                columns(&f.d, &f.d.k, (&u, &y), &x, &mut n1, &mut r1, stride);
+                // SAFETY: AVX is present (checked above).
+                unsafe { columns_avx(&f.d, &f.d.k, (&u, &y), &x, &mut n2, &mut r2, stride) };
+                let bits = |v: &[f64]| v.iter().map(|z| z.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&n1), bits(&n2), "n = {n}, stride {stride}: estimates");
+                assert_eq!(bits(&r1), bits(&r2), "n = {n}, stride {stride}: innovations");
+            }
+        }
     }
 }
