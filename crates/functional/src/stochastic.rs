@@ -646,6 +646,8 @@ pub fn run_tracks(
         .collect();
     let mut spare: Vec<Columns> = (0..nh).map(|_| Columns::default()).collect();
     let mut candidates: Vec<(TrackMeta, (usize, usize))> = Vec::new();
+    // The kept tracks' sources and the tracks per state, at a grid instant.
+    let (mut from, mut count): (Vec<(usize, usize)>, Vec<usize>) = (Vec::with_capacity(keep), Vec::new());
     // This sample's input and measurement, once per column.
     let (mut ucol, mut ycol) = (Vec::new(), Vec::new());
     let mut decisions = Vec::new();
@@ -671,7 +673,7 @@ pub fn run_tracks(
             }
             candidates.sort_by(|a, b| b.0.score.total_cmp(&a.0.score));
             tracks.clear();
-            let mut from: Vec<(usize, usize)> = Vec::with_capacity(keep);
+            from.clear();
             for (t, src) in candidates.drain(..) {
                 if tracks.len() >= keep {
                     break;
@@ -687,7 +689,8 @@ pub fn run_tracks(
                 }
             }
             // The kept estimates into fresh blocks, in the order of the tracks.
-            let mut count = vec![0usize; nh];
+            count.clear();
+            count.resize(nh, 0);
             for t in tracks.iter_mut() {
                 t.col = count[t.mode];
                 count[t.mode] += 1;
@@ -718,8 +721,17 @@ pub fn run_tracks(
         if advanced {
             steps = steps.saturating_add(1);
         }
+        // Each track's log-likelihood, `log_likelihood_after`'s operations with its state's `S`.
+        for (f, b) in filters.iter().zip(blocks.iter_mut()) {
+            if b.m > 0 {
+                let (var, log_2pi_s) = f.innovation_after(steps);
+                for r in &mut b.r[..b.m] {
+                    *r = -0.5 * (log_2pi_s + *r * *r / var);
+                }
+            }
+        }
         for t in tracks.iter_mut() {
-            t.score += filters[t.mode].log_likelihood_after(steps, blocks[t.mode].r[t.col]);
+            t.score += blocks[t.mode].r[t.col];
         }
         if k >= s.guard {
             let best = tracks
@@ -753,6 +765,7 @@ struct Columns {
     stride: usize,
     x: Vec<f64>,
     next: Vec<f64>,
+    /// The innovations of the last step (in [`run_tracks`], then their log-likelihoods).
     r: Vec<f64>,
 }
 

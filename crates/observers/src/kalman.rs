@@ -479,11 +479,19 @@ impl KalmanFilter {
     /// [`log_likelihood`](Self::log_likelihood) of such a filter, for estimates advanced by
     /// [`step_columns`](Self::step_columns). O(1).
     pub fn log_likelihood_after(&self, steps: usize, r: f64) -> f64 {
-        let (s, log_2pi_s) = match steps.checked_sub(1).and_then(|k| self.d.schedule.get(k)) {
+        let (s, log_2pi_s) = self.innovation_after(steps);
+        -0.5 * (log_2pi_s + r * r / s)
+    }
+
+    /// The innovation variance `S` and `ln(2π S)` of the step that brought a filter of this design
+    /// to position `steps` of its gain schedule: [`log_likelihood_after`](Self::log_likelihood_after)
+    /// is `−½ (ln(2π S) + r² / S)` with them, for callers that score many innovations of one step.
+    /// O(1).
+    pub fn innovation_after(&self, steps: usize) -> (f64, f64) {
+        match steps.checked_sub(1).and_then(|k| self.d.schedule.get(k)) {
             Some((_, s, l)) => (*s, *l),
             None => (self.d.s, self.d.log_2pi_s),
-        };
-        -0.5 * (log_2pi_s + r * r / s)
+        }
     }
 
     /// Advance several estimates of this filter's design by one sample, estimate `t` with input
