@@ -82,7 +82,15 @@ fn main() {
     let dense_a = aa.map(|v| if v == 0.0 { 1e-30 } else { v });
     let mut kal_sparse = KalmanFilter::new(&aa, &ba, &ca, &qa, 1e-8).expect("Kalman design");
     let mut kal_dense = KalmanFilter::new(&dense_a, &ba, &ca, &qa, 1e-8).expect("Kalman design");
-    let (mut k4, mut k5) = (0usize, 0usize);
+    let (mut k4, mut k5, mut k6, mut k7) = (0usize, 0usize, 0usize, 0usize);
+    // Eight estimates of the sparse filter advanced together (`step_columns`), as the tracks of
+    // one state: the time of one step of all eight, against eight calls of `step` (per estimate,
+    // divide by 8).
+    const COLS: usize = 8;
+    let kal_cols = kal_sparse.clone();
+    let (mut cx, mut cnext, mut cr) = (vec![0.0; na * COLS], vec![0.0; na * COLS], vec![0.0; COLS]);
+    let (mut cu, mut cy) = (vec![0.0; COLS], vec![0.0; COLS]);
+    let mut eight: Vec<KalmanFilter> = (0..COLS).map(|_| kal_sparse.clone()).collect();
 
     println!("n = 4 (gravimeter-like plant, h = {step}, poles {poles:?})");
     println!("{:<34} {:>14} {:>14}", "operation", "median ns", "min ns");
@@ -119,6 +127,32 @@ fn main() {
             Box::new(|| {
                 k4 = (k4 + 1) & 1023;
                 black_box(kal_sparse.step(black_box(0.0), black_box(ys[k4])).unwrap());
+            }),
+        ),
+        (
+            "8 Kalman steps, n = 15, sparse A",
+            Box::new(|| {
+                k6 = (k6 + 1) & 1023;
+                for f in eight.iter_mut() {
+                    black_box(f.step(black_box(0.0), black_box(ys[k6])).unwrap());
+                }
+            }),
+        ),
+        (
+            "8 estimates in columns, n = 15",
+            Box::new(|| {
+                k7 = (k7 + 1) & 1023;
+                cu.fill(0.0);
+                cy.fill(ys[k7]);
+                black_box(kal_cols.step_columns(
+                    kal_cols.steps(),
+                    (black_box(&cu), black_box(&cy)),
+                    &cx,
+                    &mut cnext,
+                    &mut cr,
+                    COLS,
+                ));
+                std::mem::swap(&mut cx, &mut cnext);
             }),
         ),
         (
