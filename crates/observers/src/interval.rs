@@ -7,7 +7,10 @@ use crate::checks::{check_non_negative, check_plant, check_pole, check_pole_coun
 use crate::discretise::Discrete;
 use crate::error::{DesignError, InputError};
 use crate::harmonic::{HarmonicForcing, ProjectedForcing};
-use crate::lanes::{BoundingLanes, Lanes, LanesConsistency, amax, gemv, gemv_sub, read_lane, write_lane};
+use crate::lanes::{
+    BoundingLanes, Lanes, LanesConsistency, amax, by_dim, dim, gemv, gemv_sub, read_lane, splat_all,
+    write_lane,
+};
 use crate::place::sylvester_form;
 use crate::rank::{default_rank_tolerance, observability_matrix};
 use crate::traits::{BoundingObserver, Consistency};
@@ -195,10 +198,51 @@ pub struct IntervalObserver {
     harmonic: Option<Box<HarmonicTerm>>,
     /// The sample index of the next measurement (advanced by every step, kept by `reset`).
     clock: u64,
+    /// `max(|z_lo|, |z_hi|)` of the current z box and the bound on `‖x‖∞` it gives (see
+    /// [`StepConsts::z_summary`]): computed with the box, used by the next consistency interval.
+    zmag: DVector<f64>,
+    z_xinf: f64,
+    /// This sample's harmonic ranges (with their model allowance), zero without harmonics.
+    h_lo: DVector<f64>,
+    h_hi: DVector<f64>,
+    /// The step's constants as the step reads them.
+    consts: StepConsts<f64>,
     // Scratch.
     s1: DVector<f64>,
-    s2: DVector<f64>,
     s3: DVector<f64>,
+}
+
+/// The constants of an interval observer's step, as the step reads them: one value per run
+/// (`T = f64`, the observer's own) or splatted to every lane once (`T = f64x4`, its lanes), so that
+/// the step converts nothing. Matrices column-major.
+#[derive(Debug, Clone, Default)]
+struct StepConsts<T> {
+    n: usize,
+    t_inv_abs: Vec<T>,
+    t_inv_pos: Vec<T>,
+    /// `−(T⁻¹)⁻` (exact), as [`gemv_sub`] takes it.
+    t_inv_neg_neg: Vec<T>,
+    r_abs: Vec<T>,
+    c_pos: Vec<T>,
+    c_neg: Vec<T>,
+    c_mag: Vec<T>,
+    mu: Vec<T>,
+    tb: Vec<T>,
+    tb_abs: Vec<T>,
+    m: Vec<T>,
+    m_abs: Vec<T>,
+    k_abs: Vec<T>,
+    k_hi: Vec<T>,
+    k_lo: Vec<T>,
+    t_rowsum: Vec<T>,
+    e_rowsum: Vec<T>,
+    /// `1 − ‖E‖∞`.
+    one_e: T,
+    v: T,
+    h_e: T,
+    gamma: T,
+    model_a: T,
+    model_b: T,
 }
 
 impl IntervalObserver {
@@ -492,10 +536,21 @@ impl IntervalObserver {
             steps: 0,
             harmonic: None,
             clock: 0,
+            zmag: DVector::zeros(n),
+            z_xinf: 0.0,
+            h_lo: DVector::zeros(n),
+            h_hi: DVector::zeros(n),
+            consts: StepConsts::default(),
             s1: DVector::zeros(n),
-            s2: DVector::zeros(n),
             s3: DVector::zeros(n),
-        })
+        }
+        .with_consts())
+    }
+
+    /// The observer with its step's constants taken from its design.
+    fn with_consts(mut self) -> Self {
+        self.consts = StepConsts::of(&self);
+        self
     }
 
     /// Add time-varying bounds of a harmonic disturbance (known periods; amplitude intervals;
@@ -545,7 +600,7 @@ impl IntervalObserver {
             lo: DVector::zeros(n),
             hi: DVector::zeros(n),
         }));
-        Ok(self)
+        Ok(self.with_consts())
     }
 
     /// The sample index of the next measurement (see [`with_harmonics`](Self::with_harmonics)).
@@ -630,112 +685,27 @@ impl IntervalObserver {
         SteadyState { z, x, y }
     }
 
-    /// The consistency interval of the next measurement from the bounds `z_lo`, `z_hi` of one run
-    /// or of lanes (no scratch): `[c⁺ z_lo − c⁻ z_hi − V − s, c⁺ z_hi − c⁻ z_lo + V + s]` with the
-    /// rounding allowance `s`. `O(n²)`.
-    fn y_interval_of<T: Lanes>(&self, z_lo: &[T], z_hi: &[T]) -> (T, T) {
-        let n = self.n;
-        let t_inv_abs = self.t_inv_abs.as_slice();
-        let zmag = |j: usize| z_lo[j].abs().max(z_hi[j].abs());
-        let mut x_inf = T::splat(0.0);
-        for i in 0..n {
-            // As `Iterator::sum` of `f64`, which starts from −0.
-            let mut row = T::splat(-0.0);
-            for j in 0..n {
-                row = row + T::splat(t_inv_abs[j * n + i]) * zmag(j);
-            }
-            x_inf = x_inf.max(row);
-        }
-        x_inf = x_inf / T::splat(1.0 - self.e_norm);
-        let (mut cz_lo, mut cz_hi, mut cz_mag) = (T::splat(0.0), T::splat(0.0), T::splat(0.0));
-        for j in 0..n {
-            let (cp, cn) = (T::splat(self.c_pos[j]), T::splat(self.c_neg[j]));
-            cz_hi = cz_hi + (cp * z_hi[j] - cn * z_lo[j]);
-            cz_lo = cz_lo + (cp * z_lo[j] - cn * z_hi[j]);
-            cz_mag = cz_mag + T::splat(self.c_mag[j]) * zmag(j);
-        }
-        let v = T::splat(self.v);
-        let slack = T::splat(self.h_e) * x_inf + T::splat(self.gamma) * (cz_mag + v);
-        (cz_lo - v - slack, cz_hi + v + slack)
-    }
-
     /// The consistency interval of the next measurement from the current z bounds (no scratch).
     fn y_interval(&self) -> (f64, f64) {
-        self.y_interval_of(self.z_lo.as_slice(), self.z_hi.as_slice())
+        let (z, m) = ((&self.z_lo, &self.z_hi), &self.zmag);
+        by_dim!(self.n, N => self.consts.y_interval::<N>(z.0.as_slice(), z.1.as_slice(), m.as_slice(), self.z_xinf))
     }
 
-    /// Recompute the x box from the z box: `x_hi = (T⁻¹)⁺ z_hi − (T⁻¹)⁻ z_lo`,
-    /// `x_lo = (T⁻¹)⁺ z_lo − (T⁻¹)⁻ z_hi`, widened by `e_i ‖x‖∞ + γ s1_i` with `s1 = |T⁻¹| |z|` and
-    /// `‖x‖_∞ ≤ ‖s1‖_∞ / (1 − ‖E‖_∞)`, `E = I − T⁻¹ T` (its computed bound). `O(n²)`.
-    fn x_from_z_of<T: Lanes>(&self, st: &mut IntervalState<'_, T>) {
-        for i in 0..self.n {
-            st.s2[i] = st.z_lo[i].abs().max(st.z_hi[i].abs());
-        }
-        gemv(self.t_inv_abs.as_slice(), st.s2, st.s1);
-        let x_inf = amax(st.s1) / T::splat(1.0 - self.e_norm);
-        let (pos, neg) = (self.t_inv_pos.as_slice(), self.t_inv_neg.as_slice());
-        gemv(pos, st.z_hi, st.x_hi);
-        gemv_sub(neg, st.z_lo, st.x_hi);
-        gemv(pos, st.z_lo, st.x_lo);
-        gemv_sub(neg, st.z_hi, st.x_lo);
-        for i in 0..self.n {
-            let slack = T::splat(self.e_rowsum[i]) * x_inf + T::splat(self.gamma) * st.s1[i];
-            st.x_hi[i] = st.x_hi[i] + slack;
-            st.x_lo[i] = st.x_lo[i] - slack;
-        }
-    }
-
-    /// One step of the bounds of one run or of lanes, in the order documented at
-    /// [`IntervalObserver`]: the consistency interval of `y` from the current bounds, then the
-    /// bounds of the next state (with the harmonic ranges already set in `self.harmonic` for this
-    /// sample). Returns the lanes in which `y` is consistent (bit `l`) and the interval.
-    /// `O(n²)`, no allocation.
-    fn advance<T: Lanes>(&self, st: &mut IntervalState<'_, T>, u: T, y: T) -> (u32, T, T) {
-        // 1. Consistency of y_k with the bounds on z_k.
-        let (y_lo, y_hi) = self.y_interval_of(st.z_lo, st.z_hi);
-        let consistent = y.within(y_lo, y_hi);
-
-        // 2. Allowances: Sylvester residual and model accuracy, applied to |x_k|.
-        for i in 0..self.n {
-            st.s3[i] = st.x_lo[i].abs().max(st.x_hi[i].abs());
-        }
-        gemv(self.r_abs.as_slice(), st.s3, st.s1);
-        // As `nalgebra`'s `sum`, from +0.
-        let mut s3_sum = T::splat(0.0);
-        for &s in st.s3.iter() {
-            s3_sum = s3_sum + s;
-        }
-        let model = T::splat(self.model_a) * s3_sum + T::splat(self.model_b) * u.abs();
-
-        // 3. z_{k+1} bounds (with the harmonic disturbance's range at this sample, if any).
-        let gamma = T::splat(self.gamma);
-        for i in 0..self.n {
-            let (h_lo, h_hi) = match &self.harmonic {
-                Some(hm) => (hm.lo[i] - hm.model[i], hm.hi[i] + hm.model[i]),
-                None => (0.0, 0.0),
-            };
-            let mu = T::splat(self.mu[i]);
-            let common = T::splat(self.tb[i]) * u + T::splat(self.m[i]) * y;
-            let round = gamma
-                * (mu * st.z_hi[i].abs().max(st.z_lo[i].abs())
-                    + T::splat(self.tb_abs[i]) * u.abs()
-                    + T::splat(self.m[i].abs()) * y.abs()
-                    + T::splat(self.k_abs[i]));
-            let slack = st.s1[i] + T::splat(self.t_rowsum[i]) * model + round;
-            st.z_hi[i] = mu * st.z_hi[i] + common + T::splat(self.k_hi[i]) + T::splat(h_hi) + slack;
-            st.z_lo[i] = mu * st.z_lo[i] + common + T::splat(self.k_lo[i]) + T::splat(h_lo) - slack;
-        }
-
-        // 4. x_{k+1} bounds.
-        self.x_from_z_of(st);
-        (consistent, y_lo, y_hi)
-    }
-
-    /// Sets the harmonic ranges of sample `clock` (if any) for [`advance`](Self::advance).
-    fn harmonic_ranges(&mut self, clock: u64) {
-        if let Some(hm) = self.harmonic.as_mut() {
-            let HarmonicTerm { proj, lo, hi, .. } = &mut **hm;
+    /// Sets this sample's harmonic ranges (if any) into `h_lo`, `h_hi`, one value per run or
+    /// splatted to every lane, for [`StepConsts::advance`]; without harmonics they stay zero.
+    fn harmonic_ranges<T: Lanes>(
+        harmonic: &mut Option<Box<HarmonicTerm>>,
+        clock: u64,
+        h_lo: &mut [T],
+        h_hi: &mut [T],
+    ) {
+        if let Some(hm) = harmonic.as_mut() {
+            let HarmonicTerm { proj, lo, hi, model } = &mut **hm;
             proj.range(clock, lo, hi);
+            for i in 0..h_lo.len() {
+                h_lo[i] = T::splat(lo[i] - model[i]);
+                h_hi[i] = T::splat(hi[i] + model[i]);
+            }
         }
     }
 
@@ -766,44 +736,211 @@ impl IntervalObserver {
             take(&mut self.z_hi),
             take(&mut self.x_lo),
             take(&mut self.x_hi),
+            take(&mut self.zmag),
             take(&mut self.s1),
-            take(&mut self.s2),
             take(&mut self.s3),
         ];
+        let mut z_xinf = self.z_xinf;
         let r = {
-            let [z_lo, z_hi, x_lo, x_hi, s1, s2, s3] = &mut v;
+            let [z_lo, z_hi, x_lo, x_hi, zmag, s1, s3] = &mut v;
             let mut st = IntervalState {
                 z_lo: z_lo.as_mut_slice(),
                 z_hi: z_hi.as_mut_slice(),
                 x_lo: x_lo.as_mut_slice(),
                 x_hi: x_hi.as_mut_slice(),
+                zmag: zmag.as_mut_slice(),
+                z_xinf: &mut z_xinf,
                 s1: s1.as_mut_slice(),
-                s2: s2.as_mut_slice(),
                 s3: s3.as_mut_slice(),
             };
             f(self, &mut st)
         };
-        let [z_lo, z_hi, x_lo, x_hi, s1, s2, s3] = v;
+        let [z_lo, z_hi, x_lo, x_hi, zmag, s1, s3] = v;
         (self.z_lo, self.z_hi, self.x_lo, self.x_hi) = (z_lo, z_hi, x_lo, x_hi);
-        (self.s1, self.s2, self.s3) = (s1, s2, s3);
+        (self.zmag, self.z_xinf, self.s1, self.s3) = (zmag, z_xinf, s1, s3);
         r
     }
 
     /// Recompute the x box from the z box.
     fn x_from_z(&mut self) {
-        self.with_state(|o, st| o.x_from_z_of(st));
+        self.with_state(|o, st| by_dim!(o.n, N => o.consts.x_from_z::<N>(st)));
+    }
+
+    /// Recompute the summary of the z box (after the box was set directly).
+    fn summarise_z(&mut self) {
+        self.with_state(|o, st| {
+            *st.z_xinf = by_dim!(o.n, N => o.consts.z_summary::<N>(st.z_lo, st.z_hi, st.zmag, st.s1));
+        });
+    }
+}
+
+impl<T: Lanes> StepConsts<T> {
+    /// The constants of `o`'s step, one value per run or splatted to every lane.
+    fn of(o: &IntervalObserver) -> Self {
+        StepConsts {
+            n: o.n,
+            t_inv_abs: splat_all(o.t_inv_abs.as_slice()),
+            t_inv_pos: splat_all(o.t_inv_pos.as_slice()),
+            t_inv_neg_neg: splat_all((-&o.t_inv_neg).as_slice()),
+            r_abs: splat_all(o.r_abs.as_slice()),
+            c_pos: splat_all(o.c_pos.as_slice()),
+            c_neg: splat_all(o.c_neg.as_slice()),
+            c_mag: splat_all(o.c_mag.as_slice()),
+            mu: splat_all(o.mu.as_slice()),
+            tb: splat_all(o.tb.as_slice()),
+            tb_abs: splat_all(o.tb_abs.as_slice()),
+            m: splat_all(o.m.as_slice()),
+            m_abs: splat_all(o.m.abs().as_slice()),
+            k_abs: splat_all(o.k_abs.as_slice()),
+            k_hi: splat_all(o.k_hi.as_slice()),
+            k_lo: splat_all(o.k_lo.as_slice()),
+            t_rowsum: splat_all(o.t_rowsum.as_slice()),
+            e_rowsum: splat_all(o.e_rowsum.as_slice()),
+            one_e: T::splat(1.0 - o.e_norm),
+            v: T::splat(o.v),
+            h_e: T::splat(o.h_e),
+            gamma: T::splat(o.gamma),
+            model_a: T::splat(o.model_a),
+            model_b: T::splat(o.model_b),
+        }
+    }
+
+    /// The consistency interval of the next measurement from the bounds `z_lo`, `z_hi` of one run
+    /// or of lanes and their summary ([`z_summary`](Self::z_summary)):
+    /// `[c⁺ z_lo − c⁻ z_hi − V − s, c⁺ z_hi − c⁻ z_lo + V + s]` with the rounding allowance
+    /// `s = |H| e ‖x‖∞ + γ (|H| |T⁻¹| |z| + V)`. `O(n)`.
+    #[inline(always)]
+    fn y_interval<const N: usize>(&self, z_lo: &[T], z_hi: &[T], zmag: &[T], z_xinf: T) -> (T, T) {
+        let n = dim::<N>(self.n);
+        let (z_lo, z_hi, zmag) = (&z_lo[..n], &z_hi[..n], &zmag[..n]);
+        let (c_pos, c_neg, c_mag) = (&self.c_pos[..n], &self.c_neg[..n], &self.c_mag[..n]);
+        let zero = T::splat(0.0);
+        let (mut cz_lo, mut cz_hi, mut cz_mag) = (zero, zero, zero);
+        for j in 0..n {
+            cz_hi = cz_hi + (c_pos[j] * z_hi[j] - c_neg[j] * z_lo[j]);
+            cz_lo = cz_lo + (c_pos[j] * z_lo[j] - c_neg[j] * z_hi[j]);
+            cz_mag = cz_mag + c_mag[j] * zmag[j];
+        }
+        let v = self.v;
+        let slack = self.h_e * z_xinf + self.gamma * (cz_mag + v);
+        (cz_lo - v - slack, cz_hi + v + slack)
+    }
+
+    /// The summary of a z box: `zmag = max(|z_lo|, |z_hi|)`, `s1 = |T⁻¹| zmag` and, returned, the
+    /// bound `max(0, s1_i) / (1 − ‖E‖∞)` on `‖x‖∞` of the consistency interval (its rows are the
+    /// sums from −0 the interval once formed itself: the same bits). `O(n²)`.
+    #[inline(always)]
+    fn z_summary<const N: usize>(&self, z_lo: &[T], z_hi: &[T], zmag: &mut [T], s1: &mut [T]) -> T {
+        let n = dim::<N>(self.n);
+        let (z_lo, z_hi, zmag, s1) = (&z_lo[..n], &z_hi[..n], &mut zmag[..n], &mut s1[..n]);
+        for i in 0..n {
+            zmag[i] = z_lo[i].abs().max(z_hi[i].abs());
+        }
+        gemv(&self.t_inv_abs, zmag, s1);
+        let mut x_inf = T::splat(0.0);
+        for &s in s1.iter() {
+            x_inf = x_inf.max(s);
+        }
+        x_inf / self.one_e
+    }
+
+    /// Recompute the x box from the z box: `x_hi = (T⁻¹)⁺ z_hi − (T⁻¹)⁻ z_lo`,
+    /// `x_lo = (T⁻¹)⁺ z_lo − (T⁻¹)⁻ z_hi`, widened by `e_i ‖x‖∞ + γ s1_i` with `s1 = |T⁻¹| |z|` and
+    /// `‖x‖_∞ ≤ ‖s1‖_∞ / (1 − ‖E‖_∞)`, `E = I − T⁻¹ T` (its computed bound); and the z box's
+    /// summary. `O(n²)`.
+    #[inline(always)]
+    fn x_from_z<const N: usize>(&self, st: &mut IntervalState<'_, T>) {
+        let n = dim::<N>(self.n);
+        *st.z_xinf = self.z_summary::<N>(st.z_lo, st.z_hi, st.zmag, st.s1);
+        let (z_lo, z_hi, s1) = (&st.z_lo[..n], &st.z_hi[..n], &st.s1[..n]);
+        let (x_lo, x_hi) = (&mut st.x_lo[..n], &mut st.x_hi[..n]);
+        let x_inf = amax(s1) / self.one_e;
+        let (pos, neg) = (&self.t_inv_pos, &self.t_inv_neg_neg);
+        gemv(pos, z_hi, x_hi);
+        gemv_sub(neg, z_lo, x_hi);
+        gemv(pos, z_lo, x_lo);
+        gemv_sub(neg, z_hi, x_lo);
+        let e_rowsum = &self.e_rowsum[..n];
+        for i in 0..n {
+            let slack = e_rowsum[i] * x_inf + self.gamma * s1[i];
+            x_hi[i] = x_hi[i] + slack;
+            x_lo[i] = x_lo[i] - slack;
+        }
+    }
+
+    /// One step of the bounds of one run or of lanes, in the order documented at
+    /// [`IntervalObserver`]: the consistency interval of `y` from the current bounds, then the
+    /// bounds of the next state (with this sample's harmonic ranges `h_lo`, `h_hi`). Returns the
+    /// lanes in which `y` is consistent (bit `l`) and the interval. `O(n²)`, no allocation; for
+    /// `N > 0` every loop has constant bounds.
+    #[inline(always)]
+    fn advance<const N: usize>(
+        &self,
+        st: &mut IntervalState<'_, T>,
+        (h_lo, h_hi): (&[T], &[T]),
+        u: T,
+        y: T,
+    ) -> (u32, T, T) {
+        let n = dim::<N>(self.n);
+        // 1. Consistency of y_k with the bounds on z_k.
+        let (y_lo, y_hi) = self.y_interval::<N>(st.z_lo, st.z_hi, st.zmag, *st.z_xinf);
+        let consistent = y.within(y_lo, y_hi);
+
+        // 2. Allowances: Sylvester residual and model accuracy, applied to |x_k|.
+        let (x_lo, x_hi, s3, s1) = (&st.x_lo[..n], &st.x_hi[..n], &mut st.s3[..n], &mut st.s1[..n]);
+        for i in 0..n {
+            s3[i] = x_lo[i].abs().max(x_hi[i].abs());
+        }
+        gemv(&self.r_abs, s3, s1);
+        // As `nalgebra`'s `sum`, from +0.
+        let mut s3_sum = T::splat(0.0);
+        for &s in s3.iter() {
+            s3_sum = s3_sum + s;
+        }
+        let model = self.model_a * s3_sum + self.model_b * u.abs();
+
+        // 3. z_{k+1} bounds (with the harmonic disturbance's range at this sample, if any); the
+        //    magnitude of z_k is its summary's (`max(|z_hi|, |z_lo|)`: the same either way round).
+        let (z_lo, z_hi, zmag) = (&mut st.z_lo[..n], &mut st.z_hi[..n], &st.zmag[..n]);
+        let (h_lo, h_hi, s1) = (&h_lo[..n], &h_hi[..n], &s1[..n]);
+        let (mu, tb, tb_abs, m, m_abs) = (
+            &self.mu[..n],
+            &self.tb[..n],
+            &self.tb_abs[..n],
+            &self.m[..n],
+            &self.m_abs[..n],
+        );
+        let (k_abs, k_hi, k_lo, t_rowsum) = (
+            &self.k_abs[..n],
+            &self.k_hi[..n],
+            &self.k_lo[..n],
+            &self.t_rowsum[..n],
+        );
+        let (u_abs, y_abs) = (u.abs(), y.abs());
+        for i in 0..n {
+            let common = tb[i] * u + m[i] * y;
+            let round = self.gamma * (mu[i] * zmag[i] + tb_abs[i] * u_abs + m_abs[i] * y_abs + k_abs[i]);
+            let slack = s1[i] + t_rowsum[i] * model + round;
+            z_hi[i] = mu[i] * z_hi[i] + common + k_hi[i] + h_hi[i] + slack;
+            z_lo[i] = mu[i] * z_lo[i] + common + k_lo[i] + h_lo[i] - slack;
+        }
+
+        // 4. x_{k+1} bounds.
+        self.x_from_z::<N>(st);
+        (consistent, y_lo, y_hi)
     }
 }
 
 /// The bounds of an interval observer, borrowed: of one run (`T = f64`) or of [`LANES`](crate::LANES) runs
-/// (`T = f64x4`), with the scratch of a step.
+/// (`T = f64x4`), with the summary of the z box and the scratch of a step.
 struct IntervalState<'a, T> {
     z_lo: &'a mut [T],
     z_hi: &'a mut [T],
     x_lo: &'a mut [T],
     x_hi: &'a mut [T],
+    zmag: &'a mut [T],
+    z_xinf: &'a mut T,
     s1: &'a mut [T],
-    s2: &'a mut [T],
     s3: &'a mut [T],
 }
 
@@ -817,6 +954,7 @@ impl BoundingObserver for IntervalObserver {
         let (mut z_lo, mut z_hi) = (std::mem::take(&mut self.z_lo), std::mem::take(&mut self.z_hi));
         self.box_to_z(x_lo, x_hi, &mut z_lo, &mut z_hi);
         (self.z_lo, self.z_hi) = (z_lo, z_hi);
+        self.summarise_z();
         self.x_lo.copy_from(x_lo);
         self.x_hi.copy_from(x_hi);
         self.all_consistent = true;
@@ -833,8 +971,16 @@ impl BoundingObserver for IntervalObserver {
         if !y.is_finite() {
             return Err(InputError::NonFinite { what: "y" });
         }
-        self.harmonic_ranges(self.clock);
-        let (consistent, y_lo, y_hi) = self.with_state(|o, st| o.advance(st, u, y));
+        Self::harmonic_ranges(
+            &mut self.harmonic,
+            self.clock,
+            self.h_lo.as_mut_slice(),
+            self.h_hi.as_mut_slice(),
+        );
+        let (consistent, y_lo, y_hi) = self.with_state(|o, st| {
+            let h = (o.h_lo.as_slice(), o.h_hi.as_slice());
+            by_dim!(o.n, N => o.consts.advance::<N>(st, h, u, y))
+        });
         let consistent = consistent != 0;
         self.all_consistent &= consistent;
         self.steps += 1;
@@ -901,33 +1047,46 @@ impl BoundingObserver for IntervalObserver {
 #[derive(Debug, Clone)]
 pub struct IntervalLanes {
     obs: IntervalObserver,
+    /// The observer's step constants, splatted to every lane.
+    consts: StepConsts<f64x4>,
     z_lo: Vec<f64x4>,
     z_hi: Vec<f64x4>,
     x_lo: Vec<f64x4>,
     x_hi: Vec<f64x4>,
+    zmag: Vec<f64x4>,
+    z_xinf: f64x4,
+    h_lo: Vec<f64x4>,
+    h_hi: Vec<f64x4>,
     s1: Vec<f64x4>,
-    s2: Vec<f64x4>,
     s3: Vec<f64x4>,
     /// Scratch of a lane's reset.
     zl: DVector<f64>,
     zh: DVector<f64>,
+    zm: DVector<f64>,
+    zs: DVector<f64>,
 }
 
 impl IntervalLanes {
     /// Every lane in the state of `obs` (its bounds and clock). `O(n²)`.
     pub fn new(obs: &IntervalObserver) -> Self {
-        let splat = |v: &DVector<f64>| v.iter().map(|&x| f64x4::splat(x)).collect::<Vec<_>>();
+        let splat = |v: &DVector<f64>| splat_all::<f64x4>(v.as_slice());
         let n = obs.n;
         IntervalLanes {
+            consts: StepConsts::of(obs),
             z_lo: splat(&obs.z_lo),
             z_hi: splat(&obs.z_hi),
             x_lo: splat(&obs.x_lo),
             x_hi: splat(&obs.x_hi),
+            zmag: splat(&obs.zmag),
+            z_xinf: f64x4::splat(obs.z_xinf),
+            h_lo: vec![f64x4::ZERO; n],
+            h_hi: vec![f64x4::ZERO; n],
             s1: vec![f64x4::ZERO; n],
-            s2: vec![f64x4::ZERO; n],
             s3: vec![f64x4::ZERO; n],
             zl: DVector::zeros(n),
             zh: DVector::zeros(n),
+            zm: DVector::zeros(n),
+            zs: DVector::zeros(n),
             obs: obs.clone(),
         }
     }
@@ -950,9 +1109,19 @@ impl BoundingLanes for IntervalLanes {
         x_hi: &DVector<f64>,
     ) -> Result<(), InputError> {
         check_box(x_lo, x_hi, self.obs.n)?;
-        self.obs.box_to_z(x_lo, x_hi, &mut self.zl, &mut self.zh);
-        write_lane(&mut self.z_lo, lane, self.zl.as_slice());
-        write_lane(&mut self.z_hi, lane, self.zh.as_slice());
+        let o = &self.obs;
+        o.box_to_z(x_lo, x_hi, &mut self.zl, &mut self.zh);
+        let (zl, zh, zm, zs) = (
+            self.zl.as_slice(),
+            self.zh.as_slice(),
+            self.zm.as_mut_slice(),
+            self.zs.as_mut_slice(),
+        );
+        let z_xinf = by_dim!(o.n, N => o.consts.z_summary::<N>(zl, zh, zm, zs));
+        write_lane(&mut self.z_lo, lane, zl);
+        write_lane(&mut self.z_hi, lane, zh);
+        write_lane(&mut self.zmag, lane, zm);
+        self.z_xinf.set_lane(lane, z_xinf);
         write_lane(&mut self.x_lo, lane, x_lo.as_slice());
         write_lane(&mut self.x_hi, lane, x_hi.as_slice());
         Ok(())
@@ -960,17 +1129,19 @@ impl BoundingLanes for IntervalLanes {
 
     fn step(&mut self, u: f64x4, y: f64x4) -> LanesConsistency {
         let clock = self.obs.clock;
-        self.obs.harmonic_ranges(clock);
+        IntervalObserver::harmonic_ranges(&mut self.obs.harmonic, clock, &mut self.h_lo, &mut self.h_hi);
         let mut st = IntervalState {
             z_lo: &mut self.z_lo,
             z_hi: &mut self.z_hi,
             x_lo: &mut self.x_lo,
             x_hi: &mut self.x_hi,
+            zmag: &mut self.zmag,
+            z_xinf: &mut self.z_xinf,
             s1: &mut self.s1,
-            s2: &mut self.s2,
             s3: &mut self.s3,
         };
-        let (consistent, y_lo, y_hi) = self.obs.advance(&mut st, u, y);
+        let h = (self.h_lo.as_slice(), self.h_hi.as_slice());
+        let (consistent, y_lo, y_hi) = by_dim!(self.obs.n, N => self.consts.advance::<N>(&mut st, h, u, y));
         self.obs.clock += 1;
         LanesConsistency {
             consistent,

@@ -158,31 +158,90 @@ pub trait BoundingLanes {
     fn lane_bounds(&self, lane: usize, x_lo: &mut [f64], x_hi: &mut [f64]);
 }
 
-/// `y ← A x` as `nalgebra`'s `gemv(1.0, A, x, 0.0)` for a column-major `n × n` `a`: per row
-/// `A[i,0] x_0`, then `A[i,j] x_j + acc` for j = 1…n−1. `O(n²)`.
+/// Evaluates `$body` with the constant `$N` equal to `$n` for `1 ≤ $n ≤ 6`, else 0 (the runtime
+/// dimension): the step kernels are monomorphised per small state dimension (constant loop bounds,
+/// no bounds checks); larger observers run the same kernels with a runtime dimension.
+macro_rules! by_dim {
+    ($n:expr, $N:ident => $body:expr) => {
+        match $n {
+            1 => {
+                const $N: usize = 1;
+                $body
+            }
+            2 => {
+                const $N: usize = 2;
+                $body
+            }
+            3 => {
+                const $N: usize = 3;
+                $body
+            }
+            4 => {
+                const $N: usize = 4;
+                $body
+            }
+            5 => {
+                const $N: usize = 5;
+                $body
+            }
+            6 => {
+                const $N: usize = 6;
+                $body
+            }
+            _ => {
+                const $N: usize = 0;
+                $body
+            }
+        }
+    };
+}
+pub(crate) use by_dim;
+
+/// The state dimension a kernel works with: `N`, or the runtime `n` when `N` is 0 (a constant
+/// after monomorphisation, so that loops over it have constant bounds).
 #[inline(always)]
-pub(crate) fn gemv<T: Lanes>(a: &[f64], x: &[T], y: &mut [T]) {
-    let n = y.len();
-    for (i, yi) in y.iter_mut().enumerate() {
-        *yi = T::splat(a[i]) * x[0];
+pub(crate) fn dim<const N: usize>(n: usize) -> usize {
+    if N == 0 {
+        n
+    } else {
+        debug_assert_eq!(n, N);
+        N
     }
-    for (j, &xj) in x.iter().enumerate().skip(1) {
+}
+
+/// The entries of `a` as they are or splatted to every lane: the step's coefficients, converted
+/// once at construction.
+pub(crate) fn splat_all<T: Lanes>(a: &[f64]) -> Vec<T> {
+    a.iter().map(|&x| T::splat(x)).collect()
+}
+
+/// `y ← A x` as `nalgebra`'s `gemv(1.0, A, x, 0.0)` for a column-major `n × n` `a` (already one
+/// value per lane): per row `A[i,0] x_0`, then `A[i,j] x_j + acc` for j = 1…n−1. `O(n²)`.
+#[inline(always)]
+pub(crate) fn gemv<T: Lanes>(a: &[T], x: &[T], y: &mut [T]) {
+    let n = y.len();
+    let (a, x) = (&a[..n * n], &x[..n]);
+    for i in 0..n {
+        y[i] = a[i] * x[0];
+    }
+    for j in 1..n {
         let col = &a[j * n..(j + 1) * n];
-        for (yi, &c) in y.iter_mut().zip(col) {
-            *yi = T::splat(c) * xj + *yi;
+        for i in 0..n {
+            y[i] = col[i] * x[j] + y[i];
         }
     }
 }
 
-/// `y ← y − A x` as `nalgebra`'s `gemv(-1.0, A, x, 1.0)`: per row `(−A[i,j]) x_j + acc`, column by
-/// column (`−A[i,j]` is exact, and `acc + (−p)` is `acc − p`). `O(n²)`.
+/// `y ← y − A x` as `nalgebra`'s `gemv(-1.0, A, x, 1.0)`, given `neg_a = −A` (exact): per row
+/// `(−A[i,j]) x_j + acc`, column by column (`acc + (−p)` is `acc − p`). `O(n²)`.
 #[inline(always)]
-pub(crate) fn gemv_sub<T: Lanes>(a: &[f64], x: &[T], y: &mut [T]) {
+pub(crate) fn gemv_sub<T: Lanes>(neg_a: &[T], x: &[T], y: &mut [T]) {
     let n = y.len();
-    for (j, &xj) in x.iter().enumerate() {
+    let (a, x) = (&neg_a[..n * n], &x[..n]);
+    for j in 0..n {
         let col = &a[j * n..(j + 1) * n];
-        for (yi, &c) in y.iter_mut().zip(col) {
-            *yi = T::splat(-c) * xj + *yi;
+        for i in 0..n {
+            y[i] = col[i] * x[j] + y[i];
         }
     }
 }
@@ -235,11 +294,11 @@ mod tests {
                 .map(|i| f64x4::new(std::array::from_fn(|l| xs[l][i])))
                 .collect();
             let mut yv = vec![f64x4::ZERO; n];
-            gemv(a.as_slice(), &xv, &mut yv);
+            gemv(&splat_all::<f64x4>(a.as_slice()), &xv, &mut yv);
             let mut yv2: Vec<f64x4> = (0..n)
                 .map(|i| f64x4::new(std::array::from_fn(|l| y0[l][i])))
                 .collect();
-            gemv_sub(a.as_slice(), &xv, &mut yv2);
+            gemv_sub(&splat_all::<f64x4>((-&a).as_slice()), &xv, &mut yv2);
             let m = amax(&xv);
             for l in 0..LANES {
                 let mut y = DVector::zeros(n);

@@ -9,7 +9,9 @@ use crate::dd::{DdMatrix, UNIT_ROUNDOFF};
 use crate::discretise::Discrete;
 use crate::error::{DesignError, InputError};
 use crate::harmonic::{HarmonicForcing, PHASE_ROUNDING};
-use crate::lanes::{BoundingLanes, LANES, Lanes, LanesConsistency, amax, gemv, read_lane, write_lane};
+use crate::lanes::{
+    BoundingLanes, LANES, Lanes, LanesConsistency, amax, by_dim, dim, gemv, read_lane, splat_all, write_lane,
+};
 use crate::place::{Placement, PlacementOptions, place_observer_with};
 use crate::traits::{BoundingObserver, Consistency};
 use crate::util::{all_finite, check_box, exp_complex, max_abs, norm_inf};
@@ -253,8 +255,67 @@ pub struct TangObserver {
     y_hi: f64,
     all_consistent: bool,
     steps: u64,
+    /// The step's constants as the step reads them.
+    consts: TangConsts<f64>,
     // Scratch.
     s1: DVector<f64>,
+}
+
+/// The constants of a Tang observer's step, as the step reads them: one value per run (`T = f64`,
+/// the observer's own) or splatted to every lane once (`T = f64x4`, its lanes), so that the step
+/// converts nothing; the tables indexed by the runs' own counts stay with the observer. Matrices
+/// column-major.
+#[derive(Debug, Clone, Default)]
+struct TangConsts<T> {
+    a: Vec<T>,
+    carry: Vec<T>,
+    b: Vec<T>,
+    h: Vec<T>,
+    h_abs: Vec<T>,
+    gain: Vec<T>,
+    c_w: Vec<T>,
+    v: T,
+    gamma_sum: T,
+    /// `1 + γ` of the sums.
+    one_g: T,
+    gamma_update: T,
+    model_a: T,
+    model_b: T,
+    a_norm: T,
+    b_norm: T,
+    l_norm: T,
+    h_norm: T,
+    cw_norm: T,
+    theta: T,
+    c_beta: T,
+}
+
+impl<T: Lanes> TangConsts<T> {
+    /// The constants of `o`'s step, one value per run or splatted to every lane.
+    fn of(o: &TangObserver) -> Self {
+        TangConsts {
+            a: splat_all(o.a.as_slice()),
+            carry: splat_all(o.carry.as_slice()),
+            b: splat_all(o.b.as_slice()),
+            h: splat_all(o.h.as_slice()),
+            h_abs: splat_all(o.h_abs.as_slice()),
+            gain: splat_all(o.gain.as_slice()),
+            c_w: splat_all(o.c_w.as_slice()),
+            v: T::splat(o.v),
+            gamma_sum: T::splat(o.gamma_sum),
+            one_g: T::splat(1.0 + o.gamma_sum),
+            gamma_update: T::splat(o.gamma_update),
+            model_a: T::splat(o.model_a),
+            model_b: T::splat(o.model_b),
+            a_norm: T::splat(o.a_norm),
+            b_norm: T::splat(o.b_norm),
+            l_norm: T::splat(o.l_norm),
+            h_norm: T::splat(o.h_norm),
+            cw_norm: T::splat(o.cw_norm),
+            theta: T::splat(o.theta),
+            c_beta: T::splat(o.c_beta),
+        }
+    }
 }
 
 /// A bound `γ_k ≥ k u / (1 − k u)` (u = ε/2) of the relative rounding error of a length-k sum
@@ -724,9 +785,11 @@ impl TangObserver {
             y_hi: 0.0,
             all_consistent: true,
             steps: 0,
+            consts: TangConsts::default(),
             s1: DVector::zeros(n),
         };
-        obs.with_state(|o, st, _| o.refresh_of(st));
+        obs.consts = TangConsts::of(&obs);
+        obs.with_state(|o, st, _| o.refresh(&o.consts, st));
         Ok(obs)
     }
 
@@ -817,46 +880,55 @@ impl TangObserver {
         }
     }
 
+    /// [`refresh_of`](Self::refresh_of) for the observer's dimension.
+    fn refresh<T: Lanes>(&self, c: &TangConsts<T>, st: &mut TangState<'_, T>) {
+        by_dim!(self.n, N => self.refresh_of::<T, N>(c, st));
+    }
+
     /// Recompute `ρ_k`, `σ_k`, the box and the consistency interval from `x̂_k`, `r_0`, `β_k`, for
     /// one run or for lanes (each lane with its own `k` and carry-over index). `O(n²)`, no
-    /// allocation.
-    fn refresh_of<T: Lanes>(&self, st: &mut TangState<'_, T>) {
-        let n = self.n;
-        let one_g = T::splat(1.0 + self.gamma_sum);
+    /// allocation; for `N > 0` every loop has constant bounds.
+    #[inline(always)]
+    fn refresh_of<T: Lanes, const N: usize>(&self, c: &TangConsts<T>, st: &mut TangState<'_, T>) {
+        let n = dim::<N>(self.n);
+        let one_g = c.one_g;
         let i = *st.since_carry;
+        let (r0, rho, x_hat) = (&st.r0[..n], &mut st.rho[..n], &st.x_hat[..n]);
+        let (x_lo, x_hi) = (&mut st.x_lo[..n], &mut st.x_hi[..n]);
         // ρ = |M^i| r_0 as `block_gemv`: from +0, column by column.
-        for r in st.rho.iter_mut() {
+        for r in rho.iter_mut() {
             *r = T::splat(0.0);
         }
-        for (c, &xc) in st.r0.iter().enumerate() {
-            for (row, yr) in st.rho.iter_mut().enumerate() {
-                *yr = *yr + T::gather(&self.pow, i, n * n, c * n + row) * xc;
+        for (col, &xc) in r0.iter().enumerate() {
+            for (row, yr) in rho.iter_mut().enumerate() {
+                *yr = *yr + T::gather(&self.pow, i, n * n, col * n + row) * xc;
             }
         }
         // As `Iterator::sum` of `f64`, which starts from −0.
         let mut sigma = T::splat(-0.0);
-        for (j, &r) in st.r0.iter().enumerate() {
+        for (j, &r) in r0.iter().enumerate() {
             sigma = sigma + T::gather(&self.out_pow, i, n, j) * r;
         }
         let k = *st.since_reset;
-        sigma = sigma + (T::gather(&self.s_pre, k, 1, 0) + T::splat(self.h_norm) * *st.beta);
+        sigma = sigma + (T::gather(&self.s_pre, k, 1, 0) + c.h_norm * *st.beta);
         *st.sigma = sigma * one_g;
         let mut hx = T::splat(0.0);
         let mut hx_mag = T::splat(0.0);
         let two_eps = T::splat(2.0 * f64::EPSILON);
+        let (h, h_abs) = (&c.h[..n], &c.h_abs[..n]);
         for j in 0..n {
             let dj = T::gather(&self.d_pre, k, n, j);
-            let rho = (st.rho[j] + dj + *st.beta) * one_g;
-            st.rho[j] = rho;
-            let xh = st.x_hat[j];
-            let out = rho + two_eps * (xh.abs() + rho);
-            st.x_lo[j] = xh - out;
-            st.x_hi[j] = xh + out;
-            hx = hx + T::splat(self.h[j]) * xh;
-            hx_mag = hx_mag + T::splat(self.h_abs[j]) * xh.abs();
+            let r = (rho[j] + dj + *st.beta) * one_g;
+            rho[j] = r;
+            let xh = x_hat[j];
+            let out = r + two_eps * (xh.abs() + r);
+            x_lo[j] = xh - out;
+            x_hi[j] = xh + out;
+            hx = hx + h[j] * xh;
+            hx_mag = hx_mag + h_abs[j] * xh.abs();
         }
-        let half = *st.sigma + T::splat(self.v);
-        let slack = T::splat(self.gamma_sum) * (hx_mag + half);
+        let half = *st.sigma + c.v;
+        let slack = c.gamma_sum * (hx_mag + half);
         *st.y_lo = hx - half - slack;
         *st.y_hi = hx + half + slack;
     }
@@ -881,7 +953,7 @@ impl TangObserver {
         *st.since_carry = [0];
         *st.since_reset = [0];
         *st.beta = 0.0;
-        self.refresh_of(st);
+        self.refresh(&self.consts, st);
         true
     }
 
@@ -895,16 +967,18 @@ impl TangObserver {
     /// consistency of `y` with the current interval, then the estimate's update (with the known
     /// harmonic part of sample `clock` from `forcing`), the allowance, the indices, the carry-over
     /// of the initial radius and the refreshed bounds. Returns the lanes in which `y` is consistent
-    /// (bit `l`) and the interval. `O(n²)`, no allocation.
-    fn advance<T: Lanes>(
+    /// (bit `l`) and the interval. `O(n²)`, no allocation; for `N > 0` every loop has constant
+    /// bounds.
+    #[inline(always)]
+    fn advance<T: Lanes, const N: usize>(
         &self,
+        c: &TangConsts<T>,
         st: &mut TangState<'_, T>,
-        u: T,
-        y: T,
+        (u, y): (T, T),
         forcing: Option<&mut HarmonicForcing>,
         clock: u64,
     ) -> (u32, T, T) {
-        let n = self.n;
+        let n = dim::<N>(self.n);
         // 1. Consistency of y_k.
         let (y_lo, y_hi) = (*st.y_lo, *st.y_hi);
         let consistent = y.within(y_lo, y_hi);
@@ -912,51 +986,51 @@ impl TangObserver {
         // 2. The per-step allowance: model accuracy on |x_k| ≤ |x̂_k| + ρ_k and |u_k|, and the
         //    rounding of the update below (in the ∞-norm). H x̂ as `nalgebra`'s `dot` of rows: from
         //    0, then acc + h_j x̂_j (its +0 partial sums change nothing after the first term).
-        let mut hx = T::splat(0.0) + T::splat(self.h[0]) * st.x_hat[0];
+        let (x_hat, rho, s1) = (&mut st.x_hat[..n], &st.rho[..n], &mut st.s1[..n]);
+        let (h, b, gain, c_w) = (&c.h[..n], &c.b[..n], &c.gain[..n], &c.c_w[..n]);
+        let mut hx = T::splat(0.0) + h[0] * x_hat[0];
         for j in 1..n {
-            hx = hx + T::splat(self.h[j]) * st.x_hat[j];
+            hx = hx + h[j] * x_hat[j];
         }
         let r = y - hx;
-        let x_inf = amax(st.x_hat);
+        let x_inf = amax(x_hat);
         let mut x_1 = T::splat(-0.0);
-        for (&x, &p) in st.x_hat.iter().zip(st.rho.iter()) {
+        for (&x, &p) in x_hat.iter().zip(rho.iter()) {
             x_1 = x_1 + (x.abs() + p);
         }
-        let alpha = T::splat(self.model_a) * x_1
-            + T::splat(self.model_b) * u.abs()
-            + T::splat(self.gamma_update)
-                * (T::splat(self.a_norm) * x_inf
-                    + T::splat(self.b_norm) * u.abs()
-                    + T::splat(self.l_norm) * (r.abs() + y.abs() + T::splat(self.h_norm) * x_inf)
-                    + T::splat(self.cw_norm));
+        let alpha = c.model_a * x_1
+            + c.model_b * u.abs()
+            + c.gamma_update
+                * (c.a_norm * x_inf
+                    + c.b_norm * u.abs()
+                    + c.l_norm * (r.abs() + y.abs() + c.h_norm * x_inf)
+                    + c.cw_norm);
 
         // 3. x̂_{k+1} = A x̂_k + B u_k + L r_k + c_w (+ f_k), as `gemv`, `axpy`, `+=`, `axpy`.
-        gemv(self.a.as_slice(), st.x_hat, st.s1);
+        gemv(&c.a, x_hat, s1);
         for i in 0..n {
-            st.s1[i] = u * T::splat(self.b[i]) + st.s1[i];
+            s1[i] = u * b[i] + s1[i];
         }
         for i in 0..n {
-            st.s1[i] = r * T::splat(self.gain[i]) + st.s1[i];
+            s1[i] = r * gain[i] + s1[i];
         }
         for i in 0..n {
-            st.s1[i] = st.s1[i] + T::splat(self.c_w[i]);
+            s1[i] = s1[i] + c_w[i];
         }
         if let Some(f) = forcing {
-            let s1 = &mut *st.s1;
             f.known_terms(clock, |a, v| {
                 for (s, &vi) in s1.iter_mut().zip(v.iter()) {
                     *s = T::splat(a * vi) + *s;
                 }
             });
         }
-        st.x_hat.copy_from_slice(st.s1);
-        *st.beta = (T::splat(self.theta) * *st.beta + T::splat(self.c_beta) * alpha)
-            * T::splat(1.0 + 4.0 * f64::EPSILON);
+        x_hat.copy_from_slice(s1);
+        *st.beta = (c.theta * *st.beta + c.c_beta * alpha) * T::splat(1.0 + 4.0 * f64::EPSILON);
 
         // 4. Indices, carry-over of the initial radius (in the lanes whose count reaches K), radii
         //    and bounds.
         let mut carried = 0u32;
-        for (l, (k, c)) in st
+        for (l, (k, cc)) in st
             .since_reset
             .as_mut()
             .iter_mut()
@@ -964,23 +1038,23 @@ impl TangObserver {
             .enumerate()
         {
             *k = (*k + 1).min(self.horizon);
-            *c += 1;
-            if *c == self.horizon {
-                *c = 0;
+            *cc += 1;
+            if *cc == self.horizon {
+                *cc = 0;
                 carried |= 1 << l;
             }
         }
         if carried != 0 {
-            gemv(self.carry.as_slice(), st.r0, st.s1);
-            let one_g = T::splat(1.0 + self.gamma_sum);
-            for (r, &s) in st.r0.iter_mut().zip(st.s1.iter()) {
-                let s = s * one_g;
+            let (r0, s1) = (&mut st.r0[..n], &mut st.s1[..n]);
+            gemv(&c.carry, r0, s1);
+            for (r, &s) in r0.iter_mut().zip(s1.iter()) {
+                let s = s * c.one_g;
                 for l in (0..T::WIDTH).filter(|l| carried & (1 << l) != 0) {
                     r.set_lane(l, s.lane(l));
                 }
             }
         }
-        self.refresh_of(st);
+        self.refresh_of::<T, N>(c, st);
         (consistent, y_lo, y_hi)
     }
 
@@ -1074,7 +1148,8 @@ impl BoundingObserver for TangObserver {
             return Err(InputError::NonFinite { what: "y" });
         }
         let clock = self.clock;
-        let (consistent, y_lo, y_hi) = self.with_state(|o, st, f| o.advance(st, u, y, f, clock));
+        let (consistent, y_lo, y_hi) = self
+            .with_state(|o, st, f| by_dim!(o.n, N => o.advance::<f64, N>(&o.consts, st, (u, y), f, clock)));
         let consistent = consistent != 0;
         self.clock += 1;
         self.all_consistent &= consistent;
@@ -1139,6 +1214,8 @@ impl BoundingObserver for TangObserver {
 #[derive(Debug, Clone)]
 pub struct TangLanes {
     obs: TangObserver,
+    /// The observer's step constants, splatted to every lane.
+    consts: TangConsts<f64x4>,
     forcing: Option<Box<HarmonicForcing>>,
     clock: u64,
     x_hat: Vec<f64x4>,
@@ -1165,6 +1242,7 @@ impl TangLanes {
         let mut own = obs.clone();
         let forcing = own.forcing.take();
         TangLanes {
+            consts: TangConsts::of(obs),
             forcing,
             clock: obs.clock,
             x_hat: splat(&obs.x_hat),
@@ -1253,9 +1331,9 @@ impl BoundingLanes for TangLanes {
             since_carry: &mut self.since_carry,
             since_reset: &mut self.since_reset,
         };
+        let (c, f) = (&self.consts, self.forcing.as_deref_mut());
         let (consistent, y_lo, y_hi) =
-            self.obs
-                .advance(&mut st, u, y, self.forcing.as_deref_mut(), self.clock);
+            by_dim!(self.obs.n, N => self.obs.advance::<f64x4, N>(c, &mut st, (u, y), f, self.clock));
         self.clock += 1;
         LanesConsistency {
             consistent,
