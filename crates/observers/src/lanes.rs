@@ -44,8 +44,13 @@ pub trait Lanes:
     fn lane(self, l: usize) -> f64;
     /// Set the value of run `l`.
     fn set_lane(&mut self, l: usize, x: f64);
-    /// Per run `l`: `data[at[l] · stride + offset]` (panics out of bounds).
-    fn gather(data: &[f64], at: Self::Counts, stride: usize, offset: usize) -> Self;
+    /// Per run `l` the table `data[at[l] · len ..][..len]` (panics out of bounds), for
+    /// [`pick`](Lanes::pick).
+    type Tables<'a>: Copy;
+    /// The tables of the runs' counts `at` in `data`, `len` values each.
+    fn tables(data: &[f64], at: Self::Counts, len: usize) -> Self::Tables<'_>;
+    /// Per run, entry `k` of its table (panics if `k ≥ len`).
+    fn pick(t: Self::Tables<'_>, k: usize) -> Self;
 }
 
 impl Lanes for f64 {
@@ -79,9 +84,14 @@ impl Lanes for f64 {
     fn set_lane(&mut self, _: usize, x: f64) {
         *self = x;
     }
+    type Tables<'a> = &'a [f64];
     #[inline(always)]
-    fn gather(data: &[f64], at: [usize; 1], stride: usize, offset: usize) -> f64 {
-        data[at[0] * stride + offset]
+    fn tables(data: &[f64], at: [usize; 1], len: usize) -> &[f64] {
+        &data[at[0] * len..][..len]
+    }
+    #[inline(always)]
+    fn pick(t: &[f64], k: usize) -> f64 {
+        t[k]
     }
 }
 
@@ -117,9 +127,14 @@ impl Lanes for f64x4 {
     fn set_lane(&mut self, l: usize, x: f64) {
         self.as_array_mut()[l] = x;
     }
+    type Tables<'a> = [&'a [f64]; LANES];
     #[inline(always)]
-    fn gather(data: &[f64], at: [usize; LANES], stride: usize, offset: usize) -> f64x4 {
-        f64x4::new(std::array::from_fn(|l| data[at[l] * stride + offset]))
+    fn tables(data: &[f64], at: [usize; LANES], len: usize) -> [&[f64]; LANES] {
+        std::array::from_fn(|l| &data[at[l] * len..][..len])
+    }
+    #[inline(always)]
+    fn pick(t: [&[f64]; LANES], k: usize) -> f64x4 {
+        f64x4::new([t[0][k], t[1][k], t[2][k], t[3][k]])
     }
 }
 

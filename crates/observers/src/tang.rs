@@ -895,29 +895,32 @@ impl TangObserver {
         let i = *st.since_carry;
         let (r0, rho, x_hat) = (&st.r0[..n], &mut st.rho[..n], &st.x_hat[..n]);
         let (x_lo, x_hi) = (&mut st.x_lo[..n], &mut st.x_hi[..n]);
+        // Every run's stored sums at its own counts.
+        let (pow, out_pow) = (T::tables(&self.pow, i, n * n), T::tables(&self.out_pow, i, n));
+        let k = *st.since_reset;
+        let (d_pre, s_pre) = (T::tables(&self.d_pre, k, n), T::tables(&self.s_pre, k, 1));
         // ρ = |M^i| r_0 as `block_gemv`: from +0, column by column.
         for r in rho.iter_mut() {
             *r = T::splat(0.0);
         }
         for (col, &xc) in r0.iter().enumerate() {
             for (row, yr) in rho.iter_mut().enumerate() {
-                *yr = *yr + T::gather(&self.pow, i, n * n, col * n + row) * xc;
+                *yr = *yr + T::pick(pow, col * n + row) * xc;
             }
         }
         // As `Iterator::sum` of `f64`, which starts from −0.
         let mut sigma = T::splat(-0.0);
         for (j, &r) in r0.iter().enumerate() {
-            sigma = sigma + T::gather(&self.out_pow, i, n, j) * r;
+            sigma = sigma + T::pick(out_pow, j) * r;
         }
-        let k = *st.since_reset;
-        sigma = sigma + (T::gather(&self.s_pre, k, 1, 0) + c.h_norm * *st.beta);
+        sigma = sigma + (T::pick(s_pre, 0) + c.h_norm * *st.beta);
         *st.sigma = sigma * one_g;
         let mut hx = T::splat(0.0);
         let mut hx_mag = T::splat(0.0);
         let two_eps = T::splat(2.0 * f64::EPSILON);
         let (h, h_abs) = (&c.h[..n], &c.h_abs[..n]);
         for j in 0..n {
-            let dj = T::gather(&self.d_pre, k, n, j);
+            let dj = T::pick(d_pre, j);
             let r = (rho[j] + dj + *st.beta) * one_g;
             rho[j] = r;
             let xh = x_hat[j];
