@@ -18,7 +18,9 @@
 //!   [`Plant::matrices`] the matrices ([`Lti`]) at any parameters.
 //! - [`expr`]: the expression language of the matrix entries, parsed once, evaluated fast.
 //! - [`InputSignal`], [`Disturbance`], [`Switching`], [`InitialBox`]: the signals of a run, realised
-//!   reproducibly from a caller's uniform random numbers (this crate has no random-number generator).
+//!   reproducibly from a caller's uniform random numbers (this crate has no random-number generator);
+//!   [`recorded`]: the inputs that are sequences — a PRBS ([`MSequence`]) and a signal recorded in a
+//!   CSV file ([`Recording`]).
 //! - [`Noise`]: the noise settings (the simulator generates the noise).
 //! - [`Bank`], [`Decision`]: the banks of observers to build and their decision rules.
 //!
@@ -71,6 +73,7 @@ pub mod limits;
 pub mod model;
 mod parse;
 mod read;
+pub mod recorded;
 pub use read::type_name as toml_type_name;
 pub mod signal;
 
@@ -85,6 +88,7 @@ pub use diagnostic::{Diagnostic, Diagnostics, Location};
 pub use expr::{Expr, ExprError};
 pub use fault::{Deviation, FaultHypothesis, Switching, SwitchingRealisation, Timing};
 pub use model::{EvalError, Lti};
+pub use recorded::{Interpolation, MSequence, Recording};
 pub use signal::{
     Disturbance, DisturbanceRealisation, Harmonic, InitialBox, InputSignal, Noise, Phase, Simulation,
 };

@@ -15,6 +15,9 @@ use crate::fault::{Deviation, FaultHypothesis, SWITCHING_KINDS, Switching, Timin
 use crate::limits::{MAX_HARMONICS, MAX_STATES};
 use crate::model::{Entry, Model};
 use crate::read::{Cx, Tbl, Val, entries_in_order, index, join};
+use crate::recorded::{
+    DEFAULT_PRBS_ORDER, INTERPOLATIONS, Interpolation, MAX_PRBS_ORDER, MIN_PRBS_ORDER, MSequence, Recording,
+};
 use crate::signal::{Disturbance, Harmonic, INPUT_KINDS, InitialBox, InputSignal, Noise, Phase, Simulation};
 
 const TOP_KEYS: &[&str] = &[
@@ -35,6 +38,8 @@ const TOP_KEYS: &[&str] = &[
 
 /// What the later sections need from the earlier ones (None where an earlier section was bad).
 struct Known {
+    /// The folder of the plant file: files it names (a recorded input) are read relative to it.
+    dir: std::path::PathBuf,
     n: Option<usize>,
     m: Option<usize>,
     parameters: Vec<(String, f64)>,
@@ -105,6 +110,10 @@ pub(crate) fn parse(file: &str, text: &str) -> Result<Plant, Diagnostics> {
         .required(top, "simulation")
         .and_then(|v| read_simulation(&mut cx, v));
     let mut known = Known {
+        dir: std::path::Path::new(file)
+            .parent()
+            .map(std::path::Path::to_path_buf)
+            .unwrap_or_default(),
         n,
         m: None,
         parameters,
@@ -609,6 +618,11 @@ fn read_harmonic(cx: &mut Cx<'_>, v: &Val<'_>, key: &str, known: &Known) -> Opti
 }
 
 fn read_input(cx: &mut Cx<'_>, v: &Val<'_>, known: &Known) -> Option<InputSignal> {
+    read_input_at(cx, v, "input", known, true)
+}
+
+/// `[input]`, or one of its `terms` (`key` = `input.terms[i]`, where a sum is not allowed).
+fn read_input_at(cx: &mut Cx<'_>, v: &Val<'_>, key: &str, known: &Known, top: bool) -> Option<InputSignal> {
     const ALL: &[&str] = &[
         "kind",
         "value",
@@ -617,50 +631,99 @@ fn read_input(cx: &mut Cx<'_>, v: &Val<'_>, known: &Known) -> Option<InputSignal
         "phase",
         "offset",
         "start",
+        "slope",
+        "bit_time",
+        "order",
+        "seed",
+        "file",
+        "column",
+        "time_column",
+        "interpolation",
+        "terms",
     ];
     let DeValue::Table(table) = v.get_ref() else {
-        cx.table(v, "input", ALL);
+        cx.table(v, key, ALL);
         return None;
     };
     let t = Tbl {
         table,
         at: v.span().start,
-        key: "input",
+        key,
     };
+    let kinds: Vec<&str> = INPUT_KINDS
+        .iter()
+        .copied()
+        .filter(|k| top || *k != "sum")
+        .collect();
     let kind = cx
         .required(t, "kind")
-        .and_then(|k| cx.choice(k, "input.kind", "input kind", INPUT_KINDS));
-    let Some(kind) = kind else {
+        .and_then(|k| cx.choice(k, &join(key, "kind"), "input kind", &kinds));
+    let Some(kind) = kind.map(|i| kinds[i]) else {
         cx.check_keys(t, ALL, "");
         return None;
     };
-    let keys: &[&str] = match INPUT_KINDS[kind] {
+    let keys: &[&str] = match kind {
         "constant" => &["kind", "value"],
         "step" => &["kind", "amplitude", "start", "offset"],
+        "ramp" => &["kind", "slope", "start", "offset"],
+        "prbs" => &[
+            "kind",
+            "amplitude",
+            "bit_time",
+            "order",
+            "seed",
+            "start",
+            "offset",
+        ],
+        "csv" => &["kind", "file", "column", "time_column", "interpolation"],
+        "sum" => &["kind", "terms"],
         _ => &["kind", "amplitude", "frequency", "phase", "offset"],
     };
-    cx.check_keys(t, keys, &format!("for kind = \"{}\"", INPUT_KINDS[kind]));
+    cx.check_keys(t, keys, &format!("for kind = \"{kind}\""));
     let any = |_: f64| true;
-    match INPUT_KINDS[kind] {
+    let start = |cx: &mut Cx<'_>, what: &str| optional_number_where(cx, t, "start", 0.0, |x| x >= 0.0, what);
+    match kind {
         "constant" => Some(InputSignal::Constant {
             value: number_where(cx, t, "value", any, "")?,
         }),
         "step" => {
             let amplitude = number_where(cx, t, "amplitude", any, "");
-            let start = optional_number_where(
-                cx,
-                t,
-                "start",
-                0.0,
-                |x| x >= 0.0,
-                "the step cannot start before 0",
-            );
+            let start = start(cx, "the step cannot start before 0");
             let offset = optional_number_where(cx, t, "offset", 0.0, any, "");
             Some(InputSignal::Step {
                 amplitude: amplitude?,
                 start: start?,
                 offset: offset?,
             })
+        }
+        "ramp" => {
+            let slope = number_where(cx, t, "slope", any, "");
+            let start = start(cx, "the ramp cannot start before 0");
+            let offset = optional_number_where(cx, t, "offset", 0.0, any, "");
+            Some(InputSignal::Ramp {
+                slope: slope?,
+                start: start?,
+                offset: offset?,
+            })
+        }
+        "prbs" => read_prbs(cx, t, known),
+        "csv" => read_recorded(cx, t, known).map(InputSignal::Recorded),
+        "sum" => {
+            let tkey = join(key, "terms");
+            let items = cx.required(t, "terms").and_then(|v| cx.array(v, &tkey))?;
+            if items.is_empty() {
+                cx.error(t.at, tkey.as_str(), "a sum needs at least one term");
+                return None;
+            }
+            let mut terms = Vec::new();
+            let mut ok = true;
+            for (i, item) in items.iter().enumerate() {
+                match read_input_at(cx, item, &index(&tkey, i), known, false) {
+                    Some(s) => terms.push(s),
+                    None => ok = false,
+                }
+            }
+            ok.then_some(InputSignal::Sum(terms))
         }
         wave => {
             let amplitude = number_where(
@@ -670,15 +733,10 @@ fn read_input(cx: &mut Cx<'_>, v: &Val<'_>, known: &Known) -> Option<InputSignal
                 |x| x >= 0.0,
                 "an amplitude must not be negative",
             );
+            let fkey = join(key, "frequency");
             let frequency = cx.required(t, "frequency").and_then(|f| {
-                let x = checked(
-                    cx,
-                    f,
-                    "input.frequency",
-                    |x| x > 0.0,
-                    "a frequency must be positive",
-                )?;
-                nyquist_check(cx, f.span().start, "input.frequency", x, known).then_some(x)
+                let x = checked(cx, f, &fkey, |x| x > 0.0, "a frequency must be positive")?;
+                nyquist_check(cx, f.span().start, &fkey, x, known).then_some(x)
             });
             let phase = optional_number_where(cx, t, "phase", 0.0, any, "");
             let offset = optional_number_where(cx, t, "offset", 0.0, any, "");
@@ -700,6 +758,171 @@ fn read_input(cx: &mut Cx<'_>, v: &Val<'_>, known: &Known) -> Option<InputSignal
             })
         }
     }
+}
+
+/// A whole number in `lo..=hi` (written as a TOML integer or an integral float).
+fn whole_number(cx: &mut Cx<'_>, v: &Val<'_>, key: &str, lo: u64, hi: u64) -> Option<u64> {
+    let x = cx.number(v, key)?;
+    if x.fract() != 0.0 || x < lo as f64 || x > hi as f64 {
+        cx.error(
+            v.span().start,
+            key,
+            format!("must be a whole number from {lo} to {hi}; it is {}", num(x)),
+        );
+        return None;
+    }
+    Some(x as u64)
+}
+
+fn read_prbs(cx: &mut Cx<'_>, t: Tbl<'_, '_>, known: &Known) -> Option<InputSignal> {
+    let amplitude = number_where(
+        cx,
+        t,
+        "amplitude",
+        |x| x >= 0.0,
+        "an amplitude must not be negative",
+    );
+    let bkey = join(t.key, "bit_time");
+    let bit_time = cx.required(t, "bit_time").and_then(|b| {
+        let x = checked(cx, b, &bkey, |x| x > 0.0, "a bit time must be positive")?;
+        if let Some(sim) = &known.simulation
+            && x < sim.sample_time * (1.0 - 1e-9)
+        {
+            cx.error(
+                b.span().start,
+                bkey.as_str(),
+                format!(
+                    "the bit time {} s is shorter than the sample time {} s: bits would be skipped",
+                    num(x),
+                    num(sim.sample_time)
+                ),
+            );
+            return None;
+        }
+        Some(x)
+    });
+    let order = match t.table.get("order") {
+        Some(v) => whole_number(
+            cx,
+            v,
+            &join(t.key, "order"),
+            MIN_PRBS_ORDER.into(),
+            MAX_PRBS_ORDER.into(),
+        ),
+        None => Some(DEFAULT_PRBS_ORDER),
+    };
+    let seed = match t.table.get("seed") {
+        Some(v) => whole_number(cx, v, &join(t.key, "seed"), 0, 1 << 53),
+        None => Some(1),
+    };
+    let start = optional_number_where(
+        cx,
+        t,
+        "start",
+        0.0,
+        |x| x >= 0.0,
+        "the sequence cannot start before 0",
+    );
+    let offset = optional_number_where(cx, t, "offset", 0.0, |_| true, "");
+    let (order, seed) = (order?, seed?);
+    Some(InputSignal::Prbs {
+        amplitude: amplitude?,
+        bit_time: bit_time?,
+        start: start?,
+        offset: offset?,
+        // the order was checked to be in range
+        sequence: MSequence::new(order as u32, seed)?,
+        seed,
+    })
+}
+
+/// `kind = "csv"`: the file read relative to the plant file's folder, its times checked to cover the
+/// simulation (first row at or before 0, last at or after the last sample).
+fn read_recorded(cx: &mut Cx<'_>, t: Tbl<'_, '_>, known: &Known) -> Option<Recording> {
+    let fkey = join(t.key, "file");
+    let file_v = cx.required(t, "file");
+    let file = file_v.and_then(|f| non_empty_string(cx, f, &fkey));
+    let column = match t.table.get("column") {
+        Some(c) => non_empty_string(cx, c, &join(t.key, "column")),
+        None => {
+            cx.error(
+                t.at,
+                join(t.key, "column"),
+                format!(
+                    "missing key `column` in {}: the CSV column of the input's values",
+                    t.key
+                ),
+            );
+            None
+        }
+    };
+    let time_column = match t.table.get("time_column") {
+        Some(c) => non_empty_string(cx, c, &join(t.key, "time_column")),
+        None => Some("t".to_string()),
+    };
+    let interpolation = match t.table.get("interpolation") {
+        Some(i) => cx
+            .choice(i, &join(t.key, "interpolation"), "interpolation", INTERPOLATIONS)
+            .map(|i| [Interpolation::Hold, Interpolation::Linear][i]),
+        None => Some(Interpolation::Hold),
+    };
+    let (file, file_v, column, time_column, interpolation) =
+        (file?, file_v?, column?, time_column?, interpolation?);
+    let at = file_v.span().start;
+    let path = known.dir.join(&file);
+    let text = match std::fs::read(&path) {
+        Ok(bytes) => match String::from_utf8(bytes) {
+            Ok(text) => text,
+            Err(e) => {
+                cx.error(
+                    at,
+                    fkey,
+                    format!(
+                        "{} is not valid UTF-8 text (first bad byte at offset {})",
+                        path.display(),
+                        e.utf8_error().valid_up_to()
+                    ),
+                );
+                return None;
+            }
+        },
+        Err(e) => {
+            cx.error(at, fkey, format!("cannot read {}: {e}", path.display()));
+            return None;
+        }
+    };
+    let recording = match Recording::from_csv(&file, &text, &time_column, &column, interpolation) {
+        Ok(r) => r,
+        Err(e) => {
+            let place = if e.line == 0 {
+                path.display().to_string()
+            } else {
+                format!("{}:{}", path.display(), e.line)
+            };
+            cx.error(at, fkey, format!("{place}: {}", e.message));
+            return None;
+        }
+    };
+    if let Some(sim) = &known.simulation {
+        let (first, last) = (recording.times()[0], *recording.times().last()?);
+        let end = (sim.samples() - 1) as f64 * sim.sample_time;
+        let slack = 1e-9 * sim.sample_time;
+        if first > slack || last < end - slack {
+            cx.error(
+                at,
+                fkey,
+                format!(
+                    "{}: the recording covers {} s to {} s, the simulation 0 s to {} s; the recording must cover the whole run",
+                    path.display(),
+                    num(first),
+                    num(last),
+                    num(end)
+                ),
+            );
+            return None;
+        }
+    }
+    Some(recording)
 }
 
 fn read_noise(cx: &mut Cx<'_>, v: &Val<'_>) -> Option<Noise> {

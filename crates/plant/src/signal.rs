@@ -10,11 +10,15 @@ use std::f64::consts::TAU;
 use nalgebra::DVector;
 
 use crate::limits::MAX_SAMPLES;
+use crate::recorded::{MSequence, Recording};
 
 /// The known input signals, as written in `[input] kind = ...`.
-pub const INPUT_KINDS: &[&str] = &["constant", "sine", "square", "step"];
+pub const INPUT_KINDS: &[&str] = &["constant", "sine", "square", "step", "ramp", "prbs", "csv", "sum"];
 
 /// The input u(t) (the control voltage of the gravimeter example).
+///
+/// The simulator and the observers take u at each sample instant t_k = k·h and hold it over the sample
+/// (zero-order hold), whatever the kind.
 #[derive(Clone, Debug, PartialEq)]
 pub enum InputSignal {
     /// u(t) = value.
@@ -54,6 +58,37 @@ pub enum InputSignal {
         /// The value before the step.
         offset: f64,
     },
+    /// u(t) = offset for t < start, offset + slope · (t − start) for t ≥ start.
+    Ramp {
+        /// Rate of change per second (may be negative).
+        slope: f64,
+        /// The instant the ramp starts, in seconds (≥ 0).
+        start: f64,
+        /// The value before the ramp.
+        offset: f64,
+    },
+    /// A pseudo-random binary sequence: u(t) = offset for t < start, then offset ± amplitude, one bit of
+    /// a maximal-length sequence (period 2^order − 1 bits) every `bit_time` seconds: bit i holds for
+    /// start + i·bit_time ≤ t < start + (i + 1)·bit_time, +amplitude for a one, −amplitude for a zero.
+    /// The same sequence in every run.
+    Prbs {
+        /// Amplitude (≥ 0).
+        amplitude: f64,
+        /// Duration of one bit, seconds (≥ the sample time).
+        bit_time: f64,
+        /// The instant the sequence starts, seconds (≥ 0).
+        start: f64,
+        /// Constant added to the sequence.
+        offset: f64,
+        /// The bits (the register's order and seed are in it).
+        sequence: MSequence,
+        /// The seed as written (the start state of the register is 1 + seed mod (2^order − 1)).
+        seed: u64,
+    },
+    /// A signal recorded in a CSV file ([`Recording::value`]).
+    Recorded(Recording),
+    /// The sum of several signals (none of them a sum).
+    Sum(Vec<InputSignal>),
 }
 
 impl InputSignal {
@@ -91,6 +126,36 @@ impl InputSignal {
                     offset
                 }
             }
+            InputSignal::Ramp { slope, start, offset } => {
+                if t >= start {
+                    offset + slope * (t - start)
+                } else {
+                    offset
+                }
+            }
+            InputSignal::Prbs {
+                amplitude,
+                bit_time,
+                start,
+                offset,
+                ref sequence,
+                ..
+            } => {
+                if t < start {
+                    return offset;
+                }
+                // the same rounding as the sample count: an instant within 1e-12 below a bit's
+                // boundary (k·h for bit times that are multiples of h) belongs to the next bit
+                let i = ((t - start) / bit_time * (1.0 + 1e-12)).floor();
+                let one = sequence.bit(if i < u64::MAX as f64 { i as u64 } else { 0 });
+                if one {
+                    offset + amplitude
+                } else {
+                    offset - amplitude
+                }
+            }
+            InputSignal::Recorded(ref r) => r.value(t),
+            InputSignal::Sum(ref terms) => terms.iter().map(|s| s.value(t)).sum(),
         }
     }
 
@@ -101,6 +166,10 @@ impl InputSignal {
             InputSignal::Sine { .. } => "sine",
             InputSignal::Square { .. } => "square",
             InputSignal::Step { .. } => "step",
+            InputSignal::Ramp { .. } => "ramp",
+            InputSignal::Prbs { .. } => "prbs",
+            InputSignal::Recorded(_) => "csv",
+            InputSignal::Sum(_) => "sum",
         }
     }
 }
