@@ -47,7 +47,7 @@ const TAPS: [&[u32]; 19] = [
 
 /// One period of a maximal-length sequence (an m-sequence) of a register of `order` bits.
 ///
-/// The register is a Fibonacci LFSR over GF(2) with the primitive feedback polynomial of [`TAPS`]: each
+/// The register is a Fibonacci LFSR over GF(2) with a primitive feedback polynomial (Xilinx XAPP 052, table 3): each
 /// step outputs its lowest bit, shifts right and enters the parity of the tapped bits at the top, so
 /// that the output obeys a_{k+n} = Σ_taps a_{k+n−t} (mod 2). Its
 /// period is 2^order − 1 bits, of which 2^(order−1) are ones (the m-sequence's balance). The start
