@@ -4,7 +4,7 @@ use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Result, anyhow, bail};
-use dyndiag_functional::bank::{BankDesign, BankRun, Observers, design, run_bank};
+use dyndiag_functional::bank::{BankDesign, BankRun, Observers, Trace, design, run_bank};
 use dyndiag_functional::rng::Rng;
 use dyndiag_functional::scenario::{
     Hypothesis, RunSettings, Simulator, Trajectory, fault_by_name, hypotheses,
@@ -13,7 +13,7 @@ use dyndiag_plant::Plant;
 
 use crate::output::{files, refuse_same_files, write_atomic, write_with};
 
-fn load(path: &Path) -> Result<Plant> {
+pub fn load(path: &Path) -> Result<Plant> {
     Plant::load(path).map_err(|d| anyhow!("{d}"))
 }
 
@@ -83,7 +83,7 @@ pub fn bank_error(plant: &Plant, e: &dyndiag_functional::bank::BankError) -> any
 }
 
 /// A fault size refused by the plant's deviations, named by the flag that gave it.
-fn size_error(flag: &str, size: f64, e: &dyndiag_plant::EvalError) -> anyhow::Error {
+pub fn size_error(flag: &str, size: f64, e: &dyndiag_plant::EvalError) -> anyhow::Error {
     match e {
         dyndiag_plant::EvalError::FaultSize(f) => anyhow!("{flag} {size}: {f}"),
         other => anyhow!("{flag} {size}: {other}"),
@@ -238,6 +238,16 @@ fn first_decision(run: &BankRun) -> usize {
     run.decisions.first().map_or(usize::MAX, |d| d.k)
 }
 
+/// The `BANK.decision` field of sample `k` in the CSV of `simulate` and `replay`: the decision in
+/// force at t_k (a hypothesis name or `undetermined`), empty before the bank's first decision.
+pub fn decision_field<'a>(run: &BankRun, tr: &Trace, k: usize, hyps: &'a [Hypothesis]) -> &'a str {
+    if tr.decision[k].is_none() && k < first_decision(run) {
+        ""
+    } else {
+        tr.decision[k].map_or("undetermined", |i| hyps[i].name.as_str())
+    }
+}
+
 /// One simulated run and what the banks made of it: what `simulate` writes.
 struct Outputs<'a> {
     plant: &'a Plant,
@@ -331,12 +341,7 @@ fn write_csv(w: &mut dyn Write, o: &Outputs<'_>, header: &[String]) -> io::Resul
                     Observers::Kalman(_) => {}
                 }
             }
-            // Empty before the bank's first decision.
-            if tr.decision[k].is_none() && k < first_decision(run) {
-                rec.push_field("");
-            } else {
-                rec.push_field(tr.decision[k].map_or("undetermined", |i| o.hyps[i].name.as_str()));
-            }
+            rec.push_field(decision_field(run, tr, k, o.hyps));
         }
         csv.write_record(&rec)?;
     }

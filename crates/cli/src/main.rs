@@ -13,6 +13,7 @@ mod functional;
 mod live;
 mod model;
 mod output;
+mod replay;
 mod system;
 
 /// Diagnostic tools for real-time information-processing and control systems, built from models of
@@ -152,6 +153,51 @@ enum Command {
         /// The SVG plot of the run to write (`-`: standard output).
         #[arg(long, value_name = "FILE")]
         svg: Option<PathBuf>,
+    },
+    /// Run the banks of a plant offline on a logged run: a CSV with a header and one row per sample
+    /// (columns t, u, y and, when known, truth; other columns ignored), as `simulate --csv` writes it
+    /// or a vehicle's log converted to it.
+    ///
+    /// Row k must be the sample at t = k·h, h the plant's sample time (within 10⁻⁶·h). Prints each
+    /// bank's decisions (how many chose each hypothesis, how many were undetermined) and, when the
+    /// log has a truth column (hypothesis names), the wrong decisions as `simulate` counts them. A
+    /// log written by `simulate` gives the same decisions as the simulated run.
+    ///
+    /// --csv writes t and BANK.decision per sample (the decision in force, as in `simulate`'s CSV);
+    /// --json writes dyndiag.replay.v1 (every decision instant, the counts).
+    Replay {
+        /// The plant file (TOML).
+        plant: PathBuf,
+        /// The log (CSV).
+        log: PathBuf,
+        /// Relative size of the fault hypotheses the banks are designed for (default: as written).
+        #[arg(long, value_name = "SIZE")]
+        fault_size: Option<f64>,
+        /// Scale of the disturbance bounds the interval banks assume.
+        #[arg(long, default_value_t = 1.0)]
+        disturbance_scale: f64,
+        /// Only this bank.
+        #[arg(long)]
+        bank: Option<String>,
+        /// The log's column of sample instants, s.
+        #[arg(long, default_value = "t", value_name = "NAME")]
+        time_column: String,
+        /// The log's column of the input u.
+        #[arg(long, default_value = "u", value_name = "NAME")]
+        input_column: String,
+        /// The log's column of the measured output y.
+        #[arg(long, default_value = "y", value_name = "NAME")]
+        output_column: String,
+        /// The log's column of the true hypothesis (names); given, it must be present (default: a
+        /// column `truth` is used when there is one).
+        #[arg(long, value_name = "NAME")]
+        truth_column: Option<String>,
+        /// Write t and each bank's decision in force per sample to FILE (`-`: standard output).
+        #[arg(long, value_name = "FILE")]
+        csv: Option<PathBuf>,
+        /// Write the decisions as JSON (dyndiag.replay.v1) to FILE (`-`: standard output, alone).
+        #[arg(long, value_name = "FILE")]
+        json: Option<PathBuf>,
     },
     /// Monte Carlo evaluation of every bank of a plant over a grid of fault sizes and disturbance
     /// levels: the probability of a wrong decision with its 95 % interval (the paper's Figure 3).
@@ -396,6 +442,31 @@ fn main() -> ExitCode {
             bank,
             csv,
             svg,
+        }),
+        Command::Replay {
+            plant,
+            log,
+            fault_size,
+            disturbance_scale,
+            bank,
+            time_column,
+            input_column,
+            output_column,
+            truth_column,
+            csv,
+            json,
+        } => replay::replay(&replay::ReplayArgs {
+            plant,
+            log,
+            fault_size,
+            disturbance_scale,
+            bank,
+            time_column,
+            input_column,
+            output_column,
+            truth_column,
+            csv,
+            json,
         }),
         Command::Design {
             plant,

@@ -24,10 +24,25 @@ fn stderr(o: &Output) -> String {
 
 #[test]
 fn help_on_every_subcommand() {
-    for sub in [
-        "check", "paths", "synth", "verify", "localise", "render", "simulate", "design", "evaluate", "live",
-        "demo",
+    // every command the top-level help lists, so that a new one is covered when it is added
+    let top = stdout(&dyndiag(&["--help"]));
+    let subs: Vec<&str> = top
+        .lines()
+        .skip_while(|l| !l.starts_with("Commands:"))
+        .skip(1)
+        .take_while(|l| !l.trim().is_empty())
+        .filter_map(|l| l.split_whitespace().next())
+        .filter(|s| *s != "help")
+        .collect();
+    for must in [
+        "check", "paths", "synth", "verify", "localise", "render", "simulate", "replay",
     ] {
+        assert!(subs.contains(&must), "{must} not in {subs:?}");
+    }
+    for must in ["design", "evaluate", "live", "run", "demo"] {
+        assert!(subs.contains(&must), "{must} not in {subs:?}");
+    }
+    for sub in subs {
         let o = dyndiag(&[sub, "--help"]);
         assert!(o.status.success(), "{sub} --help");
         assert!(stdout(&o).contains("Usage: dyndiag"), "{sub}");

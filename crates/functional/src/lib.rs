@@ -6,6 +6,7 @@
 //! - [`bank`]: bank design (discretisation + observers per hypothesis) and decisions;
 //! - [`batch`]: blocks of runs simulated and run through a bank together, vectorised across runs
 //!   (bit-identical to the one-at-a-time path);
+//! - [`replay`]: banks run offline on a logged run (a CSV of t, u, y and, when known, the truth);
 //! - [`rng`]: the named random source (SplitMix64) of every run.
 
 #![forbid(unsafe_code)]
@@ -14,6 +15,7 @@
 pub mod bank;
 pub mod batch;
 mod batch_interval;
+pub mod replay;
 pub mod rng;
 pub mod scenario;
 pub mod stochastic;

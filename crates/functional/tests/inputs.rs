@@ -132,3 +132,74 @@ fn prbs_ramp_and_sum_drive_the_plant() {
         }
     }
 }
+
+/// A run written as a log (shortest decimal form, as `simulate --csv`) and read back gives the same
+/// samples and, for every bank of the file, the same decisions — over plants, seeds, fault sizes and
+/// disturbance levels.
+#[test]
+fn a_logged_run_replays_to_the_same_decisions() {
+    use dyndiag_functional::replay::{LogColumns, read_log};
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/auv/");
+    for (file, duration) in [("gravimeter.toml", 60.0), ("gravimeter-paper.toml", 20.0)] {
+        let mut plant = Plant::load(format!("{root}{file}")).unwrap();
+        plant.simulation.duration = duration;
+        for (seed, size, scale) in [(1u64, None, 1.0), (2, Some(0.5), 0.5), (3, Some(1.0), 0.1)] {
+            let hyps = hypotheses(&plant, size).unwrap();
+            let sim = Simulator::new(&plant, hyps.clone());
+            let s = RunSettings {
+                fault: Some(0),
+                disturbance_scale: scale,
+                keep_states: false,
+            };
+            let traj = sim.run(&plant, &s, &mut Rng::for_run(seed, 0, 0));
+            let mut text = String::from("t,u,y,truth\n");
+            for k in 0..traj.t.len() {
+                text.push_str(&format!(
+                    "{},{},{},{}\n",
+                    traj.t[k], traj.u[k], traj.y[k], hyps[traj.truth[k]].name
+                ));
+            }
+            let log = read_log(&plant, &hyps, &text, LogColumns::default(), scale).unwrap();
+            assert!(log.truth_known);
+            assert_eq!(log.traj.y, traj.y, "{file} seed {seed}");
+            assert_eq!(log.traj.truth, traj.truth);
+            assert_eq!(log.traj.d_bound, traj.d_bound);
+            for bank in &plant.banks {
+                let d = design(&plant, bank, &hyps, scale).unwrap();
+                let want = run_bank(&plant, &d, &traj, false);
+                let got = run_bank(&plant, &d, &log.traj, false);
+                assert_eq!(
+                    want.decisions, got.decisions,
+                    "{file} seed {seed}: bank {}",
+                    bank.name
+                );
+            }
+        }
+    }
+}
+
+mod log_text {
+    use dyndiag_functional::replay::{LogColumns, read_log};
+    use dyndiag_functional::scenario::hypotheses;
+    use dyndiag_plant::Plant;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+        /// Arbitrary text, and text over a log's alphabet, is read or refused; never a panic, and
+        /// what is read lies on the sample grid.
+        #[test]
+        fn log_reader_never_panics(body in "[0-9tuy.,e\"\n -]{0,120}|\\PC{0,80}") {
+            let plant = Plant::from_toml("p.toml", super::EXAMPLE).unwrap();
+            let hyps = hypotheses(&plant, None).unwrap();
+            for text in [format!("t,u,y\n{body}"), body.clone()] {
+                if let Ok(log) = read_log(&plant, &hyps, &text, LogColumns::default(), 1.0) {
+                    prop_assert!(log.traj.t.len() >= 2);
+                    for (k, t) in log.traj.t.iter().enumerate() {
+                        prop_assert!((t - k as f64 * 0.01).abs() <= 1e-8);
+                    }
+                }
+            }
+        }
+    }
+}

@@ -138,12 +138,148 @@ pub struct CsvError {
     pub message: String,
 }
 
+/// A column asked of [`read_csv`]: its name, whether it must be present, and whether its fields are
+/// numbers or labels.
+#[derive(Clone, Copy, Debug)]
+pub struct ColumnSpec<'a> {
+    /// The name in the header row.
+    pub name: &'a str,
+    /// A missing column is an error (else [`Column::Missing`]).
+    pub required: bool,
+    /// Fields are labels (any text), not numbers.
+    pub labels: bool,
+}
+
+/// One column read by [`read_csv`].
+#[derive(Clone, Debug, PartialEq)]
+pub enum Column {
+    /// Not in the header (and not required).
+    Missing,
+    /// Finite numbers, one per row.
+    Numbers(Vec<f64>),
+    /// Labels, one per row, as indices into the distinct labels in order of first appearance.
+    Labels {
+        /// The distinct labels.
+        names: Vec<String>,
+        /// Each row's label.
+        ids: Vec<u32>,
+    },
+}
+
+/// The columns asked of a CSV text and the line of each row (for later messages).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CsvColumns {
+    /// In the order asked.
+    pub columns: Vec<Column>,
+    /// The CSV line of each row (the header is line 1).
+    pub lines: Vec<u64>,
+}
+
+/// Read the columns `specs` from CSV `text`: a header row naming the columns, then the rows; other
+/// columns are ignored. Fields may be quoted (a quote opens the field) and are trimmed; blank lines
+/// are skipped; every row has as many fields as the header; a number must be finite. At most
+/// [`MAX_RECORDED_ROWS`] rows. Never panics; the error names the line and the column.
+///
+/// Complexity: linear in the text; memory 8 bytes per row and column (4 for labels).
+pub fn read_csv(text: &str, specs: &[ColumnSpec<'_>]) -> Result<CsvColumns, CsvError> {
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .trim(csv::Trim::All)
+        .flexible(false)
+        .from_reader(text.as_bytes());
+    let at = |e: &csv::Error| e.position().map_or(0, |p| p.line());
+    let headers = reader.headers().map_err(|e| CsvError {
+        line: at(&e).max(1),
+        message: format!("cannot read the header row: {e}"),
+    })?;
+    let names: Vec<String> = headers.iter().map(str::to_string).collect();
+    if names.iter().all(String::is_empty) {
+        return Err(CsvError {
+            line: 1,
+            message: "the first line must be a header naming the columns".into(),
+        });
+    }
+    let mut index = Vec::with_capacity(specs.len());
+    for spec in specs {
+        match names.iter().position(|h| h == spec.name) {
+            Some(i) => index.push(Some(i)),
+            None if !spec.required => index.push(None),
+            None => {
+                return Err(CsvError {
+                    line: 1,
+                    message: format!(
+                        "no column `{}` in the header; the columns are {}",
+                        spec.name,
+                        names
+                            .iter()
+                            .map(|n| format!("`{n}`"))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                });
+            }
+        }
+    }
+    let mut columns: Vec<Column> = specs
+        .iter()
+        .zip(&index)
+        .map(|(spec, i)| match (i, spec.labels) {
+            (None, _) => Column::Missing,
+            (Some(_), false) => Column::Numbers(Vec::new()),
+            (Some(_), true) => Column::Labels {
+                names: Vec::new(),
+                ids: Vec::new(),
+            },
+        })
+        .collect();
+    let mut lines = Vec::new();
+    for record in reader.records() {
+        let record = record.map_err(|e| CsvError {
+            line: at(&e),
+            message: format!("{e}"),
+        })?;
+        let line = record.position().map_or(0, |p| p.line());
+        if lines.len() == MAX_RECORDED_ROWS {
+            return Err(CsvError {
+                line,
+                message: format!("more than {MAX_RECORDED_ROWS} rows"),
+            });
+        }
+        lines.push(line);
+        for ((column, spec), i) in columns.iter_mut().zip(specs).zip(&index) {
+            let Some(i) = *i else { continue };
+            let field = record.get(i).unwrap_or("");
+            match column {
+                Column::Missing => {}
+                Column::Numbers(v) => match field.parse::<f64>() {
+                    Ok(x) if x.is_finite() => v.push(x),
+                    _ => {
+                        return Err(CsvError {
+                            line,
+                            message: format!("column `{}`: `{field}` is not a finite number", spec.name),
+                        });
+                    }
+                },
+                Column::Labels { names, ids } => {
+                    let id = match names.iter().position(|n| n == field) {
+                        Some(id) => id,
+                        None => {
+                            names.push(field.to_string());
+                            names.len() - 1
+                        }
+                    };
+                    ids.push(id as u32);
+                }
+            }
+        }
+    }
+    Ok(CsvColumns { columns, lines })
+}
+
 impl Recording {
-    /// Read a recording from CSV `text` (`file` names it in [`Recording::file`]): a header row naming
-    /// the columns, then one row per instant; `time_column` and `column` name the columns of the times
-    /// (seconds from the start of the run) and of the values. Fields may be quoted and are trimmed;
-    /// blank lines are skipped. Every time and value must be a finite number and the times strictly
-    /// increasing; at least one row, at most [`MAX_RECORDED_ROWS`]. Never panics.
+    /// Read a recording from CSV `text` (`file` names it in [`Recording::file`]) with [`read_csv`]:
+    /// `time_column` and `column` name the columns of the times (seconds from the start of the run)
+    /// and of the values. The times must be strictly increasing; at least one row. Never panics.
     ///
     /// Complexity: linear in the text.
     pub fn from_csv(
@@ -153,80 +289,35 @@ impl Recording {
         column: &str,
         interpolation: Interpolation,
     ) -> Result<Recording, CsvError> {
-        let mut reader = csv::ReaderBuilder::new()
-            .has_headers(true)
-            .trim(csv::Trim::All)
-            .flexible(false)
-            .from_reader(text.as_bytes());
-        let whole = |message: String| CsvError { line: 0, message };
-        let at = |e: &csv::Error| e.position().map_or(0, |p| p.line());
-        let headers = reader.headers().map_err(|e| CsvError {
-            line: at(&e).max(1),
-            message: format!("cannot read the header row: {e}"),
-        })?;
-        let names: Vec<String> = headers.iter().map(str::to_string).collect();
-        if names.iter().all(String::is_empty) {
+        let spec = |name| ColumnSpec {
+            name,
+            required: true,
+            labels: false,
+        };
+        let read = read_csv(text, &[spec(time_column), spec(column)])?;
+        let mut it = read.columns.into_iter();
+        let (Some(Column::Numbers(times)), Some(Column::Numbers(values))) = (it.next(), it.next()) else {
             return Err(CsvError {
-                line: 1,
-                message: "the first line must be a header naming the columns".into(),
+                line: 0,
+                message: "the columns could not be read".into(),
+            });
+        };
+        if let Some(k) = (1..times.len()).find(|&k| times[k] <= times[k - 1]) {
+            return Err(CsvError {
+                line: read.lines[k],
+                message: format!(
+                    "column `{time_column}`: the time {} is not after {} (line {}); the times must increase",
+                    times[k],
+                    times[k - 1],
+                    read.lines[k - 1]
+                ),
             });
         }
-        let find = |name: &str| {
-            names.iter().position(|h| h == name).ok_or_else(|| CsvError {
-                line: 1,
-                message: format!(
-                    "no column `{name}` in the header; the columns are {}",
-                    names
-                        .iter()
-                        .map(|n| format!("`{n}`"))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-            })
-        };
-        let (ti, vi) = (find(time_column)?, find(column)?);
-        let (mut times, mut values) = (Vec::new(), Vec::new());
-        let mut previous: Option<(f64, u64)> = None;
-        for record in reader.records() {
-            let record = record.map_err(|e| CsvError {
-                line: at(&e),
-                message: format!("{e}"),
-            })?;
-            let line = record.position().map_or(0, |p| p.line());
-            if times.len() == MAX_RECORDED_ROWS {
-                return Err(CsvError {
-                    line,
-                    message: format!("more than {MAX_RECORDED_ROWS} rows"),
-                });
-            }
-            let number = |i: usize, name: &str| -> Result<f64, CsvError> {
-                let field = record.get(i).unwrap_or("");
-                match field.parse::<f64>() {
-                    Ok(x) if x.is_finite() => Ok(x),
-                    _ => Err(CsvError {
-                        line,
-                        message: format!("column `{name}`: `{field}` is not a finite number"),
-                    }),
-                }
-            };
-            let t = number(ti, time_column)?;
-            let v = number(vi, column)?;
-            if let Some((before, before_line)) = previous
-                && t <= before
-            {
-                return Err(CsvError {
-                    line,
-                    message: format!(
-                        "column `{time_column}`: the time {t} is not after {before} (line {before_line}); the times must increase"
-                    ),
-                });
-            }
-            previous = Some((t, line));
-            times.push(t);
-            values.push(v);
-        }
         if times.is_empty() {
-            return Err(whole("no rows after the header".into()));
+            return Err(CsvError {
+                line: 0,
+                message: "no rows after the header".into(),
+            });
         }
         Ok(Recording {
             file: file.to_string(),

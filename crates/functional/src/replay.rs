@@ -1,0 +1,174 @@
+//! Banks run offline on logged data: a CSV log of the input and the measured output (and, when it is
+//! known, the true hypothesis) read into a [`Trajectory`] that every bank runs on as on a simulated
+//! run ([`crate::bank::run_bank`]).
+//!
+//! This is how a bank is used on a real vehicle's log. The log has no true state: the banks' decisions
+//! are the result; when the log also says which hypothesis was true at each sample (a simulated run
+//! written by `dyndiag simulate --csv`, a test bench that knows when it injected a fault), the wrong
+//! decisions are counted as in a campaign. A log written by `simulate` replays to the same decisions
+//! bit for bit: the CSV holds the shortest decimal form of every number, which reads back to the
+//! same bits.
+
+use dyndiag_plant::Plant;
+use dyndiag_plant::limits::MAX_SAMPLES;
+use dyndiag_plant::recorded::{Column, ColumnSpec, CsvError, read_csv};
+
+use crate::scenario::{Hypothesis, RunSettings, Trajectory, d_bounds};
+
+/// The columns of a log.
+#[derive(Clone, Copy, Debug)]
+pub struct LogColumns<'a> {
+    /// The sample instants, seconds from the start of the run: row k must be at k·h, h the plant's
+    /// sample time.
+    pub time: &'a str,
+    /// The input u_k.
+    pub input: &'a str,
+    /// The measured output y_k.
+    pub output: &'a str,
+    /// The true hypothesis of each row, by name; `required` says whether a log without it is an
+    /// error (else the decisions are not scored).
+    pub truth: &'a str,
+    /// Whether the truth column must be present.
+    pub truth_required: bool,
+}
+
+impl Default for LogColumns<'_> {
+    /// `t`, `u`, `y` and, when present, `truth`: the columns of `dyndiag simulate --csv`.
+    fn default() -> Self {
+        LogColumns {
+            time: "t",
+            input: "u",
+            output: "y",
+            truth: "truth",
+            truth_required: false,
+        }
+    }
+}
+
+/// A log read for the banks.
+#[derive(Clone, Debug)]
+pub struct Log {
+    /// The samples: `t`, `u`, `y`; `truth` the log's true hypotheses (all 0 when the log has none);
+    /// no true state; the disturbance bounds of the plant at the scale asked.
+    pub traj: Trajectory,
+    /// Whether the log said which hypothesis was true (the decisions can be scored).
+    pub truth_known: bool,
+}
+
+/// The most a sample instant of a log may differ from k·h: a millionth of the sample time (plus the
+/// rounding of k·h itself).
+pub const GRID_TOLERANCE: f64 = 1e-6;
+
+/// Read a log from CSV `text` for `plant` with hypotheses `hyps` (the names a truth column may use);
+/// `disturbance_scale` scales the disturbance bounds the interval banks assume, as in a simulated
+/// run. Row k must be at t = k·h (within [`GRID_TOLERANCE`]·h): the observers were designed at the
+/// plant's sample time h, and the rows are their samples, from the start of the run. At least two
+/// rows, at most [`MAX_SAMPLES`]. Errors name the CSV line and column. Never panics.
+///
+/// Complexity: linear in the text.
+pub fn read_log(
+    plant: &Plant,
+    hyps: &[Hypothesis],
+    text: &str,
+    columns: LogColumns<'_>,
+    disturbance_scale: f64,
+) -> Result<Log, CsvError> {
+    let number = |name| ColumnSpec {
+        name,
+        required: true,
+        labels: false,
+    };
+    let read = read_csv(
+        text,
+        &[
+            number(columns.time),
+            number(columns.input),
+            number(columns.output),
+            ColumnSpec {
+                name: columns.truth,
+                required: columns.truth_required,
+                labels: true,
+            },
+        ],
+    )?;
+    let lines = read.lines;
+    let mut it = read.columns.into_iter();
+    let (Some(Column::Numbers(t)), Some(Column::Numbers(u)), Some(Column::Numbers(y)), Some(truth)) =
+        (it.next(), it.next(), it.next(), it.next())
+    else {
+        return Err(CsvError {
+            line: 0,
+            message: "the columns could not be read".into(),
+        });
+    };
+    if t.len() < 2 {
+        return Err(CsvError {
+            line: 0,
+            message: format!("{} rows: a log needs at least two samples", t.len()),
+        });
+    }
+    if t.len() > MAX_SAMPLES {
+        return Err(CsvError {
+            line: lines[MAX_SAMPLES],
+            message: format!("more than {MAX_SAMPLES} samples, the limit of one run"),
+        });
+    }
+    let h = plant.simulation.sample_time;
+    for (k, &tk) in t.iter().enumerate() {
+        let want = k as f64 * h;
+        if (tk - want).abs() > GRID_TOLERANCE * h + 1e-15 * want.abs() {
+            return Err(CsvError {
+                line: lines[k],
+                message: format!(
+                    "column `{}`: the time {tk} is not the instant of sample {k}, {want} s (row k at k·h, the plant's sample time h = {h} s, from 0)",
+                    columns.time
+                ),
+            });
+        }
+    }
+    let (truth, truth_known) = match truth {
+        Column::Labels { names, ids } => {
+            let mut map = Vec::with_capacity(names.len());
+            for (i, name) in names.iter().enumerate() {
+                let Some(j) = hyps.iter().position(|h| &h.name == name) else {
+                    let first = ids.iter().position(|&id| id as usize == i).unwrap_or(0);
+                    return Err(CsvError {
+                        line: lines[first],
+                        message: format!(
+                            "column `{}`: `{name}` is not a hypothesis of the plant; they are {}",
+                            columns.truth,
+                            hyps.iter()
+                                .map(|h| format!("`{}`", h.name))
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ),
+                    });
+                };
+                map.push(j);
+            }
+            (ids.iter().map(|&id| map[id as usize]).collect(), true)
+        }
+        _ => (vec![0; t.len()], false),
+    };
+    let d_bound = d_bounds(
+        plant,
+        &RunSettings {
+            fault: None,
+            disturbance_scale,
+            keep_states: false,
+        },
+    );
+    Ok(Log {
+        traj: Trajectory {
+            t,
+            u,
+            y,
+            x: Vec::new(),
+            truth,
+            noise_outside: 0,
+            d_bound,
+            diverged: None,
+        },
+        truth_known,
+    })
+}
