@@ -353,8 +353,9 @@ fn fmt_vec<'a>(v: impl IntoIterator<Item = &'a f64>) -> String {
     format!("[{}]", parts.join(", "))
 }
 
-pub fn design_cmd(path: &Path) -> Result<()> {
+pub fn design_cmd(path: &Path, faults: &[f64], levels: &[f64]) -> Result<()> {
     let plant = load(path)?;
+    check_grid(faults, levels)?;
     let hyps = hypotheses(&plant, None).map_err(|e| anyhow!("{}: {e}", plant.file()))?;
     let mut out = io::stdout().lock();
     writeln!(
@@ -457,6 +458,116 @@ pub fn design_cmd(path: &Path) -> Result<()> {
                     )?;
                 }
             }
+        }
+    }
+    print_outlook(&mut out, &plant, &hyps, faults, levels)
+}
+
+/// The grid of the outlook: non-empty lists of finite, positive fault sizes and non-negative levels.
+fn check_grid(faults: &[f64], levels: &[f64]) -> Result<()> {
+    if faults.is_empty() || !faults.iter().all(|s| s.is_finite() && *s > 0.0) {
+        bail!("--faults {faults:?}: give finite sizes > 0, e.g. 0.1,0.5,1.0");
+    }
+    if levels.is_empty() || !levels.iter().all(|s| s.is_finite() && *s >= 0.0) {
+        bail!("--disturbances {levels:?}: give finite levels >= 0, e.g. 0.1,0.5,1.0");
+    }
+    Ok(())
+}
+
+/// The outlook section of `design` (see [`dyndiag_functional::outlook`]).
+fn print_outlook(
+    out: &mut dyn Write,
+    plant: &Plant,
+    hyps: &[Hypothesis],
+    faults: &[f64],
+    levels: &[f64],
+) -> Result<()> {
+    if plant.banks.is_empty() || hyps.len() < 2 {
+        return Ok(());
+    }
+    let banks = dyndiag_functional::outlook::outlook(plant, faults, levels).map_err(|e| match e {
+        dyndiag_functional::outlook::OutlookError::Size(s, m) => anyhow!("--faults {s}: {m}"),
+    })?;
+    writeln!(out)?;
+    writeln!(
+        out,
+        "outlook: can each bank tell the hypotheses apart? (signature against what hides it; docs/functional-diagnosis.md)"
+    )?;
+    // distinguishability does not depend on the bank: say it once, per pair, at the first size
+    if let Some(cell) = banks
+        .iter()
+        .flat_map(|b| b.cells.first())
+        .find(|c| !c.pairs.is_empty())
+    {
+        for p in &cell.pairs {
+            if p.truth < p.other {
+                writeln!(
+                    out,
+                    "  {} / {}: {}",
+                    hyps[p.truth].name,
+                    hyps[p.other].name,
+                    if p.distinguishable {
+                        "distinguishable through the input (their Markov parameters differ)"
+                    } else {
+                        "NOT distinguishable through the input (equal transfer functions u → y)"
+                    }
+                )?;
+            }
+        }
+    }
+    for b in &banks {
+        let Some(first) = b.cells.iter().find(|c| !c.pairs.is_empty()) else {
+            if b.kind == "kalman" {
+                writeln!(
+                    out,
+                    "  bank {} ({}): not assessed (Kalman filters follow histories)",
+                    b.bank, b.kind
+                )?;
+            } else {
+                writeln!(
+                    out,
+                    "  bank {} ({}): cannot be designed at any cell of the grid",
+                    b.bank, b.kind
+                )?;
+            }
+            for c in &b.cells {
+                if let Some(e) = &c.error {
+                    writeln!(out, "    size {} level {}: {e}", c.fault_size, c.disturbance)?;
+                }
+            }
+            continue;
+        };
+        let what = if first.pairs[0].separation.is_some() {
+            "share of samples at which the signature alone leaves the other hypothesis' steady-state envelope"
+        } else {
+            "median over decisions of the signature's windowed RMS residual over the nuisance's"
+        };
+        writeln!(out, "  bank {} ({}): {what}", b.bank, b.kind)?;
+        let header: Vec<String> = first
+            .pairs
+            .iter()
+            .map(|p| format!("{} true, vs {}", hyps[p.truth].name, hyps[p.other].name))
+            .collect();
+        write!(out, "    {:>6} {:>6}", "size", "level")?;
+        for h in &header {
+            write!(out, "  {h:>26}")?;
+        }
+        writeln!(out)?;
+        for c in &b.cells {
+            write!(out, "    {:>6} {:>6}", c.fault_size, c.disturbance)?;
+            if let Some(e) = &c.error {
+                writeln!(out, "  cannot be designed at this size and level: {e}")?;
+                continue;
+            }
+            for p in &c.pairs {
+                let v = match (p.separation, p.snr) {
+                    (Some(s), _) => format!("{:.1} % {}", 100.0 * s, p.verdict()),
+                    (None, Some(q)) => format!("{q:.2} {}", p.verdict()),
+                    _ => p.verdict().to_string(),
+                };
+                write!(out, "  {v:>26}")?;
+            }
+            writeln!(out)?;
         }
     }
     Ok(())

@@ -243,7 +243,9 @@ enum Command {
         out: PathBuf,
     },
     /// Print the observer design of every bank: gains, poles, transform and its condition number,
-    /// predicted steady-state envelope widths.
+    /// predicted steady-state envelope widths; then the outlook: per bank, fault size and disturbance
+    /// level, whether each hypothesis can be told from each other one (through the input at all, and
+    /// how its signature stands against the interval envelope or the residual noise).
     ///
     /// With --optimise, also search for the poles of every interval bank (interval, tang-interval)
     /// that minimise its widest predicted output envelope (--objective width) or its wrong
@@ -252,6 +254,12 @@ enum Command {
     Design {
         /// The plant file (TOML).
         plant: PathBuf,
+        /// Fault sizes of the outlook (what each bank can tell at each size and level).
+        #[arg(long, default_value = "0.1,0.5,1.0", value_parser = evaluate::parse_list)]
+        faults: evaluate::List,
+        /// Disturbance levels of the outlook.
+        #[arg(long, default_value = "0.1,0.5,1.0", value_parser = evaluate::parse_list)]
+        disturbances: evaluate::List,
         /// Optimise the poles of the interval banks (Nelder–Mead over real, distinct poles).
         #[arg(long)]
         optimise: bool,
@@ -470,6 +478,8 @@ fn main() -> ExitCode {
         }),
         Command::Design {
             plant,
+            faults,
+            disturbances,
             optimise,
             pole_range,
             objective,
@@ -485,7 +495,7 @@ fn main() -> ExitCode {
             let printed = if quiet {
                 guarded
             } else {
-                guarded.and_then(|()| functional::design_cmd(&plant))
+                guarded.and_then(|()| functional::design_cmd(&plant, &faults.0, &disturbances.0))
             };
             printed.and_then(|()| {
                 if optimise {

@@ -627,6 +627,49 @@ fn simulate_writes_the_documented_columns_and_design_prints_the_observers() {
         out.contains("cond(T)") && out.contains("eig(A − L H)") && out.contains("steady-state width"),
         "{out}"
     );
+    // the outlook: one row per cell for each non-Kalman bank, Kalman banks named as not assessed
+    assert!(
+        out.contains("nominal / Ke: distinguishable through the input"),
+        "{out}"
+    );
+    let outlook = &out[out.find("outlook:").unwrap()..];
+    assert!(
+        outlook.contains("bank interval (interval): share of samples"),
+        "{outlook}"
+    );
+    assert!(
+        outlook.contains("bank kalman-tracks (kalman): not assessed"),
+        "{outlook}"
+    );
+    let o = dyndiag(&[
+        "design",
+        "examples/auv/gravimeter.toml",
+        "--faults",
+        "0.2",
+        "--disturbances",
+        "0,1",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    let rows = out.lines().filter(|l| l.trim_start().starts_with("0.2 ")).count();
+    assert_eq!(
+        rows,
+        2 * 4,
+        "two cells for each of the four interval and Luenberger banks:\n{out}"
+    );
+    for (bad, flag) in [
+        ("--faults=0,1", "--faults"),
+        ("--disturbances=-1", "--disturbances"),
+        ("--faults=x", "--faults"),
+    ] {
+        let o = dyndiag(&["design", "examples/auv/gravimeter.toml", bad]);
+        assert!(!o.status.success(), "{bad}");
+        assert!(
+            stderr(&o).contains(flag) && !stderr(&o).contains("panicked"),
+            "{}",
+            stderr(&o)
+        );
+    }
 
     let bad = dir.path().join("bad.toml");
     std::fs::write(

@@ -6,6 +6,8 @@
 //! - [`bank`]: bank design (discretisation + observers per hypothesis) and decisions;
 //! - [`batch`]: blocks of runs simulated and run through a bank together, vectorised across runs
 //!   (bit-identical to the one-at-a-time path);
+//! - [`outlook`]: what each bank can tell, predicted before a campaign (distinguishability, signature
+//!   against envelope or residual noise);
 //! - [`replay`]: banks run offline on a logged run (a CSV of t, u, y and, when known, the truth);
 //! - [`rng`]: the named random source (SplitMix64) of every run.
 
@@ -15,6 +17,7 @@
 pub mod bank;
 pub mod batch;
 mod batch_interval;
+pub mod outlook;
 pub mod replay;
 pub mod rng;
 pub mod scenario;
