@@ -353,9 +353,33 @@ fn fmt_vec<'a>(v: impl IntoIterator<Item = &'a f64>) -> String {
     format!("[{}]", parts.join(", "))
 }
 
-pub fn design_cmd(path: &Path, faults: &[f64], levels: &[f64]) -> Result<()> {
+/// `design`; `faults`: the outlook's sizes as given (`None`: the default grid, less the sizes the
+/// file's deviations refuse, which are named instead of failing the command).
+pub fn design_cmd(path: &Path, faults: Option<&[f64]>, levels: &[f64]) -> Result<()> {
     let plant = load(path)?;
-    check_grid(faults, levels)?;
+    let (faults, refused): (Vec<f64>, Vec<String>) = match faults {
+        Some(f) => (f.to_vec(), Vec::new()),
+        None => {
+            let mut ok = Vec::new();
+            let mut refused = Vec::new();
+            for s in [0.1, 0.5, 1.0] {
+                match hypotheses(&plant, Some(s)) {
+                    Ok(_) => ok.push(s),
+                    Err(e) => refused.push(format!("size {s}: {e}")),
+                }
+            }
+            (ok, refused)
+        }
+    };
+    if !refused.is_empty() && faults.is_empty() {
+        bail!(
+            "{}: no fault size of the default outlook grid is allowed: {}; give --faults",
+            plant.file(),
+            refused.join("; ")
+        );
+    }
+    check_grid(&faults, levels)?;
+    let faults = &faults[..];
     let hyps = hypotheses(&plant, None).map_err(|e| anyhow!("{}: {e}", plant.file()))?;
     let mut out = io::stdout().lock();
     writeln!(
@@ -460,7 +484,11 @@ pub fn design_cmd(path: &Path, faults: &[f64], levels: &[f64]) -> Result<()> {
             }
         }
     }
-    print_outlook(&mut out, &plant, &hyps, faults, levels)
+    print_outlook(&mut out, &plant, &hyps, faults, levels)?;
+    for r in &refused {
+        writeln!(out, "  (not in the outlook: {r})")?;
+    }
+    Ok(())
 }
 
 /// The grid of the outlook: non-empty lists of finite, positive fault sizes and non-negative levels.

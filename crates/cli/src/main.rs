@@ -254,9 +254,10 @@ enum Command {
     Design {
         /// The plant file (TOML).
         plant: PathBuf,
-        /// Fault sizes of the outlook (what each bank can tell at each size and level).
-        #[arg(long, default_value = "0.1,0.5,1.0", value_parser = evaluate::parse_list)]
-        faults: evaluate::List,
+        /// Fault sizes of the outlook (what each bank can tell at each size and level; default
+        /// 0.1,0.5,1.0 — those the file's deviations allow).
+        #[arg(long, value_parser = evaluate::parse_list)]
+        faults: Option<evaluate::List>,
         /// Disturbance levels of the outlook.
         #[arg(long, default_value = "0.1,0.5,1.0", value_parser = evaluate::parse_list)]
         disturbances: evaluate::List,
@@ -495,7 +496,9 @@ fn main() -> ExitCode {
             let printed = if quiet {
                 guarded
             } else {
-                guarded.and_then(|()| functional::design_cmd(&plant, &faults.0, &disturbances.0))
+                guarded.and_then(|()| {
+                    functional::design_cmd(&plant, faults.as_ref().map(|f| &f.0[..]), &disturbances.0)
+                })
             };
             printed.and_then(|()| {
                 if optimise {

@@ -96,6 +96,8 @@ pub struct BankDesign {
     /// The value chosen for the bank's setting written `"tune"` (see [`tuning_grid`]); `None`
     /// until [`BankDesign::with_tuned`] sets it (the grid's default is used meanwhile).
     pub tuned: Option<f64>,
+    /// The plant's feed-through D (one for every hypothesis): the observers take y − D u.
+    pub feedthrough: f64,
 }
 
 /// The candidates of a bank's setting written `"tune"` and the value used when it has not been
@@ -621,6 +623,7 @@ pub fn design(
         models,
         observers,
         tuned: None,
+        feedthrough: hyps.first().map_or(0.0, |h| h.lti.d),
     })
 }
 
@@ -722,6 +725,34 @@ pub(crate) fn decision_instants(decision: &Decision, h: f64, samples: usize) -> 
 ///
 /// Complexity: O(samples · hypotheses · n²).
 pub fn run_bank(plant: &Plant, design: &BankDesign, traj: &Trajectory, trace: bool) -> BankRun {
+    if design.feedthrough != 0.0 {
+        // The observers take y − D u; the trace's output envelopes are given back in y's terms.
+        let d = design.feedthrough;
+        let mut run = run_bank_d0(plant, design, &without_feedthrough(traj, d), trace);
+        if let Some(tr) = run.trace.as_mut() {
+            for (env, &u) in tr.envelopes.iter_mut().zip(&traj.u) {
+                for (lo, hi) in env.iter_mut() {
+                    *lo += d * u;
+                    *hi += d * u;
+                }
+            }
+        }
+        return run;
+    }
+    run_bank_d0(plant, design, traj, trace)
+}
+
+/// The trajectory the observers see: `y − D u` in place of `y`.
+fn without_feedthrough(traj: &Trajectory, d: f64) -> Trajectory {
+    let mut t = traj.clone();
+    for (y, &u) in t.y.iter_mut().zip(&traj.u) {
+        *y -= d * u;
+    }
+    t
+}
+
+/// [`run_bank`] of a plant without feed-through (or of data with `D u` taken out).
+pub(crate) fn run_bank_d0(plant: &Plant, design: &BankDesign, traj: &Trajectory, trace: bool) -> BankRun {
     let h = plant.simulation.sample_time;
     let samples = traj.t.len();
     let (guard, every) = decision_instants(&design.bank.decision, h, samples);
@@ -902,6 +933,16 @@ pub(crate) fn luenberger_decision(
 ///
 /// Complexity: O(trajectories · samples · hypotheses · n²), as many calls of [`run_bank`].
 pub fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) -> Vec<BankRun> {
+    if design.feedthrough != 0.0 {
+        let d = design.feedthrough;
+        let seen: Vec<Trajectory> = trajs.iter().map(|t| without_feedthrough(t, d)).collect();
+        return run_bank_block_d0(plant, design, &seen);
+    }
+    run_bank_block_d0(plant, design, trajs)
+}
+
+/// [`run_bank_block`] of a plant without feed-through.
+fn run_bank_block_d0(plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) -> Vec<BankRun> {
     if let (Observers::Kalman(kb), Decision::Kalman(dec)) = (&design.observers, &design.bank.decision)
         && let KalmanRule::Posterior { switch_probability } = dec.rule
         && let Some(first) = trajs.first()

@@ -48,7 +48,7 @@ use dyndiag_observers::{HarmonicForcing, LuenbergerObserver, PointObserver};
 use dyndiag_plant::{Decision, LuenbergerDecision, LuenbergerRule, Plant, Undetermined};
 use wide::{CmpGe, CmpGt, CmpLe, CmpLt, f64x4};
 
-use crate::bank::{BankDesign, BankRun, DecisionRecord, Observers, luenberger_decision, run_bank};
+use crate::bank::{BankDesign, BankRun, DecisionRecord, Observers, luenberger_decision, run_bank_d0};
 use crate::rng::{Rng, normals_ahead};
 use crate::scenario::{
     Divergence, MAX_STATE_MAGNITUDE, NoiseSteps, RunSettings, RunStart, Simulator, Trajectory, d_bounds,
@@ -169,6 +169,8 @@ struct StepColumns {
     a: Vec<f64>,
     b: Vec<f64>,
     xi: Vec<f64>,
+    /// The output row H of the hypothesis.
+    h: Vec<f64>,
 }
 
 /// The plant of [`LANES`] runs advanced by one sample: `next = A x + u b + Ξ ξ` per lane, with every
@@ -254,8 +256,8 @@ fn simulate_lanes<const N: usize>(
         bound,
     } = sim.noise_steps(plant);
     let clip = plant.noise.clip;
-    let hrow: Vec<V> = sim.hypotheses()[0].lti.h.iter().map(|&h| V::splat(h)).collect();
-    let hrow = &hrow[..n];
+    // One D for every hypothesis (the plant reader refuses a fault of D).
+    let d = sim.hypotheses()[0].lti.d;
     // The rotations depend on the harmonics' frequencies only: the same in every run.
     let rotation: Vec<(V, V)> = sim
         .rotations(&starts[0].terms)
@@ -270,6 +272,7 @@ fn simulate_lanes<const N: usize>(
                 a: (0..n * n).map(|k| a[(k % n) * n + k / n]).collect(),
                 b,
                 xi: (0..n * m).map(|k| xi[(k % n) * m + k / n]).collect(),
+                h: sim.hypotheses()[i].lti.h.iter().copied().collect(),
             }
         })
         .collect();
@@ -282,6 +285,7 @@ fn simulate_lanes<const N: usize>(
     let mut ca = vec![V::ZERO; n * n];
     let mut cb = vec![V::ZERO; n];
     let mut cxi = vec![V::ZERO; n * m2];
+    let mut ch = vec![V::ZERO; n];
     let mut v = V::new(std::array::from_fn(|l| starts[l].v));
     let (a_noise, drive, max) = (V::splat(a_noise), V::splat(drive), V::splat(MAX_STATE_MAGNITUDE));
     // Per lane: switch instants passed so far (t only grows: `SwitchingRealisation::active`'s
@@ -318,7 +322,7 @@ fn simulate_lanes<const N: usize>(
                 &starts,
                 (&mut passed, &mut next_switch, &mut truth),
                 &steppers,
-                (&mut ca, &mut cb, &mut cxi),
+                (&mut ca, &mut cb, &mut cxi, &mut ch),
             );
         }
         if clip {
@@ -328,10 +332,14 @@ fn simulate_lanes<const N: usize>(
         } else {
             outside += v.abs().cmp_gt(V::splat(bound)) & counting;
         }
-        // y = H x + v (H x as `gemv`: h_0 x_0, then h_j x_j + acc).
-        let mut y = hrow[0] * x[0];
-        for (&hj, &xj) in hrow.iter().zip(&x).skip(1) {
+        // y = H x + D u + v, each lane with its true hypothesis's H (H x as `gemv`: h_0 x_0, then
+        // h_j x_j + acc).
+        let mut y = ch[0] * x[0];
+        for (&hj, &xj) in ch[..n].iter().zip(&x).skip(1) {
             y = hj * xj + y;
+        }
+        if d != 0.0 {
+            y += V::splat(d) * V::splat(u);
         }
         y += v;
         // `!(|z| ≤ MAX)` is `out_of_range(z)`: true for infinities and NaN too.
@@ -424,7 +432,7 @@ fn switch_lanes(
     starts: &[RunStart],
     (passed, next_switch, truth): (&mut [usize; LANES], &mut V, &mut [usize; LANES]),
     steppers: &[StepColumns],
-    (ca, cb, cxi): (&mut [V], &mut [V], &mut [V]),
+    (ca, cb, cxi, ch): (&mut [V], &mut [V], &mut [V], &mut [V]),
 ) {
     for l in 0..LANES {
         if t < lane(next_switch, l) {
@@ -455,6 +463,9 @@ fn switch_lanes(
         }
         for (c, &g) in cxi.iter_mut().zip(&st.xi) {
             set_lane(c, l, g);
+        }
+        for (c, &h) in ch.iter_mut().zip(&st.h) {
+            set_lane(c, l, h);
         }
     }
 }
@@ -612,7 +623,7 @@ pub(crate) fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajec
                     luenberger_lanes(plant, obs, dec, &lanes, instants, undetermined)
                 ) {
                     Some(runs) => out.extend(runs.into_iter().take(chunk.len())),
-                    None => out.extend(chunk.iter().map(|t| run_bank(plant, design, t, false))),
+                    None => out.extend(chunk.iter().map(|t| run_bank_d0(plant, design, t, false))),
                 }
             }
             out
@@ -620,7 +631,10 @@ pub(crate) fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajec
         (Observers::Interval(_) | Observers::Tang(_), _) if !trajs.is_empty() && one_length && consistent => {
             crate::batch_interval::run_interval_block(plant, design, trajs)
         }
-        _ => trajs.iter().map(|t| run_bank(plant, design, t, false)).collect(),
+        _ => trajs
+            .iter()
+            .map(|t| run_bank_d0(plant, design, t, false))
+            .collect(),
     }
 }
 

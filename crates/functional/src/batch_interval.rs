@@ -21,7 +21,7 @@ use nalgebra::DVector;
 use wide::f64x4;
 
 use crate::bank::{
-    BankDesign, BankRun, Observers, decision_instants, interval_decision, restart_box, run_bank,
+    BankDesign, BankRun, Observers, decision_instants, interval_decision, restart_box, run_bank_d0,
 };
 use crate::batch::{BankLanes, LANES, run_lanes};
 use crate::scenario::Trajectory;
@@ -186,7 +186,7 @@ pub(crate) fn run_interval_block(plant: &Plant, design: &BankDesign, trajs: &[Tr
         };
         match runs {
             Some(runs) => out.extend(runs.into_iter().take(chunk.len())),
-            None => out.extend(chunk.iter().map(|t| run_bank(plant, design, t, false))),
+            None => out.extend(chunk.iter().map(|t| run_bank_d0(plant, design, t, false))),
         }
     }
     out

@@ -257,7 +257,9 @@ fn nuisance(plant: &Plant, hyps: &[Hypothesis], level: f64) -> Vec<f64> {
     };
     // A stream of its own: never one of a campaign's runs (those use Rng::for_run(seed, …)).
     let traj = sim.run(plant, &settings, &mut Rng::new(0x6f75_746c_6f6f_6b00));
-    traj.y
+    // the observers take y − D u
+    let d = hyps.first().map_or(0.0, |h| h.lti.d);
+    traj.y.iter().zip(&traj.u).map(|(y, u)| y - d * u).collect()
 }
 
 fn pairs(

@@ -111,7 +111,7 @@ pub struct Trajectory {
     pub t: Vec<f64>,
     /// Input at each sample (held until the next).
     pub u: Vec<f64>,
-    /// Measured output `y_k = H x_k + v_k`.
+    /// Measured output `y_k = H x_k + D u_k + v_k` (H of the hypothesis true at sample k).
     pub y: Vec<f64>,
     /// True state at each sample (empty unless [`RunSettings::keep_states`]).
     pub x: Vec<DVector<f64>>,
@@ -339,7 +339,8 @@ impl Simulator {
             drive,
             bound,
         } = self.noise_steps(plant);
-        let hrow = &self.hyps[0].lti.h;
+        // One D for every hypothesis (the plant reader refuses a fault of D).
+        let d = self.hyps[0].lti.d;
         let mut out = Trajectory {
             t: Vec::with_capacity(samples),
             u: Vec::with_capacity(samples),
@@ -363,7 +364,12 @@ impl Simulator {
             } else if v.abs() > bound {
                 out.noise_outside += 1;
             }
-            let y = (hrow * &x)[0] + v;
+            // y = H x + D u + v with the true hypothesis's H (a sensor fault changes H)
+            let mut y = (&self.hyps[truth].lti.h * &x)[0];
+            if d != 0.0 {
+                y += d * u;
+            }
+            let y = y + v;
             let bad = x
                 .iter()
                 .position(|&xi| out_of_range(xi))

@@ -489,3 +489,35 @@ fn interval_bank_runs_are_not_trivial() {
     eprintln!("rejections {rejections}, decided {decided}, undetermined {undetermined}");
     assert!(rejections > 0 && decided > 0 && undetermined > 0);
 }
+
+/// The gravimeter written with python-control's names, a sensor-gain fault (the fault's parameter
+/// enters only the output row, so each lane's y must use its own hypothesis's C) and a direct
+/// feed-through D: blocks still give the single runs' bits, every bank.
+#[test]
+fn sensor_faults_and_feedthrough_are_bit_identical_to_single_runs() {
+    let text = include_str!("../../../examples/auv/gravimeter.toml")
+        .replacen("F = [", "A = [", 1)
+        .replacen("G = [\"0\", \"0\", \"0\", \"Ky/(Tm*Te)\"]", "B = [[\"0\"], [\"0\"], [\"0\"], [\"Ky/(Tm*Te)\"]]", 1)
+        .replacen("H = [1, 0, 0, 0]", "C = [\"Ks\", 0, 0, 0]\nD = [[\"0.02*Ks\"]]", 1)
+        .replacen("Ky = 0.2\n", "Ky = 0.2\nKs = 1.0\n", 1)
+        .replacen("offset = \"random\" }\n", "offset = \"random\" }\n\n[[faults]]\nname = \"Ks\"\ndeviations = { Ks = \"+5%\" }\nswitching = { kind = \"periodic\", period = 8.0, duty = 0.5, offset = \"random\" }\n", 1);
+    let p = Plant::from_toml("sensor.toml", &text);
+    // a fault of D is refused: here Ks enters D, so the file must be corrected first
+    let d = p.unwrap_err();
+    assert!(
+        d.iter()
+            .any(|e| e.key == "model.D" && e.message.contains("changes under the fault hypothesis \"Ks\"")),
+        "{d}"
+    );
+    let text = text.replacen("D = [[\"0.02*Ks\"]]", "D = [[0.02]]", 1);
+    let mut p = Plant::from_toml("sensor.toml", &text).unwrap_or_else(|d| panic!("{d}"));
+    p.simulation.duration = 6.0;
+    for fault in [Some(0), Some(1)] {
+        let s = RunSettings {
+            fault,
+            disturbance_scale: 0.5,
+            keep_states: false,
+        };
+        check(&p, 1.0, &s, 9, &[1, LANES, 9]);
+    }
+}

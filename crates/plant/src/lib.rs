@@ -5,13 +5,13 @@
 //! The model, single input and single output, x ∈ Rⁿ, w ∈ Rᵐ:
 //!
 //! ```text
-//! ẋ = F(Θ) x + G(Θ) u(t) + E(Θ) w(t),      y = H x + v(t),      lo ≤ x(0) ≤ hi
+//! ẋ = F(Θ) x + G(Θ) u(t) + E(Θ) w(t),      y = H(Θ) x + D u(t) + v(t),      lo ≤ x(0) ≤ hi
 //! ```
 //!
-//! with Θ the named parameters, w the disturbance channels (sums of harmonics, |w_j| ≤ sum of the
-//! amplitudes), v band-limited Gaussian noise assumed bounded by V = k·σ, and fault hypotheses
-//! Θ_i = Θ + ΔΘ_i that switch on and off in time. A person writes it as a TOML file
-//! (`docs/plant-format.md`); [`Plant::from_toml`] and [`Plant::load`] check the whole file and report
+//! with Θ the named parameters (F, G, H may also be written A, B, C), w the disturbance channels
+//! (sums of harmonics, |w_j| ≤ sum of the amplitudes), v band-limited Gaussian noise assumed bounded
+//! by V = k·σ, and fault hypotheses Θ_i = Θ + ΔΘ_i that switch on and off in time. A person writes
+//! it as a TOML file (`docs/plant-format.md`); [`Plant::from_toml`] and [`Plant::load`] check the whole file and report
 //! every problem with its file, line, column and key ([`Diagnostics`]), never panicking.
 //!
 //! - [`Plant`]: the typed file; [`Plant::parameters_with`] the parameters under a fault (at any size),
@@ -405,7 +405,7 @@ impl Plant {
         let (lti, bad) = self.model.eval(&values);
         if let Some((entry, value)) = bad.first() {
             return Err(EvalError::NonFinite {
-                entry: entry.name(),
+                entry: entry.name(self.model.names),
                 expression: self.model.expr(*entry).source().to_string(),
                 value: *value,
                 parameters: self

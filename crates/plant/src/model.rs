@@ -1,4 +1,5 @@
-//! The model ẋ = F(Θ) x + G(Θ) u + E(Θ) w, y = H x + v, compiled once, evaluated at any parameters.
+//! The model ẋ = F(Θ) x + G(Θ) u + E(Θ) w, y = H x + D u + v, compiled once, evaluated at any
+//! parameters.
 
 use nalgebra::{DMatrix, DVector, RowDVector};
 
@@ -15,6 +16,8 @@ pub struct Lti {
     pub h: RowDVector<f64>,
     /// Disturbance input, n × m: channel j enters through column j.
     pub e: DMatrix<f64>,
+    /// Direct feed-through of the input to the output: y = H x + D u + v (0 when the file gives none).
+    pub d: f64,
 }
 
 /// Why the matrices could not be evaluated. Never a panic.
@@ -66,6 +69,11 @@ pub(crate) struct Model {
     pub(crate) g: Vec<Expr>,
     pub(crate) h: Vec<Expr>,
     pub(crate) e: Vec<Expr>,
+    /// The feed-through D (the constant 0 when the file gives none).
+    pub(crate) d: Expr,
+    /// The names the file gives the matrices: `["F", "G", "H"]` or `["A", "B", "C"]` (either
+    /// spelling per matrix), for messages.
+    pub(crate) names: [&'static str; 3],
 }
 
 /// Which matrix an entry belongs to, and where: (matrix, row, column).
@@ -75,16 +83,19 @@ pub(crate) enum Entry {
     G(usize),
     H(usize),
     E(usize, usize),
+    D,
 }
 
 impl Entry {
-    /// `F[1][3]`, `G[3]`, ...
-    pub(crate) fn name(self) -> String {
+    /// `F[1][3]`, `G[3]`, ... as the file names the matrices (`names`: the spelling of F, G, H, see
+    /// [`Model::names`]).
+    pub(crate) fn name(self, names: [&str; 3]) -> String {
         match self {
-            Entry::F(i, j) => format!("F[{i}][{j}]"),
-            Entry::G(i) => format!("G[{i}]"),
-            Entry::H(j) => format!("H[{j}]"),
+            Entry::F(i, j) => format!("{}[{i}][{j}]", names[0]),
+            Entry::G(i) => format!("{}[{i}]", names[1]),
+            Entry::H(j) => format!("{}[{j}]", names[2]),
             Entry::E(i, j) => format!("E[{i}][{j}]"),
+            Entry::D => "D".to_string(),
         }
     }
 }
@@ -106,8 +117,9 @@ impl Model {
         let g = DVector::from_fn(n, |i, _| ev(Entry::G(i), &self.g[i]));
         let h = RowDVector::from_fn(n, |_, j| ev(Entry::H(j), &self.h[j]));
         let e = DMatrix::from_fn(n, m, |i, j| ev(Entry::E(i, j), &self.e[i * m + j]));
+        let d = ev(Entry::D, &self.d);
         bad.sort_by_key(|(entry, _)| order(*entry, n, m));
-        (Lti { f, g, h, e }, bad)
+        (Lti { f, g, h, e, d }, bad)
     }
 
     /// The expression of an entry.
@@ -117,6 +129,7 @@ impl Model {
             Entry::G(i) => &self.g[i],
             Entry::H(j) => &self.h[j],
             Entry::E(i, j) => &self.e[i * self.m + j],
+            Entry::D => &self.d,
         }
     }
 }
@@ -127,5 +140,6 @@ fn order(entry: Entry, n: usize, m: usize) -> usize {
         Entry::G(i) => n * n + i,
         Entry::H(j) => n * n + n + j,
         Entry::E(i, j) => n * n + 2 * n + i * m + j,
+        Entry::D => n * n + 2 * n + n * m,
     }
 }

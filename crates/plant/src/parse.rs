@@ -52,6 +52,7 @@ struct ModelSpans {
     g: Vec<usize>,
     h: Vec<usize>,
     e: Vec<usize>,
+    d: usize,
 }
 
 impl ModelSpans {
@@ -61,6 +62,7 @@ impl ModelSpans {
             Entry::G(i) => self.g.get(i),
             Entry::H(j) => self.h.get(j),
             Entry::E(i, j) => self.e.get(i * m + j),
+            Entry::D => Some(&self.d),
         };
         got.copied().unwrap_or(0)
     }
@@ -1121,27 +1123,59 @@ fn entry_matrix(
     ok.then_some(out)
 }
 
+/// The matrix written `usual` (A, B, C: python-control's names) or `paper` (F, G, H: the paper's): the
+/// value and the name used; both given, or neither, is an error.
+fn model_key<'a, 'i>(
+    cx: &mut Cx<'_>,
+    t: Tbl<'a, 'i>,
+    (usual, paper): (&'static str, &'static str),
+) -> Option<(&'a Val<'i>, &'static str)> {
+    match (t.table.get(usual), t.table.get(paper)) {
+        (Some(a), Some(_)) => {
+            cx.error(
+                a.span().start,
+                join("model", usual),
+                format!("give `{usual}` or `{paper}` (two names of one matrix), not both"),
+            );
+            None
+        }
+        (Some(a), None) => Some((a, usual)),
+        (None, Some(f)) => Some((f, paper)),
+        (None, None) => {
+            cx.error(
+                t.at,
+                join("model", paper),
+                format!("missing key `{paper}` (or `{usual}`) in model"),
+            );
+            None
+        }
+    }
+}
+
 fn read_model(cx: &mut Cx<'_>, v: &Val<'_>, known: &Known) -> Option<(Model, ModelSpans)> {
-    let t = cx.table(v, "model", &["F", "G", "H", "E"])?;
+    let t = cx.table(v, "model", &["F", "G", "H", "E", "A", "B", "C", "D"])?;
     let names: Vec<&str> = known.parameters.iter().map(|(n, _)| n.as_str()).collect();
     let (n, m) = (known.n, known.m);
-    let f = cx.required(t, "F").and_then(|x| {
+    let fk = model_key(cx, t, ("A", "F"));
+    let gk = model_key(cx, t, ("B", "G"));
+    let hk = model_key(cx, t, ("C", "H"));
+    let f = fk.and_then(|(x, name)| {
         entry_matrix(
             cx,
             x,
-            "model.F",
+            &join("model", name),
             n,
             n,
             ("n × n, one row per state", "one per state"),
             &names,
         )
     });
-    let g = cx
-        .required(t, "G")
-        .and_then(|x| entry_row(cx, x, "model.G", n, "one per state", &names));
-    let h = cx
-        .required(t, "H")
-        .and_then(|x| entry_row(cx, x, "model.H", n, "one per state", &names));
+    let g = gk.and_then(|(x, name)| row_or_column(cx, x, &join("model", name), n, &names));
+    let h = hk.and_then(|(x, name)| entry_row(cx, x, &join("model", name), n, "one per state", &names));
+    let d = match t.table.get("D") {
+        None => Some((Expr::constant(0.0), t.at)),
+        Some(x) => scalar_entry(cx, x, "model.D", &names).map(|e| (e, x.span().start)),
+    };
     let e = match (t.table.get("E"), m) {
         (Some(x), _) => entry_matrix(
             cx,
@@ -1166,7 +1200,7 @@ fn read_model(cx: &mut Cx<'_>, v: &Val<'_>, known: &Known) -> Option<(Model, Mod
         }
         (None, None) => None,
     };
-    let (f, g, h, e, n, m) = (f?, g?, h?, e?, n?, m?);
+    let (f, g, h, e, d, n, m) = (f?, g?, h?, e?, d?, n?, m?);
     // With m = 0 an E given as n empty rows is accepted; E given as [] is n × 0 too.
     let split = |v: Vec<(Expr, usize)>| -> (Vec<Expr>, Vec<usize>) { v.into_iter().unzip() };
     let (f, f_at) = split(f);
@@ -1176,15 +1210,79 @@ fn read_model(cx: &mut Cx<'_>, v: &Val<'_>, known: &Known) -> Option<(Model, Mod
     if f.len() != n * n || g.len() != n || h.len() != n || e.len() != n * m {
         return None; // shapes were reported above
     }
+    let spelled = [fk?.1, gk?.1, hk?.1];
     Some((
-        Model { n, m, f, g, h, e },
+        Model {
+            n,
+            m,
+            f,
+            g,
+            h,
+            e,
+            d: d.0,
+            names: spelled,
+        },
         ModelSpans {
             f: f_at,
             g: g_at,
             h: h_at,
             e: e_at,
+            d: d.1,
         },
     ))
+}
+
+/// The input column: n entries, written as a list (`G = [0, 1]`) or, as python-control and MATLAB
+/// write B, as a column of n one-entry rows (`B = [[0], [1]]`).
+fn row_or_column(
+    cx: &mut Cx<'_>,
+    v: &Val<'_>,
+    key: &str,
+    n: Option<usize>,
+    names: &[&str],
+) -> Option<Vec<(Expr, usize)>> {
+    let column = v
+        .get_ref()
+        .as_array()
+        .is_some_and(|a| !a.is_empty() && a.iter().all(|r| r.get_ref().as_array().is_some()));
+    if column {
+        entry_matrix(
+            cx,
+            v,
+            key,
+            n,
+            Some(1),
+            ("n rows, one per state", "one entry: a single input"),
+            names,
+        )
+    } else {
+        entry_row(cx, v, key, n, "one per state", names)
+    }
+}
+
+/// A scalar entry: a number, an expression, or a 1 × 1 matrix `[[d]]`.
+fn scalar_entry(cx: &mut Cx<'_>, v: &Val<'_>, key: &str, names: &[&str]) -> Option<Expr> {
+    match v.get_ref() {
+        DeValue::Array(rows) => {
+            let inner = (rows.len() == 1)
+                .then(|| rows.iter().next().and_then(|r| r.get_ref().as_array()))
+                .flatten()
+                .filter(|r| r.len() == 1)
+                .and_then(|r| r.iter().next());
+            match inner {
+                Some(x) => entry_expr(cx, x, &index(&index(key, 0), 0), names),
+                _ => {
+                    cx.error(
+                        v.span().start,
+                        key,
+                        "expected a number, an expression or a 1 × 1 matrix [[d]] (one input, one output)",
+                    );
+                    None
+                }
+            }
+        }
+        _ => entry_expr(cx, v, key, names),
+    }
 }
 
 // ---------------------------------------------------------------------------------------------------------
@@ -1958,7 +2056,7 @@ fn check_evaluation(cx: &mut Cx<'_>, plant: &Plant, spans: &ModelSpans, root: &D
         reported.push(entry);
         cx.error(
             spans.at(entry, n, m),
-            format!("model.{}", entry.name()),
+            format!("model.{}", entry.name(plant.model.names)),
             format!(
                 "`{}` evaluates to {value} at the nominal parameters ({})",
                 plant.model.expr(entry).source(),
@@ -1980,12 +2078,26 @@ fn check_evaluation(cx: &mut Cx<'_>, plant: &Plant, spans: &ModelSpans, root: &D
             reported.push(entry);
             cx.error(
                 spans.at(entry, n, m),
-                format!("model.{}", entry.name()),
+                format!("model.{}", entry.name(plant.model.names)),
                 format!(
                     "`{}` evaluates to {value} under the fault hypothesis \"{}\" ({})",
                     plant.model.expr(entry).source(),
                     fault.name,
                     describe(&params)
+                ),
+            );
+        }
+        if !any_bad && lti.d != nominal.d && !reported.contains(&Entry::D) {
+            reported.push(Entry::D);
+            cx.error(
+                spans.d,
+                "model.D",
+                format!(
+                    "D = `{}` changes under the fault hypothesis \"{}\" ({} instead of {}): a fault of the feed-through is not supported (the banks take y − D u, one D for every hypothesis)",
+                    plant.model.d.source(),
+                    fault.name,
+                    num(lti.d),
+                    num(nominal.d)
                 ),
             );
         }
@@ -1998,8 +2110,8 @@ fn check_evaluation(cx: &mut Cx<'_>, plant: &Plant, spans: &ModelSpans, root: &D
                 at,
                 index("faults", i),
                 format!(
-                    "the fault hypothesis \"{}\" gives the same matrices as the nominal plant (its parameters enter no entry of F, G, H or E): it cannot be diagnosed",
-                    fault.name
+                    "the fault hypothesis \"{}\" gives the same matrices as the nominal plant (its parameters enter no entry of {}, {}, {}, E or D): it cannot be diagnosed",
+                    fault.name, plant.model.names[0], plant.model.names[1], plant.model.names[2]
                 ),
             );
         }
