@@ -509,7 +509,7 @@ impl Ahead {
 /// A kind of bank whose observers advance [`LANES`] runs (lanes) at once.
 ///
 /// An implementation must perform for every lane exactly the floating-point operations that
-/// [`run_bank`] performs for that lane's run, in the same order, so that [`run_lanes`] gives the
+/// [`run_bank`](crate::bank::run_bank) performs for that lane's run, in the same order, so that [`run_lanes`] gives the
 /// scalar path's decisions bit for bit.
 pub trait BankLanes {
     /// Take in sample `k` (0, 1, 2, … in order) of every lane: input `u[l]` (held over the step)
@@ -522,7 +522,7 @@ pub trait BankLanes {
 }
 
 /// Drive `bank` over [`LANES`] trajectories of one length, recording the decisions at the instants
-/// `k ≥ guard` with `(k − guard) % every == 0` (`every ≥ 1`), as [`run_bank`] does (without trace).
+/// `k ≥ guard` with `(k − guard) % every == 0` (`every ≥ 1`), as [`run_bank`](crate::bank::run_bank) does (without trace).
 /// `None` if an input or a measurement is not finite (the scalar path's handling of those — an
 /// observer that refuses the sample — is not reproduced in lanes: run those trajectories one at a
 /// time).
