@@ -116,7 +116,7 @@ pub struct Dt {
     pub failed: BTreeSet<usize>,
     /// What modules observed about their exchanges, and what the DT observed about responses.
     pub observations: BTreeMap<(ObsKind, u32, u32), ObsSummary>,
-    /// Observations beyond [`OBS_KEYS`] distinct keys (counted, not kept).
+    /// Observations beyond the 4096 distinct keys kept (counted, not kept).
     pub observations_dropped: u64,
     /// Responses compared with their references.
     pub checked: u64,

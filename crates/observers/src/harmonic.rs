@@ -59,7 +59,7 @@ pub struct HarmonicBound {
     pub phase: Option<(f64, f64)>,
 }
 
-/// The most a computed `(sin θ_k, cos θ_k)` of [`Phasor`] may differ from the exact values, in
+/// The most a computed `(sin θ_k, cos θ_k)` of a phasor (a rotation advanced every sample) may differ from the exact values, in
 /// each coordinate, besides the rounding of `θ_k` itself: up to 255 rotations by `ω h` between two
 /// exact evaluations, each with a relative error below `4 ε`.
 pub const PHASE_ROUNDING: f64 = 4096.0 * f64::EPSILON;
