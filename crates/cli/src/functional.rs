@@ -384,11 +384,21 @@ pub fn design_cmd(path: &Path, faults: Option<&[f64]>, levels: &[f64]) -> Result
     let mut out = io::stdout().lock();
     writeln!(
         out,
-        "{} (n = {}, sample time {} s)",
+        "{} (n = {}, sample time {} s, {})",
         plant.name,
         plant.n(),
-        plant.simulation.sample_time
+        plant.simulation.sample_time,
+        if plant.dt().is_some() {
+            "discrete-time model"
+        } else {
+            "continuous model, discretised exactly"
+        }
     )?;
+    let f_name = if plant.dt().is_some() {
+        "eig(A) (stable when every |λ| < 1)"
+    } else {
+        "eig(F)"
+    };
     for hy in &hyps {
         let obs = dyndiag_observers::is_observable(&hy.lti.f, &hy.lti.h).unwrap_or(false);
         let ctrl = dyndiag_observers::is_controllable(&hy.lti.f, &hy.lti.g).unwrap_or(false);
@@ -396,7 +406,7 @@ pub fn design_cmd(path: &Path, faults: Option<&[f64]>, levels: &[f64]) -> Result
         let eig: Vec<String> = eig.iter().map(|c| format!("{:.4}{:+.4}i", c.re, c.im)).collect();
         writeln!(
             out,
-            "hypothesis {:<10} observable {obs}, controllable {ctrl}, eig(F) = [{}]",
+            "hypothesis {:<10} observable {obs}, controllable {ctrl}, {f_name} = [{}]",
             hy.name,
             eig.join(", ")
         )?;

@@ -528,11 +528,17 @@ pub fn design(
     );
     let mut models = Vec::new();
     for hy in hyps {
-        let d = discretise(&hy.lti.f, &hy.lti.g, &hy.lti.e, h).map_err(|source| BankError::Discretise {
-            bank: bank.name.clone(),
-            hypothesis: hy.name.clone(),
-            source,
-        })?;
+        let d = match plant.dt() {
+            // a discrete-time model is its own sampled model
+            Some(_) => Discrete::from_discrete(&hy.lti.f, &hy.lti.g, &hy.lti.e, h),
+            None => {
+                discretise(&hy.lti.f, &hy.lti.g, &hy.lti.e, h).map_err(|source| BankError::Discretise {
+                    bank: bank.name.clone(),
+                    hypothesis: hy.name.clone(),
+                    source,
+                })?
+            }
+        };
         models.push(d);
     }
     let err = |hy: &Hypothesis| {
@@ -544,8 +550,13 @@ pub fn design(
         }
     };
     let harmonics = harmonic_bounds(plant, disturbance_scale);
-    let forcing =
-        |hy: &Hypothesis| HarmonicForcing::new(&hy.lti.f, &hy.lti.e, h, &harmonics).map_err(err(hy));
+    let forcing = |hy: &Hypothesis| {
+        match plant.dt() {
+            Some(_) => HarmonicForcing::new_discrete(&hy.lti.e, h, &harmonics),
+            None => HarmonicForcing::new(&hy.lti.f, &hy.lti.e, h, &harmonics),
+        }
+        .map_err(err(hy))
+    };
     let zero = DVector::zeros(plant.m());
     let v = plant.noise.bound();
     let observers = match &bank.decision {

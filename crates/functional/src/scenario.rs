@@ -77,9 +77,24 @@ fn harmonics(plant: &Plant) -> Vec<(usize, f64)> {
 }
 
 impl Stepper {
-    fn new(lti: &Lti, harm: &[(usize, f64)], h: f64) -> Self {
+    /// The exact one-sample step of hypothesis `lti`: for a continuous model the exponential of the
+    /// plant augmented with the harmonics' generators and the held input; for a discrete-time model
+    /// (`discrete`) its own matrices, the disturbance taken at the sample instant (the sine state of
+    /// each generator through its channel's column of E).
+    fn new(lti: &Lti, harm: &[(usize, f64)], h: f64, discrete: bool) -> Self {
         let n = lti.f.nrows();
         let nh = harm.len();
+        if discrete {
+            let mut xi = DMatrix::zeros(n, 2 * nh);
+            for (k, &(j, _)) in harm.iter().enumerate() {
+                xi.column_mut(2 * k).copy_from(&lti.e.column(j));
+            }
+            return Stepper {
+                a: lti.f.clone(),
+                b: lti.g.clone(),
+                xi,
+            };
+        }
         let dim = n + 2 * nh + 1;
         let mut m = DMatrix::zeros(dim, dim);
         m.view_mut((0, 0), (n, n)).copy_from(&lti.f);
@@ -204,7 +219,10 @@ impl Simulator {
     pub fn new(plant: &Plant, hyps: Vec<Hypothesis>) -> Self {
         let harm = harmonics(plant);
         let h = plant.simulation.sample_time;
-        let steppers = hyps.iter().map(|hy| Stepper::new(&hy.lti, &harm, h)).collect();
+        let steppers = hyps
+            .iter()
+            .map(|hy| Stepper::new(&hy.lti, &harm, h, plant.dt().is_some()))
+            .collect();
         Simulator {
             hyps,
             steppers,

@@ -210,14 +210,33 @@ pub fn augmented_model(
         let w = plant.initial.hi[i] - plant.initial.lo[i];
         p0c[(i, i)] = w * w / 12.0;
     }
-    let (phi, qd) = van_loan(&f, &qc, h)?;
-    // ZOH input column: the top-right block of exp([[F, g], [0, 0]] h).
-    let mut fg = DMatrix::zeros(nc + 1, nc + 1);
-    fg.view_mut((0, 0), (nc, nc)).copy_from(&f);
-    for r in 0..n {
-        fg[(r, nc)] = hy.lti.g[r];
-    }
-    let eg = (fg * h).exp();
+    let (phi, qd, b_in) = if plant.dt().is_some() {
+        // A discrete-time plant: x_{k+1} = A x_k + B u_k + E w_k with w_k the generators' outputs
+        // at t_k; only the generators (continuous processes) are discretised.
+        let ng = nc - n;
+        let (phig, qdg) = van_loan(
+            &f.view((n, n), (ng, ng)).into_owned(),
+            &qc.view((n, n), (ng, ng)).into_owned(),
+            h,
+        )?;
+        let mut phi = f.clone();
+        phi.view_mut((n, n), (ng, ng)).copy_from(&phig);
+        let mut qd = DMatrix::zeros(nc, nc);
+        qd.view_mut((n, n), (ng, ng)).copy_from(&qdg);
+        let mut b_in = DVector::zeros(nc);
+        b_in.rows_mut(0, n).copy_from(&hy.lti.g);
+        (phi, qd, b_in)
+    } else {
+        let (phi, qd) = van_loan(&f, &qc, h)?;
+        // ZOH input column: the top-right block of exp([[F, g], [0, 0]] h).
+        let mut fg = DMatrix::zeros(nc + 1, nc + 1);
+        fg.view_mut((0, 0), (nc, nc)).copy_from(&f);
+        for r in 0..n {
+            fg[(r, nc)] = hy.lti.g[r];
+        }
+        let eg = (fg * h).exp();
+        (phi, qd, eg.view((0, nc), (nc, 1)).column(0).into_owned())
+    };
     let big = nc + 1;
     let mut a = DMatrix::zeros(big, big);
     a.view_mut((0, 0), (nc, nc)).copy_from(&phi);
@@ -231,9 +250,7 @@ pub fn augmented_model(
     q[(nc, nc)] = noise.sigma * noise.sigma * (1.0 - an * an);
     p0[(nc, nc)] = noise.sigma * noise.sigma;
     let mut b = DVector::zeros(big);
-    for r in 0..nc {
-        b[r] = eg[(r, nc)];
-    }
+    b.rows_mut(0, nc).copy_from(&b_in);
     let mut c = RowDVector::zeros(big);
     for r in 0..n {
         c[r] = hy.lti.h[r];

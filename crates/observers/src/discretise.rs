@@ -320,6 +320,20 @@ pub fn discretise_with(
 }
 
 impl Discrete {
+    /// A model that is discrete-time already, `x_{k+1} = A x_k + B u_k + E d_k` with the
+    /// disturbance taken at the sample instant: `e_int = E` (a constant disturbance's one-step
+    /// effect) and `e_abs = |E|` (exact). The shapes are the caller's to get right (the plant reader
+    /// checks them). O(n p).
+    pub fn from_discrete(a: &DMatrix<f64>, b: &DVector<f64>, e: &DMatrix<f64>, h: f64) -> Discrete {
+        Discrete {
+            a: a.clone(),
+            b: b.clone(),
+            e_int: e.clone(),
+            e_abs: e.abs(),
+            step: h,
+        }
+    }
+
     /// State dimension `n`.
     pub fn n(&self) -> usize {
         self.a.nrows()

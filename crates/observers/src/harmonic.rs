@@ -201,19 +201,59 @@ impl HarmonicForcing {
         harmonics: &[HarmonicBound],
     ) -> Result<Self, DesignError> {
         let n = f.nrows();
+        if f.ncols() != n || e.nrows() != n {
+            return Err(DesignError::BadBound {
+                what: "harmonic disturbance",
+                detail: format!(
+                    "F is {}×{} and E is {}×{}: expected n×n and n×p",
+                    f.nrows(),
+                    f.ncols(),
+                    e.nrows(),
+                    e.ncols()
+                ),
+            });
+        }
+        Self::build(e, h, harmonics, |hb| {
+            // Exact one-step responses: the plant augmented with the generator ξ = (sin, cos).
+            let dim = n + 2;
+            let mut m = DMatrix::zeros(dim, dim);
+            m.view_mut((0, 0), (n, n)).copy_from(f);
+            for r in 0..n {
+                m[(r, n)] = e[(r, hb.channel)];
+            }
+            m[(n, n + 1)] = hb.omega;
+            m[(n + 1, n)] = -hb.omega;
+            let phi = (m * h).exp();
+            (
+                phi.view((0, n), (n, 1)).column(0).into_owned(),
+                phi.view((0, n + 1), (n, 1)).column(0).into_owned(),
+            )
+        })
+    }
+
+    /// The same for a discrete-time plant `x_{k+1} = A x_k + … + E d(t_k)` (the disturbance
+    /// sampled at each instant): the one-step response of a component `a sin(ω t + φ)` is
+    /// `E_j a sin(ω t_k + φ)`, so `S = E_j` (the channel's column) and `C = 0`. Errors as
+    /// [`HarmonicForcing::new`]. `O(H n)`.
+    pub fn new_discrete(e: &DMatrix<f64>, h: f64, harmonics: &[HarmonicBound]) -> Result<Self, DesignError> {
+        let n = e.nrows();
+        Self::build(e, h, harmonics, |hb| {
+            (e.column(hb.channel).into_owned(), DVector::zeros(n))
+        })
+    }
+
+    /// The components, their checks and their one-step responses `(S, C)` from `responses`.
+    fn build(
+        e: &DMatrix<f64>,
+        h: f64,
+        harmonics: &[HarmonicBound],
+        responses: impl Fn(&HarmonicBound) -> (DVector<f64>, DVector<f64>),
+    ) -> Result<Self, DesignError> {
+        let n = e.nrows();
         let bad = |detail: String| DesignError::BadBound {
             what: "harmonic disturbance",
             detail,
         };
-        if f.ncols() != n || e.nrows() != n {
-            return Err(bad(format!(
-                "F is {}×{} and E is {}×{}: expected n×n and n×p",
-                f.nrows(),
-                f.ncols(),
-                e.nrows(),
-                e.ncols()
-            )));
-        }
         if !(h.is_finite() && h > 0.0) {
             return Err(bad(format!("sample time {h} must be positive")));
         }
@@ -259,18 +299,7 @@ impl HarmonicForcing {
                 .map(|&r| (r * r - 2.0 * r * r_c * cd + r_c * r_c).max(0.0).sqrt())
                 .fold(0.0_f64, f64::max)
                 * (1.0 + 8.0 * f64::EPSILON);
-            // Exact one-step responses: the plant augmented with the generator ξ = (sin, cos).
-            let dim = n + 2;
-            let mut m = DMatrix::zeros(dim, dim);
-            m.view_mut((0, 0), (n, n)).copy_from(f);
-            for r in 0..n {
-                m[(r, n)] = e[(r, hb.channel)];
-            }
-            m[(n, n + 1)] = hb.omega;
-            m[(n + 1, n)] = -hb.omega;
-            let phi = (m * h).exp();
-            let s: DVector<f64> = phi.view((0, n), (n, 1)).column(0).into_owned();
-            let c: DVector<f64> = phi.view((0, n + 1), (n, 1)).column(0).into_owned();
+            let (s, c) = responses(hb);
             if !(all_finite(s.iter()) && all_finite(c.iter())) {
                 return Err(DesignError::NonFinite {
                     what: "harmonic one-step responses",

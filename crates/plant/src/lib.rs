@@ -344,6 +344,13 @@ impl Plant {
         self.model.n
     }
 
+    /// `Some(h)` when the model is discrete-time (`[model] dt = h`, equal to the simulation's sample
+    /// time): F, G, E are then the matrices of x_{k+1} = F x_k + G u_k + E w_k, the disturbances
+    /// sampled at t_k. `None` for a continuous model (the default), which is discretised exactly.
+    pub fn dt(&self) -> Option<f64> {
+        self.model.dt
+    }
+
     /// The number m of disturbance channels (columns of E).
     pub fn m(&self) -> usize {
         self.model.m

@@ -74,6 +74,8 @@ pub(crate) struct Model {
     /// The names the file gives the matrices: `["F", "G", "H"]` or `["A", "B", "C"]` (either
     /// spelling per matrix), for messages.
     pub(crate) names: [&'static str; 3],
+    /// The sample time of a discrete-time model (`None`: continuous).
+    pub(crate) dt: Option<f64>,
 }
 
 /// Which matrix an entry belongs to, and where: (matrix, row, column).

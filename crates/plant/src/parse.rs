@@ -1153,7 +1153,27 @@ fn model_key<'a, 'i>(
 }
 
 fn read_model(cx: &mut Cx<'_>, v: &Val<'_>, known: &Known) -> Option<(Model, ModelSpans)> {
-    let t = cx.table(v, "model", &["F", "G", "H", "E", "A", "B", "C", "D"])?;
+    let t = cx.table(v, "model", &["F", "G", "H", "E", "A", "B", "C", "D", "dt"])?;
+    let dt = match t.table.get("dt") {
+        None => Some(None),
+        Some(x) => checked(cx, x, "model.dt", |h| h > 0.0, "a sample time must be positive").and_then(|h| {
+            if let Some(sim) = &known.simulation
+                && (h - sim.sample_time).abs() > 1e-9 * sim.sample_time
+            {
+                cx.error(
+                    x.span().start,
+                    "model.dt",
+                    format!(
+                        "the discrete-time model's dt = {} s differs from simulation.sample_time = {} s: a discrete model is simulated and observed at its own sample time",
+                        num(h),
+                        num(sim.sample_time)
+                    ),
+                );
+                return None;
+            }
+            Some(Some(h))
+        }),
+    };
     let names: Vec<&str> = known.parameters.iter().map(|(n, _)| n.as_str()).collect();
     let (n, m) = (known.n, known.m);
     let fk = model_key(cx, t, ("A", "F"));
@@ -1200,7 +1220,7 @@ fn read_model(cx: &mut Cx<'_>, v: &Val<'_>, known: &Known) -> Option<(Model, Mod
         }
         (None, None) => None,
     };
-    let (f, g, h, e, d, n, m) = (f?, g?, h?, e?, d?, n?, m?);
+    let (f, g, h, e, d, n, m, dt) = (f?, g?, h?, e?, d?, n?, m?, dt?);
     // With m = 0 an E given as n empty rows is accepted; E given as [] is n × 0 too.
     let split = |v: Vec<(Expr, usize)>| -> (Vec<Expr>, Vec<usize>) { v.into_iter().unzip() };
     let (f, f_at) = split(f);
@@ -1221,6 +1241,7 @@ fn read_model(cx: &mut Cx<'_>, v: &Val<'_>, known: &Known) -> Option<(Model, Mod
             e,
             d: d.0,
             names: spelled,
+            dt,
         },
         ModelSpans {
             f: f_at,

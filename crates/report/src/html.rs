@@ -486,10 +486,15 @@ pub fn notes(o: &Outcome) -> Vec<String> {
             .collect::<Vec<_>>()
             .join(", ");
         v.push(format!(
-            "The dynamic unit “{}” (hosted by {}) is read from the plant file {}: its parameter values ({values}), input, disturbances, noise, initial box, fault hypotheses and observer banks ({banks}) are that file's.",
+            "The dynamic unit “{}” (hosted by {}) is read from the plant file {}: its parameter values ({values}), input ({}), disturbances, noise, initial box, fault hypotheses and observer banks ({banks}) are that file's; its model is {}.",
             p.name,
             u.host,
-            p.file()
+            p.file(),
+            p.input.kind(),
+            match p.dt() {
+                Some(h) => format!("discrete-time (x[k+1] = A x[k] + B u[k] + E w[k], dt = {h} s)"),
+                None => "continuous, discretised exactly at the sample time".to_string(),
+            }
         ));
         if crate::paper::is_gravimeter(p) {
             v.push(
