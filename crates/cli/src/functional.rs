@@ -77,6 +77,20 @@ fn csv_header(plant: &Plant, designs: &[BankDesign], hyps: &[Hypothesis]) -> Res
     Ok(header)
 }
 
+/// The banks a command runs: `--bank NAME` alone, else every bank of the plant.
+pub fn select_banks<'a>(plant: &'a Plant, bank: Option<&str>) -> Result<Vec<&'a dyndiag_plant::Bank>> {
+    match bank {
+        Some(b) => Ok(vec![
+            plant
+                .banks
+                .iter()
+                .find(|x| x.name == b)
+                .ok_or_else(|| anyhow!("--bank {b:?}: no such bank"))?,
+        ]),
+        None => Ok(plant.banks.iter().collect()),
+    }
+}
+
 /// A bank that could not be designed, named by where it is in the plant file.
 pub fn bank_error(plant: &Plant, e: &dyndiag_functional::bank::BankError) -> anyhow::Error {
     anyhow!("{}", plant.bank_named_at(e.bank()).error(e))
@@ -134,16 +148,7 @@ pub fn simulate(a: &SimulateArgs) -> Result<()> {
         Some(s) => size_error("--fault-size", s, &e),
         None => anyhow!("{}: {e}", plant.file()),
     })?;
-    let banks: Vec<_> = match &a.bank {
-        Some(b) => vec![
-            plant
-                .banks
-                .iter()
-                .find(|x| &x.name == b)
-                .ok_or_else(|| anyhow!("--bank {b:?}: no such bank"))?,
-        ],
-        None => plant.banks.iter().collect(),
-    };
+    let banks = select_banks(&plant, a.bank.as_deref())?;
     let at_size = a
         .fault_size
         .map(|s| format!(" (the faults at --fault-size {s})"))

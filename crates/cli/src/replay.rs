@@ -10,7 +10,7 @@ use dyndiag_functional::replay::{LogColumns, read_log};
 use dyndiag_functional::scenario::{Hypothesis, hypotheses};
 use serde::Serialize;
 
-use crate::functional::{bank_error, load, size_error};
+use crate::functional::{bank_error, load, select_banks, size_error};
 use crate::output::{files, refuse_same_files, write_json, write_with};
 
 /// Options of `dyndiag replay`.
@@ -140,16 +140,7 @@ pub fn replay(a: &ReplayArgs) -> Result<()> {
             anyhow!("{log_name}:{}: {}", e.line, e.message)
         }
     })?;
-    let banks: Vec<_> = match &a.bank {
-        Some(b) => vec![
-            plant
-                .banks
-                .iter()
-                .find(|x| &x.name == b)
-                .ok_or_else(|| anyhow!("--bank {b:?}: no such bank"))?,
-        ],
-        None => plant.banks.iter().collect(),
-    };
+    let banks = select_banks(&plant, a.bank.as_deref())?;
     if banks.is_empty() {
         bail!("{}: the plant has no banks to run", plant.file());
     }
