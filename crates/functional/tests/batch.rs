@@ -521,3 +521,88 @@ fn sensor_faults_and_feedthrough_are_bit_identical_to_single_runs() {
         check(&p, 1.0, &s, 9, &[1, LANES, 9]);
     }
 }
+
+/// [`chain_text`] turned into a discrete-time plant (forward Euler at its sample time, written in
+/// A, B, C, D), with a feed-through, an output-row parameter and a sensor fault on it, plus the
+/// interval banks and a Kalman bank.
+fn discrete_chain_text(n: usize) -> String {
+    let text = chain_text(n, false);
+    let model_at = text.find("[model]").unwrap();
+    let input_at = text.find("[input]").unwrap();
+    let a: Vec<String> = (0..n)
+        .map(|i| {
+            let row: Vec<String> = (0..n)
+                .map(|j| {
+                    if j == i {
+                        format!("\"1 - 0.01*a{i}\"")
+                    } else if j == i + 1 {
+                        "\"0.01\"".into()
+                    } else {
+                        "0".into()
+                    }
+                })
+                .collect();
+            format!("[{}]", row.join(", "))
+        })
+        .collect();
+    let b: Vec<String> = (0..n)
+        .map(|i| if i + 1 == n { "[0.02]".into() } else { "[0]".into() })
+        .collect();
+    let c: Vec<String> = (0..n)
+        .map(|i| if i == 0 { "\"c0\"".into() } else { "0".into() })
+        .collect();
+    let e: Vec<String> = (0..n)
+        .map(|i| {
+            format!(
+                "[{}, {}]",
+                if i == 0 { "0.01" } else { "0" },
+                if i + 1 == n { "0.01" } else { "0" }
+            )
+        })
+        .collect();
+    let model = format!(
+        "[model]\ndt = 0.01\nA = [{}]\nB = [{}]\nC = [{}]\nD = 0.05\nE = [{}]\n",
+        a.join(", "),
+        b.join(", "),
+        c.join(", "),
+        e.join(", ")
+    );
+    format!("{}{model}{}", &text[..model_at], &text[input_at..]).replacen(
+        "[parameters]\n",
+        "[parameters]\nc0 = 1.0\n",
+        1,
+    ) + CHAIN_INTERVAL_BANKS
+        + r#"
+[[faults]]
+name = "sensor"
+deviations = { c0 = "+15%" }
+switching = { kind = "periodic", period = 2.5, duty = 0.5, offset = "random" }
+[[banks]]
+name = "kalman"
+kind = "kalman"
+decision = { rule = "posterior", switch_probability = 0.02, guard = 0.5, decide_every = 0.1 }
+"#
+}
+
+/// Discrete chains of every kernel size, with feed-through and a sensor fault: blocks give the
+/// single runs' bits for every bank kind, under each fault.
+#[test]
+fn discrete_plants_are_bit_identical_to_single_runs() {
+    // (two states at least: the chain's second fault is on a1)
+    for n in [2, 3, 4, MAX_FIXED_DIM + 1] {
+        let mut p = Plant::from_toml(&format!("dchain{n}.toml"), &discrete_chain_text(n))
+            .unwrap_or_else(|d| panic!("{d}"));
+        assert_eq!(p.dt(), Some(0.01));
+        p.simulation.duration = 5.0;
+        let variants = interval_variants(&p);
+        p.banks.extend(variants);
+        for fault in [Some(0), Some(2)] {
+            let s = RunSettings {
+                fault,
+                disturbance_scale: 0.5,
+                keep_states: false,
+            };
+            check(&p, 0.5, &s, 6, &[1, LANES, 6]);
+        }
+    }
+}
