@@ -36,6 +36,11 @@ use crate::bank::{BankDesign, Observers, design};
 use crate::rng::Rng;
 use crate::scenario::{Hypothesis, RunSettings, Simulator, hypotheses};
 
+/// The most samples of a run the outlook looks at (the first 20 000: 200 s at 100 Hz), so that its
+/// cost stays a fraction of a second for the plants of the limits (`O(H² · samples · n²)` per bank
+/// and cell).
+pub const OUTLOOK_SAMPLES: usize = 20_000;
+
 /// Relative tolerance of two Markov parameters being equal.
 pub const MARKOV_TOL: f64 = 1e-9;
 
@@ -209,9 +214,23 @@ fn filter_of(d: &BankDesign, j: usize) -> Option<(&Discrete, &DVector<f64>)> {
 /// does; a bank that cannot be designed there is reported in [`CellOutlook::error`]), the signatures from the file's input over one run, and for Luenberger banks the nuisance
 /// from one simulated fault-free run at that level (seed 0 of a stream of its own). Deterministic.
 ///
-/// Complexity: per cell and bank, O(H² · samples · n²) for H hypotheses, plus one simulated run per
-/// cell; about a millisecond per bank and cell on the gravimeter.
+/// Complexity: per cell and bank, O(H² · samples · n²) for H hypotheses and at most
+/// [`OUTLOOK_SAMPLES`] samples, plus one simulated run per cell; about 5 ms per bank and cell on the
+/// gravimeter (6001 samples).
 pub fn outlook(plant: &Plant, faults: &[f64], levels: &[f64]) -> Result<Vec<BankOutlook>, OutlookError> {
+    // At most OUTLOOK_SAMPLES samples of the run: a prediction, not a campaign.
+    let mut short;
+    let plant = if plant.simulation.samples() > OUTLOOK_SAMPLES {
+        short = plant.clone();
+        let h = plant.simulation.sample_time;
+        short.simulation = plant
+            .simulation
+            .with_duration((OUTLOOK_SAMPLES - 1) as f64 * h)
+            .unwrap_or_else(|_| plant.simulation.clone());
+        &short
+    } else {
+        plant
+    };
     let samples = plant.simulation.samples();
     let h = plant.simulation.sample_time;
     let u: Vec<f64> = (0..samples).map(|k| plant.input.value(k as f64 * h)).collect();
