@@ -120,6 +120,10 @@ pub fn simulate(a: &SimulateArgs) -> Result<()> {
             .simulation
             .with_duration(d)
             .map_err(|e| anyhow!("--duration {d}: {e}"))?;
+        plant
+            .input
+            .covers(&plant.simulation)
+            .map_err(|e| anyhow!("--duration {d}: the input of {}: {e}", plant.file()))?;
     }
     if !(a.disturbance_scale.is_finite() && a.disturbance_scale >= 0.0) {
         bail!(

@@ -243,3 +243,38 @@ fn bad_logs_are_refused_with_their_line() {
     let o = dyndiag(&["replay", "examples/auv/gravimeter.toml", "no/such/log.csv"]);
     assert!(text(&o.stderr).contains("cannot read no/such/log.csv"));
 }
+
+/// A recorded input covers the file's run; a longer `--duration` that it does not cover is refused,
+/// naming the recording, instead of holding its last value.
+#[test]
+fn a_longer_duration_than_the_recording_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let source = std::fs::read_to_string(repo_root().join("examples/auv/gravimeter.toml"))
+        .unwrap()
+        .replacen(
+            "kind = \"sine\"\namplitude = 0.5     # V\nfrequency = 0.1     # Hz",
+            "kind = \"sum\"\n[[input.terms]]\nkind = \"csv\"\nfile = \"u.csv\"\ncolumn = \"u\"",
+            1,
+        );
+    let rows: String = (0..=600).map(|k| format!("{},0.1\n", k as f64 * 0.1)).collect();
+    std::fs::write(dir.path().join("u.csv"), format!("t,u\n{rows}")).unwrap();
+    let plant = dir.path().join("p.toml");
+    std::fs::write(&plant, source).unwrap();
+    let csv = dir.path().join("run.csv");
+    let p = plant.to_str().unwrap();
+    ok(&dyndiag(&[
+        "simulate",
+        p,
+        "--duration",
+        "30",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]));
+    let o = dyndiag(&["simulate", p, "--duration", "90", "--csv", csv.to_str().unwrap()]);
+    assert!(!o.status.success());
+    let e = text(&o.stderr);
+    assert!(
+        e.contains("--duration 90: the input of") && e.contains("u.csv: the recording covers 0 s to 60 s"),
+        "{e}"
+    );
+}

@@ -29,7 +29,7 @@
 //! Kalman banks are not assessed here (their filters follow histories of switches).
 
 use dyndiag_observers::Discrete;
-use dyndiag_plant::Plant;
+use dyndiag_plant::{BankKind, Plant};
 use nalgebra::{DMatrix, DVector, RowDVector};
 
 use crate::bank::{BankDesign, Observers, design};
@@ -249,6 +249,16 @@ pub fn outlook(plant: &Plant, faults: &[f64], levels: &[f64]) -> Result<Vec<Bank
         for &level in levels {
             let nuisance_run = nuisance(plant, &hyps, level);
             for (bank, o) in plant.banks.iter().zip(&mut out) {
+                if bank.kind() == BankKind::Kalman {
+                    // not assessed: no design needed (a Kalman design is O(N³) in the augmented state)
+                    o.cells.push(CellOutlook {
+                        fault_size: size,
+                        disturbance: level,
+                        pairs: Vec::new(),
+                        error: None,
+                    });
+                    continue;
+                }
                 let (pairs, error) = match design(plant, bank, &hyps, level) {
                     Ok(d) => (pairs(&d, &hyps, (&u, &centre), &nuisance_run, samples), None),
                     Err(e) => (Vec::new(), Some(e.to_string())),

@@ -176,8 +176,9 @@ pub struct CsvColumns {
 }
 
 /// Read the columns `specs` from CSV `text`: a header row naming the columns, then the rows; other
-/// columns are ignored. Fields may be quoted (a quote opens the field) and are trimmed; blank lines
-/// are skipped; every row has as many fields as the header; a number must be finite. At most
+/// columns are ignored. Fields may be quoted (a quote opens the field) and are trimmed; empty lines
+/// and lines of spaces are skipped; every row has as many fields as the header; a number must be
+/// finite. Lines are counted from the text (`\n`, `\r\n` or `\r` endings alike). At most
 /// [`MAX_RECORDED_ROWS`] rows. Never panics; the error names the line and the column.
 ///
 /// Complexity: linear in the text; memory 8 bytes per row and column (4 for labels).
@@ -185,17 +186,36 @@ pub fn read_csv(text: &str, specs: &[ColumnSpec<'_>]) -> Result<CsvColumns, CsvE
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(true)
         .trim(csv::Trim::All)
-        .flexible(false)
+        .flexible(true)
         .from_reader(text.as_bytes());
-    let at = |e: &csv::Error| e.position().map_or(0, |p| p.line());
+    // Lines from byte offsets (the csv crate's own line count is off for CRLF files and blank
+    // lines): a line starts after `\n`, or after a `\r` not followed by `\n`.
+    let bytes = text.as_bytes();
+    let starts: Vec<usize> = std::iter::once(0)
+        .chain((0..bytes.len()).filter_map(|i| match bytes[i] {
+            b'\n' => Some(i + 1),
+            b'\r' if bytes.get(i + 1) != Some(&b'\n') => Some(i + 1),
+            _ => None,
+        }))
+        .collect();
+    // (a record's reported start may sit on the line break before it: skip breaks first)
+    let line_at = |byte: u64| {
+        let mut b = byte as usize;
+        while b < bytes.len() && (bytes[b] == b'\n' || bytes[b] == b'\r') {
+            b += 1;
+        }
+        starts.partition_point(|&s| s <= b) as u64
+    };
+    let at = |e: &csv::Error| e.position().map_or(0, |p| line_at(p.byte()));
     let headers = reader.headers().map_err(|e| CsvError {
         line: at(&e).max(1),
         message: format!("cannot read the header row: {e}"),
     })?;
+    let header_line = headers.position().map_or(1, |p| line_at(p.byte()));
     let names: Vec<String> = headers.iter().map(str::to_string).collect();
     if names.iter().all(String::is_empty) {
         return Err(CsvError {
-            line: 1,
+            line: header_line,
             message: "the first line must be a header naming the columns".into(),
         });
     }
@@ -206,7 +226,7 @@ pub fn read_csv(text: &str, specs: &[ColumnSpec<'_>]) -> Result<CsvColumns, CsvE
             None if !spec.required => index.push(None),
             None => {
                 return Err(CsvError {
-                    line: 1,
+                    line: header_line,
                     message: format!(
                         "no column `{}` in the header; the columns are {}",
                         spec.name,
@@ -238,7 +258,20 @@ pub fn read_csv(text: &str, specs: &[ColumnSpec<'_>]) -> Result<CsvColumns, CsvE
             line: at(&e),
             message: format!("{e}"),
         })?;
-        let line = record.position().map_or(0, |p| p.line());
+        let line = record.position().map_or(0, |p| line_at(p.byte()));
+        if record.len() == 1 && record.get(0) == Some("") {
+            continue; // a line of spaces
+        }
+        if record.len() != names.len() {
+            return Err(CsvError {
+                line,
+                message: format!(
+                    "{} fields, but the header has {} columns",
+                    record.len(),
+                    names.len()
+                ),
+            });
+        }
         if lines.len() == MAX_RECORDED_ROWS {
             return Err(CsvError {
                 line,
@@ -338,12 +371,34 @@ impl Recording {
         &self.values
     }
 
+    /// Whether the rows cover every sample of a run on the grid `sim`: the first at or before 0, the
+    /// last at or after the last sample's instant (within 10⁻⁹ of the sample time); the error says
+    /// what the recording and the run span.
+    pub fn covers(&self, sim: &crate::Simulation) -> Result<(), String> {
+        let (first, last) = (self.times[0], self.times[self.times.len() - 1]);
+        let end = (sim.samples() - 1) as f64 * sim.sample_time;
+        let slack = 1e-9 * sim.sample_time;
+        if first > slack || last < end - slack {
+            return Err(format!(
+                "the recording covers {} s to {} s, the simulation 0 s to {} s; the recording must cover the whole run",
+                crate::diagnostic::num(first),
+                crate::diagnostic::num(last),
+                crate::diagnostic::num(end)
+            ));
+        }
+        Ok(())
+    }
+
     /// The value at time `t`: before the first row the first value, after the last row the last
-    /// value, between rows as [`Recording::interpolation`] says. O(log rows).
+    /// value, between rows as [`Recording::interpolation`] says (an instant within 10⁻¹², relative,
+    /// below a row's time counts as at it). O(log rows).
     pub fn value(&self, t: f64) -> f64 {
         let (ts, vs) = (&self.times, &self.values);
-        // the rows at or before t
-        let k = ts.partition_point(|&s| s <= t);
+        // the rows at or before t, an instant within 10⁻¹² (relative) below a row's time counting
+        // as at it: t = k·h rounds just below the decimal times a file holds (11 · 0.03 =
+        // 0.32999999999999996 for a row at 0.33)
+        let tt = t + 1e-12 * t.abs();
+        let k = ts.partition_point(|&s| s <= tt);
         if k == 0 {
             return vs[0];
         }
@@ -351,6 +406,6 @@ impl Recording {
             return vs[k - 1];
         }
         let (t0, t1, v0, v1) = (ts[k - 1], ts[k], vs[k - 1], vs[k]);
-        v0 + (v1 - v0) * ((t - t0) / (t1 - t0))
+        v0 + (v1 - v0) * ((t - t0).max(0.0) / (t1 - t0))
     }
 }

@@ -159,6 +159,16 @@ impl InputSignal {
         }
     }
 
+    /// Whether every recording in the input (itself, or a term of a sum) covers a run on the grid
+    /// `sim` ([`Recording::covers`]); the error names the recording's file.
+    pub fn covers(&self, sim: &Simulation) -> Result<(), String> {
+        match self {
+            InputSignal::Recorded(r) => r.covers(sim).map_err(|e| format!("{}: {e}", r.file)),
+            InputSignal::Sum(terms) => terms.iter().try_for_each(|t| t.covers(sim)),
+            _ => Ok(()),
+        }
+    }
+
     /// The kind as written in the file (`"sine"`, ...).
     pub fn kind(&self) -> &'static str {
         match self {

@@ -266,6 +266,51 @@ fn csv_errors_name_the_line_and_column() {
     assert!(e.1.contains("header") || e.1.contains("no column"), "{}", e.1);
 }
 
+/// Lines are counted as an editor counts them, whatever the line endings, blank lines and lines of
+/// spaces included (which are skipped).
+#[test]
+fn csv_lines_are_the_editor_s() {
+    let cases: [(&str, u64); 6] = [
+        ("t,u\r\n0,1\r\n1,2\r\n2,x\r\n", 4),
+        ("t,u\n0,1\n\n2,x\n", 4),
+        ("t,u\n0,1\n   \n\n3,x\n", 5),
+        ("t,u\r0,1\r1,x\r", 3),
+        ("\n\nt,u\n0,x\n", 4),
+        ("t,u\r\n0,1\r\n\r\n2,3,4\r\n", 4),
+    ];
+    for (text, line) in cases {
+        let e = recording(text, Interpolation::Hold).unwrap_err();
+        assert_eq!(e.0, line, "{text:?}: {}", e.1);
+    }
+    let r = recording("t,u\r\n0,1\r\n  \r\n1,2\r\n", Interpolation::Hold).unwrap();
+    assert_eq!(r.values(), &[1.0, 2.0]);
+    let e = recording("\nt,v\n0,1\n", Interpolation::Hold).unwrap_err();
+    assert_eq!(e.0, 2, "the header's own line: {}", e.1);
+}
+
+/// Rows at decimal times are found at the sample instants k·h that round just below them.
+#[test]
+fn held_rows_are_found_at_sample_instants() {
+    for h in [0.03, 0.06, 0.09, 0.15, 0.3, 0.01, 0.1] {
+        let rows: String = (0..200)
+            .map(|k| format!("{},{k}\n", round(k as f64 * h)))
+            .collect();
+        let r = recording(&format!("t,u\n{rows}"), Interpolation::Hold).unwrap();
+        let lin = recording(&format!("t,u\n{rows}"), Interpolation::Linear).unwrap();
+        for k in 0..200usize {
+            let t = k as f64 * h;
+            assert_eq!(r.value(t), k as f64, "h = {h}, sample {k} (t = {t:?})");
+            assert!((lin.value(t) - k as f64).abs() < 1e-9, "h = {h}, sample {k}");
+        }
+    }
+}
+
+/// The decimal a person writes for t: twelve significant digits.
+fn round(t: f64) -> String {
+    let s = format!("{t:.12}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
 /// A temporary folder holding a plant file and its CSV file.
 struct Dir(std::path::PathBuf);
 
@@ -409,7 +454,11 @@ proptest! {
                     prop_assert!(r.times().windows(2).all(|w| w[0] < w[1]));
                     let _ = r.value(0.5);
                 }
-                Err(e) => prop_assert!(e.line as usize <= text.lines().count() + 1, "{:?}", e),
+                Err(e) => {
+                    // lines end at `\n`, `\r\n` or a lone `\r`
+                    let breaks = text.matches('\n').count() + text.replace("\r\n", "").matches('\r').count();
+                    prop_assert!(e.line as usize <= breaks + 1, "{:?}", e)
+                }
             }
         }
     }

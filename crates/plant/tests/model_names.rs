@@ -47,7 +47,13 @@ fn feedthrough_forms() {
         let p = plant(&edit(H, &format!("{H}\n{text}")));
         assert_eq!(matrices(&p)[0].d, want, "{text}");
     }
-    for bad in ["D = [0.25]", "D = [[1, 2]]", "D = [[1], [2]]", "D = true"] {
+    for bad in [
+        "D = [1, 2]",
+        "D = [[1, 2]]",
+        "D = [[1], [2]]",
+        "D = true",
+        "D = []",
+    ] {
         let text = edit(H, &format!("{H}\n{bad}"));
         let d = errors(&text);
         assert!(d.iter().any(|e| e.key.starts_with("model.D")), "{bad}: {d}");

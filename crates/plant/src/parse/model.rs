@@ -303,22 +303,25 @@ pub(super) fn row_or_column(
     }
 }
 
-/// A scalar entry: a number, an expression, or a 1 × 1 matrix `[[d]]`.
+/// A scalar entry: a number, an expression, a list of one `[d]` or a 1 × 1 matrix `[[d]]`.
 pub(super) fn scalar_entry(cx: &mut Cx<'_>, v: &Val<'_>, key: &str, names: &[&str]) -> Option<Expr> {
     match v.get_ref() {
         DeValue::Array(rows) => {
-            let inner = (rows.len() == 1)
-                .then(|| rows.iter().next().and_then(|r| r.get_ref().as_array()))
-                .flatten()
-                .filter(|r| r.len() == 1)
-                .and_then(|r| r.iter().next());
+            // `[[d]]` (a 1 × 1 matrix) or `[d]` (a list of one)
+            let only = (rows.len() == 1).then(|| rows.iter().next()).flatten();
+            let inner = match only.map(|r| r.get_ref()) {
+                Some(DeValue::Array(r)) if r.len() == 1 => r.iter().next(),
+                Some(DeValue::Array(_)) => None,
+                Some(_) => only,
+                None => None,
+            };
             match inner {
                 Some(x) => entry_expr(cx, x, &index(&index(key, 0), 0), names),
                 _ => {
                     cx.error(
                         v.span().start,
                         key,
-                        "expected a number, an expression or a 1 × 1 matrix [[d]] (one input, one output)",
+                        "expected a number, an expression, [d] or a 1 × 1 matrix [[d]] (one input, one output)",
                     );
                     None
                 }

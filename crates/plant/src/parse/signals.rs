@@ -490,24 +490,11 @@ pub(super) fn read_recorded(cx: &mut Cx<'_>, t: Tbl<'_, '_>, known: &Known) -> O
             return None;
         }
     };
-    if let Some(sim) = &known.simulation {
-        let (first, last) = (recording.times()[0], *recording.times().last()?);
-        let end = (sim.samples() - 1) as f64 * sim.sample_time;
-        let slack = 1e-9 * sim.sample_time;
-        if first > slack || last < end - slack {
-            cx.error(
-                at,
-                fkey,
-                format!(
-                    "{}: the recording covers {} s to {} s, the simulation 0 s to {} s; the recording must cover the whole run",
-                    path.display(),
-                    num(first),
-                    num(last),
-                    num(end)
-                ),
-            );
-            return None;
-        }
+    if let Some(sim) = &known.simulation
+        && let Err(message) = recording.covers(sim)
+    {
+        cx.error(at, fkey, format!("{}: {message}", path.display()));
+        return None;
     }
     Some(recording)
 }
