@@ -415,9 +415,19 @@ pub fn design_cmd(path: &Path, faults: Option<&[f64]>, levels: &[f64]) -> Result
         let eig: Vec<String> = eig.iter().map(|c| format!("{:.4}{:+.4}i", c.re, c.im)).collect();
         writeln!(
             out,
-            "hypothesis {:<10} observable {obs}, controllable {ctrl}, {f_name} = [{}]",
+            "hypothesis {:<10} observable {obs}, controllable {ctrl}, {f_name} = [{}]{}",
             hy.name,
-            eig.join(", ")
+            eig.join(", "),
+            match hy.fault.and_then(|i| plant.faults[i].additive) {
+                Some(a) => format!(
+                    "; additive {} {} (input + {}, measurement + {})",
+                    a.kind(),
+                    a.value(),
+                    hy.offsets.input,
+                    hy.offsets.output
+                ),
+                None => String::new(),
+            }
         )?;
     }
     for bank in &plant.banks {
@@ -554,9 +564,9 @@ fn print_outlook(
                     hyps[p.truth].name,
                     hyps[p.other].name,
                     if p.distinguishable {
-                        "distinguishable through the input (their Markov parameters differ)"
+                        "distinguishable (their transfer functions u → y or their additive offsets differ)"
                     } else {
-                        "NOT distinguishable through the input (equal transfer functions u → y)"
+                        "NOT distinguishable through the input (equal transfer functions u → y, no additive difference)"
                     }
                 )?;
             }

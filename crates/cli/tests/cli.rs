@@ -629,7 +629,7 @@ fn simulate_writes_the_documented_columns_and_design_prints_the_observers() {
     );
     // the outlook: one row per cell for each non-Kalman bank, Kalman banks named as not assessed
     assert!(
-        out.contains("nominal / Ke: distinguishable through the input"),
+        out.contains("nominal / Ke: distinguishable (their transfer functions"),
         "{out}"
     );
     let outlook = &out[out.find("outlook:").unwrap()..];

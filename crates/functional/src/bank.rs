@@ -10,7 +10,7 @@ use dyndiag_plant::{
 };
 use nalgebra::DVector;
 
-use crate::scenario::{Hypothesis, Trajectory};
+use crate::scenario::{Hypothesis, Offsets, Trajectory};
 use crate::stochastic::{
     DisturbanceModel, GlrSettings, KalmanBank, TrackSettings, run_glr, run_posterior, run_posterior_runs,
     run_tracks,
@@ -45,6 +45,16 @@ pub enum BankError {
         /// Cause.
         source: dyndiag_observers::KalmanError,
     },
+    /// A Kalman bank for a plant with an additive fault (not supported yet).
+    #[error(
+        "bank {bank:?}: the fault hypothesis {hypothesis:?} is additive (a bias); Kalman banks do not model additive faults yet: use a luenberger, interval or tang-interval bank for it"
+    )]
+    Additive {
+        /// Bank.
+        bank: String,
+        /// Hypothesis.
+        hypothesis: String,
+    },
     /// The observer design failed (poles it cannot handle, ill-conditioned transform, …).
     #[error("bank {bank:?}, hypothesis {hypothesis:?}: observer design: {source}")]
     Design {
@@ -64,6 +74,7 @@ impl BankError {
             BankError::Discretise { bank, .. }
             | BankError::Unsupported { bank }
             | BankError::Kalman { bank, .. }
+            | BankError::Additive { bank, .. }
             | BankError::Design { bank, .. } => bank,
         }
     }
@@ -98,6 +109,9 @@ pub struct BankDesign {
     pub tuned: Option<f64>,
     /// The plant's feed-through D (one for every hypothesis): the observers take y − D u.
     pub feedthrough: f64,
+    /// Per hypothesis, what its observer adds to the input and takes from the measurement (its
+    /// additive fault: `input` = c, `output` = b + D c); all zero without additive faults.
+    pub offsets: Vec<Offsets>,
 }
 
 /// The candidates of a bank's setting written `"tune"` and the value used when it has not been
@@ -559,6 +573,14 @@ pub fn design(
     };
     let zero = DVector::zeros(plant.m());
     let v = plant.noise.bound();
+    if let Decision::Kalman(_) = bank.decision
+        && let Some(hy) = hyps.iter().find(|h| !h.offsets.is_zero())
+    {
+        return Err(BankError::Additive {
+            bank: bank.name.clone(),
+            hypothesis: hy.name.clone(),
+        });
+    }
     let observers = match &bank.decision {
         Decision::Luenberger(dec) => Observers::Luenberger(
             hyps.iter()
@@ -635,6 +657,13 @@ pub fn design(
         observers,
         tuned: None,
         feedthrough: hyps.first().map_or(0.0, |h| h.lti.d),
+        offsets: hyps
+            .iter()
+            .map(|h| Offsets {
+                input: h.offsets.input,
+                output: h.offsets.output + h.lti.d * h.offsets.input,
+            })
+            .collect(),
     })
 }
 
@@ -753,6 +782,17 @@ pub fn run_bank(plant: &Plant, design: &BankDesign, traj: &Trajectory, trace: bo
     run_bank_d0(plant, design, traj, trace)
 }
 
+/// What observer `i` of a bank takes at a sample: `(u + c_i, y − b_i)` with its hypothesis's
+/// additive offsets (`(u, y)` itself when they are zero, so that banks without additive faults do
+/// exactly the arithmetic they always did).
+#[inline]
+fn seen(offsets: &[Offsets], i: usize, u: f64, y: f64) -> (f64, f64) {
+    match offsets.get(i) {
+        Some(o) if !o.is_zero() => (u + o.input, y - o.output),
+        _ => (u, y),
+    }
+}
+
 /// The trajectory the observers see: `y − D u` in place of `y`.
 fn without_feedthrough(traj: &Trajectory, d: f64) -> Trajectory {
     let mut t = traj.clone();
@@ -791,7 +831,8 @@ pub(crate) fn run_bank_d0(plant: &Plant, design: &BankDesign, traj: &Trajectory,
                 }
                 let mut res = Vec::with_capacity(obs.len());
                 for (i, o) in obs.iter_mut().enumerate() {
-                    let r = o.step(traj.u[k], traj.y[k]).unwrap_or(f64::INFINITY);
+                    let (u, y) = seen(&design.offsets, i, traj.u[k], traj.y[k]);
+                    let r = o.step(u, y).unwrap_or(f64::INFINITY);
                     let slot = k % w;
                     sum[i] += r * r - ring[i][slot];
                     ring[i][slot] = r * r;
@@ -819,12 +860,24 @@ pub(crate) fn run_bank_d0(plant: &Plant, design: &BankDesign, traj: &Trajectory,
                 trace: tr,
             }
         }
-        (Observers::Interval(obs), Decision::Interval(dec)) => {
-            run_interval(obs, dec, traj, (&x_lo, &x_hi), (h, guard, every), tr)
-        }
-        (Observers::Tang(obs), Decision::TangInterval(dec)) => {
-            run_interval(obs, dec, traj, (&x_lo, &x_hi), (h, guard, every), tr)
-        }
+        (Observers::Interval(obs), Decision::Interval(dec)) => run_interval(
+            obs,
+            &design.offsets,
+            dec,
+            traj,
+            (&x_lo, &x_hi),
+            (h, guard, every),
+            tr,
+        ),
+        (Observers::Tang(obs), Decision::TangInterval(dec)) => run_interval(
+            obs,
+            &design.offsets,
+            dec,
+            traj,
+            (&x_lo, &x_hi),
+            (h, guard, every),
+            tr,
+        ),
         (Observers::Kalman(kb), Decision::Kalman(dec)) => {
             let steps = |secs: f64| ((secs / h).round() as usize).max(1);
             let (list, per_sample) = match dec.rule {
@@ -954,6 +1007,13 @@ pub fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) 
 
 /// [`run_bank_block`] of a plant without feed-through.
 fn run_bank_block_d0(plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) -> Vec<BankRun> {
+    if design.offsets.iter().any(|o| !o.is_zero()) {
+        // additive faults: one run at a time (the lanes do not take offsets yet)
+        return trajs
+            .iter()
+            .map(|t| run_bank_d0(plant, design, t, false))
+            .collect();
+    }
     if let (Observers::Kalman(kb), Decision::Kalman(dec)) = (&design.observers, &design.bank.decision)
         && let KalmanRule::Posterior { switch_probability } = dec.rule
         && let Some(first) = trajs.first()
@@ -1037,6 +1097,7 @@ pub(crate) fn interval_decision(
 /// The interval bank's decisions (see [`run_bank`]) for any bounding observer.
 fn run_interval<O: BoundingObserver + Clone>(
     obs: &[O],
+    offsets: &[Offsets],
     dec: &IntervalDecision,
     traj: &Trajectory,
     (x_lo, x_hi): (&DVector<f64>, &DVector<f64>),
@@ -1065,10 +1126,8 @@ fn run_interval<O: BoundingObserver + Clone>(
         }
         let mut cons = Vec::with_capacity(obs.len());
         for (i, o) in obs.iter_mut().enumerate() {
-            let ok = o
-                .step(traj.u[k], traj.y[k])
-                .map(|c| c.consistent)
-                .unwrap_or(false);
+            let (u_i, y_i) = seen(offsets, i, traj.u[k], traj.y[k]);
+            let ok = o.step(u_i, y_i).map(|c| c.consistent).unwrap_or(false);
             cons.push(ok);
             if !ok {
                 rejected[i] = true;

@@ -126,7 +126,8 @@ pub(crate) fn simulate_block(
     if rngs.is_empty() {
         return;
     }
-    if s.keep_states {
+    // States kept, or additive faults (the lanes do not add offsets yet): one run at a time.
+    if s.keep_states || sim.hypotheses().iter().any(|h| !h.offsets.is_zero()) {
         for (o, r) in out.iter_mut().zip(rngs) {
             *o = sim.run(plant, s, r);
         }

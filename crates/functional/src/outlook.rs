@@ -23,8 +23,9 @@
 //! **Distinguishability** is structural: hypotheses i and j are told apart through the input if and
 //! only if their transfer functions from u to y differ, i.e. if one of the first n_i + n_j Markov
 //! parameters `H A^k B` differs (the difference system has order n_i + n_j; Kalman's realisation
-//! theory). Hypotheses that differ only in how the disturbances enter are not distinguishable from
-//! the input, and this says so.
+//! theory), or if their additive offsets differ (a measurement offset always shows; an input offset
+//! shows when the input reaches the output). Hypotheses that differ only in how the disturbances
+//! enter are not distinguishable from the input, and this says so.
 //!
 //! Kalman banks are not assessed here (their filters follow histories of switches).
 
@@ -71,6 +72,12 @@ pub fn distinguishable(
     ma.iter()
         .zip(&mb)
         .any(|(x, y)| (x - y).abs() > MARKOV_TOL * scale)
+}
+
+/// Whether the input reaches the output at all: some Markov parameter `H A^k B` is not zero.
+fn reaches_output(m: (&DMatrix<f64>, &DVector<f64>, &RowDVector<f64>)) -> bool {
+    let zero = DVector::zeros(m.1.nrows());
+    distinguishable(m, (m.0, &zero, m.2))
 }
 
 /// The residuals `r_k = y_k − h x̂_k` of the point filter `x̂' = A x̂ + B u + L r` from `x̂₀`. O(samples n²).
@@ -306,7 +313,20 @@ fn pairs(
         return out;
     }
     let model = |i: usize| (&d.models[i].a, &d.models[i].b, &hyps[i].lti.h);
-    let outputs: Vec<Vec<f64>> = (0..hyps.len()).map(|i| response(model(i), centre, u)).collect();
+    // What the observers see of each hypothesis without disturbance or noise: its response to the
+    // input its plant receives (u + c_i), plus its measurement offset (b_i + D c_i, as
+    // `BankDesign::offsets`).
+    let off = |i: usize| d.offsets.get(i).copied().unwrap_or_default();
+    let shifted = |by: f64| -> Vec<f64> { u.iter().map(|v| v + by).collect() };
+    let outputs: Vec<Vec<f64>> = (0..hyps.len())
+        .map(|i| {
+            let o = off(i);
+            response(model(i), centre, &shifted(o.input))
+                .into_iter()
+                .map(|y| y + o.output)
+                .collect()
+        })
+        .collect();
     for j in 0..hyps.len() {
         let Some((m, l)) = filter_of(d, j) else {
             continue;
@@ -336,8 +356,14 @@ fn pairs(
             if i == j {
                 continue;
             }
-            let dist = distinguishable(model(i), model(j));
-            let sig = residuals(f, centre, u, y_i);
+            let (oi, oj) = (off(i), off(j));
+            // a different measurement offset always shows; a different input offset shows unless
+            // the input does not reach the output at all
+            let dist = distinguishable(model(i), model(j))
+                || oi.output != oj.output
+                || (oi.input != oj.input && reaches_output(model(i)));
+            let seen_y: Vec<f64> = y_i.iter().map(|y| y - oj.output).collect();
+            let sig = residuals(f, centre, &shifted(oj.input), &seen_y);
             let after = &sig[guard.min(sig.len())..];
             let peak = after.iter().fold(0.0f64, |p, x| p.max(x.abs()));
             let separation = half_width

@@ -11,7 +11,7 @@
 //! are conservative, the truth here is exact). Fault switches take effect at the first sample at or after
 //! the switching instant.
 
-use dyndiag_plant::{FaultHypothesis, Lti, Plant, SwitchingRealisation};
+use dyndiag_plant::{Additive, FaultHypothesis, Lti, Plant, SwitchingRealisation};
 use nalgebra::{DMatrix, DVector};
 
 use crate::rng::Rng;
@@ -25,6 +25,24 @@ pub struct Hypothesis {
     pub fault: Option<usize>,
     /// The matrices under this hypothesis.
     pub lti: Lti,
+    /// The additive effects of this hypothesis (0 for nominal and parametric faults).
+    pub offsets: Offsets,
+}
+
+/// The additive effects of a hypothesis: what it adds to the plant's input and to the measurement.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Offsets {
+    /// Added to the commanded input before it reaches the plant (an actuator bias).
+    pub input: f64,
+    /// Added to the measurement (a sensor bias).
+    pub output: f64,
+}
+
+impl Offsets {
+    /// Whether the hypothesis adds nothing.
+    pub fn is_zero(&self) -> bool {
+        self.input == 0.0 && self.output == 0.0
+    }
 }
 
 /// The hypotheses of a plant: nominal first, then every fault (relative deviations at `size`, or as
@@ -42,12 +60,27 @@ pub fn hypotheses(plant: &Plant, size: Option<f64>) -> Result<Vec<Hypothesis>, d
         name: "nominal".into(),
         fault: None,
         lti: plant.matrices(plant.parameters())?,
+        offsets: Offsets::default(),
     }];
     for (i, f) in plant.faults.iter().enumerate() {
+        // an additive fault's size scales its written value (size 1: as written)
+        let scale = size.unwrap_or(1.0);
+        let offsets = match f.additive {
+            Some(Additive::SensorBias(b)) => Offsets {
+                input: 0.0,
+                output: b * scale,
+            },
+            Some(Additive::ActuatorBias(c)) => Offsets {
+                input: c * scale,
+                output: 0.0,
+            },
+            None => Offsets::default(),
+        };
         out.push(Hypothesis {
             name: f.name.clone(),
             fault: Some(i),
             lti: plant.matrices(&plant.parameters_with(Some(f), size))?,
+            offsets,
         });
     }
     Ok(out)
@@ -382,10 +415,16 @@ impl Simulator {
             } else if v.abs() > bound {
                 out.noise_outside += 1;
             }
-            // y = H x + D u + v with the true hypothesis's H (a sensor fault changes H)
+            // y = H x + D u + v with the true hypothesis's H (a sensor fault changes H); an additive
+            // fault adds to the plant's input and to the measurement
+            let off = self.hyps[truth].offsets;
+            let u_plant = if off.input != 0.0 { u + off.input } else { u };
             let mut y = (&self.hyps[truth].lti.h * &x)[0];
             if d != 0.0 {
-                y += d * u;
+                y += d * u_plant;
+            }
+            if off.output != 0.0 {
+                y += off.output;
             }
             let y = y + v;
             let bad = x
@@ -422,7 +461,7 @@ impl Simulator {
             }
             let st = &self.steppers[truth];
             next.gemv(1.0, &st.a, &x, 0.0);
-            next.axpy(u, &st.b, 1.0);
+            next.axpy(u_plant, &st.b, 1.0);
             next.gemv(1.0, &st.xi, &xi, 1.0);
             std::mem::swap(&mut x, &mut next);
             for (k2, &(cr, sr)) in rotation.iter().enumerate() {

@@ -6,17 +6,51 @@ use std::str::FromStr;
 /// The known switching kinds, as written in `switching = { kind = ... }`.
 pub const SWITCHING_KINDS: &[&str] = &["abrupt", "periodic"];
 
-/// A parametric fault Θ_i = Θ + ΔΘ_i to diagnose: the deviations and when they are in force.
+/// A fault to diagnose: parametric (Θ_i = Θ + ΔΘ_i, the deviations) or additive (a sensor or
+/// actuator bias), and when it is in force.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FaultHypothesis {
     /// The hypothesis' name (unique; `"nominal"` is reserved for the fault-free plant).
     pub name: String,
     /// Free text (empty when not given).
     pub description: String,
-    /// The deviated parameters, in file order, each with its deviation.
+    /// The deviated parameters, in file order, each with its deviation (empty for an additive
+    /// fault).
     pub deviations: Vec<(String, Deviation)>,
+    /// An additive fault instead of deviations: a sensor or actuator bias.
+    pub additive: Option<Additive>,
     /// When the fault is in force during a run.
     pub switching: Switching,
+}
+
+/// The kinds of additive faults, as written in `additive = { kind = ... }`.
+pub const ADDITIVE_KINDS: &[&str] = &["sensor-bias", "actuator-bias"];
+
+/// An additive fault: a constant added to the measurement or to the plant's input while the fault is
+/// in force. A campaign's fault size scales the written value (size 1: as written).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Additive {
+    /// y = H x + D u + b + v: the sensor reads `b` too much.
+    SensorBias(f64),
+    /// The plant receives u + c instead of the commanded u (an actuator offset).
+    ActuatorBias(f64),
+}
+
+impl Additive {
+    /// The kind as written (`"sensor-bias"`, `"actuator-bias"`).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Additive::SensorBias(_) => "sensor-bias",
+            Additive::ActuatorBias(_) => "actuator-bias",
+        }
+    }
+
+    /// The value as written.
+    pub fn value(&self) -> f64 {
+        match *self {
+            Additive::SensorBias(b) | Additive::ActuatorBias(b) => b,
+        }
+    }
 }
 
 /// How one parameter deviates from its nominal value Θ.

@@ -86,7 +86,7 @@ pub use bank::{
 };
 pub use diagnostic::{Diagnostic, Diagnostics, Location};
 pub use expr::{Expr, ExprError};
-pub use fault::{Deviation, FaultHypothesis, Switching, SwitchingRealisation, Timing};
+pub use fault::{Additive, Deviation, FaultHypothesis, Switching, SwitchingRealisation, Timing};
 pub use model::{EvalError, Lti};
 pub use recorded::{Interpolation, MSequence, Recording};
 pub use signal::{

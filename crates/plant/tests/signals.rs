@@ -400,6 +400,7 @@ fn parameters_with_a_hand_built_fault() {
     let f = FaultHypothesis {
         name: "two".into(),
         description: String::new(),
+        additive: None,
         deviations: vec![
             ("Ke".into(), Deviation::Relative { percent: -20.0 }),
             ("J".into(), Deviation::Absolute { delta: 0.05 }),

@@ -23,7 +23,11 @@ pub(super) fn read_fault(
     key: &str,
     known: &Known,
 ) -> Option<(FaultHypothesis, usize)> {
-    let t = cx.table(v, key, &["name", "description", "deviations", "switching"])?;
+    let t = cx.table(
+        v,
+        key,
+        &["name", "description", "deviations", "additive", "switching"],
+    )?;
     let name_v = cx.required(t, "name");
     let nkey = join(key, "name");
     let name = name_v.and_then(|n| {
@@ -40,9 +44,27 @@ pub(super) fn read_fault(
     });
     let description = optional_string(cx, t, "description");
     let dkey = join(key, "deviations");
-    let deviations = cx
-        .required(t, "deviations")
-        .and_then(|d| read_deviations(cx, d, &dkey, known));
+    let akey = join(key, "additive");
+    let (deviations, additive) = match (t.table.get("deviations"), t.table.get("additive")) {
+        (Some(_), Some(a)) => {
+            cx.error(
+                a.span().start,
+                akey,
+                "give `deviations` (a parametric fault) or `additive` (a bias), not both",
+            );
+            (None, None)
+        }
+        (Some(d), None) => (read_deviations(cx, d, &dkey, known), Some(None)),
+        (None, Some(a)) => (Some(Vec::new()), read_additive(cx, a, &akey).map(Some)),
+        (None, None) => {
+            cx.error(
+                t.at,
+                dkey,
+                format!("missing key `deviations` (or `additive`) in {key}"),
+            );
+            (None, None)
+        }
+    };
     let skey = join(key, "switching");
     let switching = cx
         .required(t, "switching")
@@ -52,6 +74,7 @@ pub(super) fn read_fault(
             name: name?,
             description: description?,
             deviations: deviations?,
+            additive: additive?,
             switching: switching?,
         },
         name_v?.span().start,
@@ -250,4 +273,24 @@ pub(super) fn read_switching(cx: &mut Cx<'_>, v: &Val<'_>, key: &str, known: &Kn
             ok.then_some(Switching::Periodic { period, duty, offset })
         }
     }
+}
+
+/// `additive = { kind = "sensor-bias" | "actuator-bias", size = b }`: b finite and not 0.
+pub(super) fn read_additive(cx: &mut Cx<'_>, v: &Val<'_>, key: &str) -> Option<Additive> {
+    let t = cx.table(v, key, &["kind", "size"])?;
+    let kind = cx
+        .required(t, "kind")
+        .and_then(|k| cx.choice(k, &join(key, "kind"), "additive fault kind", ADDITIVE_KINDS));
+    let size = number_where(
+        cx,
+        t,
+        "size",
+        |x| x != 0.0,
+        "an additive fault must not be 0 (in the units of y, or of u for an actuator bias)",
+    );
+    let (kind, size) = (kind?, size?);
+    Some(match ADDITIVE_KINDS[kind] {
+        "sensor-bias" => Additive::SensorBias(size),
+        _ => Additive::ActuatorBias(size),
+    })
 }

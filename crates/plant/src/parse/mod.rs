@@ -25,7 +25,9 @@ use crate::bank::{
 };
 use crate::diagnostic::{Diagnostic, Diagnostics, LineIndex, num};
 use crate::expr::{CONSTANTS, Expr, FUNCTIONS, is_parameter_name, suggest};
-use crate::fault::{Deviation, FaultHypothesis, SWITCHING_KINDS, Switching, Timing};
+use crate::fault::{
+    ADDITIVE_KINDS, Additive, Deviation, FaultHypothesis, SWITCHING_KINDS, Switching, Timing,
+};
 use crate::limits::{MAX_HARMONICS, MAX_STATES};
 use crate::model::{Entry, Model};
 use crate::read::{Cx, Tbl, Val, entries_in_order, index, join};

@@ -395,7 +395,7 @@ pub(super) fn check_evaluation(cx: &mut Cx<'_>, plant: &Plant, spans: &ModelSpan
                 ),
             );
         }
-        if !any_bad && lti == nominal {
+        if !any_bad && lti == nominal && fault.additive.is_none() {
             let at = fault_items
                 .and_then(|a| a.get(i))
                 .map(|v| v.span().start)
