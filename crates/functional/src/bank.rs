@@ -662,6 +662,8 @@ pub fn design(
             .map(|h| Offsets {
                 input: h.offsets.input,
                 output: h.offsets.output + h.lti.d * h.offsets.input,
+                // the observers assume the full values
+                ramp: 0.0,
             })
             .collect(),
     })

@@ -36,10 +36,13 @@ pub struct Offsets {
     pub input: f64,
     /// Added to the measurement (a sensor bias).
     pub output: f64,
+    /// Seconds the simulated fault takes to reach these values from its onset, linearly (a drift;
+    /// 0: at once). The observers assume the full values.
+    pub ramp: f64,
 }
 
 impl Offsets {
-    /// Whether the hypothesis adds nothing.
+    /// Whether the hypothesis adds nothing (whatever its ramp).
     pub fn is_zero(&self) -> bool {
         self.input == 0.0 && self.output == 0.0
     }
@@ -66,13 +69,15 @@ pub fn hypotheses(plant: &Plant, size: Option<f64>) -> Result<Vec<Hypothesis>, d
         // an additive fault's size scales its written value (size 1: as written)
         let scale = size.unwrap_or(1.0);
         let offsets = match f.additive {
-            Some(Additive::SensorBias(b)) => Offsets {
+            Some(Additive::SensorBias { size, ramp }) => Offsets {
                 input: 0.0,
-                output: b * scale,
+                output: size * scale,
+                ramp,
             },
-            Some(Additive::ActuatorBias(c)) => Offsets {
-                input: c * scale,
+            Some(Additive::ActuatorBias { size, ramp }) => Offsets {
+                input: size * scale,
                 output: 0.0,
+                ramp,
             },
             None => Offsets::default(),
         };
@@ -405,6 +410,8 @@ impl Simulator {
         let mut xi = DVector::zeros(2 * self.harm.len());
         let mut next = DVector::zeros(x.len());
         let rotation = self.rotations(&terms);
+        // the hypothesis of the previous sample and the instant the current one took effect
+        let (mut previous, mut onset) = (usize::MAX, 0.0f64);
         for k in 0..samples {
             let t = k as f64 * self.h;
             let active = switching.as_ref().is_some_and(|sw| sw.active(t));
@@ -417,7 +424,17 @@ impl Simulator {
             }
             // y = H x + D u + v with the true hypothesis's H (a sensor fault changes H); an additive
             // fault adds to the plant's input and to the measurement
-            let off = self.hyps[truth].offsets;
+            let mut off = self.hyps[truth].offsets;
+            // a ramp from the first sample the fault is in force
+            if truth != previous {
+                onset = t;
+                previous = truth;
+            }
+            if off.ramp > 0.0 {
+                let f = ((t - onset) / off.ramp).min(1.0);
+                off.input *= f;
+                off.output *= f;
+            }
             let u_plant = if off.input != 0.0 { u + off.input } else { u };
             let mut y = (&self.hyps[truth].lti.h * &x)[0];
             if d != 0.0 {

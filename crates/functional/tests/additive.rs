@@ -179,3 +179,39 @@ fn blocks_match_single_runs_and_kalman_banks_refuse() {
         other => panic!("{other:?}"),
     }
 }
+
+/// A drift: the bias grows linearly from each onset (the first sample the fault is in force) to its
+/// full size over `ramp` seconds, and starts again from 0 at the next onset.
+#[test]
+fn a_ramped_bias_is_a_drift_from_each_onset() {
+    let ramped = |b: f64| {
+        let text = MOTOR.replacen("size = 0.05 }", &format!("size = {b:?}, ramp = 1.5 }}"), 1);
+        Plant::from_toml("m.toml", &text).unwrap_or_else(|d| panic!("{d}"))
+    };
+    let (a, b) = (ramped(0.05), ramped(0.09));
+    let run = |p: &Plant| {
+        Simulator::new(p, hypotheses(p, None).unwrap()).run(p, &settings(Some(1)), &mut Rng::new(13))
+    };
+    let (ra, rb) = (run(&a), run(&b));
+    assert_eq!(ra.x, rb.x);
+    let mut onset = None;
+    let mut full = 0;
+    for k in 0..ra.y.len() {
+        let t = ra.t[k];
+        let want = if ra.truth[k] == 2 {
+            let on = *onset.get_or_insert(t);
+            let f = ((t - on) / 1.5f64).min(1.0);
+            full += usize::from(f == 1.0);
+            0.04 * f
+        } else {
+            onset = None;
+            0.0
+        };
+        assert!(
+            (rb.y[k] - ra.y[k] - want).abs() < 1e-12,
+            "sample {k}: {} vs {want}",
+            rb.y[k] - ra.y[k]
+        );
+    }
+    assert!(full > 0, "the ramp reached its full size");
+}

@@ -27,28 +27,46 @@ pub struct FaultHypothesis {
 pub const ADDITIVE_KINDS: &[&str] = &["sensor-bias", "actuator-bias"];
 
 /// An additive fault: a constant added to the measurement or to the plant's input while the fault is
-/// in force. A campaign's fault size scales the written value (size 1: as written).
+/// in force, reached at once or along a ramp (a drift). A campaign's fault size scales the written
+/// value (size 1: as written).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Additive {
     /// y = H x + D u + b + v: the sensor reads `b` too much.
-    SensorBias(f64),
+    SensorBias {
+        /// b, in the units of y.
+        size: f64,
+        /// Seconds from the fault's onset to the full size, linearly (0: at once).
+        ramp: f64,
+    },
     /// The plant receives u + c instead of the commanded u (an actuator offset).
-    ActuatorBias(f64),
+    ActuatorBias {
+        /// c, in the units of u.
+        size: f64,
+        /// Seconds from the fault's onset to the full size, linearly (0: at once).
+        ramp: f64,
+    },
 }
 
 impl Additive {
     /// The kind as written (`"sensor-bias"`, `"actuator-bias"`).
     pub fn kind(&self) -> &'static str {
         match self {
-            Additive::SensorBias(_) => "sensor-bias",
-            Additive::ActuatorBias(_) => "actuator-bias",
+            Additive::SensorBias { .. } => "sensor-bias",
+            Additive::ActuatorBias { .. } => "actuator-bias",
+        }
+    }
+
+    /// The ramp, seconds (0: the full size at once).
+    pub fn ramp(&self) -> f64 {
+        match *self {
+            Additive::SensorBias { ramp, .. } | Additive::ActuatorBias { ramp, .. } => ramp,
         }
     }
 
     /// The value as written.
     pub fn value(&self) -> f64 {
         match *self {
-            Additive::SensorBias(b) | Additive::ActuatorBias(b) => b,
+            Additive::SensorBias { size, .. } | Additive::ActuatorBias { size, .. } => size,
         }
     }
 }

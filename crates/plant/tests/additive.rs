@@ -12,11 +12,17 @@ fn additive_faults_are_read() {
     for (text, want) in [
         (
             "additive = { kind = \"sensor-bias\", size = 0.002 }",
-            Additive::SensorBias(0.002),
+            Additive::SensorBias {
+                size: 0.002,
+                ramp: 0.0,
+            },
         ),
         (
-            "additive = { kind = \"actuator-bias\", size = -0.1 }",
-            Additive::ActuatorBias(-0.1),
+            "additive = { kind = \"actuator-bias\", size = -0.1, ramp = 2.5 }",
+            Additive::ActuatorBias {
+                size: -0.1,
+                ramp: 2.5,
+            },
         ),
     ] {
         let p = plant(&edit(DEV, text));
@@ -62,9 +68,21 @@ fn additive_misuse_is_named() {
         "missing key `size`",
     );
     assert_error(
-        &edit(DEV, "additive = { kind = \"sensor-bias\", size = 0.1, ramp = 2 }"),
+        &edit(
+            DEV,
+            "additive = { kind = \"sensor-bias\", size = 0.1, drift = 2 }",
+        ),
+        "faults[0].additive.drift",
+        "additive = {",
+        "unknown key `drift`",
+    );
+    assert_error(
+        &edit(
+            DEV,
+            "additive = { kind = \"sensor-bias\", size = 0.1, ramp = 60 }",
+        ),
         "faults[0].additive.ramp",
         "additive = {",
-        "unknown key `ramp`",
+        "the ramp must lie in [0, duration) = [0, 60) s",
     );
 }

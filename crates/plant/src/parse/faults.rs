@@ -55,7 +55,7 @@ pub(super) fn read_fault(
             (None, None)
         }
         (Some(d), None) => (read_deviations(cx, d, &dkey, known), Some(None)),
-        (None, Some(a)) => (Some(Vec::new()), read_additive(cx, a, &akey).map(Some)),
+        (None, Some(a)) => (Some(Vec::new()), read_additive(cx, a, &akey, known).map(Some)),
         (None, None) => {
             cx.error(
                 t.at,
@@ -275,9 +275,10 @@ pub(super) fn read_switching(cx: &mut Cx<'_>, v: &Val<'_>, key: &str, known: &Kn
     }
 }
 
-/// `additive = { kind = "sensor-bias" | "actuator-bias", size = b }`: b finite and not 0.
-pub(super) fn read_additive(cx: &mut Cx<'_>, v: &Val<'_>, key: &str) -> Option<Additive> {
-    let t = cx.table(v, key, &["kind", "size"])?;
+/// `additive = { kind = "sensor-bias" | "actuator-bias", size = b, ramp = T }`: b finite and not 0,
+/// T ≥ 0 seconds (default 0) and shorter than the run.
+pub(super) fn read_additive(cx: &mut Cx<'_>, v: &Val<'_>, key: &str, known: &Known) -> Option<Additive> {
+    let t = cx.table(v, key, &["kind", "size", "ramp"])?;
     let kind = cx
         .required(t, "kind")
         .and_then(|k| cx.choice(k, &join(key, "kind"), "additive fault kind", ADDITIVE_KINDS));
@@ -288,9 +289,18 @@ pub(super) fn read_additive(cx: &mut Cx<'_>, v: &Val<'_>, key: &str) -> Option<A
         |x| x != 0.0,
         "an additive fault must not be 0 (in the units of y, or of u for an actuator bias)",
     );
-    let (kind, size) = (kind?, size?);
+    let duration = known.simulation.as_ref().map_or(f64::INFINITY, |s| s.duration);
+    let ramp = optional_number_where(
+        cx,
+        t,
+        "ramp",
+        0.0,
+        |x| x >= 0.0 && x < duration,
+        &format!("the ramp must lie in [0, duration) = [0, {}) s", num(duration)),
+    );
+    let (kind, size, ramp) = (kind?, size?, ramp?);
     Some(match ADDITIVE_KINDS[kind] {
-        "sensor-bias" => Additive::SensorBias(size),
-        _ => Additive::ActuatorBias(size),
+        "sensor-bias" => Additive::SensorBias { size, ramp },
+        _ => Additive::ActuatorBias { size, ramp },
     })
 }
