@@ -45,16 +45,6 @@ pub enum BankError {
         /// Cause.
         source: dyndiag_observers::KalmanError,
     },
-    /// A Kalman bank for a plant with an additive fault (not supported yet).
-    #[error(
-        "bank {bank:?}: the fault hypothesis {hypothesis:?} is additive (a bias); Kalman banks do not model additive faults yet: use a luenberger, interval or tang-interval bank for it"
-    )]
-    Additive {
-        /// Bank.
-        bank: String,
-        /// Hypothesis.
-        hypothesis: String,
-    },
     /// The observer design failed (poles it cannot handle, ill-conditioned transform, …).
     #[error("bank {bank:?}, hypothesis {hypothesis:?}: observer design: {source}")]
     Design {
@@ -74,7 +64,6 @@ impl BankError {
             BankError::Discretise { bank, .. }
             | BankError::Unsupported { bank }
             | BankError::Kalman { bank, .. }
-            | BankError::Additive { bank, .. }
             | BankError::Design { bank, .. } => bank,
         }
     }
@@ -573,14 +562,6 @@ pub fn design(
     };
     let zero = DVector::zeros(plant.m());
     let v = plant.noise.bound();
-    if let Decision::Kalman(_) = bank.decision
-        && let Some(hy) = hyps.iter().find(|h| !h.offsets.is_zero())
-    {
-        return Err(BankError::Additive {
-            bank: bank.name.clone(),
-            hypothesis: hy.name.clone(),
-        });
-    }
     let observers = match &bank.decision {
         Decision::Luenberger(dec) => Observers::Luenberger(
             hyps.iter()

@@ -296,6 +296,14 @@ impl KalmanBank {
             let mut f =
                 KalmanFilter::with_prior(&m.a, &m.b, &m.c, &m.q, m.r, &m.p0, samples).map_err(|e| (i, e))?;
             let _ = f.reset(&m.x0);
+            // an additive fault: the filter of its hypothesis takes it out (the measurement offset
+            // with the feed-through of the input offset, as `BankDesign::offsets`)
+            let off = hy.offsets;
+            let f = if off.is_zero() {
+                f
+            } else {
+                f.with_offsets(off.input, off.output + hy.lti.d * off.input)
+            };
             models.push(m);
             filters.push(f);
         }

@@ -1,9 +1,9 @@
 //! Additive faults (sensor and actuator biases): what the simulator adds, that each bank's observer
 //! of the biased hypothesis takes the bias out (an interval observer of the true hypothesis stays
-//! consistent and bounds the state), that blocks give the single runs' decisions, and that Kalman
-//! banks refuse them.
+//! consistent and bounds the state; a Kalman bank's filter of it decides for it), and that blocks
+//! give the single runs' decisions.
 
-use dyndiag_functional::bank::{BankError, design, run_bank, run_bank_block};
+use dyndiag_functional::bank::{design, run_bank, run_bank_block};
 use dyndiag_functional::rng::Rng;
 use dyndiag_functional::scenario::{RunSettings, Simulator, hypotheses};
 use dyndiag_plant::Plant;
@@ -141,7 +141,7 @@ fn the_biased_hypothesis_s_observers_take_the_bias_out() {
 }
 
 #[test]
-fn blocks_match_single_runs_and_kalman_banks_refuse() {
+fn blocks_match_single_runs_and_kalman_banks_take_the_bias_out() {
     let p = motor(0.05, 0.3, PERIODIC);
     let hyps = hypotheses(&p, Some(0.5)).unwrap();
     let sim = Simulator::new(&p, hyps.clone());
@@ -162,21 +162,48 @@ fn blocks_match_single_runs_and_kalman_banks_refuse() {
             assert_eq!(run_bank(&p, &d, t, false).decisions, got[r].decisions);
         }
     }
-    // the discrete motor's Kalman bank with an additive fault
-    let text = DISCRETE.replacen(
-        "deviations = { R = \"+10%\" }",
-        "additive = { kind = \"sensor-bias\", size = 0.02 }",
-        1,
-    );
-    let p = Plant::from_toml("d.toml", &text).unwrap();
+    // the discrete motor's Kalman bank with a sensor bias in force from the start decides for it,
+    // and blocks give its single runs' decisions
+    let text = DISCRETE
+        .replacen(
+            "deviations = { R = \"+10%\" }\nswitching = { kind = \"periodic\", period = 6.0, duty = 0.5, offset = \"random\" }",
+            "additive = { kind = \"sensor-bias\", size = 0.1 }\nswitching = { kind = \"abrupt\", at = 0.0 }",
+            1,
+        );
+    let p = Plant::from_toml("d.toml", &text).unwrap_or_else(|d| panic!("{d}"));
     let hyps = hypotheses(&p, None).unwrap();
+    let sim = Simulator::new(&p, hyps.clone());
     let kalman = p.banks.iter().find(|b| b.kind().as_str() == "kalman").unwrap();
-    match design(&p, kalman, &hyps, 1.0) {
-        Err(e @ BankError::Additive { .. }) => assert!(
-            e.to_string()
-                .contains("Kalman banks do not model additive faults")
-        ),
-        other => panic!("{other:?}"),
+    let d = design(&p, kalman, &hyps, 1.0).unwrap();
+    let s = RunSettings {
+        keep_states: false,
+        ..settings(Some(0))
+    };
+    let mut rngs: Vec<Rng> = (0..4).map(|r| Rng::for_run(5, 0, r)).collect();
+    let blocks = sim.run_block(&p, &s, &mut rngs);
+    let got = run_bank_block(&p, &d, &blocks);
+    for (r, t) in blocks.iter().enumerate() {
+        let want = run_bank(&p, &d, t, false);
+        assert_eq!(want.decisions, got[r].decisions);
+        let right = want.decisions.iter().filter(|x| x.decided == Some(1)).count();
+        assert!(
+            right * 10 >= want.decisions.len() * 9,
+            "run {r}: {right} of {}",
+            want.decisions.len()
+        );
+    }
+    // and fault-free runs for nominal (without the offsets the two filters would be the same filter,
+    // and one of the two would fail)
+    let free = RunSettings { fault: None, ..s };
+    for r in 0..3 {
+        let t = sim.run(&p, &free, &mut Rng::for_run(6, 0, r));
+        let run = run_bank(&p, &d, &t, false);
+        let right = run.decisions.iter().filter(|x| x.decided == Some(0)).count();
+        assert!(
+            right * 10 >= run.decisions.len() * 9,
+            "fault-free run {r}: {right} of {}",
+            run.decisions.len()
+        );
     }
 }
 

@@ -246,6 +246,8 @@ pub struct KalmanFilter {
     step: usize,
     x: DVector<f64>,
     scratch: DVector<f64>,
+    /// Added to every input and taken from every measurement ([`KalmanFilter::with_offsets`]).
+    offsets: (f64, f64),
 }
 
 /// What does not change once a [`KalmanFilter`] is designed.
@@ -366,6 +368,7 @@ impl KalmanFilter {
             step: 0,
             x: DVector::zeros(n),
             scratch: DVector::zeros(n),
+            offsets: (0.0, 0.0),
         }
     }
 
@@ -494,6 +497,14 @@ impl KalmanFilter {
         }
     }
 
+    /// The filter of a hypothesis with an additive fault: it takes `u + input` as the plant's input
+    /// and `y − output` as the measurement (an actuator and a sensor bias the model does not hold).
+    /// Zero offsets leave every step's arithmetic as it was. O(1).
+    pub fn with_offsets(mut self, input: f64, output: f64) -> Self {
+        self.offsets = (input, output);
+        self
+    }
+
     /// Advance several estimates of this filter's design by one sample, estimate `t` with input
     /// `u[t]` and measurement `y[t]`, all at position `steps` of the gain schedule (as
     /// [`steps`](Self::steps) reports for a filter holding that estimate): several histories of one
@@ -540,6 +551,18 @@ impl KalmanFilter {
         );
         let (x, next, r) = (&x[..n * stride], &mut next[..n * stride], &mut r[..stride]);
         let (u, y) = (&u[..stride], &y[..stride]);
+        // a hypothesis with an additive fault: its offsets applied to every column's input
+        let shifted;
+        let (u, y) = if self.offsets == (0.0, 0.0) {
+            (u, y)
+        } else {
+            let (uo, yo) = self.offsets;
+            shifted = (
+                u.iter().map(|v| v + uo).collect::<Vec<f64>>(),
+                y.iter().map(|v| v - yo).collect::<Vec<f64>>(),
+            );
+            (&shifted.0[..], &shifted.1[..])
+        };
         if !u.iter().chain(y).all(|v| v.is_finite()) {
             r.fill(f64::INFINITY);
             next.copy_from_slice(x);
@@ -771,6 +794,11 @@ impl PointObserver for KalmanFilter {
         if !y.is_finite() {
             return Err(InputError::NonFinite { what: "y" });
         }
+        let (u, y) = if self.offsets == (0.0, 0.0) {
+            (u, y)
+        } else {
+            (u + self.offsets.0, y - self.offsets.1)
+        };
         let d = &*self.d;
         let cx: f64 = d.c.iter().zip(self.x.iter()).map(|(c, x)| c * x).sum();
         let r = y - cx;

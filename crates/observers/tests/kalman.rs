@@ -284,8 +284,8 @@ fn random_filter(g: &mut Lcg, n: usize, zeros: f64) -> KalmanFilter {
     KalmanFilter::with_prior(&a, &b, &c, &q, 1e-2, &p0, 300).unwrap()
 }
 
-/// `step_columns` against `step` of one filter per column: the same innovations, estimates and
-/// likelihoods bit for bit, at every position of the gain schedule and past it, for dense and
+/// `step_columns` against `step` of one filter per column (with and without additive offsets): the
+/// same innovations, estimates and likelihoods bit for bit, at every position of the gain schedule and past it, for dense and
 /// compressed-row `A`, any number of columns (strides of one and several chunks, unused columns),
 /// every column with its own input and measurement, and a refused step (non-finite input or measurement) that leaves every estimate and the position
 /// unchanged.
@@ -296,6 +296,12 @@ fn columns_step_as_one_filter_per_column_bit_for_bit() {
         let n = 1 + case % 9;
         let zeros = if case % 2 == 0 { 0.8 } else { 0.1 };
         let f = random_filter(&mut g, n, zeros);
+        // every third case a filter with additive offsets (its columns take them too)
+        let f = if case % 3 == 0 {
+            f.with_offsets(0.3, -0.2)
+        } else {
+            f
+        };
         assert!(f.schedule_len() > 0, "case {case}: a schedule to walk through");
         let m = 1 + (case * 5) % 19;
         let stride = m.div_ceil(dyndiag_observers::COLUMN_CHUNK) * dyndiag_observers::COLUMN_CHUNK;
@@ -391,5 +397,32 @@ fn the_schedule_through_compressed_rows_is_the_dense_recursion() {
             p = (&next + next.transpose()) * 0.5;
             f.step(0.0, 0.0).unwrap();
         }
+    }
+}
+
+/// A filter with offsets (c, b) stepping (u, y) is the plain filter stepping (u + c, y − b), bit for
+/// bit; zero offsets change nothing.
+#[test]
+fn offsets_shift_the_input_and_the_measurement() {
+    let mut g = Lcg(23);
+    for case in 0..8 {
+        let n = 1 + case % 5;
+        let f = random_filter(&mut g, n, 0.5);
+        let (c, b) = (0.25 * (case as f64 - 3.0), 0.1 + 0.05 * case as f64);
+        let mut shifted = f.clone().with_offsets(c, b);
+        let mut plain = f.clone();
+        let mut zero = f.clone().with_offsets(0.0, 0.0);
+        let mut same = f.clone();
+        for k in 0..50 {
+            let (u, y) = (g.unit(), g.unit());
+            let r1 = shifted.step(u, y).unwrap();
+            let r2 = plain.step(u + c, y - b).unwrap();
+            assert_eq!(r1.to_bits(), r2.to_bits(), "case {case}, step {k}");
+            assert_eq!(
+                zero.step(u, y).unwrap().to_bits(),
+                same.step(u, y).unwrap().to_bits()
+            );
+        }
+        assert_eq!(shifted.estimate(), plain.estimate());
     }
 }
