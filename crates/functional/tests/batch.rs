@@ -606,3 +606,49 @@ fn discrete_plants_are_bit_identical_to_single_runs() {
         }
     }
 }
+
+/// Generated plants (continuous and discrete chains of several sizes, with feed-through, a sensor
+/// fault and every bank kind): a run written as a log in shortest decimals and read back by
+/// `replay::read_log` gives the same decisions for every bank.
+#[test]
+fn logged_runs_of_generated_plants_replay_to_the_same_decisions() {
+    use dyndiag_functional::replay::{LogColumns, read_log};
+    let mut plants: Vec<Plant> = [1, 3, MAX_FIXED_DIM + 1]
+        .iter()
+        .map(|&n| chain(n, n == 3))
+        .collect();
+    for n in [2, 5] {
+        plants.push(Plant::from_toml("d.toml", &discrete_chain_text(n)).unwrap());
+    }
+    for mut p in plants {
+        p.simulation.duration = 4.0;
+        let hyps = hypotheses(&p, Some(0.6)).unwrap();
+        let sim = Simulator::new(&p, hyps.clone());
+        for fault in 0..p.faults.len() {
+            let s = RunSettings {
+                fault: Some(fault),
+                disturbance_scale: 0.7,
+                keep_states: false,
+            };
+            let traj = sim.run(&p, &s, &mut Rng::for_run(8, fault as u64, 0));
+            let mut text = String::from("t,u,y,truth\n");
+            for k in 0..traj.t.len() {
+                text.push_str(&format!(
+                    "{},{},{},{}\n",
+                    traj.t[k], traj.u[k], traj.y[k], hyps[traj.truth[k]].name
+                ));
+            }
+            let log = read_log(&p, &hyps, &text, LogColumns::default(), 0.7).unwrap();
+            for bank in &p.banks {
+                let d = design(&p, bank, &hyps, 0.7).unwrap();
+                assert_eq!(
+                    run_bank(&p, &d, &traj, false).decisions,
+                    run_bank(&p, &d, &log.traj, false).decisions,
+                    "{}, fault {fault}, bank {}",
+                    p.name,
+                    bank.name
+                );
+            }
+        }
+    }
+}
