@@ -683,6 +683,9 @@ pub fn report_html(o: &Outcome) -> String {
             r.cells.first().map_or(0, |c| c.fault_free.runs),
             r.seed
         );
+        if let Some(t) = tables::outlook(r, &u.outlook) {
+            pivot_html(&mut h, &t);
+        }
         h.push_str(
             "<details><summary>Every cell</summary><table><tr><th>bank</th><th>fault</th><th>disturbance</th><th>decisions</th><th>wrong</th><th>undetermined</th><th>p_error</th><th>95 % (Wilson)</th><th>latency mean / p90</th><th>detected</th><th>false alarms</th><th>fault-free undetermined</th><th>tuned</th></tr>",
         );
@@ -784,6 +787,9 @@ pub fn report_md(o: &Outcome) -> String {
             r.cells.first().map_or(0, |c| c.fault_free.runs),
             r.seed
         );
+        if let Some(t) = tables::outlook(r, &u.outlook) {
+            pivot_md(&mut m, &t);
+        }
         m.push_str("| bank | fault | disturbance | decisions | wrong | undetermined | p_error | 95 % | latency mean / p90 | detected | false alarms | fault-free undetermined |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n");
         for c in &r.cells {
             let _ = writeln!(

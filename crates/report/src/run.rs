@@ -43,6 +43,9 @@ pub struct UnitOutcome {
     pub plant: Plant,
     /// The campaign's results.
     pub results: Results,
+    /// What the outlook predicted for the campaign's grid before it ran
+    /// ([`dyndiag_functional::outlook`]); empty where it could not be computed.
+    pub outlook: Vec<dyndiag_functional::outlook::BankOutlook>,
 }
 
 /// Returns the file name and text of a file a system description refers to.
@@ -351,10 +354,22 @@ pub fn run_system(
         }
         let results =
             evaluate(&plant, &opts, runs).map_err(|e| unit_error(&loc, &spec, i, &plant, &opts, e))?;
+        let mut faults: Vec<f64> = Vec::new();
+        let mut levels: Vec<f64> = Vec::new();
+        for (f, d) in results.grid() {
+            if !faults.contains(&f) {
+                faults.push(f);
+            }
+            if !levels.contains(&d) {
+                levels.push(d);
+            }
+        }
+        let outlook = dyndiag_functional::outlook::outlook(&plant, &faults, &levels).unwrap_or_default();
         units.push(UnitOutcome {
             host: u.host.get_ref().clone(),
             plant,
             results,
+            outlook,
         });
     }
     Ok(Outcome {

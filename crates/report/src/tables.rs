@@ -256,3 +256,51 @@ pub fn all(r: &Results) -> Vec<Pivot> {
     v.extend(fault_free_undetermined(r));
     v
 }
+
+/// The outlook's verdict for every bank and cell (the worst of the cell's pairs: `hidden` before
+/// `marginal` before `separable`), each with the wrong decisions the campaign then found; `None`
+/// when no bank was assessed (Kalman banks are not). O(banks · cells · pairs).
+pub fn outlook(r: &Results, o: &[dyndiag_functional::outlook::BankOutlook]) -> Option<Pivot> {
+    let columns = r.grid();
+    let rank = |v: &str| match v {
+        "indistinguishable" => 0,
+        "hidden" => 1,
+        "marginal" => 2,
+        "separable" => 3,
+        _ => 4,
+    };
+    let mut rows = Vec::new();
+    for b in o {
+        if b.cells.iter().all(|c| c.pairs.is_empty()) {
+            continue;
+        }
+        let entries = columns
+            .iter()
+            .map(|&(f, d)| {
+                let cell = b.cells.iter().find(|c| c.fault_size == f && c.disturbance == d)?;
+                let worst = cell.pairs.iter().map(|p| p.verdict()).min_by_key(|v| rank(v));
+                let text = match (&cell.error, worst) {
+                    (Some(_), _) => "no design".to_string(),
+                    (None, Some(v)) => v.to_string(),
+                    (None, None) => return None,
+                };
+                let measured = r
+                    .cells
+                    .iter()
+                    .find(|c| c.bank == b.bank && c.fault == f && c.disturbance == d);
+                Some(Entry {
+                    text,
+                    tip: cell.error.clone().unwrap_or_default(),
+                    note: measured.map_or(String::new(), |c| format!("{} % wrong", pct(c.p_error))),
+                    best: false,
+                })
+            })
+            .collect();
+        rows.push((b.bank.clone(), entries));
+    }
+    (!rows.is_empty()).then(|| Pivot {
+        title: "Predicted before the campaign (the outlook of dyndiag design, the worst pair of hypotheses of each cell; docs/functional-diagnosis.md), with the wrong decisions the campaign then found".into(),
+        columns,
+        rows,
+    })
+}

@@ -250,3 +250,46 @@ fn check_timeline(o: &Outcome, html: &str) {
         l.first_detection_period.unwrap()
     )));
 }
+
+/// Each unit's outlook is in the report beside what the campaign found: a row per assessed bank, a
+/// verdict and the measured wrong decisions in every cell; Kalman banks have no row.
+#[test]
+fn the_outlook_stands_beside_the_campaign() {
+    let o = run_dc_motor();
+    let md = report_md(&o);
+    let html = report_html(&o);
+    for text in [&md, &html] {
+        assert_eq!(
+            text.matches("Predicted before the campaign").count(),
+            2,
+            "one per unit"
+        );
+    }
+    for u in &o.units {
+        let t = dyndiag_report::tables::outlook(&u.results, &u.outlook).expect("an outlook table");
+        let banks: Vec<&str> = t.rows.iter().map(|(b, _)| b.as_str()).collect();
+        assert!(
+            banks.contains(&"speed-residual") && banks.contains(&"speed-envelope"),
+            "{banks:?}"
+        );
+        assert!(!banks.contains(&"speed-kalman"), "{banks:?}");
+        for (_, entries) in &t.rows {
+            assert_eq!(entries.len(), t.columns.len());
+            for e in entries.iter().flatten() {
+                assert!(
+                    [
+                        "separable",
+                        "marginal",
+                        "hidden",
+                        "indistinguishable",
+                        "no design"
+                    ]
+                    .contains(&e.text.as_str()),
+                    "{}",
+                    e.text
+                );
+                assert!(e.note.ends_with("% wrong"), "{}", e.note);
+            }
+        }
+    }
+}
