@@ -106,3 +106,76 @@ fn misuse_is_named() {
         "expected 4",
     );
 }
+
+mod generated {
+    use proptest::prelude::*;
+
+    /// One of the ways a `[model]` key can be written, well or badly.
+    fn model_line() -> impl Strategy<Value = String> {
+        prop_oneof![
+            Just("D = 0.1".to_string()),
+            Just("D = [0.1]".to_string()),
+            Just("D = [[0.1]]".to_string()),
+            Just("D = [[0.1, 2]]".to_string()),
+            Just("D = \"Ke\"".to_string()),
+            Just("D = \"1/0\"".to_string()),
+            Just("dt = 0.01".to_string()),
+            Just("dt = 0.02".to_string()),
+            Just("dt = -1".to_string()),
+            Just("dt = \"x\"".to_string()),
+            Just("C = [1, 0, 0, 0]".to_string()),
+            Just("C = [[1, 0, 0, 0]]".to_string()),
+            Just("B = [[0], [0], [0], [1]]".to_string()),
+            Just("B = [[0, 1], [0], [0], [1]]".to_string()),
+            Just("A = [[1, 0], [0, 1]]".to_string()),
+            Just("A = []".to_string()),
+            (-5.0f64..5.0).prop_map(|x| format!("D = {x}")),
+        ]
+    }
+
+    /// An additive fault written well or badly, in place of the example's deviations.
+    fn fault_line() -> impl Strategy<Value = String> {
+        prop_oneof![
+            Just("deviations = { Ke = \"+10%\" }".to_string()),
+            Just("additive = { kind = \"sensor-bias\", size = 0.01 }".to_string()),
+            Just("additive = { kind = \"actuator-bias\", size = -0.2, ramp = 3 }".to_string()),
+            Just("additive = { kind = \"sensor-bias\", size = 0 }".to_string()),
+            Just("additive = { kind = \"freeze\", size = 1 }".to_string()),
+            Just("additive = { size = 1 }".to_string()),
+            Just("additive = 3".to_string()),
+            Just("additive = { kind = \"sensor-bias\", size = 1, ramp = -1 }".to_string()),
+            Just(
+                "deviations = { Ke = \"+10%\" }\nadditive = { kind = \"sensor-bias\", size = 1 }".to_string()
+            ),
+            Just(String::new()),
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+        /// Any combination of these model keys and fault forms is read or refused with a located
+        /// error; never a panic, and a plant that is read has a feed-through and a sample time the
+        /// reader checked.
+        #[test]
+        fn model_and_fault_forms_never_panic(lines in proptest::collection::vec(model_line(), 0..4),
+                                             fault in fault_line(), usual in any::<bool>()) {
+            let mut text = super::EXAMPLE.to_string();
+            if usual {
+                text = text.replacen("F = [", "A = [", 1);
+            }
+            // one line of each key at most (TOML refuses duplicates anyway, also without a panic)
+            let mut seen = std::collections::HashSet::new();
+            let extra: Vec<&String> = lines.iter().filter(|l| seen.insert(l.split('=').next().unwrap_or("").trim().to_string())).collect();
+            let extra: String = extra.iter().map(|l| format!("{l}\n")).collect();
+            text = text.replacen("H = [1, 0, 0, 0]\n", &format!("H = [1, 0, 0, 0]\n{extra}"), 1);
+            text = text.replacen("deviations = { Ke = \"+10%\" }", &fault, 1);
+            match dyndiag_plant::Plant::from_toml("g.toml", &text) {
+                Ok(p) => {
+                    prop_assert!(p.dt().is_none_or(|h| (h - p.simulation.sample_time).abs() < 1e-12));
+                    prop_assert_eq!(p.faults.len(), 1);
+                }
+                Err(d) => prop_assert!(d.iter().all(|e| e.location.is_some()), "{}", d),
+            }
+        }
+    }
+}
