@@ -10,7 +10,7 @@ use dyndiag_functional::replay::{LogColumns, read_log};
 use dyndiag_functional::scenario::{Hypothesis, hypotheses};
 use serde::Serialize;
 
-use crate::functional::{bank_error, load, select_banks, size_error};
+use crate::functional::{bank_error, decision_field, load, select_banks, size_error};
 use crate::output::{files, refuse_same_files, write_json, write_with};
 
 /// Options of `dyndiag replay`.
@@ -67,25 +67,19 @@ struct ReplayOut<'a> {
     banks: Vec<BankReplay<'a>>,
 }
 
-/// The decision in force at each sample, as `simulate`'s `BANK.decision` column: a Kalman bank's
-/// per-sample acceptance from its trace, else the last decision at or before the sample (`None`
-/// before the first); O(samples + decisions).
-fn in_force(run: &BankRun, samples: usize) -> Vec<Option<Option<usize>>> {
+/// The `BANK.decision` field of every sample, as `simulate`'s CSV: a Kalman bank's per-sample
+/// acceptance from its trace ([`decision_field`], the function `simulate` uses), else the last
+/// decision at or before the sample (empty before the first); O(samples + decisions).
+fn decision_column<'a>(run: &BankRun, samples: usize, hyps: &'a [Hypothesis]) -> Vec<&'a str> {
     if let Some(tr) = &run.trace {
-        let first = run.decisions.first().map_or(usize::MAX, |d| d.k);
-        return (0..samples)
-            .map(|k| match tr.decision.get(k).copied().flatten() {
-                None if k < first => None,
-                d => Some(d),
-            })
-            .collect();
+        return (0..samples).map(|k| decision_field(run, tr, k, hyps)).collect();
     }
     let mut out = Vec::with_capacity(samples);
     let mut next = run.decisions.iter().peekable();
-    let mut current = None;
+    let mut current = "";
     for k in 0..samples {
         while let Some(d) = next.next_if(|d| d.k <= k) {
-            current = Some(d.decided);
+            current = d.decided.map_or("undetermined", |i| hyps[i].name.as_str());
         }
         out.push(current);
     }
@@ -164,7 +158,7 @@ pub fn replay(a: &ReplayArgs) -> Result<()> {
     let names: Vec<&str> = hyps.iter().map(|h| h.name.as_str()).collect();
 
     if let Some(csv) = &a.csv {
-        let forced: Vec<_> = runs.iter().map(|r| in_force(r, samples)).collect();
+        let columns: Vec<Vec<&str>> = runs.iter().map(|r| decision_column(r, samples, &hyps)).collect();
         write_with(csv, |w| {
             let mut out = csv::WriterBuilder::new()
                 .terminator(csv::Terminator::Any(b'\n'))
@@ -174,13 +168,7 @@ pub fn replay(a: &ReplayArgs) -> Result<()> {
             out.write_record(&header)?;
             for k in 0..samples {
                 let mut rec = vec![format!("{}", traj.t[k])];
-                for f in &forced {
-                    rec.push(match f[k] {
-                        None => String::new(),
-                        Some(None) => "undetermined".into(),
-                        Some(Some(i)) => names[i].to_string(),
-                    });
-                }
+                rec.extend(columns.iter().map(|c| c[k].to_string()));
                 out.write_record(&rec)?;
             }
             out.flush()

@@ -222,8 +222,8 @@ fn filter_of(d: &BankDesign, j: usize) -> Option<(&Discrete, &DVector<f64>)> {
 /// from one simulated fault-free run at that level (seed 0 of a stream of its own). Deterministic.
 ///
 /// Complexity: per cell and bank, O(H² · samples · n²) for H hypotheses and at most
-/// [`OUTLOOK_SAMPLES`] samples, plus one simulated run per cell; about 5 ms per bank and cell on the
-/// gravimeter (6001 samples).
+/// [`OUTLOOK_SAMPLES`] samples, plus one simulated run per cell; about 2 ms per assessed bank and
+/// cell on the gravimeter (6001 samples).
 pub fn outlook(plant: &Plant, faults: &[f64], levels: &[f64]) -> Result<Vec<BankOutlook>, OutlookError> {
     // At most OUTLOOK_SAMPLES samples of the run: a prediction, not a campaign.
     let mut short;

@@ -591,6 +591,24 @@ pub struct TrackSettings {
     pub every: usize,
 }
 
+/// After sample `k` (from the guard on): the state of the best-scoring track (`(score, state)`
+/// pairs) is accepted for this sample, and recorded as a decision at the decision instants.
+fn record_best(
+    k: usize,
+    s: &TrackSettings,
+    tracks: impl Iterator<Item = (f64, usize)>,
+    (decisions, per_sample): (&mut Vec<(usize, usize)>, &mut [Option<usize>]),
+) {
+    if k < s.guard {
+        return;
+    }
+    let best = tracks.max_by(|a, b| a.0.total_cmp(&b.0)).map_or(0, |t| t.1);
+    if (k - s.guard).is_multiple_of(s.every.max(1)) {
+        decisions.push((k, best));
+    }
+    per_sample[k] = Some(best);
+}
+
 struct Track {
     filter: KalmanFilter,
     mode: usize,
@@ -758,16 +776,12 @@ pub fn run_tracks(
         for t in tracks.iter_mut() {
             t.score += blocks[t.mode].r[t.col];
         }
-        if k >= s.guard {
-            let best = tracks
-                .iter()
-                .max_by(|a, b| a.score.total_cmp(&b.score))
-                .map_or(0, |t| t.mode);
-            if (k - s.guard).is_multiple_of(s.every.max(1)) {
-                decisions.push((k, best));
-            }
-            per_sample[k] = Some(best);
-        }
+        record_best(
+            k,
+            s,
+            tracks.iter().map(|t| (t.score, t.mode)),
+            (&mut decisions, &mut per_sample),
+        );
     }
     (decisions, per_sample)
 }
@@ -870,16 +884,12 @@ pub fn run_tracks_one_by_one(
             let r = t.filter.step(u[k], y[k]).unwrap_or(f64::INFINITY);
             t.score += t.filter.log_likelihood(r);
         }
-        if k >= s.guard {
-            let best = tracks
-                .iter()
-                .max_by(|a, b| a.score.total_cmp(&b.score))
-                .map_or(0, |t| t.mode);
-            if (k - s.guard).is_multiple_of(s.every.max(1)) {
-                decisions.push((k, best));
-            }
-            per_sample[k] = Some(best);
-        }
+        record_best(
+            k,
+            s,
+            tracks.iter().map(|t| (t.score, t.mode)),
+            (&mut decisions, &mut per_sample),
+        );
     }
     (decisions, per_sample)
 }

@@ -92,16 +92,20 @@ impl<'t> Cx<'t> {
         key: &'a str,
         allowed: &[&str],
     ) -> Option<Tbl<'a, 'i>> {
+        let tbl = self.any_table(v, key)?;
+        self.check_keys(tbl, allowed, "");
+        Some(tbl)
+    }
+
+    /// `v` as a table, its keys not checked yet (a table whose allowed keys depend on its `kind`:
+    /// the caller checks them once the kind is known).
+    pub(crate) fn any_table<'a, 'i>(&mut self, v: &'a Val<'i>, key: &'a str) -> Option<Tbl<'a, 'i>> {
         match v.get_ref() {
-            DeValue::Table(t) => {
-                let tbl = Tbl {
-                    table: t,
-                    at: v.span().start,
-                    key,
-                };
-                self.check_keys(tbl, allowed, "");
-                Some(tbl)
-            }
+            DeValue::Table(t) => Some(Tbl {
+                table: t,
+                at: v.span().start,
+                key,
+            }),
             _ => {
                 self.wrong_type(v, key, "a table");
                 None

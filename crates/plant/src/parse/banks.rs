@@ -135,15 +135,7 @@ pub(super) fn read_decision(
     kind: Option<BankKind>,
     known: &Known,
 ) -> Option<Decision> {
-    let DeValue::Table(table) = v.get_ref() else {
-        cx.table(v, key, &[]);
-        return None;
-    };
-    let t = Tbl {
-        table,
-        at: v.span().start,
-        key,
-    };
+    let t = cx.any_table(v, key)?;
     let kind = kind?; // an unknown kind was reported: its settings cannot be checked
     let sim = known.simulation.as_ref();
     let r = Rules {

@@ -182,15 +182,7 @@ pub(super) fn read_deviations(
 
 pub(super) fn read_switching(cx: &mut Cx<'_>, v: &Val<'_>, key: &str, known: &Known) -> Option<Switching> {
     const ALL: &[&str] = &["kind", "at", "period", "duty", "offset"];
-    let DeValue::Table(table) = v.get_ref() else {
-        cx.table(v, key, ALL);
-        return None;
-    };
-    let t = Tbl {
-        table,
-        at: v.span().start,
-        key,
-    };
+    let t = cx.any_table(v, key)?;
     let kind = cx
         .required(t, "kind")
         .and_then(|k| cx.choice(k, &join(key, "kind"), "switching kind", SWITCHING_KINDS));

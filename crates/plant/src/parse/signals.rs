@@ -228,15 +228,7 @@ pub(super) fn read_input_at(
         "interpolation",
         "terms",
     ];
-    let DeValue::Table(table) = v.get_ref() else {
-        cx.table(v, key, ALL);
-        return None;
-    };
-    let t = Tbl {
-        table,
-        at: v.span().start,
-        key,
-    };
+    let t = cx.any_table(v, key)?;
     let kinds: Vec<&str> = INPUT_KINDS
         .iter()
         .copied()
