@@ -47,13 +47,14 @@ struct IntervalBankLanes<L> {
 }
 
 impl<L: BoundingLanes> IntervalBankLanes<L> {
-    /// Every observer reset to the initial box (as in [`run_bank`]), then put in lanes by `lanes`.
+    /// Every observer reset to the initial box (as in [`run_bank`]), then put in lanes by `lanes`;
+    /// `None` when some observer cannot be (several inputs or outputs).
     fn new<O: BoundingObserver + Clone>(
         plant: &Plant,
         obs: &[O],
         dec: &IntervalDecision,
-        lanes: impl Fn(&O) -> L,
-    ) -> Self {
+        lanes: impl Fn(&O) -> Option<L>,
+    ) -> Option<Self> {
         let x_lo = DVector::from_vec(plant.initial.lo.clone());
         let x_hi = DVector::from_vec(plant.initial.hi.clone());
         let n = x_lo.len();
@@ -64,9 +65,9 @@ impl<L: BoundingLanes> IntervalBankLanes<L> {
                 let _ = o.reset(&x_lo, &x_hi);
                 lanes(&o)
             })
-            .collect();
+            .collect::<Option<_>>()?;
         let m = obs.len();
-        IntervalBankLanes {
+        Some(IntervalBankLanes {
             obs,
             reinit: dec.reinit,
             rule: dec.rule,
@@ -78,7 +79,7 @@ impl<L: BoundingLanes> IntervalBankLanes<L> {
             cons: vec![0; m],
             lo: vec![vec![0.0; n]; m],
             hi: vec![vec![0.0; n]; m],
-        }
+        })
     }
 
     /// The re-initialisations of lane `l` after sample `k`, as in [`run_bank`].
@@ -175,12 +176,12 @@ pub(crate) fn run_interval_block(plant: &Plant, design: &BankDesign, trajs: &[Tr
             std::array::from_fn(|l| &chunk[if l < chunk.len() { l } else { 0 }]);
         let runs = match (&design.observers, &design.bank.decision) {
             (Observers::Interval(obs), Decision::Interval(dec)) => {
-                let mut bank = IntervalBankLanes::new(plant, obs, dec, IntervalLanes::new);
-                run_lanes(&mut bank, &lanes, instants, dec.undetermined)
+                IntervalBankLanes::new(plant, obs, dec, IntervalLanes::new)
+                    .and_then(|mut bank| run_lanes(&mut bank, &lanes, instants, dec.undetermined))
             }
             (Observers::Tang(obs), Decision::TangInterval(dec)) => {
-                let mut bank = IntervalBankLanes::new(plant, obs, dec, TangLanes::new);
-                run_lanes(&mut bank, &lanes, instants, dec.undetermined)
+                IntervalBankLanes::new(plant, obs, dec, |o| Some(TangLanes::new(o)))
+                    .and_then(|mut bank| run_lanes(&mut bank, &lanes, instants, dec.undetermined))
             }
             _ => None,
         };

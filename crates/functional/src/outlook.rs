@@ -205,11 +205,11 @@ pub struct BankOutlook {
 }
 
 /// The point filter of hypothesis `j` in a bank: its model and gain (`None` for Kalman banks).
-fn filter_of(d: &BankDesign, j: usize) -> Option<(&Discrete, &DVector<f64>)> {
+fn filter_of(d: &BankDesign, j: usize) -> Option<(&Discrete, DVector<f64>)> {
     let gain = match &d.observers {
-        Observers::Luenberger(o) => o[j].gain(),
-        Observers::Interval(o) => o[j].gain(),
-        Observers::Tang(o) => o[j].gain(),
+        Observers::Luenberger(o) => o[j].gain().column(0).into_owned(),
+        Observers::Interval(o) => o[j].gain().column(0).into_owned(),
+        Observers::Tang(o) => o[j].gain().clone(),
         Observers::Kalman(_) => return None,
     };
     Some((&d.models[j], gain))
@@ -312,7 +312,9 @@ fn pairs(
     if filter_of(d, 0).is_none() {
         return out;
     }
-    let model = |i: usize| (&d.models[i].a, &d.models[i].b, &hyps[i].lti.h);
+    // One input: B's column.
+    let b: Vec<DVector<f64>> = d.models.iter().map(|m| m.b.column(0).into_owned()).collect();
+    let model = |i: usize| (&d.models[i].a, &b[i], &hyps[i].lti.h);
     // What the observers see of each hypothesis without disturbance or noise: its response to the
     // input its plant receives (u + c_i), plus its measurement offset (b_i + D c_i, as
     // `BankDesign::offsets`).
@@ -331,7 +333,7 @@ fn pairs(
         let Some((m, l)) = filter_of(d, j) else {
             continue;
         };
-        let f = (&m.a, &m.b, &hyps[j].lti.h, l);
+        let f = (&m.a, &b[j], &hyps[j].lti.h, &l);
         let half_width = match &d.observers {
             Observers::Interval(o) => Some(0.5 * o[j].steady_state().y),
             Observers::Tang(o) => Some(o[j].steady_state().y),

@@ -6,22 +6,25 @@
 //! (options, the disturbance box, complex poles) and the first failing check decides the error:
 //! the constructors call these in their documented order.
 
-use nalgebra::{Complex, RowDVector};
+use nalgebra::{Complex, DMatrix, Dim, Dyn, Matrix, RawStorage};
 
 use crate::discretise::Discrete;
 use crate::error::DesignError;
 use crate::luenberger::check_output;
 use crate::util::all_finite;
 
-/// The output row `H` is `1 × n` and finite, and the model's `A`, `B` and `e_int` are finite
-/// (`NonFinite { what: "model" }`). Returns the state dimension `n`.
-pub(crate) fn check_plant(model: &Discrete, h: &RowDVector<f64>) -> Result<usize, DesignError> {
+/// The output matrix `H` is `q × n` (q ≥ 1) and finite, and the model's `A`, `B` and `e_int` are
+/// finite (`NonFinite { what: "model" }`). Returns the state dimension `n` and `H` as a matrix.
+pub(crate) fn check_plant<R: Dim, S: RawStorage<f64, R, Dyn>>(
+    model: &Discrete,
+    h: &Matrix<f64, R, Dyn, S>,
+) -> Result<(usize, DMatrix<f64>), DesignError> {
     let n = model.n();
-    check_output(h, n)?;
+    let h = check_output(h, n)?;
     if !(all_finite(model.a.iter()) && all_finite(model.b.iter()) && all_finite(model.e_int.iter())) {
         return Err(DesignError::NonFinite { what: "model" });
     }
-    Ok(n)
+    Ok((n, h))
 }
 
 /// A bound or accuracy argument (the noise bound `V`, the model accuracy `model_rel_error`) is

@@ -1,6 +1,6 @@
 //! Exact zero-order-hold discretisation with a guaranteed bound on the one-step disturbance.
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Dim, Dyn, Matrix, RawStorage};
 
 use crate::error::DiscretiseError;
 use crate::util::{all_finite, norm_1};
@@ -21,8 +21,8 @@ pub const MAX_SCALED_NORM: f64 = 700.0;
 pub struct Discrete {
     /// `A = e^{F h}` (n × n).
     pub a: DMatrix<f64>,
-    /// `B = ∫₀ʰ e^{F s} ds · G` (n).
-    pub b: DVector<f64>,
+    /// `B = ∫₀ʰ e^{F s} ds · G` (n × r for r inputs; one column for one input).
+    pub b: DMatrix<f64>,
     /// `∫₀ʰ e^{F s} ds · E` (n × p): maps a constant disturbance to its one-step effect.
     pub e_int: DMatrix<f64>,
     /// An elementwise upper bound of `∫₀ʰ |e^{F s} E| ds` (n × p), guaranteed (see [`discretise`]).
@@ -87,7 +87,7 @@ impl DiscretiseOptions {
 ///
 /// # Arguments
 /// * `f`: the dynamics matrix `F`, n × n.
-/// * `g`: the input vector `G`, length n (one input).
+/// * `g`: the input matrix `G`, n × r (r ≥ 1 inputs; a vector of length n for one input).
 /// * `e`: the disturbance matrix `E`, n × p (p ≥ 0 disturbance channels).
 /// * `h`: the sampling period, finite and positive.
 ///
@@ -97,7 +97,7 @@ impl DiscretiseOptions {
 /// could overflow.
 ///
 /// # Complexity
-/// `O((n + p + 1)³)` for the matrix exponentials plus `O(N n² p)` for the bound.
+/// `O((n + r + p)³)` for the matrix exponentials plus `O(N n² p)` for the bound.
 ///
 /// # Example
 /// ```
@@ -120,9 +120,9 @@ impl DiscretiseOptions {
 /// 395–404 (the augmented-matrix construction); N. Higham, "The scaling and squaring method for
 /// the matrix exponential revisited", SIAM J. Matrix Anal. Appl. 26 (2005) 1179–1193 (the
 /// algorithm behind nalgebra's `exp`).
-pub fn discretise(
+pub fn discretise<C: Dim, S: RawStorage<f64, Dyn, C>>(
     f: &DMatrix<f64>,
-    g: &DVector<f64>,
+    g: &Matrix<f64, Dyn, C, S>,
     e: &DMatrix<f64>,
     h: f64,
 ) -> Result<Discrete, DiscretiseError> {
@@ -184,7 +184,7 @@ pub fn discretise(
 /// The [`Discrete`] model, or a [`DiscretiseError`].
 ///
 /// # Complexity
-/// `O((n + p + 1)³)` for the exponentials plus `O(N (n³ + n² p))` for the bound.
+/// `O((n + r + p)³)` for the exponentials plus `O(N (n³ + n² p))` for the bound.
 ///
 /// # Example
 /// ```
@@ -205,9 +205,9 @@ pub fn discretise(
 /// # Reference
 /// As [`discretise`]; the interval use of the bound follows F. Mazenc and O. Bernard, "Interval
 /// observers for linear time-invariant systems with disturbances", Automatica 47 (2011) 140–147.
-pub fn discretise_with(
+pub fn discretise_with<C: Dim, S: RawStorage<f64, Dyn, C>>(
     f: &DMatrix<f64>,
-    g: &DVector<f64>,
+    g: &Matrix<f64, Dyn, C, S>,
     e: &DMatrix<f64>,
     h: f64,
     options: &DiscretiseOptions,
@@ -223,10 +223,11 @@ pub fn discretise_with(
             found: f.shape(),
         });
     }
-    if g.nrows() != n {
+    let r = g.ncols();
+    if g.nrows() != n || r == 0 {
         return Err(DiscretiseError::Shape {
             what: "G",
-            expected: (n, 1),
+            expected: (n, r.max(1)),
             found: g.shape(),
         });
     }
@@ -256,11 +257,15 @@ pub fn discretise_with(
     }
 
     // Augmented matrix [[F, G, E], [0, 0, 0]].
-    let m = n + 1 + p;
+    let m = n + r + p;
     let mut aug = DMatrix::<f64>::zeros(m, m);
     aug.view_mut((0, 0), (n, n)).copy_from(f);
-    aug.view_mut((0, n), (n, 1)).copy_from(g);
-    aug.view_mut((0, n + 1), (n, p)).copy_from(e);
+    for i in 0..n {
+        for j in 0..r {
+            aug[(i, n + j)] = g[(i, j)];
+        }
+    }
+    aug.view_mut((0, n + r), (n, p)).copy_from(e);
     let norm = h * norm_1(&aug.abs());
     if !norm.is_finite() || norm > MAX_SCALED_NORM {
         return Err(DiscretiseError::StepTooLarge {
@@ -273,8 +278,8 @@ pub fn discretise_with(
         return Err(DiscretiseError::Overflow);
     }
     let a = big.view((0, 0), (n, n)).into_owned();
-    let b = big.view((0, n), (n, 1)).column(0).into_owned();
-    let e_int = big.view((0, n + 1), (n, p)).into_owned();
+    let b = big.view((0, n), (n, r)).into_owned();
+    let e_int = big.view((0, n + r), (n, p)).into_owned();
 
     // Majorant of |e^{Fs}|.
     let mut maj = f.abs();
@@ -324,10 +329,15 @@ impl Discrete {
     /// disturbance taken at the sample instant: `e_int = E` (a constant disturbance's one-step
     /// effect) and `e_abs = |E|` (exact). The shapes are the caller's to get right (the plant reader
     /// checks them). O(n p).
-    pub fn from_discrete(a: &DMatrix<f64>, b: &DVector<f64>, e: &DMatrix<f64>, h: f64) -> Discrete {
+    pub fn from_discrete<C: Dim, S: RawStorage<f64, Dyn, C>>(
+        a: &DMatrix<f64>,
+        b: &Matrix<f64, Dyn, C, S>,
+        e: &DMatrix<f64>,
+        h: f64,
+    ) -> Discrete {
         Discrete {
             a: a.clone(),
-            b: b.clone(),
+            b: DMatrix::from_fn(b.nrows(), b.ncols(), |i, j| b[(i, j)]),
             e_int: e.clone(),
             e_abs: e.abs(),
             step: h,
@@ -337,6 +347,11 @@ impl Discrete {
     /// State dimension `n`.
     pub fn n(&self) -> usize {
         self.a.nrows()
+    }
+
+    /// Number of inputs `r` (the columns of `B`).
+    pub fn inputs(&self) -> usize {
+        self.b.ncols()
     }
 
     /// Number of disturbance channels `p`.

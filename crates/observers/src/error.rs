@@ -111,6 +111,14 @@ pub enum PlacementError {
     /// The state dimension is zero.
     #[error("the state dimension is zero")]
     Empty,
+    /// A route that needs a single output was asked for with several.
+    #[error("the {route} route places the poles of a single-output pair; H has {outputs} rows")]
+    SeveralOutputs {
+        /// The route asked for.
+        route: Route,
+        /// The number of rows of `H`.
+        outputs: usize,
+    },
     /// An argument has the wrong shape.
     #[error("{what} is {}×{}, expected {}×{}", found.0, found.1, expected.0, expected.1)]
     Shape {

@@ -1,6 +1,6 @@
 //! The discrete-time interval observer in diagonalising coordinates (Mazenc–Bernard type).
 
-use nalgebra::{Complex, DMatrix, DVector, RowDVector};
+use nalgebra::{Complex, DMatrix, DVector, Dim, Dyn, Matrix, RawStorage};
 use wide::f64x4;
 
 use crate::checks::{check_non_negative, check_plant, check_pole, check_pole_count};
@@ -13,7 +13,7 @@ use crate::lanes::{
 };
 use crate::place::sylvester_form;
 use crate::rank::{default_rank_tolerance, observability_matrix};
-use crate::traits::{BoundingObserver, Consistency};
+use crate::traits::{BoundingObserver, Consistency, check_step_lengths};
 use crate::util::{
     all_finite, check_box, cond2, max_abs, neg_part, norm_inf, pos_part, rank_from_singular_values,
     singular_values,
@@ -67,8 +67,11 @@ pub struct SteadyState {
     pub z: DVector<f64>,
     /// `|T⁻¹| δz`: widths of the bounds on `x`.
     pub x: DVector<f64>,
-    /// `|H T⁻¹| δz + 2V`: width of the consistency interval of `y`.
+    /// `|H T⁻¹| δz + 2V`: width of the consistency interval of `y` (the widest output's when
+    /// there are several).
     pub y: f64,
+    /// The width of every output's consistency interval (q of them).
+    pub outputs: DVector<f64>,
 }
 
 /// The harmonic part of an interval observer's disturbance, projected on `z = T x`.
@@ -83,7 +86,9 @@ struct HarmonicTerm {
 
 /// A discrete-time interval observer for the sampled plant
 /// `x_{k+1} = A x_k + B u_k + w_k`, `y_k = H x_k + v_k`, with `w_k` in the box given by bounds on
-/// the disturbance `d(t)` (see [`Discrete::disturbance_box`]) and `|v_k| ≤ V`.
+/// the disturbance `d(t)` (see [`Discrete::disturbance_box`]) and `|v_k| ≤ V` componentwise; r
+/// inputs and q outputs (`B` n × r, `H` q × n, `M` and `L` n × q, `V` of q bounds; one of each in the
+/// paper's case, and every formula below reads the same with vectors).
 ///
 /// # Construction (diagonalising change of coordinates)
 /// For real, distinct, negative continuous-time design poles `λ_i`, let `μ_i = e^{λ_i h} ∈ (0, 1)`
@@ -118,7 +123,8 @@ struct HarmonicTerm {
 /// 1. reject non-finite `u_k`, `y_k` (state unchanged);
 /// 2. from the current bounds on `z_k`, the consistency interval
 ///    `[c⁺ z_lo − c⁻ z_hi − V, c⁺ z_hi − c⁻ z_lo + V]` with `c = H T⁻¹` (never wider than the one
-///    obtained from the x box); `y_k` is **tested before it is used**;
+///    obtained from the x box), one per output; `y_k` is **tested before it is used**, and is
+///    consistent when every output lies in its interval;
 /// 3. the bounds are updated with `u_k`, `y_k` to bounds on `z_{k+1}`, then on `x_{k+1}`.
 ///
 /// After `k` steps, [`bounds`](BoundingObserver::bounds) bound `x_k`. An inconsistent
@@ -155,15 +161,19 @@ pub struct IntervalObserver {
     t_inv_pos: DMatrix<f64>,
     t_inv_neg: DMatrix<f64>,
     t_inv_abs: DMatrix<f64>,
-    m: DVector<f64>,
-    gain: DVector<f64>,
-    tb: DVector<f64>,
-    tb_abs: DVector<f64>,
-    c: RowDVector<f64>,
-    c_mag: RowDVector<f64>,
-    c_pos: RowDVector<f64>,
-    c_neg: RowDVector<f64>,
-    v: f64,
+    /// n × q.
+    m: DMatrix<f64>,
+    gain: DMatrix<f64>,
+    /// n × r.
+    tb: DMatrix<f64>,
+    tb_abs: DMatrix<f64>,
+    /// q × n.
+    c: DMatrix<f64>,
+    c_mag: DMatrix<f64>,
+    c_pos: DMatrix<f64>,
+    c_neg: DMatrix<f64>,
+    /// The noise bound of every output.
+    v: DVector<f64>,
     w_lo: DVector<f64>,
     w_hi: DVector<f64>,
     /// T⁺ w_hi − T⁻ w_lo + |M| V and T⁺ w_lo − T⁻ w_hi − |M| V.
@@ -183,8 +193,8 @@ pub struct IntervalObserver {
     /// Row sums of a bound of |I − T⁻¹ T| and its ∞-norm.
     e_rowsum: DVector<f64>,
     e_norm: f64,
-    /// |H| · e_rowsum.
-    h_e: f64,
+    /// |H| · e_rowsum, per output.
+    h_e: DVector<f64>,
     gamma: f64,
     cond: f64,
     // State.
@@ -210,14 +220,19 @@ pub struct IntervalObserver {
     // Scratch.
     s1: DVector<f64>,
     s3: DVector<f64>,
+    y_lo: DVector<f64>,
+    y_hi: DVector<f64>,
 }
 
 /// The constants of an interval observer's step, as the step reads them: one value per run
 /// (`T = f64`, the observer's own) or splatted to every lane once (`T = f64x4`, its lanes), so that
-/// the step converts nothing. Matrices column-major.
+/// the step converts nothing. Matrices column-major, but `c⁺`, `c⁻`, `|c|` (q × n) row-major.
 #[derive(Debug, Clone, Default)]
 struct StepConsts<T> {
     n: usize,
+    /// Inputs r and outputs q.
+    inputs: usize,
+    outputs: usize,
     t_inv_abs: Vec<T>,
     t_inv_pos: Vec<T>,
     /// `−(T⁻¹)⁻` (exact), as [`gemv_sub`] takes it.
@@ -238,8 +253,9 @@ struct StepConsts<T> {
     e_rowsum: Vec<T>,
     /// `1 − ‖E‖∞`.
     one_e: T,
-    v: T,
-    h_e: T,
+    /// Per output.
+    v: Vec<T>,
+    h_e: Vec<T>,
     gamma: T,
     model_a: T,
     model_b: T,
@@ -251,10 +267,11 @@ impl IntervalObserver {
     ///
     /// # Arguments
     /// * `model`: the sampled plant (from [`discretise`](crate::discretise())).
-    /// * `h`: the 1 × n output row `H`.
+    /// * `h`: the q × n output matrix `H` (a row for one output).
     /// * `poles`: n continuous-time design poles, real, distinct and negative.
     /// * `d_lo`, `d_hi`: bounds of the p disturbance channels, `d_lo ≤ d(t) ≤ d_hi`.
-    /// * `v_bound`: the measurement-noise bound `V ≥ 0`.
+    /// * `v_bound`: the measurement-noise bound `V ≥ 0` (of every output; see
+    ///   [`with_noise_bounds`](Self::with_noise_bounds) for one bound per output).
     ///
     /// # Returns
     /// The observer, or a [`DesignError`]. Its bounds are the zero box until
@@ -285,9 +302,9 @@ impl IntervalObserver {
     ///
     /// # Reference
     /// Mazenc and Bernard (2011), see [`IntervalObserver`].
-    pub fn new<P: Copy + Into<Complex<f64>>>(
+    pub fn new<P: Copy + Into<Complex<f64>>, R: Dim, S: RawStorage<f64, R, Dyn>>(
         model: &Discrete,
-        h: &RowDVector<f64>,
+        h: &Matrix<f64, R, Dyn, S>,
         poles: &[P],
         d_lo: &DVector<f64>,
         d_hi: &DVector<f64>,
@@ -335,18 +352,76 @@ impl IntervalObserver {
     ///
     /// # Reference
     /// Mazenc and Bernard (2011); Bhattacharyya and de Souza (1982) for the Sylvester route.
-    pub fn with_options<P: Copy + Into<Complex<f64>>>(
+    pub fn with_options<P: Copy + Into<Complex<f64>>, R: Dim, S: RawStorage<f64, R, Dyn>>(
         model: &Discrete,
-        h: &RowDVector<f64>,
+        h: &Matrix<f64, R, Dyn, S>,
         poles: &[P],
         d_lo: &DVector<f64>,
         d_hi: &DVector<f64>,
         v_bound: f64,
         options: &IntervalOptions,
     ) -> Result<Self, DesignError> {
-        let n = check_plant(model, h)?;
+        let v = DVector::from_element(h.nrows(), v_bound);
+        Self::with_noise_bounds(model, h, poles, d_lo, d_hi, &v, options)
+    }
+
+    /// Design the interval observer of a plant with several outputs, each with its own noise bound
+    /// `|v_k,i| ≤ V_i`: as [`with_options`](Self::with_options) (which gives every output the same
+    /// bound), with `v_bound` of q entries. The rows of `M` are chosen as in
+    /// [`place_observer_with`](crate::place_observer_with) (far from the span of the rows before
+    /// them) and then normalised; a measurement is consistent when every output lies in its own
+    /// interval.
+    ///
+    /// # Errors
+    /// As [`with_options`](Self::with_options), and [`DesignError::Shape`] if `v_bound` does not
+    /// have one entry per row of `h`.
+    ///
+    /// # Complexity
+    /// `O(n³ q)`.
+    ///
+    /// # Example
+    /// ```
+    /// use nalgebra::{dmatrix, dvector};
+    /// use dyndiag_observers::{discretise, BoundingObserver, IntervalObserver, IntervalOptions};
+    ///
+    /// let f = dmatrix![0.0, 1.0; -2.0, -3.0];
+    /// let model = discretise(&f, &dmatrix![0.0, 0.0; 1.0, 1.0], &dmatrix![0.0; 1.0], 0.05).unwrap();
+    /// let h = dmatrix![1.0, 0.0; 0.0, 1.0];
+    /// let mut obs = IntervalObserver::with_noise_bounds(
+    ///     &model, &h, &[-4.0, -6.0], &dvector![-0.1], &dvector![0.1], &dvector![0.01, 0.02],
+    ///     &IntervalOptions::default(),
+    /// ).unwrap();
+    /// obs.reset(&dvector![-1.0, -1.0], &dvector![1.0, 1.0]).unwrap();
+    /// let (mut lo, mut hi) = ([0.0; 2], [0.0; 2]);
+    /// // The plant at rest at the origin, measured without noise, both inputs zero.
+    /// for _ in 0..400 {
+    ///     assert!(obs.step_vec(&[0.0, 0.0], &[0.0, 0.0], &mut lo, &mut hi).unwrap());
+    /// }
+    /// assert!(lo[1] <= 0.0 && 0.0 <= hi[1] && hi[1] - lo[1] < 0.5);
+    /// ```
+    pub fn with_noise_bounds<P: Copy + Into<Complex<f64>>, R: Dim, S: RawStorage<f64, R, Dyn>>(
+        model: &Discrete,
+        h: &Matrix<f64, R, Dyn, S>,
+        poles: &[P],
+        d_lo: &DVector<f64>,
+        d_hi: &DVector<f64>,
+        v_bound: &DVector<f64>,
+        options: &IntervalOptions,
+    ) -> Result<Self, DesignError> {
+        let (n, h) = check_plant(model, h)?;
+        let h = &h;
+        let q = h.nrows();
         let a = &model.a;
-        check_non_negative("V", v_bound)?;
+        if v_bound.nrows() != q {
+            return Err(DesignError::Shape {
+                what: "V",
+                expected: (q, 1),
+                found: v_bound.shape(),
+            });
+        }
+        for &v in v_bound.iter() {
+            check_non_negative("V", v)?;
+        }
         if !(options.max_cond.is_finite() && options.max_cond >= 1.0) {
             return Err(DesignError::BadBound {
                 what: "max_cond",
@@ -439,10 +514,16 @@ impl IntervalObserver {
             .sum();
         let model_w = delta * max_abs(model.e_int.as_slice()) * mid_sum;
         let t_rowsum = t_abs.column_sum();
-        let k_hi = &t_pos * &w_hi - &t_neg * &w_lo + &m_abs * v_bound + &t_rowsum * model_w;
-        let k_lo = &t_pos * &w_lo - &t_neg * &w_hi - &m_abs * v_bound - &t_rowsum * model_w;
+        // |M| V: with one output the product of a column and a number, as it always was.
+        let m_v = if q == 1 {
+            m_abs.column(0) * v_bound[0]
+        } else {
+            &m_abs * v_bound
+        };
+        let k_hi = &t_pos * &w_hi - &t_neg * &w_lo + &m_v + &t_rowsum * model_w;
+        let k_lo = &t_pos * &w_lo - &t_neg * &w_hi - &m_v - &t_rowsum * model_w;
         let w_mag = w_lo.zip_map(&w_hi, |l, u| l.abs().max(u.abs()));
-        let k_abs = &t_abs * &w_mag + &m_abs * v_bound + &t_rowsum * model_w;
+        let k_abs = &t_abs * &w_mag + &m_v + &t_rowsum * model_w;
         let lambda = DMatrix::from_diagonal(&mu);
         let residual = &t * a - &lambda * &t - &m * h;
         let r_abs =
@@ -457,7 +538,7 @@ impl IntervalObserver {
                 max: options.max_cond,
             });
         }
-        let h_e = h.abs().dot(&e_rowsum.transpose());
+        let h_e = DVector::from_fn(q, |k, _| h.row(k).abs().dot(&e_rowsum.transpose()));
         let c = h * &t_inv;
         // |H| |T⁻¹|: the magnitude behind c = H T⁻¹ (for the rounding allowance of c z).
         let c_mag = h.abs() * &t_inv_abs;
@@ -482,9 +563,11 @@ impl IntervalObserver {
         if allowance_gain.is_nan() || allowance_gain >= 0.5 {
             return Err(DesignError::RoundingAmplified { gain: allowance_gain });
         }
-        let everything_finite = [&k_hi, &k_lo, &k_abs, &tb, &gain, &t_rowsum]
+        let everything_finite = [&k_hi, &k_lo, &k_abs, &t_rowsum]
             .iter()
             .all(|v| all_finite(v.iter()))
+            && all_finite(tb.iter())
+            && all_finite(gain.iter())
             && all_finite(r_abs.iter())
             && all_finite(c.iter());
         if !everything_finite {
@@ -511,7 +594,7 @@ impl IntervalObserver {
             c_mag,
             c_pos,
             c_neg,
-            v: v_bound,
+            v: v_bound.clone(),
             w_lo,
             w_hi,
             k_hi,
@@ -543,6 +626,8 @@ impl IntervalObserver {
             consts: StepConsts::default(),
             s1: DVector::zeros(n),
             s3: DVector::zeros(n),
+            y_lo: DVector::zeros(q),
+            y_hi: DVector::zeros(q),
         }
         .with_consts())
     }
@@ -628,13 +713,13 @@ impl IntervalObserver {
         &self.t_inv
     }
 
-    /// `M = T L`.
-    pub fn m(&self) -> &DVector<f64> {
+    /// `M = T L` (n × q).
+    pub fn m(&self) -> &DMatrix<f64> {
         &self.m
     }
 
-    /// The observer gain `L = T⁻¹ M` (in original coordinates).
-    pub fn gain(&self) -> &DVector<f64> {
+    /// The observer gain `L = T⁻¹ M` (in original coordinates; n × q).
+    pub fn gain(&self) -> &DMatrix<f64> {
         &self.gain
     }
 
@@ -675,20 +760,34 @@ impl IntervalObserver {
     /// `O(n²)`.
     pub fn steady_state(&self) -> SteadyState {
         let dw = &self.w_hi - &self.w_lo;
-        let mut drive = self.t.abs() * dw + self.m.abs() * (2.0 * self.v);
+        let mut drive = self.t.abs() * dw + self.m.abs() * (&self.v * 2.0);
         if let Some(hm) = &self.harmonic {
             drive += hm.proj.max_width() + &hm.model * 2.0;
         }
         let z = drive.zip_map(&self.mu, |d, m| d / (1.0 - m));
         let x = &self.t_inv_abs * &z;
-        let y = self.c.abs().dot(&z.transpose()) + 2.0 * self.v;
-        SteadyState { z, x, y }
+        let outputs = DVector::from_fn(self.c.nrows(), |k, _| {
+            self.c.row(k).abs().dot(&z.transpose()) + 2.0 * self.v[k]
+        });
+        let y = outputs.max();
+        SteadyState { z, x, y, outputs }
     }
 
-    /// The consistency interval of the next measurement from the current z bounds (no scratch).
-    fn y_interval(&self) -> (f64, f64) {
+    /// The consistency interval of output `k`'s next measurement from the current z bounds (no
+    /// scratch).
+    fn y_interval(&self, k: usize) -> (f64, f64) {
         let (z, m) = ((&self.z_lo, &self.z_hi), &self.zmag);
-        by_dim!(self.n, N => self.consts.y_interval::<N>(z.0.as_slice(), z.1.as_slice(), m.as_slice(), self.z_xinf))
+        by_dim!(self.n, N => self.consts.y_interval::<N>(z.0.as_slice(), z.1.as_slice(), m.as_slice(), self.z_xinf, k))
+    }
+
+    /// Number of inputs r.
+    pub fn inputs(&self) -> usize {
+        self.tb.ncols()
+    }
+
+    /// Number of outputs q.
+    pub fn outputs(&self) -> usize {
+        self.c.nrows()
     }
 
     /// Sets this sample's harmonic ranges (if any) into `h_lo`, `h_hi`, one value per run or
@@ -739,10 +838,12 @@ impl IntervalObserver {
             take(&mut self.zmag),
             take(&mut self.s1),
             take(&mut self.s3),
+            take(&mut self.y_lo),
+            take(&mut self.y_hi),
         ];
         let mut z_xinf = self.z_xinf;
         let r = {
-            let [z_lo, z_hi, x_lo, x_hi, zmag, s1, s3] = &mut v;
+            let [z_lo, z_hi, x_lo, x_hi, zmag, s1, s3, y_lo, y_hi] = &mut v;
             let mut st = IntervalState {
                 z_lo: z_lo.as_mut_slice(),
                 z_hi: z_hi.as_mut_slice(),
@@ -752,13 +853,42 @@ impl IntervalObserver {
                 z_xinf: &mut z_xinf,
                 s1: s1.as_mut_slice(),
                 s3: s3.as_mut_slice(),
+                y_lo: y_lo.as_mut_slice(),
+                y_hi: y_hi.as_mut_slice(),
             };
             f(self, &mut st)
         };
-        let [z_lo, z_hi, x_lo, x_hi, zmag, s1, s3] = v;
+        let [z_lo, z_hi, x_lo, x_hi, zmag, s1, s3, y_lo, y_hi] = v;
         (self.z_lo, self.z_hi, self.x_lo, self.x_hi) = (z_lo, z_hi, x_lo, x_hi);
         (self.zmag, self.z_xinf, self.s1, self.s3) = (zmag, z_xinf, s1, s3);
+        (self.y_lo, self.y_hi) = (y_lo, y_hi);
         r
+    }
+
+    /// One step on arguments of the right lengths: rejects non-finite ones (state unchanged),
+    /// then tests and updates; the intervals are left in `y_lo`, `y_hi`.
+    fn advance_checked(&mut self, u: &[f64], y: &[f64]) -> Result<bool, InputError> {
+        if !u.iter().all(|v| v.is_finite()) {
+            return Err(InputError::NonFinite { what: "u" });
+        }
+        if !y.iter().all(|v| v.is_finite()) {
+            return Err(InputError::NonFinite { what: "y" });
+        }
+        Self::harmonic_ranges(
+            &mut self.harmonic,
+            self.clock,
+            self.h_lo.as_mut_slice(),
+            self.h_hi.as_mut_slice(),
+        );
+        let consistent = self.with_state(|o, st| {
+            let h = (o.h_lo.as_slice(), o.h_hi.as_slice());
+            by_dim!(o.n, N => o.consts.advance::<N>(st, h, u, y))
+        });
+        let consistent = consistent != 0;
+        self.all_consistent &= consistent;
+        self.steps += 1;
+        self.clock += 1;
+        Ok(consistent)
     }
 
     /// Recompute the x box from the z box.
@@ -777,15 +907,19 @@ impl IntervalObserver {
 impl<T: Lanes> StepConsts<T> {
     /// The constants of `o`'s step, one value per run or splatted to every lane.
     fn of(o: &IntervalObserver) -> Self {
+        // c⁺, c⁻, |c| row-major: each output's row contiguous.
+        let rows = |c: &DMatrix<f64>| splat_all::<T>(c.transpose().as_slice());
         StepConsts {
             n: o.n,
+            inputs: o.tb.ncols(),
+            outputs: o.c.nrows(),
             t_inv_abs: splat_all(o.t_inv_abs.as_slice()),
             t_inv_pos: splat_all(o.t_inv_pos.as_slice()),
             t_inv_neg_neg: splat_all((-&o.t_inv_neg).as_slice()),
             r_abs: splat_all(o.r_abs.as_slice()),
-            c_pos: splat_all(o.c_pos.as_slice()),
-            c_neg: splat_all(o.c_neg.as_slice()),
-            c_mag: splat_all(o.c_mag.as_slice()),
+            c_pos: rows(&o.c_pos),
+            c_neg: rows(&o.c_neg),
+            c_mag: rows(&o.c_mag),
             mu: splat_all(o.mu.as_slice()),
             tb: splat_all(o.tb.as_slice()),
             tb_abs: splat_all(o.tb_abs.as_slice()),
@@ -797,23 +931,29 @@ impl<T: Lanes> StepConsts<T> {
             t_rowsum: splat_all(o.t_rowsum.as_slice()),
             e_rowsum: splat_all(o.e_rowsum.as_slice()),
             one_e: T::splat(1.0 - o.e_norm),
-            v: T::splat(o.v),
-            h_e: T::splat(o.h_e),
+            v: splat_all(o.v.as_slice()),
+            h_e: splat_all(o.h_e.as_slice()),
             gamma: T::splat(o.gamma),
             model_a: T::splat(o.model_a),
             model_b: T::splat(o.model_b),
         }
     }
 
-    /// The consistency interval of the next measurement from the bounds `z_lo`, `z_hi` of one run
-    /// or of lanes and their summary ([`z_summary`](Self::z_summary)):
-    /// `[c⁺ z_lo − c⁻ z_hi − V − s, c⁺ z_hi − c⁻ z_lo + V + s]` with the rounding allowance
-    /// `s = |H| e ‖x‖∞ + γ (|H| |T⁻¹| |z| + V)`. `O(n)`.
+    /// The consistency interval of output `k`'s next measurement from the bounds `z_lo`, `z_hi`
+    /// of one run or of lanes and their summary ([`z_summary`](Self::z_summary)):
+    /// `[c⁺ z_lo − c⁻ z_hi − V − s, c⁺ z_hi − c⁻ z_lo + V + s]` with `c` the k-th row of `H T⁻¹`,
+    /// `V` its noise bound and the rounding allowance `s = |H| e ‖x‖∞ + γ (|H| |T⁻¹| |z| + V)`.
+    /// `O(n)`.
     #[inline(always)]
-    fn y_interval<const N: usize>(&self, z_lo: &[T], z_hi: &[T], zmag: &[T], z_xinf: T) -> (T, T) {
+    fn y_interval<const N: usize>(&self, z_lo: &[T], z_hi: &[T], zmag: &[T], z_xinf: T, k: usize) -> (T, T) {
         let n = dim::<N>(self.n);
         let (z_lo, z_hi, zmag) = (&z_lo[..n], &z_hi[..n], &zmag[..n]);
-        let (c_pos, c_neg, c_mag) = (&self.c_pos[..n], &self.c_neg[..n], &self.c_mag[..n]);
+        let row = k * n..k * n + n;
+        let (c_pos, c_neg, c_mag) = (
+            &self.c_pos[row.clone()],
+            &self.c_neg[row.clone()],
+            &self.c_mag[row],
+        );
         let zero = T::splat(0.0);
         let (mut cz_lo, mut cz_hi, mut cz_mag) = (zero, zero, zero);
         for j in 0..n {
@@ -821,8 +961,8 @@ impl<T: Lanes> StepConsts<T> {
             cz_lo = cz_lo + (c_pos[j] * z_lo[j] - c_neg[j] * z_hi[j]);
             cz_mag = cz_mag + c_mag[j] * zmag[j];
         }
-        let v = self.v;
-        let slack = self.h_e * z_xinf + self.gamma * (cz_mag + v);
+        let v = self.v[k];
+        let slack = self.h_e[k] * z_xinf + self.gamma * (cz_mag + v);
         (cz_lo - v - slack, cz_hi + v + slack)
     }
 
@@ -870,21 +1010,29 @@ impl<T: Lanes> StepConsts<T> {
 
     /// One step of the bounds of one run or of lanes, in the order documented at
     /// [`IntervalObserver`]: the consistency interval of `y` from the current bounds, then the
-    /// bounds of the next state (with this sample's harmonic ranges `h_lo`, `h_hi`). Returns the
-    /// lanes in which `y` is consistent (bit `l`) and the interval. `O(n²)`, no allocation; for
-    /// `N > 0` every loop has constant bounds.
+    /// bounds of the next state (with this sample's harmonic ranges `h_lo`, `h_hi`), for the r
+    /// inputs `u` and q outputs `y`. Returns the lanes in which every output is consistent (bit
+    /// `l`); the intervals are left in `st.y_lo`, `st.y_hi`. `O(n² + n (r + q))`, no allocation;
+    /// for `N > 0` the loops over the state have constant bounds.
     #[inline(always)]
     fn advance<const N: usize>(
         &self,
         st: &mut IntervalState<'_, T>,
         (h_lo, h_hi): (&[T], &[T]),
-        u: T,
-        y: T,
-    ) -> (u32, T, T) {
+        u: &[T],
+        y: &[T],
+    ) -> u32 {
         let n = dim::<N>(self.n);
-        // 1. Consistency of y_k with the bounds on z_k.
-        let (y_lo, y_hi) = self.y_interval::<N>(st.z_lo, st.z_hi, st.zmag, *st.z_xinf);
-        let consistent = y.within(y_lo, y_hi);
+        let (r, q) = (self.inputs, self.outputs);
+        let (u, y) = (&u[..r], &y[..q]);
+        // 1. Consistency of y_k with the bounds on z_k, output by output.
+        let mut consistent = u32::MAX;
+        for (k, yk) in y.iter().enumerate() {
+            let (lo, hi) = self.y_interval::<N>(st.z_lo, st.z_hi, st.zmag, *st.z_xinf, k);
+            consistent &= yk.within(lo, hi);
+            st.y_lo[k] = lo;
+            st.y_hi[k] = hi;
+        }
 
         // 2. Allowances: Sylvester residual and model accuracy, applied to |x_k|.
         let (x_lo, x_hi, s3, s1) = (&st.x_lo[..n], &st.x_hi[..n], &mut st.s3[..n], &mut st.s1[..n]);
@@ -897,7 +1045,11 @@ impl<T: Lanes> StepConsts<T> {
         for &s in s3.iter() {
             s3_sum = s3_sum + s;
         }
-        let model = self.model_a * s3_sum + self.model_b * u.abs();
+        let mut u_sum = u[0].abs();
+        for &uj in &u[1..] {
+            u_sum = u_sum + uj.abs();
+        }
+        let model = self.model_a * s3_sum + self.model_b * u_sum;
 
         // 3. z_{k+1} bounds (with the harmonic disturbance's range at this sample, if any); the
         //    magnitude of z_k is its summary's (`max(|z_hi|, |z_lo|)`: the same either way round).
@@ -905,10 +1057,10 @@ impl<T: Lanes> StepConsts<T> {
         let (h_lo, h_hi, s1) = (&h_lo[..n], &h_hi[..n], &s1[..n]);
         let (mu, tb, tb_abs, m, m_abs) = (
             &self.mu[..n],
-            &self.tb[..n],
-            &self.tb_abs[..n],
-            &self.m[..n],
-            &self.m_abs[..n],
+            &self.tb[..n * r],
+            &self.tb_abs[..n * r],
+            &self.m[..n * q],
+            &self.m_abs[..n * q],
         );
         let (k_abs, k_hi, k_lo, t_rowsum) = (
             &self.k_abs[..n],
@@ -916,10 +1068,20 @@ impl<T: Lanes> StepConsts<T> {
             &self.k_lo[..n],
             &self.t_rowsum[..n],
         );
-        let (u_abs, y_abs) = (u.abs(), y.abs());
         for i in 0..n {
-            let common = tb[i] * u + m[i] * y;
-            let round = self.gamma * (mu[i] * zmag[i] + tb_abs[i] * u_abs + m_abs[i] * y_abs + k_abs[i]);
+            // Column j of T B (of M) starts at j n: with one input and one output these are the
+            // two products of the paper's case, in the same order.
+            let mut common = tb[i] * u[0];
+            let mut mag = mu[i] * zmag[i] + tb_abs[i] * u[0].abs();
+            for j in 1..r {
+                common = common + tb[j * n + i] * u[j];
+                mag = mag + tb_abs[j * n + i] * u[j].abs();
+            }
+            for k in 0..q {
+                common = common + m[k * n + i] * y[k];
+                mag = mag + m_abs[k * n + i] * y[k].abs();
+            }
+            let round = self.gamma * (mag + k_abs[i]);
             let slack = s1[i] + t_rowsum[i] * model + round;
             z_hi[i] = mu[i] * z_hi[i] + common + k_hi[i] + h_hi[i] + slack;
             z_lo[i] = mu[i] * z_lo[i] + common + k_lo[i] + h_lo[i] - slack;
@@ -927,7 +1089,7 @@ impl<T: Lanes> StepConsts<T> {
 
         // 4. x_{k+1} bounds.
         self.x_from_z::<N>(st);
-        (consistent, y_lo, y_hi)
+        consistent
     }
 }
 
@@ -942,6 +1104,9 @@ struct IntervalState<'a, T> {
     z_xinf: &'a mut T,
     s1: &'a mut [T],
     s3: &'a mut [T],
+    /// The consistency interval of every output (q).
+    y_lo: &'a mut [T],
+    y_hi: &'a mut [T],
 }
 
 impl BoundingObserver for IntervalObserver {
@@ -965,31 +1130,43 @@ impl BoundingObserver for IntervalObserver {
     /// See [`IntervalObserver`] for the exact order: test `y` against the current bounds, then
     /// update. `O(n²)`, no allocation.
     fn step(&mut self, u: f64, y: f64) -> Result<Consistency, InputError> {
-        if !u.is_finite() {
-            return Err(InputError::NonFinite { what: "u" });
-        }
-        if !y.is_finite() {
-            return Err(InputError::NonFinite { what: "y" });
-        }
-        Self::harmonic_ranges(
-            &mut self.harmonic,
-            self.clock,
-            self.h_lo.as_mut_slice(),
-            self.h_hi.as_mut_slice(),
-        );
-        let (consistent, y_lo, y_hi) = self.with_state(|o, st| {
-            let h = (o.h_lo.as_slice(), o.h_hi.as_slice());
-            by_dim!(o.n, N => o.consts.advance::<N>(st, h, u, y))
-        });
-        let consistent = consistent != 0;
-        self.all_consistent &= consistent;
-        self.steps += 1;
-        self.clock += 1;
+        check_step_lengths((self.inputs(), self.outputs()), &[u], &[y], &[])?;
+        let consistent = self.advance_checked(&[u], &[y])?;
         Ok(Consistency {
             consistent,
-            y_lo,
-            y_hi,
+            y_lo: self.y_lo[0],
+            y_hi: self.y_hi[0],
         })
+    }
+
+    fn inputs(&self) -> usize {
+        self.tb.ncols()
+    }
+
+    fn outputs(&self) -> usize {
+        self.c.nrows()
+    }
+
+    /// See [`IntervalObserver`]: every output tested against its interval, then the update.
+    /// `O(n² + n (r + q))`, no allocation.
+    fn step_vec(
+        &mut self,
+        u: &[f64],
+        y: &[f64],
+        y_lo: &mut [f64],
+        y_hi: &mut [f64],
+    ) -> Result<bool, InputError> {
+        check_step_lengths((self.inputs(), self.outputs()), u, y, &[y_lo, y_hi])?;
+        let consistent = self.advance_checked(u, y)?;
+        y_lo.copy_from_slice(self.y_lo.as_slice());
+        y_hi.copy_from_slice(self.y_hi.as_slice());
+        Ok(consistent)
+    }
+
+    fn output_bounds_vec(&self, y_lo: &mut [f64], y_hi: &mut [f64]) {
+        for k in 0..self.outputs().min(y_lo.len()).min(y_hi.len()) {
+            (y_lo[k], y_hi[k]) = self.y_interval(k);
+        }
     }
 
     fn bounds(&self) -> (&DVector<f64>, &DVector<f64>) {
@@ -997,7 +1174,7 @@ impl BoundingObserver for IntervalObserver {
     }
 
     fn output_bounds(&self) -> (f64, f64) {
-        self.y_interval()
+        self.y_interval(0)
     }
 
     fn consistent(&self) -> bool {
@@ -1059,6 +1236,9 @@ pub struct IntervalLanes {
     h_hi: Vec<f64x4>,
     s1: Vec<f64x4>,
     s3: Vec<f64x4>,
+    /// The consistency interval (one output).
+    y_lo: [f64x4; 1],
+    y_hi: [f64x4; 1],
     /// Scratch of a lane's reset.
     zl: DVector<f64>,
     zh: DVector<f64>,
@@ -1067,11 +1247,15 @@ pub struct IntervalLanes {
 }
 
 impl IntervalLanes {
-    /// Every lane in the state of `obs` (its bounds and clock). `O(n²)`.
-    pub fn new(obs: &IntervalObserver) -> Self {
+    /// Every lane in the state of `obs` (its bounds and clock), or `None` when `obs` has several
+    /// inputs or outputs (lanes take one of each). `O(n²)`.
+    pub fn new(obs: &IntervalObserver) -> Option<Self> {
+        if obs.inputs() != 1 || obs.outputs() != 1 {
+            return None;
+        }
         let splat = |v: &DVector<f64>| splat_all::<f64x4>(v.as_slice());
         let n = obs.n;
-        IntervalLanes {
+        Some(IntervalLanes {
             consts: StepConsts::of(obs),
             z_lo: splat(&obs.z_lo),
             z_hi: splat(&obs.z_hi),
@@ -1083,12 +1267,14 @@ impl IntervalLanes {
             h_hi: vec![f64x4::ZERO; n],
             s1: vec![f64x4::ZERO; n],
             s3: vec![f64x4::ZERO; n],
+            y_lo: [f64x4::ZERO],
+            y_hi: [f64x4::ZERO],
             zl: DVector::zeros(n),
             zh: DVector::zeros(n),
             zm: DVector::zeros(n),
             zs: DVector::zeros(n),
             obs: obs.clone(),
-        }
+        })
     }
 
     /// The sample index of the next measurement (every lane's).
@@ -1139,14 +1325,16 @@ impl BoundingLanes for IntervalLanes {
             z_xinf: &mut self.z_xinf,
             s1: &mut self.s1,
             s3: &mut self.s3,
+            y_lo: &mut self.y_lo,
+            y_hi: &mut self.y_hi,
         };
         let h = (self.h_lo.as_slice(), self.h_hi.as_slice());
-        let (consistent, y_lo, y_hi) = by_dim!(self.obs.n, N => self.consts.advance::<N>(&mut st, h, u, y));
+        let consistent = by_dim!(self.obs.n, N => self.consts.advance::<N>(&mut st, h, &[u], &[y]));
         self.obs.clock += 1;
         LanesConsistency {
             consistent,
-            y_lo,
-            y_hi,
+            y_lo: self.y_lo[0],
+            y_hi: self.y_hi[0],
         }
     }
 

@@ -2,7 +2,7 @@
 //! noise model (Van Loan), the filter Riccati equation (structure-preserving doubling) and the
 //! predictor-form filter.
 
-use nalgebra::{DMatrix, DVector, RowDVector};
+use nalgebra::{DMatrix, DVector, Dim, Dyn, Matrix, RawStorage, RowDVector};
 
 use crate::error::InputError;
 use crate::traits::PointObserver;
@@ -125,6 +125,39 @@ pub fn filter_riccati(
     q: &DMatrix<f64>,
     r: f64,
 ) -> Result<DMatrix<f64>, KalmanError> {
+    filter_riccati_outputs(a, c, q, &DMatrix::from_element(1, 1, r))
+}
+
+/// [`filter_riccati`] for q outputs: `C` q × n, `R` q × q symmetric positive definite (`E v vᵀ`).
+/// The same method, with `G = Cᵀ R⁻¹ C` (formed from the Cholesky factor of `R`) and the same
+/// residual check; with one output it is [`filter_riccati`], bit for bit.
+///
+/// # Errors
+/// As [`filter_riccati`], and [`KalmanError::Invalid`] for an `R` that is not symmetric or not
+/// positive definite.
+///
+/// # Complexity
+/// `O(n³ + n² q + q³)` per doubling step.
+///
+/// # Example
+/// ```
+/// use nalgebra::dmatrix;
+/// use dyndiag_observers::{filter_riccati_outputs, riccati_residual_outputs};
+///
+/// let a = dmatrix![0.9, 0.1; 0.0, 0.8];
+/// let c = dmatrix![1.0, 0.0; 0.0, 1.0];
+/// let (q, r) = (dmatrix![0.01, 0.0; 0.0, 0.02], dmatrix![0.1, 0.0; 0.0, 0.2]);
+/// let p = filter_riccati_outputs(&a, &c, &q, &r).unwrap();
+/// assert!(riccati_residual_outputs(&a, &c, &q, &r, &p) < 1e-14);
+/// ```
+pub fn filter_riccati_outputs<R: Dim, S: RawStorage<f64, R, Dyn>>(
+    a: &DMatrix<f64>,
+    c: &Matrix<f64, R, Dyn, S>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<DMatrix<f64>, KalmanError> {
+    let c = DMatrix::from_fn(c.nrows(), c.ncols(), |i, j| c[(i, j)]);
+    let outputs = c.nrows();
     let n = a.nrows();
     if a.ncols() != n {
         return Err(KalmanError::Shape {
@@ -133,11 +166,18 @@ pub fn filter_riccati(
             found: a.shape(),
         });
     }
-    if c.ncols() != n {
+    if c.ncols() != n || outputs == 0 {
         return Err(KalmanError::Shape {
             what: "C",
-            expected: (1, n),
+            expected: (outputs.max(1), n),
             found: c.shape(),
+        });
+    }
+    if r.shape() != (outputs, outputs) {
+        return Err(KalmanError::Shape {
+            what: "R",
+            expected: (outputs, outputs),
+            found: r.shape(),
         });
     }
     if q.shape() != (n, n) {
@@ -153,10 +193,16 @@ pub fn filter_riccati(
             why: "non-finite entry",
         });
     }
-    if !(r.is_finite() && r > 0.0) {
+    if !all_finite(r.iter()) || (0..outputs).any(|i| r[(i, i)] <= 0.0) {
         return Err(KalmanError::Invalid {
             what: "R",
             why: "the measurement noise variance must be finite and positive",
+        });
+    }
+    if (r - r.transpose()).amax() > 1e-12 * r.amax() {
+        return Err(KalmanError::Invalid {
+            what: "R",
+            why: "not symmetric",
         });
     }
     let qmax = q.amax();
@@ -168,7 +214,20 @@ pub fn filter_riccati(
     }
     let id = DMatrix::<f64>::identity(n, n);
     let mut ak = a.transpose();
-    let mut gk = c.transpose() * c / r;
+    let mut gk = if outputs == 1 {
+        c.transpose() * &c / r[(0, 0)]
+    } else {
+        // Cᵀ R⁻¹ C = (L⁻¹ C)ᵀ (L⁻¹ C) with R = L Lᵀ: symmetric by construction.
+        let chol = r.clone().cholesky().ok_or(KalmanError::Invalid {
+            what: "R",
+            why: "not positive definite",
+        })?;
+        let w = chol.l().solve_lower_triangular(&c).ok_or(KalmanError::Invalid {
+            what: "R",
+            why: "not positive definite",
+        })?;
+        w.transpose() * w
+    };
     let mut hk = q.clone();
     let mut converged = false;
     for _ in 0..100 {
@@ -198,7 +257,7 @@ pub fn filter_riccati(
             "no convergence in 100 doubling steps".into(),
         ));
     }
-    let res = riccati_residual(a, c, q, r, &hk);
+    let res = riccati_residual_outputs(a, &c, q, r, &hk);
     let scale = hk.amax().max(q.amax()).max(f64::MIN_POSITIVE);
     if res.is_nan() || res > 1e-8 * scale {
         return Err(KalmanError::Riccati(format!(
@@ -217,9 +276,30 @@ pub fn riccati_residual(
     r: f64,
     p: &DMatrix<f64>,
 ) -> f64 {
+    riccati_residual_outputs(a, c, q, &DMatrix::from_element(1, 1, r), p)
+}
+
+/// [`riccati_residual`] for q outputs (`C` q × n, `R` q × q); NaN when `C P Cᵀ + R` is singular.
+/// `O(n³ + q³)`.
+pub fn riccati_residual_outputs<R: Dim, S: RawStorage<f64, R, Dyn>>(
+    a: &DMatrix<f64>,
+    c: &Matrix<f64, R, Dyn, S>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    p: &DMatrix<f64>,
+) -> f64 {
+    let c = DMatrix::from_fn(c.nrows(), c.ncols(), |i, j| c[(i, j)]);
     let apc = a * p * c.transpose();
-    let s = (c * p * c.transpose())[(0, 0)] + r;
-    let rhs = a * p * a.transpose() + q - &apc * apc.transpose() / s;
+    let rhs = if c.nrows() == 1 {
+        let s = (&c * p * c.transpose())[(0, 0)] + r[(0, 0)];
+        a * p * a.transpose() + q - &apc * apc.transpose() / s
+    } else {
+        let s = &c * p * c.transpose() + r;
+        let Some(si) = s.try_inverse() else {
+            return f64::NAN;
+        };
+        a * p * a.transpose() + q - &apc * si * apc.transpose()
+    };
     (rhs - p).amax()
 }
 

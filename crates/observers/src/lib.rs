@@ -1,10 +1,14 @@
-//! Observers for functional diagnosis of single-input, single-output linear plants
+//! Observers for functional diagnosis of linear plants
 //!
 //! ```text
 //! ẋ = F x + G u + E d(t),    y = H x + v,    d_lo ≤ d(t) ≤ d_hi,  |v| ≤ V,
 //! ```
 //!
-//! sampled with period `h` and a zero-order hold on `u`. The crate is numerics only: it works on
+//! sampled with period `h` and a zero-order hold on `u`. The paper's plants have one input and one
+//! output; [`discretise`], [`place_observer`], [`LuenbergerObserver`], [`IntervalObserver`] and
+//! [`filter_riccati_outputs`] also take r inputs (`G` n × r) and q outputs (`H` q × n, one noise
+//! bound per output), through [`PointObserver::step_vec`] and [`BoundingObserver::step_vec`]; the
+//! lanes, [`KalmanFilter`] and [`TangObserver`] take one of each. The crate is numerics only: it works on
 //! nalgebra matrices (`DMatrix<f64>`, `DVector<f64>`, `RowDVector<f64>`) and knows nothing of
 //! file formats or plant descriptions.
 //!
@@ -12,7 +16,8 @@
 //!   one-step disturbance `w_k` ([`Discrete::disturbance_box`]);
 //! * [`is_observable`], [`is_controllable`] and the Kalman matrices and ranks behind them;
 //! * [`place_observer`] — eigenvalue assignment `eig(A − L H) = poles` by Ackermann's formula or
-//!   the Sylvester route, always verified;
+//!   the Sylvester route (with several outputs, rows chosen for a well-conditioned eigenvector
+//!   matrix), always verified;
 //! * [`LuenbergerObserver`] — predictor-form point observer with residual `r_k = y_k − H x̂_k`
 //!   ([`PointObserver`]);
 //! * [`IntervalObserver`] — discrete-time interval observer in diagonalising coordinates whose box
@@ -69,7 +74,8 @@ pub use error::{DesignError, DiscretiseError, InputError, PlacementError, RankEr
 pub use harmonic::{HarmonicBound, HarmonicForcing, PHASE_ROUNDING, ProjectedForcing};
 pub use interval::{IntervalLanes, IntervalObserver, IntervalOptions, SteadyState};
 pub use kalman::{
-    COLUMN_CHUNK, KalmanError, KalmanFilter, MAX_SCHEDULE_BYTES, filter_riccati, riccati_residual, van_loan,
+    COLUMN_CHUNK, KalmanError, KalmanFilter, MAX_SCHEDULE_BYTES, filter_riccati, filter_riccati_outputs,
+    riccati_residual, riccati_residual_outputs, van_loan,
 };
 pub use lanes::{BoundingLanes, LANES, Lanes, LanesConsistency};
 pub use luenberger::LuenbergerObserver;

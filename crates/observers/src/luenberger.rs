@@ -1,16 +1,17 @@
 //! The discrete-time Luenberger observer on the zero-order-hold model.
 
-use nalgebra::{Complex, DVector, RowDVector};
+use nalgebra::{Complex, DMatrix, DVector, Dim, Dyn, Matrix, RawStorage};
 
 use crate::discretise::Discrete;
 use crate::error::{DesignError, InputError};
 use crate::harmonic::HarmonicForcing;
 use crate::place::{Placement, PlacementOptions, place_observer_with};
-use crate::traits::PointObserver;
+use crate::traits::{PointObserver, check_step_lengths};
 use crate::util::{all_finite, check_vec, exp_complex};
 
 /// A Luenberger observer in *predictor* form on the sampled plant `x_{k+1} = A x_k + B u_k + w_k`,
-/// `y_k = H x_k + v_k`:
+/// `y_k = H x_k + v_k`, with r inputs and q outputs (`B` n × r, `H` q × n, `L` n × q; one of each
+/// in the paper's case):
 ///
 /// ```text
 /// r_k     = y_k − H x̂_k                       (residual, from the prediction of x_k)
@@ -26,12 +27,14 @@ use crate::util::{all_finite, check_vec, exp_complex};
 /// (see [`LuenbergerObserver::new`]).
 #[derive(Debug, Clone)]
 pub struct LuenbergerObserver {
-    a: nalgebra::DMatrix<f64>,
-    b: DVector<f64>,
-    h: RowDVector<f64>,
-    l: DVector<f64>,
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    h: DMatrix<f64>,
+    l: DMatrix<f64>,
     x: DVector<f64>,
     scratch: DVector<f64>,
+    /// The residual of a step with several outputs.
+    r: DVector<f64>,
     placement: Option<Placement>,
     /// The known part of a harmonic disturbance, fed forward (see [`LuenbergerObserver::with_forcing`]).
     forcing: Option<Box<HarmonicForcing>>,
@@ -48,9 +51,10 @@ impl LuenbergerObserver {
     ///
     /// # Arguments
     /// * `model`: the sampled plant (from [`discretise`](crate::discretise())).
-    /// * `h`: the 1 × n output row `H`.
+    /// * `h`: the q × n output matrix `H` (a row for one output).
     /// * `poles`: n continuous-time design poles `λ_i` (real, or complex in conjugate pairs);
-    ///   stable poles (`Re λ < 0`) give `|μ_i| < 1`.
+    ///   stable poles (`Re λ < 0`) give `|μ_i| < 1`. With several outputs they must be distinct
+    ///   (the Sylvester route of [`place_observer_with`]).
     ///
     /// # Returns
     /// The observer, or a [`DesignError`] (bad shape, non-finite `H`, placement failure).
@@ -80,13 +84,13 @@ impl LuenbergerObserver {
     /// D. G. Luenberger, "Observing the state of a linear system", IEEE Trans. Military
     /// Electronics 8 (1964) 74–80; G. Franklin, J. Powell, M. Workman, *Digital Control of
     /// Dynamic Systems*, 3rd ed., ch. 8 (prediction estimators).
-    pub fn new<P: Copy + Into<Complex<f64>>>(
+    pub fn new<P: Copy + Into<Complex<f64>>, R: Dim, S: RawStorage<f64, R, Dyn>>(
         model: &Discrete,
-        h: &RowDVector<f64>,
+        h: &Matrix<f64, R, Dyn, S>,
         poles: &[P],
     ) -> Result<Self, DesignError> {
         let n = model.n();
-        check_output(h, n)?;
+        let h = check_output(h, n)?;
         if poles.len() != n {
             return Err(DesignError::PoleCount {
                 expected: n,
@@ -94,8 +98,8 @@ impl LuenbergerObserver {
             });
         }
         let mu: Vec<Complex<f64>> = poles.iter().map(|&p| exp_complex(p.into(), model.step)).collect();
-        let placement = place_observer_with(&model.a, h, &mu, &PlacementOptions::default())?;
-        let mut obs = Self::from_gain(model, h, &placement.gain)?;
+        let placement = place_observer_with(&model.a, &h, &mu, &PlacementOptions::default())?;
+        let mut obs = Self::from_gain(model, &h, &placement.gain)?;
         obs.placement = Some(placement);
         Ok(obs)
     }
@@ -103,7 +107,8 @@ impl LuenbergerObserver {
     /// Build the observer from a given gain `L` (no placement, no check of stability).
     ///
     /// # Arguments
-    /// * `model`: the sampled plant; `h`: the output row; `l`: the gain (length n).
+    /// * `model`: the sampled plant; `h`: the output matrix (q × n, a row for one output); `l`:
+    ///   the gain (n × q, a vector for one output).
     ///
     /// # Returns
     /// The observer with a zero estimate, or a [`DesignError`] for bad shapes or values.
@@ -124,13 +129,18 @@ impl LuenbergerObserver {
     ///
     /// # Reference
     /// Luenberger (1964).
-    pub fn from_gain(model: &Discrete, h: &RowDVector<f64>, l: &DVector<f64>) -> Result<Self, DesignError> {
+    pub fn from_gain<R: Dim, S: RawStorage<f64, R, Dyn>, C: Dim, T: RawStorage<f64, Dyn, C>>(
+        model: &Discrete,
+        h: &Matrix<f64, R, Dyn, S>,
+        l: &Matrix<f64, Dyn, C, T>,
+    ) -> Result<Self, DesignError> {
         let n = model.n();
-        check_output(h, n)?;
-        if l.nrows() != n {
+        let h = check_output(h, n)?;
+        let q = h.nrows();
+        if l.shape() != (n, q) {
             return Err(DesignError::Shape {
                 what: "L",
-                expected: (n, 1),
+                expected: (n, q),
                 found: l.shape(),
             });
         }
@@ -143,23 +153,24 @@ impl LuenbergerObserver {
         Ok(LuenbergerObserver {
             a: model.a.clone(),
             b: model.b.clone(),
-            h: h.clone(),
-            l: l.clone(),
+            h,
+            l: DMatrix::from_fn(n, q, |i, j| l[(i, j)]),
             x: DVector::zeros(n),
             scratch: DVector::zeros(n),
+            r: DVector::zeros(q),
             placement: None,
             forcing: None,
             clock: 0,
         })
     }
 
-    /// The gain `L`.
-    pub fn gain(&self) -> &DVector<f64> {
+    /// The gain `L` (n × q).
+    pub fn gain(&self) -> &DMatrix<f64> {
         &self.l
     }
 
-    /// The sampled model the observer runs on: `(A, B, H)`.
-    pub fn model(&self) -> (&nalgebra::DMatrix<f64>, &DVector<f64>, &RowDVector<f64>) {
+    /// The sampled model the observer runs on: `(A, B, H)` (n × n, n × r, q × n).
+    pub fn model(&self) -> (&DMatrix<f64>, &DMatrix<f64>, &DMatrix<f64>) {
         (&self.a, &self.b, &self.h)
     }
 
@@ -212,23 +223,65 @@ impl LuenbergerObserver {
     }
 }
 
-pub(crate) fn check_output(h: &RowDVector<f64>, n: usize) -> Result<(), DesignError> {
-    if h.ncols() != n {
+/// `H` (q × n, q ≥ 1, finite) as a matrix.
+pub(crate) fn check_output<R: Dim, S: RawStorage<f64, R, Dyn>>(
+    h: &Matrix<f64, R, Dyn, S>,
+    n: usize,
+) -> Result<DMatrix<f64>, DesignError> {
+    let q = h.nrows();
+    if h.ncols() != n || q == 0 {
         return Err(DesignError::Shape {
             what: "H",
-            expected: (1, n),
+            expected: (q.max(1), n),
             found: h.shape(),
         });
     }
     if !all_finite(h.iter()) {
         return Err(DesignError::NonFinite { what: "H" });
     }
-    Ok(())
+    Ok(DMatrix::from_fn(q, n, |i, j| h[(i, j)]))
 }
 
 impl PointObserver for LuenbergerObserver {
     fn n(&self) -> usize {
         self.x.nrows()
+    }
+
+    fn inputs(&self) -> usize {
+        self.b.ncols()
+    }
+
+    fn outputs(&self) -> usize {
+        self.h.nrows()
+    }
+
+    /// `r = y − H x̂`, then `x̂ ← A x̂ + B u + L r`. `O(n² + n (r + q))`, no allocation.
+    fn step_vec(&mut self, u: &[f64], y: &[f64], r: &mut [f64]) -> Result<(), InputError> {
+        check_step_lengths((self.inputs(), self.outputs()), u, y, &[r])?;
+        if !u.iter().all(|v| v.is_finite()) {
+            return Err(InputError::NonFinite { what: "u" });
+        }
+        if !y.iter().all(|v| v.is_finite()) {
+            return Err(InputError::NonFinite { what: "y" });
+        }
+        if u.len() == 1 && y.len() == 1 {
+            r[0] = self.step(u[0], y[0])?;
+            return Ok(());
+        }
+        self.r.copy_from_slice(y);
+        self.r.gemv(-1.0, &self.h, &self.x, 1.0);
+        self.scratch.gemv(1.0, &self.a, &self.x, 0.0);
+        for (j, &uj) in u.iter().enumerate() {
+            self.scratch.axpy(uj, &self.b.column(j), 1.0);
+        }
+        self.scratch.gemv(1.0, &self.l, &self.r, 1.0);
+        if let Some(f) = self.forcing.as_mut() {
+            f.add_known(self.clock, &mut self.scratch);
+        }
+        std::mem::swap(&mut self.x, &mut self.scratch);
+        self.clock += 1;
+        r.copy_from_slice(self.r.as_slice());
+        Ok(())
     }
 
     fn reset(&mut self, x0: &DVector<f64>) -> Result<(), InputError> {
@@ -239,16 +292,17 @@ impl PointObserver for LuenbergerObserver {
 
     /// `r = y − H x̂`, then `x̂ ← A x̂ + B u + L r`; returns `r`. `O(n²)`, no allocation.
     fn step(&mut self, u: f64, y: f64) -> Result<f64, InputError> {
+        check_step_lengths((self.inputs(), self.outputs()), &[u], &[y], &[])?;
         if !u.is_finite() {
             return Err(InputError::NonFinite { what: "u" });
         }
         if !y.is_finite() {
             return Err(InputError::NonFinite { what: "y" });
         }
-        let r = y - self.h.dot(&self.x.transpose());
+        let r = y - self.h.row(0).dot(&self.x.transpose());
         self.scratch.gemv(1.0, &self.a, &self.x, 0.0);
-        self.scratch.axpy(u, &self.b, 1.0);
-        self.scratch.axpy(r, &self.l, 1.0);
+        self.scratch.axpy(u, &self.b.column(0), 1.0);
+        self.scratch.axpy(r, &self.l.column(0), 1.0);
         if let Some(f) = self.forcing.as_mut() {
             f.add_known(self.clock, &mut self.scratch);
         }

@@ -1,6 +1,7 @@
-//! Eigenvalue assignment for single-output observers: find `L` with `eig(A − L H) = poles`.
+//! Eigenvalue assignment for observers: find `L` with `eig(A − L H) = poles` (one or several
+//! outputs).
 
-use nalgebra::{Complex, DMatrix, DVector, RowDVector};
+use nalgebra::{Complex, DMatrix, DVector, Dim, Dyn, Matrix, RawStorage};
 
 use crate::error::{PlacementError, RankError, Route};
 use crate::rank::{default_rank_tolerance, observability_matrix};
@@ -49,8 +50,8 @@ impl PlacementOptions {
 /// A verified observer gain with its diagnostics.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Placement {
-    /// The gain `L` (length n).
-    pub gain: DVector<f64>,
+    /// The gain `L` (n × q: one column per output; one column for one output).
+    pub gain: DMatrix<f64>,
     /// The route that produced it.
     pub route: Route,
     /// 2-norm condition number of the matrix that route inverts (the observability matrix for
@@ -147,7 +148,8 @@ fn ackermann(a: &DMatrix<f64>, o: &DMatrix<f64>, poles: &Poles) -> Option<DVecto
 /// `T A − Λ T = M H`. Real poles give 1 × 1 blocks `λ`, pairs `a ± ib` give `[[a, −b], [b, a]]`.
 pub(crate) struct SylvesterForm {
     pub t: DMatrix<f64>,
-    pub m: DVector<f64>,
+    /// n × q: one row per row of `T`.
+    pub m: DMatrix<f64>,
 }
 
 /// Whether `A − λI` is numerically singular (relative smallest singular value below `64 n ε`).
@@ -181,13 +183,17 @@ fn near_eigenvalue(a: &DMatrix<f64>, lambda: Complex<f64>) -> Result<bool, Place
 
 pub(crate) fn sylvester_form(
     a: &DMatrix<f64>,
-    h: &RowDVector<f64>,
+    h: &DMatrix<f64>,
     reals: &[f64],
     pairs: &[Complex<f64>],
 ) -> Option<SylvesterForm> {
     let n = a.nrows();
+    let q = h.nrows();
     let mut t = DMatrix::zeros(n, n);
-    let mut m = DVector::zeros(n);
+    let mut m = DMatrix::zeros(n, q);
+    // With one output every row is determined up to its scale (`m_i` is a number); with several,
+    // `m_i` is chosen (see `FreeRows`) to keep `T` far from singular.
+    let mut free = FreeRows::new(n);
     let mut row = 0;
     for &r in reals {
         let mut s = a.transpose();
@@ -195,33 +201,130 @@ pub(crate) fn sylvester_form(
             s[(i, i)] -= r;
         }
         let x = s.lu().solve(&h.transpose())?;
+        let (x, mi) = if q == 1 {
+            (x.column(0).into_owned(), DVector::from_element(1, 1.0))
+        } else {
+            free.choose(&x, None)?
+        };
         let norm = x.norm();
         if !(norm.is_finite() && norm > 0.0) {
             return None;
         }
-        t.set_row(row, &(x.transpose() / norm));
-        m[row] = 1.0 / norm;
+        let tr = x / norm;
+        free.add(&tr);
+        t.set_row(row, &tr.transpose());
+        m.set_row(row, &(mi.transpose() / norm));
         row += 1;
     }
     for &p in pairs {
         let s = DMatrix::<Complex<f64>>::from_fn(n, n, |i, j| {
             Complex::new(a[(j, i)], 0.0) - if i == j { p } else { Complex::new(0.0, 0.0) }
         });
-        let rhs = DVector::<Complex<f64>>::from_fn(n, |i, _| Complex::new(h[i], 0.0));
-        let x = s.lu().solve(&rhs)?;
+        let rhs = DMatrix::<Complex<f64>>::from_fn(n, q, |i, k| Complex::new(h[(k, i)], 0.0));
+        let xc = s.lu().solve(&rhs)?;
+        let (x, mi) = if q == 1 {
+            (xc.column(0).into_owned(), DVector::from_element(1, 1.0))
+        } else {
+            let re = xc.map(|z| z.re);
+            let im = xc.map(|z| z.im);
+            let (_, mi) = free.choose(&re, Some(&im))?;
+            (&xc * mi.map(|v| Complex::new(v, 0.0)), mi)
+        };
         let norm = x.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
         if !(norm.is_finite() && norm > 0.0) {
             return None;
         }
+        let (re, im) = (x.map(|z| z.re / norm), x.map(|z| z.im / norm));
+        free.add(&re);
+        free.add(&im);
         for j in 0..n {
-            t[(row, j)] = x[j].re / norm;
-            t[(row + 1, j)] = x[j].im / norm;
+            t[(row, j)] = re[j];
+            t[(row + 1, j)] = im[j];
         }
-        m[row] = 1.0 / norm;
-        m[row + 1] = 0.0;
+        m.set_row(row, &(mi.transpose() / norm));
         row += 2;
     }
     Some(SylvesterForm { t, m })
+}
+
+/// The greedy choice of the free rows `m_i` of `M` when there are several outputs: each row of
+/// `T` is `(X m_i)ᵀ` for the solution `X = (Aᵀ − μ_i I)⁻¹ Hᵀ` (n × q), and `m_i` is chosen so that
+/// the new row, normalised, is as far as possible from the span of the rows chosen before (the
+/// largest singular value of the projection of `X`'s orthonormal range basis onto their
+/// orthogonal complement). It keeps `cond(T)` small in the spirit of the orthogonality objective
+/// of Kautsky, Nichols and Van Dooren (1985), one row at a time. `O(n² q)` per row.
+struct FreeRows {
+    basis: Vec<DVector<f64>>,
+}
+
+impl FreeRows {
+    fn new(n: usize) -> Self {
+        FreeRows {
+            basis: Vec::with_capacity(n),
+        }
+    }
+
+    /// The direction `m` (q) and `X m` for the real solution `re` (and, for a complex pole, the
+    /// imaginary part `im`: then both parts are taken into account).
+    fn choose(&self, re: &DMatrix<f64>, im: Option<&DMatrix<f64>>) -> Option<(DVector<f64>, DVector<f64>)> {
+        let (n, q) = re.shape();
+        let stacked = match im {
+            None => re.clone(),
+            Some(im) => {
+                let mut s = DMatrix::zeros(2 * n, q);
+                s.view_mut((0, 0), (n, q)).copy_from(re);
+                s.view_mut((n, 0), (n, q)).copy_from(im);
+                s
+            }
+        };
+        let svd = stacked.clone().svd(true, true);
+        let (u, vt) = (svd.u?, svd.v_t?);
+        let sv = &svd.singular_values;
+        let top = sv.iter().fold(0.0_f64, |m, s| m.max(*s));
+        if !(top.is_finite() && top > 0.0) {
+            return None;
+        }
+        let keep: Vec<usize> = (0..sv.len()).filter(|&k| sv[k] > 1e-10 * top).collect();
+        // The kept range basis, projected onto the complement of the chosen rows (both halves).
+        let mut pu = DMatrix::zeros(stacked.nrows(), keep.len());
+        for (c, &k) in keep.iter().enumerate() {
+            let mut col = u.column(k).into_owned();
+            for half in 0..stacked.nrows() / n {
+                let mut part = col.rows(half * n, n).into_owned();
+                for b in &self.basis {
+                    let d = b.dot(&part);
+                    part.axpy(-d, b, 1.0);
+                }
+                col.rows_mut(half * n, n).copy_from(&part);
+            }
+            pu.set_column(c, &col);
+        }
+        let inner = pu.svd(false, true);
+        let vt2 = inner.v_t?;
+        let best = (0..inner.singular_values.len())
+            .max_by(|&x, &y| inner.singular_values[x].total_cmp(&inner.singular_values[y]))?;
+        let y = vt2.row(best).transpose();
+        // m = V S⁻¹ y on the kept singular directions.
+        let mut mdir = DVector::zeros(q);
+        for (c, &k) in keep.iter().enumerate() {
+            mdir.axpy(y[c] / sv[k], &vt.row(k).transpose(), 1.0);
+        }
+        let x = re * &mdir;
+        all_finite(mdir.iter()).then_some((x, mdir))
+    }
+
+    /// Record a chosen (unit) row.
+    fn add(&mut self, row: &DVector<f64>) {
+        let mut v = row.clone();
+        for b in &self.basis {
+            let d = b.dot(&v);
+            v.axpy(-d, b, 1.0);
+        }
+        let norm = v.norm();
+        if norm > 1e-12 {
+            self.basis.push(v / norm);
+        }
+    }
 }
 
 /// Match computed eigenvalues to requested poles (greedy on the globally closest pair) and return
@@ -274,17 +377,17 @@ pub(crate) fn verify(
     Ok((matched, worst_ratio, worst))
 }
 
-/// Place the eigenvalues of `A − L H` at `poles` for a single-output pair `(A, H)`, with the default
+/// Place the eigenvalues of `A − L H` at `poles` for an output pair `(A, H)`, with the default
 /// [`PlacementOptions`]; returns only the gain. See [`place_observer_with`].
 ///
 /// # Arguments
 /// * `a`: n × n matrix (continuous- or discrete-time: this is plain eigenvalue assignment).
-/// * `h`: 1 × n output row.
+/// * `h`: q × n output matrix (a row for one output).
 /// * `poles`: n poles, real (`f64`) or complex (`nalgebra::Complex<f64>`); complex poles must come
 ///   in conjugate pairs.
 ///
 /// # Returns
-/// The gain `L` (length n), or a [`PlacementError`].
+/// The gain `L` (n × q), or a [`PlacementError`].
 ///
 /// # Guarantees
 /// Every returned gain has passed the eigenvalue check of [`place_observer_with`].
@@ -308,20 +411,21 @@ pub(crate) fn verify(
 /// J. Ackermann, "Der Entwurf linearer Regelungssysteme im Zustandsraum",
 /// Regelungstechnik 20 (1972) 297–300; S. P. Bhattacharyya and E. de Souza, "Pole assignment via
 /// Sylvester's equation", Systems & Control Letters 1 (1982) 261–263.
-pub fn place_observer<P: Copy + Into<Complex<f64>>>(
+pub fn place_observer<P: Copy + Into<Complex<f64>>, R: Dim, S: RawStorage<f64, R, Dyn>>(
     a: &DMatrix<f64>,
-    h: &RowDVector<f64>,
+    h: &Matrix<f64, R, Dyn, S>,
     poles: &[P],
-) -> Result<DVector<f64>, PlacementError> {
+) -> Result<DMatrix<f64>, PlacementError> {
     place_observer_with(a, h, poles, &PlacementOptions::default()).map(|p| p.gain)
 }
 
-/// Place the eigenvalues of `A − L H` at `poles` (single output), by Ackermann's formula or by the
-/// Sylvester route, and verify the result.
+/// Place the eigenvalues of `A − L H` at `poles`, by Ackermann's formula (one output) or by the
+/// Sylvester route (any number of outputs), and verify the result.
 ///
 /// # What it computes
-/// The unique `L ∈ ℝⁿ` with `eig(A − L H) = poles` (unique because `H` has one row and `(A, H)`
-/// is observable). Two routes:
+/// With one output, the unique `L ∈ ℝⁿ` with `eig(A − L H) = poles` (unique because `H` has one
+/// row and `(A, H)` is observable); with q outputs, one of the many `L ∈ ℝ^{n×q}` that place them,
+/// chosen for a well-conditioned eigenvector matrix. Two routes:
 ///
 /// * **Ackermann** on the dual pair `(Aᵀ, Hᵀ)`: `L = p(A) O⁻¹ e_n`, with `p` the desired
 ///   characteristic polynomial (multiplied out in real arithmetic) and
@@ -332,6 +436,10 @@ pub fn place_observer<P: Copy + Into<Complex<f64>>>(
 ///   unit 2-norm (row equilibration: the best cheap choice for `cond(T)`), then `L = T⁻¹ M`, so
 ///   `T (A − L H) T⁻¹ = Λ`. A conjugate pair `a ± ib` contributes the real and imaginary parts of
 ///   the complex row, with the real block `[[a, −b], [b, a]]` in `Λ` and `(m_i, 0)` in `M`.
+///   With q > 1 outputs `m_i` is a row of q numbers, chosen greedily so that each new row of `T`
+///   is as far as possible from the span of the rows before it (the largest singular value of
+///   the projection of the range of `(Aᵀ − λ_i I)⁻¹ Hᵀ` onto their complement); the only route
+///   for several outputs.
 ///
 /// With `options.route = None` (the default) the applicable routes are tried in increasing order
 /// of the condition number of the matrix they invert (`O`, resp. `T`), and the first gain that
@@ -345,7 +453,7 @@ pub fn place_observer<P: Copy + Into<Complex<f64>>>(
 ///
 /// # Arguments
 /// * `a`: n × n matrix (continuous or discrete time).
-/// * `h`: 1 × n output row.
+/// * `h`: q × n output matrix (a row for one output).
 /// * `poles`: n poles, real or complex in conjugate pairs.
 /// * `options`: route and tolerance.
 ///
@@ -361,7 +469,8 @@ pub fn place_observer<P: Copy + Into<Complex<f64>>>(
 /// is ever returned.
 ///
 /// # Complexity
-/// `O(n³)` per route (a few SVDs and LUs of n × n or 2n × 2n matrices, one Schur form).
+/// `O(n³)` per route (a few SVDs and LUs of n × n or 2n × 2n matrices, one Schur form), plus
+/// `O(n³ q)` for the choice of the rows with q > 1 outputs.
 ///
 /// # Example
 /// ```
@@ -380,9 +489,9 @@ pub fn place_observer<P: Copy + Into<Complex<f64>>>(
 ///
 /// # Reference
 /// Ackermann (1972); Bhattacharyya and de Souza (1982), as in [`place_observer`].
-pub fn place_observer_with<P: Copy + Into<Complex<f64>>>(
+pub fn place_observer_with<P: Copy + Into<Complex<f64>>, R: Dim, S: RawStorage<f64, R, Dyn>>(
     a: &DMatrix<f64>,
-    h: &RowDVector<f64>,
+    h: &Matrix<f64, R, Dyn, S>,
     poles: &[P],
     options: &PlacementOptions,
 ) -> Result<Placement, PlacementError> {
@@ -397,13 +506,16 @@ pub fn place_observer_with<P: Copy + Into<Complex<f64>>>(
             found: a.shape(),
         });
     }
-    if h.ncols() != n {
+    let q = h.nrows();
+    if h.ncols() != n || q == 0 {
         return Err(PlacementError::Shape {
             what: "H",
-            expected: (1, n),
+            expected: (q.max(1), n),
             found: h.shape(),
         });
     }
+    let h = DMatrix::from_fn(q, n, |i, j| h[(i, j)]);
+    let h = &h;
     if !all_finite(a.iter()) {
         return Err(PlacementError::NonFinite { what: "A" });
     }
@@ -434,7 +546,7 @@ pub fn place_observer_with<P: Copy + Into<Complex<f64>>>(
     let cond_o = so[0] / so[n - 1];
 
     // Sylvester applicability.
-    let sylvester = || -> Result<(DVector<f64>, f64), PlacementError> {
+    let sylvester = || -> Result<(DMatrix<f64>, f64), PlacementError> {
         let scale = poles
             .iter()
             .fold(norm_inf(a), |m, p| m.max(p.norm()))
@@ -478,16 +590,22 @@ pub fn place_observer_with<P: Copy + Into<Complex<f64>>>(
             })?;
         Ok((l, cond))
     };
-    let ackermann_gain = || -> Result<(DVector<f64>, f64), PlacementError> {
+    let ackermann_gain = || -> Result<(DMatrix<f64>, f64), PlacementError> {
+        if q > 1 {
+            return Err(PlacementError::SeveralOutputs {
+                route: Route::Ackermann,
+                outputs: q,
+            });
+        }
         ackermann(a, &o, &classified)
-            .map(|l| (l, cond_o))
+            .map(|l| (DMatrix::from_column_slice(n, 1, l.as_slice()), cond_o))
             .ok_or(PlacementError::Singular {
                 route: Route::Ackermann,
                 cond: cond_o,
             })
     };
 
-    let mut candidates: Vec<(Route, DVector<f64>, f64)> = Vec::new();
+    let mut candidates: Vec<(Route, DMatrix<f64>, f64)> = Vec::new();
     match options.route {
         Some(Route::Ackermann) => {
             let (l, c) = ackermann_gain()?;

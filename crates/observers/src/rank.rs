@@ -8,7 +8,7 @@
 //! this crate (n up to about 10), not for large systems, where a staircase (PBH-type) test is
 //! preferable.
 
-use nalgebra::{DMatrix, DVector, RowDVector};
+use nalgebra::{DMatrix, DVector, Dim, Dyn, Matrix, RawStorage};
 
 use crate::error::RankError;
 use crate::util::{all_finite, rank_from_singular_values, singular_values};
@@ -36,18 +36,18 @@ fn check_square(f: &DMatrix<f64>) -> Result<usize, RankError> {
     Ok(n)
 }
 
-/// The observability (Kalman) matrix `O = [H; H F; …; H F^{n−1}]` of a single-output pair.
+/// The observability (Kalman) matrix `O = [H; H F; …; H F^{n−1}]` of an output pair.
 ///
 /// # Arguments
 /// * `f`: n × n dynamics matrix (continuous or discrete time).
-/// * `h`: 1 × n output row.
+/// * `h`: q × n output matrix (a row for one output).
 ///
 /// # Returns
-/// The n × n matrix `O`, or a [`RankError`] for an empty, ill-shaped or non-finite argument, or
+/// The q n × n matrix `O` (blocks of q rows), or a [`RankError`] for an empty, ill-shaped or non-finite argument, or
 /// if the powers overflow.
 ///
 /// # Complexity
-/// `O(n³)`.
+/// `O(q n³)`.
 ///
 /// # Example
 /// ```
@@ -62,24 +62,28 @@ fn check_square(f: &DMatrix<f64>) -> Result<usize, RankError> {
 /// # Reference
 /// R. E. Kalman, "Mathematical description of linear dynamical systems", SIAM J. Control 1
 /// (1963) 152–192.
-pub fn observability_matrix(f: &DMatrix<f64>, h: &RowDVector<f64>) -> Result<DMatrix<f64>, RankError> {
+pub fn observability_matrix<R: Dim, S: RawStorage<f64, R, Dyn>>(
+    f: &DMatrix<f64>,
+    h: &Matrix<f64, R, Dyn, S>,
+) -> Result<DMatrix<f64>, RankError> {
     let n = check_square(f)?;
-    if h.ncols() != n {
+    let q = h.nrows();
+    if h.ncols() != n || q == 0 {
         return Err(RankError::Shape {
             what: "H",
-            expected: (1, n),
+            expected: (q.max(1), n),
             found: h.shape(),
         });
     }
     if !all_finite(h.iter()) {
         return Err(RankError::NonFinite { what: "H" });
     }
-    let mut o = DMatrix::zeros(n, n);
-    let mut row = h.clone();
+    let mut o = DMatrix::zeros(q * n, n);
+    let mut block = DMatrix::from_fn(q, n, |i, j| h[(i, j)]);
     for i in 0..n {
-        o.set_row(i, &row);
+        o.view_mut((i * q, 0), (q, n)).copy_from(&block);
         if i + 1 < n {
-            row = &row * f;
+            block = &block * f;
         }
     }
     if !all_finite(o.iter()) {
@@ -175,7 +179,11 @@ fn rank_of(m: &DMatrix<f64>, rtol: f64) -> Result<usize, RankError> {
 ///
 /// # Reference
 /// G. Golub and C. Van Loan, *Matrix Computations*, 4th ed., §5.4.1 (numerical rank by SVD).
-pub fn observability_rank(f: &DMatrix<f64>, h: &RowDVector<f64>, rtol: f64) -> Result<usize, RankError> {
+pub fn observability_rank<R: Dim, S: RawStorage<f64, R, Dyn>>(
+    f: &DMatrix<f64>,
+    h: &Matrix<f64, R, Dyn, S>,
+    rtol: f64,
+) -> Result<usize, RankError> {
     rank_of(&observability_matrix(f, h)?, rtol)
 }
 
@@ -234,7 +242,10 @@ pub fn controllability_rank(f: &DMatrix<f64>, g: &DVector<f64>, rtol: f64) -> Re
 ///
 /// # Reference
 /// Kalman (1963); numerical rank as in [`observability_rank`].
-pub fn is_observable(f: &DMatrix<f64>, h: &RowDVector<f64>) -> Result<bool, RankError> {
+pub fn is_observable<R: Dim, S: RawStorage<f64, R, Dyn>>(
+    f: &DMatrix<f64>,
+    h: &Matrix<f64, R, Dyn, S>,
+) -> Result<bool, RankError> {
     let n = f.nrows();
     Ok(observability_rank(f, h, default_rank_tolerance(n))? == n)
 }

@@ -485,7 +485,14 @@ impl TangObserver {
         v_bound: f64,
         options: &TangOptions,
     ) -> Result<Self, DesignError> {
-        let n = check_plant(model, h)?;
+        let (n, _) = check_plant(model, h)?;
+        if model.b.ncols() != 1 {
+            return Err(DesignError::Shape {
+                what: "B",
+                expected: (n, 1),
+                found: model.b.shape(),
+            });
+        }
         if let Some(f) = forcing
             && f.n() != n
         {
@@ -521,7 +528,7 @@ impl TangObserver {
         }
         let (w_lo, w_hi) = model.disturbance_box(d_lo, d_hi)?;
         let placement = place_observer_with(a, h, &mu, &options.placement)?;
-        let l = placement.gain.clone();
+        let l = placement.gain.column(0).into_owned();
 
         // The disturbance box as centre ± radius, with the model accuracy of its centre e_int·mid.
         let mid_sum: f64 = d_lo
@@ -740,7 +747,7 @@ impl TangObserver {
             n,
             horizon: k_h,
             a: a.clone(),
-            b: model.b.clone(),
+            b: model.b.column(0).into_owned(),
             h: h.clone(),
             h_abs,
             l_norm: max_abs(l.as_slice()),

@@ -122,7 +122,7 @@ fn interval_lanes_are_bit_identical_to_single_observers() {
             o.set_clock(17);
         }
         o.reset(&x0.0, &x0.1).unwrap();
-        let lanes = IntervalLanes::new(&o);
+        let lanes = IntervalLanes::new(&o).expect("one input, one output");
         assert_eq!(lanes.clock(), o.clock());
         compare(vec![o; LANES], lanes, 1500, 11 + u64::from(with_harmonics));
     }
