@@ -7,8 +7,9 @@
 //! sampled with period `h` and a zero-order hold on `u`. The paper's plants have one input and one
 //! output; [`discretise`], [`place_observer`], [`LuenbergerObserver`], [`IntervalObserver`] and
 //! [`filter_riccati_outputs`] also take r inputs (`G` n × r) and q outputs (`H` q × n, one noise
-//! bound per output), through [`PointObserver::step_vec`] and [`BoundingObserver::step_vec`]; the
-//! lanes, [`KalmanFilter`] and [`TangObserver`] take one of each. The crate is numerics only: it works on
+//! bound per output), through [`PointObserver::step_vec`] and [`BoundingObserver::step_vec`], and
+//! [`KalmanPredictor`] is the Kalman predictor of several outputs; the lanes, [`KalmanFilter`] and
+//! [`TangObserver`] take one of each. The crate is numerics only: it works on
 //! nalgebra matrices (`DMatrix<f64>`, `DVector<f64>`, `RowDVector<f64>`) and knows nothing of
 //! file formats or plant descriptions.
 //!
@@ -60,6 +61,7 @@ mod error;
 mod harmonic;
 mod interval;
 mod kalman;
+mod kalman_outputs;
 mod lanes;
 mod luenberger;
 mod optimise;
@@ -77,6 +79,7 @@ pub use kalman::{
     COLUMN_CHUNK, KalmanError, KalmanFilter, MAX_SCHEDULE_BYTES, filter_riccati, filter_riccati_outputs,
     riccati_residual, riccati_residual_outputs, van_loan,
 };
+pub use kalman_outputs::KalmanPredictor;
 pub use lanes::{BoundingLanes, LANES, Lanes, LanesConsistency};
 pub use luenberger::LuenbergerObserver;
 pub use nalgebra::Complex;

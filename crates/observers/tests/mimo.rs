@@ -8,9 +8,9 @@ mod common;
 
 use common::{SplitMix64, cond, random_stable};
 use dyndiag_observers::{
-    BoundingObserver, Complex, IntervalObserver, IntervalOptions, LuenbergerObserver, PlacementError,
-    PlacementOptions, PointObserver, Route, discretise, filter_riccati, filter_riccati_outputs,
-    place_observer, place_observer_with, riccati_residual_outputs,
+    BoundingObserver, Complex, IntervalObserver, IntervalOptions, KalmanFilter, KalmanPredictor,
+    LuenbergerObserver, PlacementError, PlacementOptions, PointObserver, Route, discretise, filter_riccati,
+    filter_riccati_outputs, place_observer, place_observer_with, riccati_residual_outputs,
 };
 use nalgebra::{DMatrix, DVector, RowDVector};
 use serde::Deserialize;
@@ -439,5 +439,119 @@ fn one_output_observers_built_from_a_matrix_are_the_single_output_observers_bit_
             lb.step_vec(&[u], &[y], &mut res).unwrap();
             assert_eq!(ra, res[0]);
         }
+    }
+}
+
+/// A standard normal number (Box–Muller).
+fn gauss(rng: &mut SplitMix64) -> f64 {
+    let (u1, u2) = (1.0 - rng.unit(), rng.unit());
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+/// A sample of N(0, Σ) through Σ's Cholesky factor.
+fn normal(rng: &mut SplitMix64, l: &DMatrix<f64>) -> DVector<f64> {
+    let z = DVector::from_fn(l.nrows(), |_, _| gauss(rng));
+    l * z
+}
+
+#[test]
+fn the_several_output_kalman_predictor_has_python_controls_gain() {
+    for case in golden().dlqe {
+        let (a, c, q, r) = (mat(&case.a), mat(&case.c), mat(&case.q), mat(&case.r));
+        let b = DMatrix::zeros(a.nrows(), 1);
+        let f = KalmanPredictor::new(&a, &b, &c, &q, &r).unwrap();
+        close(&format!("{}: K", case.name), f.gain(), &mat(&case.l), 1e-9);
+        close(&format!("{}: P", case.name), f.covariance(), &mat(&case.p), 1e-9);
+    }
+}
+
+#[test]
+fn with_one_output_the_kalman_predictor_is_the_single_output_filter() {
+    let mut rng = SplitMix64(11);
+    for n in 1..=5 {
+        let a = (random_stable(&mut rng, n, 0.5, 3.0) * 0.05).exp();
+        let b = rng.vector(n, -1.0, 1.0);
+        let c = rng.row(n, -1.0, 1.0);
+        let g = rng.matrix(n, n, -1.0, 1.0);
+        let q = &g * g.transpose() * 0.01 + DMatrix::identity(n, n) * 1e-4;
+        let r = rng.uniform(0.01, 0.5);
+        let p0 = DMatrix::identity(n, n);
+        let mut one = KalmanFilter::with_prior(&a, &b, &c, &q, r, &p0, 500).unwrap();
+        let bm = DMatrix::from_column_slice(n, 1, b.as_slice());
+        let cm = DMatrix::from_row_slice(1, n, c.as_slice());
+        let mut many =
+            KalmanPredictor::with_prior(&a, &bm, &cm, &q, &DMatrix::from_element(1, 1, r), &p0, 500).unwrap();
+        assert_eq!(one.schedule_len(), many.schedule_len(), "n = {n}");
+        let mut res = [0.0];
+        for k in 0..400 {
+            let (u, y) = ((k as f64 * 0.1).sin(), (k as f64 * 0.05).cos());
+            let r1 = one.step(u, y).unwrap();
+            many.step_vec(&[u], &[y], &mut res).unwrap();
+            assert!(
+                (r1 - res[0]).abs() <= 1e-10 * (1.0 + r1.abs()),
+                "n = {n}, step {k}: {r1} vs {}",
+                res[0]
+            );
+            let (l1, l2) = (one.log_likelihood(r1), many.log_likelihood_vec(&res));
+            assert!(
+                (l1 - l2).abs() <= 1e-9 * (1.0 + l1.abs()),
+                "n = {n}, step {k}: {l1} vs {l2}"
+            );
+        }
+    }
+}
+
+#[test]
+fn several_output_innovations_have_the_covariance_and_likelihood_the_predictor_states() {
+    let mut rng = SplitMix64(2026);
+    for case in 0..4 {
+        let (n, r_in, q_out) = (rng.int(2, 4), rng.int(1, 2), rng.int(2, 3));
+        let fam = family(&mut rng, n, r_in, q_out, 0);
+        let model = discretise(&fam.f, &fam.g, &fam.e, fam.h).unwrap();
+        let gq = rng.matrix(n, n, -1.0, 1.0);
+        let qn = &gq * gq.transpose() * 1e-3 + DMatrix::identity(n, n) * 1e-5;
+        let gr = rng.matrix(q_out, q_out, -1.0, 1.0);
+        let rn = &gr * gr.transpose() * 1e-2 + DMatrix::identity(q_out, q_out) * 1e-3;
+        let mut f = KalmanPredictor::new(&model.a, &model.b, &fam.c, &qn, &rn).unwrap();
+        let (lq, lr) = (
+            qn.clone().cholesky().unwrap().l(),
+            rn.clone().cholesky().unwrap().l(),
+        );
+        // Start from the steady-state distribution of the error: x₀ − x̂₀ ~ N(0, P).
+        let lp = f.covariance().clone().cholesky().unwrap().l();
+        let mut x = normal(&mut rng, &lp);
+        let steps = 40_000;
+        let mut sum = DMatrix::zeros(q_out, q_out);
+        let mut ll = 0.0;
+        let mut res = vec![0.0; q_out];
+        for k in 0..steps {
+            let u: Vec<f64> = (0..r_in)
+                .map(|j| ((j + 1) as f64 * 0.2 * k as f64 * fam.h).sin())
+                .collect();
+            let y = &fam.c * &x + normal(&mut rng, &lr);
+            f.step_vec(&u, y.as_slice(), &mut res).unwrap();
+            let rv = DVector::from_column_slice(&res);
+            sum += &rv * rv.transpose();
+            ll += f.log_likelihood_vec(&res);
+            x = &model.a * &x + &model.b * DVector::from_vec(u) + normal(&mut rng, &lq);
+        }
+        let s = f.innovation_covariance();
+        let emp = sum / steps as f64;
+        for i in 0..q_out {
+            let rel = (emp[(i, i)] - s[(i, i)]).abs() / s[(i, i)];
+            assert!(
+                rel < 0.05,
+                "case {case}: S[{i}][{i}] {} vs empirical {}",
+                s[(i, i)],
+                emp[(i, i)]
+            );
+        }
+        // E log N(r; 0, S) = −½ (ln det 2πS + q).
+        let expected = -0.5 * ((std::f64::consts::TAU * &s).determinant().ln() + q_out as f64);
+        let mean = ll / steps as f64;
+        assert!(
+            (mean - expected).abs() < 0.05 * (1.0 + expected.abs()),
+            "case {case}: {mean} vs {expected}"
+        );
     }
 }
