@@ -433,6 +433,10 @@ fn option_error(
 /// and per worker one run and one design — within [`dyndiag_plant::limits::MEMORY_BUDGET`]. The workers
 /// are as many as asked for, and no more than fit.
 pub fn plan(plant: &Plant, opts: &CampaignOptions) -> Result<Plan, CampaignError> {
+    // one input and one output only, so far (the simulator and the banks)
+    plant
+        .require_siso()
+        .map_err(|e| CampaignError::Model(dyndiag_plant::EvalError::Unsupported(e)))?;
     if plant.faults.is_empty() {
         return Err(CampaignError::NoFault);
     }
@@ -1259,7 +1263,7 @@ pub fn evaluate_in_blocks(
             sample_time: plant.simulation.sample_time,
             fault: plant.faults[0].name.clone(),
             faults: plant.faults.iter().map(|f| f.name.clone()).collect(),
-            noise_bound: plant.noise.bound(),
+            noise_bound: plant.noise[0].bound(),
             rng: "SplitMix64, Rng::for_run(fault_stream(seed, hypothesis), cell, run); normals by Box-Muller"
                 .into(),
         },

@@ -44,7 +44,7 @@ pub fn campaign_error(plant: &dyndiag_plant::Plant, e: CampaignError) -> anyhow:
 pub fn run(plant_path: &Path, opts: &CampaignOptions, out: &Path) -> Result<()> {
     let dir = OutDir::plan(out, &result_names(""))?;
     refuse_same_files(&[plant_path], &[Out::Dir(&dir)])?;
-    let plant = dyndiag_plant::Plant::load(plant_path).map_err(|d| anyhow!("{d}"))?;
+    let plant = crate::functional::load(plant_path)?;
     // Every option checked and the memory planned before any work; what is questionable but not
     // wrong (a deviation that zeroes or reverses a parameter) is said now and kept in results.json.
     let planned = dyndiag_campaign::plan(&plant, opts).map_err(|e| campaign_error(&plant, e))?;

@@ -13,8 +13,18 @@ use dyndiag_plant::Plant;
 
 use crate::output::{files, refuse_same_files, write_atomic, write_with};
 
+/// Read the plant of a command that simulates it or designs its banks (design, simulate, replay,
+/// evaluate): refused, after reading, when it has several inputs or outputs ([`require_siso`]).
 pub fn load(path: &Path) -> Result<Plant> {
-    Plant::load(path).map_err(|d| anyhow!("{d}"))
+    let plant = Plant::load(path).map_err(|d| anyhow!("{d}"))?;
+    require_siso(&plant)?;
+    Ok(plant)
+}
+
+/// The one check of the commands that simulate a plant or design its banks: those handle one input
+/// and one output only, so far ([`Plant::require_siso`]).
+pub fn require_siso(plant: &Plant) -> Result<()> {
+    plant.require_siso().map_err(|e| anyhow!(e))
 }
 
 /// Options of `dyndiag simulate`.
@@ -120,8 +130,7 @@ pub fn simulate(a: &SimulateArgs) -> Result<()> {
             .simulation
             .with_duration(d)
             .map_err(|e| anyhow!("--duration {d}: {e}"))?;
-        plant
-            .input
+        plant.inputs[0]
             .covers(&plant.simulation)
             .map_err(|e| anyhow!("--duration {d}: the input of {}: {e}", plant.file()))?;
     }
@@ -282,7 +291,7 @@ fn run_svg(o: &Outputs<'_>, a: &SimulateArgs, fault: Option<usize>) -> String {
         y: &o.traj.y,
         truth: &o.traj.truth,
         hypotheses: &names,
-        noise_bound: o.plant.noise.bound(),
+        noise_bound: o.plant.noise[0].bound(),
         banks: o
             .designs
             .iter()
@@ -409,8 +418,8 @@ pub fn design_cmd(path: &Path, faults: Option<&[f64]>, levels: &[f64]) -> Result
         "eig(F)"
     };
     for hy in &hyps {
-        let obs = dyndiag_observers::is_observable(&hy.lti.f, &hy.lti.h).unwrap_or(false);
-        let ctrl = dyndiag_observers::is_controllable(&hy.lti.f, &hy.lti.g).unwrap_or(false);
+        let obs = dyndiag_observers::is_observable(&hy.lti.f, &hy.lti.h_row()).unwrap_or(false);
+        let ctrl = dyndiag_observers::is_controllable(&hy.lti.f, &hy.lti.g_col()).unwrap_or(false);
         let eig = hy.lti.f.complex_eigenvalues();
         let eig: Vec<String> = eig.iter().map(|c| format!("{:.4}{:+.4}i", c.re, c.im)).collect();
         writeln!(
@@ -454,7 +463,7 @@ pub fn design_cmd(path: &Path, faults: Option<&[f64]>, levels: &[f64]) -> Result
         match &d.observers {
             Observers::Luenberger(obs) => {
                 for (hy, (o, m)) in hyps.iter().zip(obs.iter().zip(&d.models)) {
-                    let closed = &m.a - o.gain() * &hy.lti.h;
+                    let closed = &m.a - o.gain() * &hy.lti.h_row();
                     let eig: Vec<String> = closed
                         .complex_eigenvalues()
                         .iter()
@@ -544,6 +553,7 @@ fn print_outlook(
     }
     let banks = dyndiag_functional::outlook::outlook(plant, faults, levels).map_err(|e| match e {
         dyndiag_functional::outlook::OutlookError::Size(s, m) => anyhow!("--faults {s}: {m}"),
+        dyndiag_functional::outlook::OutlookError::Unsupported(m) => anyhow!(m),
     })?;
     writeln!(out)?;
     writeln!(

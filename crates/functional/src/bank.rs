@@ -533,14 +533,14 @@ pub fn design(
     for hy in hyps {
         let d = match plant.dt() {
             // a discrete-time model is its own sampled model
-            Some(_) => Discrete::from_discrete(&hy.lti.f, &hy.lti.g, &hy.lti.e, h),
-            None => {
-                discretise(&hy.lti.f, &hy.lti.g, &hy.lti.e, h).map_err(|source| BankError::Discretise {
+            Some(_) => Discrete::from_discrete(&hy.lti.f, &hy.lti.g_col(), &hy.lti.e, h),
+            None => discretise(&hy.lti.f, &hy.lti.g_col(), &hy.lti.e, h).map_err(|source| {
+                BankError::Discretise {
                     bank: bank.name.clone(),
                     hypothesis: hy.name.clone(),
                     source,
-                })?
-            }
+                }
+            })?,
         };
         models.push(d);
     }
@@ -561,13 +561,13 @@ pub fn design(
         .map_err(err(hy))
     };
     let zero = DVector::zeros(plant.m());
-    let v = plant.noise.bound();
+    let v = plant.noise[0].bound();
     let observers = match &bank.decision {
         Decision::Luenberger(dec) => Observers::Luenberger(
             hyps.iter()
                 .zip(&models)
                 .map(|(hy, m)| {
-                    let o = LuenbergerObserver::new(m, &hy.lti.h, &poles).map_err(err(hy))?;
+                    let o = LuenbergerObserver::new(m, &hy.lti.h_row(), &poles).map_err(err(hy))?;
                     match dec.disturbance {
                         PointDisturbance::None => Ok(o),
                         PointDisturbance::FeedForward => o.with_forcing(&forcing(hy)?).map_err(err(hy)),
@@ -580,11 +580,12 @@ pub fn design(
                 .zip(&models)
                 .map(|(hy, m)| match dec.disturbance {
                     IntervalDisturbance::AmplitudeSum => {
-                        IntervalObserver::new(m, &hy.lti.h, &poles, &(-&bound), &bound, v).map_err(err(hy))
+                        IntervalObserver::new(m, &hy.lti.h_row(), &poles, &(-&bound), &bound, v)
+                            .map_err(err(hy))
                     }
                     IntervalDisturbance::Harmonics => {
                         let f = forcing(hy)?;
-                        IntervalObserver::new(m, &hy.lti.h, &poles, &zero, &zero, v)
+                        IntervalObserver::new(m, &hy.lti.h_row(), &poles, &zero, &zero, v)
                             .and_then(|o| o.with_harmonics(&f))
                             .map_err(err(hy))
                     }
@@ -596,11 +597,11 @@ pub fn design(
                 .zip(&models)
                 .map(|(hy, m)| match dec.disturbance {
                     IntervalDisturbance::AmplitudeSum => {
-                        TangObserver::new(m, &hy.lti.h, &poles, &(-&bound), &bound, v).map_err(err(hy))
+                        TangObserver::new(m, &hy.lti.h_row(), &poles, &(-&bound), &bound, v).map_err(err(hy))
                     }
                     IntervalDisturbance::Harmonics => TangObserver::with_harmonics(
                         m,
-                        &hy.lti.h,
+                        &hy.lti.h_row(),
                         &poles,
                         &zero,
                         &zero,
@@ -637,12 +638,12 @@ pub fn design(
         models,
         observers,
         tuned: None,
-        feedthrough: hyps.first().map_or(0.0, |h| h.lti.d),
+        feedthrough: hyps.first().map_or(0.0, |h| h.lti.d00()),
         offsets: hyps
             .iter()
             .map(|h| Offsets {
                 input: h.offsets.input,
-                output: h.offsets.output + h.lti.d * h.offsets.input,
+                output: h.offsets.output + h.lti.d00() * h.offsets.input,
                 // the observers assume the full values
                 ramp: 0.0,
             })
@@ -792,7 +793,7 @@ pub(crate) fn run_bank_d0(plant: &Plant, design: &BankDesign, traj: &Trajectory,
     let (guard, every) = decision_instants(&design.bank.decision, h, samples);
     let x_lo = DVector::from_vec(plant.initial.lo.clone());
     let x_hi = DVector::from_vec(plant.initial.hi.clone());
-    let v = plant.noise.bound();
+    let v = plant.noise[0].bound();
     let mut decisions = Vec::new();
     let mut tr = trace.then(Trace::default);
     match (&design.observers, &design.bank.decision) {

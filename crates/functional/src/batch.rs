@@ -137,7 +137,7 @@ pub(crate) fn simulate_block(
     let samples = plant.simulation.samples();
     let h = sim.sample_time();
     let t: Vec<f64> = (0..samples).map(|k| k as f64 * h).collect();
-    let u: Vec<f64> = t.iter().map(|&t| plant.input.value(t)).collect();
+    let u: Vec<f64> = t.iter().map(|&t| plant.inputs[0].value(t)).collect();
     let common = Common { t: &t, u: &u };
     let mut spare: Vec<Trajectory> = Vec::new();
     for (chunk, outs) in rngs.chunks_mut(LANES).zip(out.chunks_mut(LANES)) {
@@ -256,9 +256,9 @@ fn simulate_lanes<const N: usize>(
         drive,
         bound,
     } = sim.noise_steps(plant);
-    let clip = plant.noise.clip;
+    let clip = plant.noise[0].clip;
     // One D for every hypothesis (the plant reader refuses a fault of D).
-    let d = sim.hypotheses()[0].lti.d;
+    let d = sim.hypotheses()[0].lti.d00();
     // The rotations depend on the harmonics' frequencies only: the same in every run.
     let rotation: Vec<(V, V)> = sim
         .rotations(&starts[0].terms)
@@ -273,7 +273,7 @@ fn simulate_lanes<const N: usize>(
                 a: (0..n * n).map(|k| a[(k % n) * n + k / n]).collect(),
                 b,
                 xi: (0..n * m).map(|k| xi[(k % n) * m + k / n]).collect(),
-                h: sim.hypotheses()[i].lti.h.iter().copied().collect(),
+                h: sim.hypotheses()[i].lti.h_row().iter().copied().collect(),
             }
         })
         .collect();
@@ -833,7 +833,7 @@ impl<const N: usize> LuenbergerLanes<N> {
             slot: 0,
             sum: vec![V::ZERO; obs.len()],
             rule: dec.rule.clone(),
-            v: plant.noise.bound(),
+            v: plant.noise[0].bound(),
         }
     }
 }

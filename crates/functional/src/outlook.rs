@@ -225,6 +225,7 @@ fn filter_of(d: &BankDesign, j: usize) -> Option<(&Discrete, &DVector<f64>)> {
 /// [`OUTLOOK_SAMPLES`] samples, plus one simulated run per cell; about 2 ms per assessed bank and
 /// cell on the gravimeter (6001 samples).
 pub fn outlook(plant: &Plant, faults: &[f64], levels: &[f64]) -> Result<Vec<BankOutlook>, OutlookError> {
+    plant.require_siso().map_err(OutlookError::Unsupported)?;
     // At most OUTLOOK_SAMPLES samples of the run: a prediction, not a campaign.
     let mut short;
     let plant = if plant.simulation.samples() > OUTLOOK_SAMPLES {
@@ -240,7 +241,9 @@ pub fn outlook(plant: &Plant, faults: &[f64], levels: &[f64]) -> Result<Vec<Bank
     };
     let samples = plant.simulation.samples();
     let h = plant.simulation.sample_time;
-    let u: Vec<f64> = (0..samples).map(|k| plant.input.value(k as f64 * h)).collect();
+    let u: Vec<f64> = (0..samples)
+        .map(|k| plant.inputs[0].value(k as f64 * h))
+        .collect();
     let centre = plant.initial.centre();
     let mut out: Vec<BankOutlook> = plant
         .banks
@@ -294,7 +297,7 @@ fn nuisance(plant: &Plant, hyps: &[Hypothesis], level: f64) -> Vec<f64> {
     // A stream of its own: never one of a campaign's runs (those use Rng::for_run(seed, …)).
     let traj = sim.run(plant, &settings, &mut Rng::new(0x6f75_746c_6f6f_6b00));
     // the observers take y − D u
-    let d = hyps.first().map_or(0.0, |h| h.lti.d);
+    let d = hyps.first().map_or(0.0, |h| h.lti.d00());
     traj.y.iter().zip(&traj.u).map(|(y, u)| y - d * u).collect()
 }
 
@@ -312,7 +315,9 @@ fn pairs(
     if filter_of(d, 0).is_none() {
         return out;
     }
-    let model = |i: usize| (&d.models[i].a, &d.models[i].b, &hyps[i].lti.h);
+    // the output row of every hypothesis (one output)
+    let rows: Vec<RowDVector<f64>> = hyps.iter().map(|h| h.lti.h_row()).collect();
+    let model = |i: usize| (&d.models[i].a, &d.models[i].b, &rows[i]);
     // What the observers see of each hypothesis without disturbance or noise: its response to the
     // input its plant receives (u + c_i), plus its measurement offset (b_i + D c_i, as
     // `BankDesign::offsets`).
@@ -331,7 +336,7 @@ fn pairs(
         let Some((m, l)) = filter_of(d, j) else {
             continue;
         };
-        let f = (&m.a, &m.b, &hyps[j].lti.h, l);
+        let f = (&m.a, &m.b, &rows[j], l);
         let half_width = match &d.observers {
             Observers::Interval(o) => Some(0.5 * o[j].steady_state().y),
             Observers::Tang(o) => Some(o[j].steady_state().y),
@@ -396,12 +401,15 @@ fn pairs(
 pub enum OutlookError {
     /// A fault size the plant's deviations refuse.
     Size(f64, String),
+    /// A plant the outlook cannot assess yet (several inputs or outputs, [`Plant::require_siso`]).
+    Unsupported(String),
 }
 
 impl std::fmt::Display for OutlookError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             OutlookError::Size(s, e) => write!(f, "fault size {s}: {e}"),
+            OutlookError::Unsupported(e) => f.write_str(e),
         }
     }
 }

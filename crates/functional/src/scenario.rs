@@ -12,7 +12,7 @@
 //! the switching instant.
 
 use dyndiag_plant::{Additive, FaultHypothesis, Lti, Plant, SwitchingRealisation};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, RowDVector};
 
 use crate::rng::Rng;
 
@@ -52,8 +52,23 @@ impl Offsets {
 /// written when `size` is `None`).
 ///
 /// A size at which a negative relative deviation would make its parameter zero or reverse its sign is
-/// refused ([`Plant::check_fault_size`], [`dyndiag_plant::EvalError::FaultSize`]).
+/// refused ([`Plant::check_fault_size`], [`dyndiag_plant::EvalError::FaultSize`]). So are, as
+/// [`dyndiag_plant::EvalError::Unsupported`], a plant of several inputs or outputs
+/// ([`Plant::require_siso`]) and additive faults that the simulator and the banks cannot run yet (a
+/// frozen sensor, a loss of an actuator's effect): every simulation and bank starts here.
 pub fn hypotheses(plant: &Plant, size: Option<f64>) -> Result<Vec<Hypothesis>, dyndiag_plant::EvalError> {
+    plant
+        .require_siso()
+        .map_err(dyndiag_plant::EvalError::Unsupported)?;
+    for (i, f) in plant.faults.iter().enumerate() {
+        if let Some(a @ (Additive::SensorFreeze { .. } | Additive::ActuatorLoss { .. })) = f.additive {
+            return Err(dyndiag_plant::EvalError::Unsupported(plant.fault_at(i).error(format!(
+                "the additive fault kind \"{}\" of fault hypothesis \"{}\" cannot be simulated or diagnosed yet (only \"sensor-bias\" and \"actuator-bias\")",
+                a.kind(),
+                f.name
+            ))));
+        }
+    }
     if let Some(s) = size {
         plant
             .check_fault_size(s)
@@ -69,17 +84,18 @@ pub fn hypotheses(plant: &Plant, size: Option<f64>) -> Result<Vec<Hypothesis>, d
         // an additive fault's size scales its written value (size 1: as written)
         let scale = size.unwrap_or(1.0);
         let offsets = match f.additive {
-            Some(Additive::SensorBias { size, ramp }) => Offsets {
+            Some(Additive::SensorBias { size, ramp, .. }) => Offsets {
                 input: 0.0,
                 output: size * scale,
                 ramp,
             },
-            Some(Additive::ActuatorBias { size, ramp }) => Offsets {
+            Some(Additive::ActuatorBias { size, ramp, .. }) => Offsets {
                 input: size * scale,
                 output: 0.0,
                 ramp,
             },
-            None => Offsets::default(),
+            // refused above
+            Some(Additive::SensorFreeze { .. } | Additive::ActuatorLoss { .. }) | None => Offsets::default(),
         };
         out.push(Hypothesis {
             name: f.name.clone(),
@@ -129,7 +145,7 @@ impl Stepper {
             }
             return Stepper {
                 a: lti.f.clone(),
-                b: lti.g.clone(),
+                b: lti.g_col(),
                 xi,
             };
         }
@@ -146,7 +162,7 @@ impl Stepper {
             m[(s + 1, s)] = -w;
         }
         for r in 0..n {
-            m[(r, dim - 1)] = lti.g[r];
+            m[(r, dim - 1)] = lti.g[(r, 0)];
         }
         let phi = (m * h).exp();
         Stepper {
@@ -349,7 +365,7 @@ impl Simulator {
                 .realise(plant.simulation.duration, &mut uni)
         });
         let x = plant.initial.realise(&mut uni);
-        let v = plant.noise.sigma * rng.normal();
+        let v = plant.noise[0].sigma * rng.normal();
         RunStart {
             terms,
             switching,
@@ -360,7 +376,7 @@ impl Simulator {
 
     /// The noise's autoregression over one sample and its bound.
     pub(crate) fn noise_steps(&self, plant: &Plant) -> NoiseSteps {
-        let noise = &plant.noise;
+        let noise = &plant.noise[0];
         let a_noise = (-std::f64::consts::TAU * noise.bandwidth * self.h).exp();
         NoiseSteps {
             a_noise,
@@ -389,14 +405,16 @@ impl Simulator {
             mut v,
         } = self.start(plant, s, rng);
         let samples = plant.simulation.samples();
-        let noise = &plant.noise;
+        let noise = &plant.noise[0];
         let NoiseSteps {
             a_noise,
             drive,
             bound,
         } = self.noise_steps(plant);
         // One D for every hypothesis (the plant reader refuses a fault of D).
-        let d = self.hyps[0].lti.d;
+        let d = self.hyps[0].lti.d00();
+        // the output row of every hypothesis (one output)
+        let rows: Vec<RowDVector<f64>> = self.hyps.iter().map(|h| h.lti.h_row()).collect();
         let mut out = Trajectory {
             t: Vec::with_capacity(samples),
             u: Vec::with_capacity(samples),
@@ -416,7 +434,7 @@ impl Simulator {
             let t = k as f64 * self.h;
             let active = switching.as_ref().is_some_and(|sw| sw.active(t));
             let truth = truth_of(active, s.fault);
-            let u = plant.input.value(t);
+            let u = plant.inputs[0].value(t);
             if noise.clip {
                 v = v.clamp(-bound, bound);
             } else if v.abs() > bound {
@@ -436,7 +454,7 @@ impl Simulator {
                 off.output *= f;
             }
             let u_plant = if off.input != 0.0 { u + off.input } else { u };
-            let mut y = (&self.hyps[truth].lti.h * &x)[0];
+            let mut y = (&rows[truth] * &x)[0];
             if d != 0.0 {
                 y += d * u_plant;
             }

@@ -224,7 +224,7 @@ pub fn augmented_model(
         let mut qd = DMatrix::zeros(nc, nc);
         qd.view_mut((n, n), (ng, ng)).copy_from(&qdg);
         let mut b_in = DVector::zeros(nc);
-        b_in.rows_mut(0, n).copy_from(&hy.lti.g);
+        b_in.rows_mut(0, n).copy_from(&hy.lti.g_col());
         (phi, qd, b_in)
     } else {
         let (phi, qd) = van_loan(&f, &qc, h)?;
@@ -232,7 +232,7 @@ pub fn augmented_model(
         let mut fg = DMatrix::zeros(nc + 1, nc + 1);
         fg.view_mut((0, 0), (nc, nc)).copy_from(&f);
         for r in 0..n {
-            fg[(r, nc)] = hy.lti.g[r];
+            fg[(r, nc)] = hy.lti.g[(r, 0)];
         }
         let eg = (fg * h).exp();
         (phi, qd, eg.view((0, nc), (nc, 1)).column(0).into_owned())
@@ -244,7 +244,7 @@ pub fn augmented_model(
     q.view_mut((0, 0), (nc, nc)).copy_from(&qd);
     let mut p0 = DMatrix::zeros(big, big);
     p0.view_mut((0, 0), (nc, nc)).copy_from(&p0c);
-    let noise = &plant.noise;
+    let noise = &plant.noise[0];
     let an = noise.correlation(h);
     a[(nc, nc)] = an;
     q[(nc, nc)] = noise.sigma * noise.sigma * (1.0 - an * an);
@@ -253,7 +253,7 @@ pub fn augmented_model(
     b.rows_mut(0, nc).copy_from(&b_in);
     let mut c = RowDVector::zeros(big);
     for r in 0..n {
-        c[r] = hy.lti.h[r];
+        c[r] = hy.lti.h[(0, r)];
     }
     c[nc] = 1.0;
     let mut x0 = DVector::zeros(big);
@@ -302,7 +302,7 @@ impl KalmanBank {
             let f = if off.is_zero() {
                 f
             } else {
-                f.with_offsets(off.input, off.output + hy.lti.d * off.input)
+                f.with_offsets(off.input, off.output + hy.lti.d00() * off.input)
             };
             models.push(m);
             filters.push(f);

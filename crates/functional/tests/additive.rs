@@ -76,12 +76,12 @@ fn an_actuator_bias_enters_the_plant_s_input() {
     for k in 0..traj.t.len() {
         assert_eq!(traj.truth[k], 1);
         assert!((&traj.x[k] - &x).amax() < 1e-10, "sample {k}");
-        let y = (&lti.h * &x)[0] + lti.d * (traj.u[k] + c);
+        let y = (&lti.h_row() * &x)[0] + lti.d00() * (traj.u[k] + c);
         assert!((traj.y[k] - y).abs() < 1e-10, "sample {k}");
         let t = k as f64 * h;
         let w = 0.2 * (std::f64::consts::TAU / 1.5 * t + 0.4).sin()
             + 0.1 * (std::f64::consts::TAU / 0.7 * t - 1.1).sin();
-        x = &lti.f * &x + &lti.g * (p.input.value(t) + c) + lti.e.column(0) * w;
+        x = &lti.f * &x + &lti.g_col() * (p.inputs[0].value(t) + c) + lti.e.column(0) * w;
     }
 }
 
@@ -93,7 +93,7 @@ fn the_biased_hypothesis_s_observers_take_the_bias_out() {
     let p = motor(0.15, 0.6, "switching = { kind = \"abrupt\", at = 0.0 }");
     let text_clip = |p: &Plant| {
         let mut p = p.clone();
-        p.noise.clip = true;
+        p.noise[0].clip = true;
         p
     };
     let p = text_clip(&p);

@@ -51,11 +51,11 @@ fn the_simulator_follows_the_discrete_recursion() {
     for k in 0..traj.t.len() {
         let lti = &hyps[traj.truth[k]].lti;
         let t = k as f64 * h;
-        let y = (&lti.h * &x)[0] + lti.d * traj.u[k];
+        let y = (&lti.h_row() * &x)[0] + lti.d00() * traj.u[k];
         worst = worst.max((traj.y[k] - y).abs()).max((&traj.x[k] - &x).amax());
         let w = 0.2 * (std::f64::consts::TAU / 1.5 * t + 0.4).sin()
             + 0.1 * (std::f64::consts::TAU / 0.7 * t - 1.1).sin();
-        x = &lti.f * &x + &lti.g * p.input.value(t) + lti.e.column(0) * w;
+        x = &lti.f * &x + &lti.g_col() * p.inputs[0].value(t) + lti.e.column(0) * w;
     }
     assert!(traj.truth.contains(&1), "the fault switched on");
     assert!(worst < 1e-10, "largest difference {worst:e}");
@@ -77,8 +77,8 @@ fn a_continuous_plant_and_its_discretisation_agree() {
     let cont = Plant::from_toml("c.toml", &strip(CONTINUOUS)).unwrap_or_else(|d| panic!("{d}"));
     let hyps = hypotheses(&cont, None).unwrap();
     let h = cont.simulation.sample_time;
-    let d0 = discretise(&hyps[0].lti.f, &hyps[0].lti.g, &hyps[0].lti.e, h).unwrap();
-    let d1 = discretise(&hyps[1].lti.f, &hyps[1].lti.g, &hyps[1].lti.e, h).unwrap();
+    let d0 = discretise(&hyps[0].lti.f, &hyps[0].lti.g_col(), &hyps[0].lti.e, h).unwrap();
+    let d1 = discretise(&hyps[1].lti.f, &hyps[1].lti.g_col(), &hyps[1].lti.e, h).unwrap();
     // entry = nominal + (s − 1)·10·(faulty − nominal): the nominal at s = 1, the faulty at s = 1.1
     let entry = |a: f64, b: f64| format!("\"{a:?} + (s - 1) * 10 * ({:?})\"", b - a);
     let rows: Vec<String> = (0..2)

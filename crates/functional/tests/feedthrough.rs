@@ -45,7 +45,7 @@ fn y_carries_the_feedthrough_and_the_true_output_row() {
             let ks = if a.truth[k] == 2 { 1.2 } else { 1.0 };
             let clean = ks * a.x[k][0];
             assert!(
-                (a.y[k] - clean).abs() <= p0.noise.bound() * (1.0 + 1e-12) + 1e-15,
+                (a.y[k] - clean).abs() <= p0.noise[0].bound() * (1.0 + 1e-12) + 1e-15,
                 "sample {k}: y − C x is the noise"
             );
         }

@@ -20,7 +20,7 @@ fn bank(p: &Plant, kind: BankKind) -> dyndiag_plant::Bank {
 #[test]
 fn the_nominal_interval_observers_contain_the_true_state_at_every_step() {
     let mut p = gravimeter();
-    p.noise.clip = true; // bounded noise: the guarantee's assumption
+    p.noise[0].clip = true; // bounded noise: the guarantee's assumption
     p.simulation.duration = 20.0;
     let hyps = hypotheses(&p, None).unwrap();
     let sim = Simulator::new(&p, hyps.clone());
@@ -88,7 +88,7 @@ fn luenberger_estimates_of_a_sample_are_those_its_residual_is_computed_from() {
     assert_eq!(trace.estimates[0][0].as_slice(), p.initial.centre().as_slice());
     for k in 0..traj.t.len() {
         for (i, hy) in hyps.iter().enumerate() {
-            let hx = hy.lti.h.dot(&trace.estimates[k][i].transpose());
+            let hx = hy.lti.h_row().dot(&trace.estimates[k][i].transpose());
             let r = traj.y[k] - hx;
             assert!(
                 (r - trace.residuals[k][i]).abs() <= 1e-12 * (1.0 + traj.y[k].abs()),

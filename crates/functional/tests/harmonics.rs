@@ -46,7 +46,7 @@ fn check_nominal_contains<O: BoundingObserver + Clone>(obs: &[O], p: &Plant, tra
 #[test]
 fn harmonic_interval_banks_contain_the_true_state() {
     let mut p = load("gravimeter-paper.toml");
-    p.noise.clip = true;
+    p.noise[0].clip = true;
     p.simulation.duration = 20.0;
     let hyps = hypotheses(&p, Some(0.1)).unwrap();
     let sim = Simulator::new(&p, hyps.clone());

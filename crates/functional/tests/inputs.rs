@@ -36,7 +36,7 @@ fn a_recorded_sine_replays_the_sine_run() {
     let rows: String = (0..sine.simulation.samples())
         .map(|k| {
             let t = k as f64 * h;
-            format!("{t:?},{:?}\n", sine.input.value(t))
+            format!("{t:?},{:?}\n", sine.inputs[0].value(t))
         })
         .collect();
     std::fs::write(dir.join("u.csv"), format!("t,u\n{rows}")).unwrap();
@@ -101,7 +101,7 @@ fn prbs_ramp_and_sum_drive_the_plant() {
             for (k, (&t, &u)) in traj.t.iter().zip(&traj.u).enumerate() {
                 assert_eq!(
                     u.to_bits(),
-                    p.input.value(t).to_bits(),
+                    p.inputs[0].value(t).to_bits(),
                     "{body}: run {r} sample {k}"
                 );
             }

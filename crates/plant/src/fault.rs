@@ -7,7 +7,7 @@ use std::str::FromStr;
 pub const SWITCHING_KINDS: &[&str] = &["abrupt", "periodic"];
 
 /// A fault to diagnose: parametric (Θ_i = Θ + ΔΘ_i, the deviations) or additive (a sensor or
-/// actuator bias), and when it is in force.
+/// actuator fault on one channel), and when it is in force.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FaultHypothesis {
     /// The hypothesis' name (unique; `"nominal"` is reserved for the fault-free plant).
@@ -17,57 +17,98 @@ pub struct FaultHypothesis {
     /// The deviated parameters, in file order, each with its deviation (empty for an additive
     /// fault).
     pub deviations: Vec<(String, Deviation)>,
-    /// An additive fault instead of deviations: a sensor or actuator bias.
+    /// An additive fault instead of deviations: a sensor or actuator fault on one channel.
     pub additive: Option<Additive>,
     /// When the fault is in force during a run.
     pub switching: Switching,
 }
 
 /// The kinds of additive faults, as written in `additive = { kind = ... }`.
-pub const ADDITIVE_KINDS: &[&str] = &["sensor-bias", "actuator-bias"];
+pub const ADDITIVE_KINDS: &[&str] = &["sensor-bias", "actuator-bias", "sensor-freeze", "actuator-loss"];
 
-/// An additive fault: a constant added to the measurement or to the plant's input while the fault is
-/// in force, reached at once or along a ramp (a drift). A campaign's fault size scales the written
-/// value (size 1: as written).
+/// An additive fault on one channel: an output (a sensor: `channel` indexes the plant's outputs, the
+/// rows of H) or an input (an actuator: `channel` indexes the inputs, the columns of G).
+///
+/// The biases add a constant while the fault is in force, reached at once or along a ramp (a drift);
+/// a campaign's fault size scales the written value (size 1: as written).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Additive {
-    /// y = H x + D u + b + v: the sensor reads `b` too much.
+    /// y_c = H_c x + D_c u + b + v_c: sensor `channel` reads `b` too much.
     SensorBias {
-        /// b, in the units of y.
+        /// The output, an index into the plant's outputs.
+        channel: usize,
+        /// b, in the units of that output.
         size: f64,
         /// Seconds from the fault's onset to the full size, linearly (0: at once).
         ramp: f64,
     },
-    /// The plant receives u + c instead of the commanded u (an actuator offset).
+    /// The plant receives u_c + c instead of the commanded u_c on input `channel` (an actuator offset).
     ActuatorBias {
-        /// c, in the units of u.
+        /// The input, an index into the plant's inputs.
+        channel: usize,
+        /// c, in the units of that input.
         size: f64,
         /// Seconds from the fault's onset to the full size, linearly (0: at once).
         ramp: f64,
+    },
+    /// Sensor `channel` holds the value it read at the fault's onset for as long as the fault is in
+    /// force (a stuck sensor).
+    SensorFreeze {
+        /// The output, an index into the plant's outputs.
+        channel: usize,
+    },
+    /// Input `channel` loses a fraction of its effect: the plant receives (1 − size)·u_c instead of
+    /// the commanded u_c while the fault is in force.
+    ActuatorLoss {
+        /// The input, an index into the plant's inputs.
+        channel: usize,
+        /// The fraction lost, in (0, 1] (1: the actuator has no effect).
+        size: f64,
     },
 }
 
 impl Additive {
-    /// The kind as written (`"sensor-bias"`, `"actuator-bias"`).
+    /// The kind as written (`"sensor-bias"`, `"actuator-bias"`, `"sensor-freeze"`, `"actuator-loss"`).
     pub fn kind(&self) -> &'static str {
         match self {
             Additive::SensorBias { .. } => "sensor-bias",
             Additive::ActuatorBias { .. } => "actuator-bias",
+            Additive::SensorFreeze { .. } => "sensor-freeze",
+            Additive::ActuatorLoss { .. } => "actuator-loss",
         }
     }
 
-    /// The ramp, seconds (0: the full size at once).
+    /// The ramp, seconds (0: the full size at once; always 0 for a freeze or a loss).
     pub fn ramp(&self) -> f64 {
         match *self {
             Additive::SensorBias { ramp, .. } | Additive::ActuatorBias { ramp, .. } => ramp,
+            Additive::SensorFreeze { .. } | Additive::ActuatorLoss { .. } => 0.0,
         }
     }
 
-    /// The value as written.
+    /// The value as written (`size`; 0 for a freeze, which has none).
     pub fn value(&self) -> f64 {
         match *self {
-            Additive::SensorBias { size, .. } | Additive::ActuatorBias { size, .. } => size,
+            Additive::SensorBias { size, .. }
+            | Additive::ActuatorBias { size, .. }
+            | Additive::ActuatorLoss { size, .. } => size,
+            Additive::SensorFreeze { .. } => 0.0,
         }
+    }
+
+    /// The channel: an output for a sensor fault, an input for an actuator fault.
+    pub fn channel(&self) -> usize {
+        match *self {
+            Additive::SensorBias { channel, .. }
+            | Additive::ActuatorBias { channel, .. }
+            | Additive::SensorFreeze { channel }
+            | Additive::ActuatorLoss { channel, .. } => channel,
+        }
+    }
+
+    /// Whether the fault is on a sensor (an output), not on an actuator (an input).
+    pub fn is_sensor(&self) -> bool {
+        matches!(self, Additive::SensorBias { .. } | Additive::SensorFreeze { .. })
     }
 }
 

@@ -2,13 +2,14 @@
 //! to diagnose (Section 3 of Lukoyanov, Kolesov, Gruzlikov, Tolmacheva, "Models of Dynamic Systems in
 //! Diagnostic Tasks", Symmetry 14 (2022) 1433).
 //!
-//! The model, single input and single output, x ∈ Rⁿ, w ∈ Rᵐ:
+//! The model, x ∈ Rⁿ, p inputs u ∈ Rᵖ, q outputs y ∈ R^q, w ∈ Rᵐ:
 //!
 //! ```text
 //! ẋ = F(Θ) x + G(Θ) u(t) + E(Θ) w(t),      y = H(Θ) x + D u(t) + v(t),      lo ≤ x(0) ≤ hi
 //! ```
 //!
-//! with Θ the named parameters (F, G, H may also be written A, B, C), w the disturbance channels
+//! (one input and one output, p = q = 1, unless the file names its `inputs` and `outputs`), with Θ
+//! the named parameters (F, G, H may also be written A, B, C), w the disturbance channels
 //! (sums of harmonics, |w_j| ≤ sum of the amplitudes), v band-limited Gaussian noise assumed bounded
 //! by V = k·σ, and fault hypotheses Θ_i = Θ + ΔΘ_i that switch on and off in time. A person writes
 //! it as a TOML file (`docs/plant-format.md`); [`Plant::from_toml`] and [`Plant::load`] check the whole file and report
@@ -97,8 +98,10 @@ use diagnostic::LineIndex;
 
 /// A plant file, read and checked.
 ///
-/// Built only by [`Plant::from_toml`] / [`Plant::load`], which guarantee: n ≥ 1 states; F n × n, G and
-/// H of n entries, E n × m with m = `disturbances.len()`; every matrix entry finite at the nominal
+/// Built only by [`Plant::from_toml`] / [`Plant::load`], which guarantee: n ≥ 1 states; p ≥ 1 inputs
+/// and q ≥ 1 outputs, named (`input_names`, `output_names`), each input with its signal (`inputs`)
+/// and each output with its noise (`noise`); F n × n, G n × p, H q × n, D q × p, E n × m with
+/// m = `disturbances.len()`; every additive fault's channel an input or output; every matrix entry finite at the nominal
 /// parameters and under every fault hypothesis (at its written size); every fault changes the matrices;
 /// every bank has n negative poles (distinct for interval banks). The public fields may be changed (a
 /// campaign may shorten `simulation.duration`); the methods never panic whatever they hold.
@@ -112,12 +115,18 @@ pub struct Plant {
     pub states: Vec<String>,
     parameters: Vec<(String, f64)>,
     model: model::Model,
-    /// The input u(t).
-    pub input: InputSignal,
+    /// The names of the inputs, p of them, in the order of the columns of G (`["u"]` when the file
+    /// names none).
+    pub input_names: Vec<String>,
+    /// The names of the outputs, q of them, in the order of the rows of H (`["y"]` when the file
+    /// names none).
+    pub output_names: Vec<String>,
+    /// The input signals u_j(t), one per input, in the order of `input_names`.
+    pub inputs: Vec<InputSignal>,
     /// The disturbance channels, in the order of the columns of E (possibly none).
     pub disturbances: Vec<Disturbance>,
-    /// The measurement-noise settings.
-    pub noise: Noise,
+    /// The measurement-noise settings, one per output, in the order of `output_names`.
+    pub noise: Vec<Noise>,
     /// The box of initial states.
     pub initial: InitialBox,
     /// The fault hypotheses, in file order.
@@ -356,6 +365,43 @@ impl Plant {
         self.model.m
     }
 
+    /// The number p of inputs (columns of G and D).
+    pub fn p(&self) -> usize {
+        self.model.p
+    }
+
+    /// The number q of outputs (rows of H and D).
+    pub fn q(&self) -> usize {
+        self.model.q
+    }
+
+    /// Whether the plant has one input and one output.
+    pub fn is_siso(&self) -> bool {
+        self.model.p == 1 && self.model.q == 1
+    }
+
+    /// `Ok` for a plant of one input and one output; otherwise the error of tools that handle only
+    /// those yet: "plant `motor2.toml` has 2 inputs and 2 outputs; simulation and banks of several
+    /// inputs or outputs are not supported yet".
+    pub fn require_siso(&self) -> Result<(), String> {
+        if self.is_siso() {
+            return Ok(());
+        }
+        let count = |k: usize, one: &str, many: &str| {
+            if k == 1 {
+                format!("1 {one}")
+            } else {
+                format!("{k} {many}")
+            }
+        };
+        Err(format!(
+            "plant `{}` has {} and {}; simulation and banks of several inputs or outputs are not supported yet",
+            self.source.file,
+            count(self.model.p, "input", "inputs"),
+            count(self.model.q, "output", "outputs")
+        ))
+    }
+
     /// The parameters and their nominal values, in file order.
     pub fn parameters(&self) -> &[(String, f64)] {
         &self.parameters
@@ -412,7 +458,7 @@ impl Plant {
         let (lti, bad) = self.model.eval(&values);
         if let Some((entry, value)) = bad.first() {
             return Err(EvalError::NonFinite {
-                entry: entry.name(self.model.names),
+                entry: entry.name(self.model.names, self.model.forms),
                 expression: self.model.expr(*entry).source().to_string(),
                 value: *value,
                 parameters: self
@@ -426,15 +472,18 @@ impl Plant {
         Ok(lti)
     }
 
-    /// The expression of entry (i, j) of a matrix: `matrix` is `'F'`, `'G'` (j ignored), `'H'` (i
-    /// ignored) or `'E'`; `None` outside the matrix.
+    /// The expression of entry (i, j) of a matrix: `matrix` is `'F'` (n × n), `'G'` (n × p: row i,
+    /// input j), `'H'` (q × n: output i, column j), `'E'` (n × m) or `'D'` (q × p); `None` outside the
+    /// matrix. With one input, `'G'` at (i, 0) is entry i of the input column; with one output, `'H'`
+    /// at (0, j) is entry j of the output row.
     pub fn entry(&self, matrix: char, i: usize, j: usize) -> Option<&Expr> {
-        let (n, m) = (self.model.n, self.model.m);
+        let (n, m, p, q) = (self.model.n, self.model.m, self.model.p, self.model.q);
         match matrix {
             'F' if i < n && j < n => self.model.f.get(i * n + j),
-            'G' => self.model.g.get(i),
-            'H' => self.model.h.get(j),
+            'G' if i < n && j < p => self.model.g.get(i * p + j),
+            'H' if i < q && j < n => self.model.h.get(i * n + j),
             'E' if i < n && j < m => self.model.e.get(i * m + j),
+            'D' if i < q && j < p => self.model.d.get(i * p + j),
             _ => None,
         }
     }

@@ -41,3 +41,10 @@ pub const MAX_STATES: usize = 64;
 /// filter; at H = 256 and n ≤ [`MAX_STATES`], N ≤ 578 and each matrix is at most 2.7 MB. At 10⁴
 /// harmonics one such matrix alone would be 3.2 GB and its exponential hours of computation.
 pub const MAX_HARMONICS: usize = 256;
+
+/// The most inputs, and the most outputs, a plant may have: 64 of each.
+///
+/// Derivation: G (n × p), H (q × n) and D (q × p) are dense; at p = q = [`MAX_STATES`] they are as
+/// large as F, and every tool that works with several inputs or outputs handles matrices of these
+/// dimensions as it handles F.
+pub const MAX_CHANNELS: usize = 64;

@@ -13,6 +13,7 @@ fn additive_faults_are_read() {
         (
             "additive = { kind = \"sensor-bias\", size = 0.002 }",
             Additive::SensorBias {
+                channel: 0,
                 size: 0.002,
                 ramp: 0.0,
             },
@@ -20,6 +21,7 @@ fn additive_faults_are_read() {
         (
             "additive = { kind = \"actuator-bias\", size = -0.1, ramp = 2.5 }",
             Additive::ActuatorBias {
+                channel: 0,
                 size: -0.1,
                 ramp: 2.5,
             },

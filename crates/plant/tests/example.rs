@@ -68,10 +68,10 @@ fn nominal_matrices_are_the_hand_computed_ones() {
             &[0.0, 0.0, -4000.0, -200.0],
         ],
     );
-    for (got, want) in lti.g.iter().zip([0.0, 0.0, 0.0, 800.0]) {
+    for (got, want) in lti.g_col().iter().zip([0.0, 0.0, 0.0, 800.0]) {
         assert!(close(*got, want));
     }
-    assert_eq!(lti.h, RowDVector::from_row_slice(&[1.0, 0.0, 0.0, 0.0]));
+    assert_eq!(lti.h_row(), RowDVector::from_row_slice(&[1.0, 0.0, 0.0, 0.0]));
     assert_matrix(&lti.e, &[&[1.0, 0.0], &[0.0, 0.0], &[0.0, 1.0], &[0.0, 0.0]]);
 }
 
@@ -109,7 +109,7 @@ fn the_fault_changes_ke_at_every_campaign_size() {
 fn the_other_settings() {
     let p = example();
     assert_eq!(
-        p.input,
+        p.inputs[0],
         InputSignal::Sine {
             amplitude: 0.5,
             frequency: 0.1,
@@ -133,8 +133,8 @@ fn the_other_settings() {
             "sea-heaving periods are 4-20 s"
         );
     }
-    assert!(close(p.noise.bound(), 1.5e-4));
-    assert!(!p.noise.clip);
+    assert!(close(p.noise[0].bound(), 1.5e-4));
+    assert!(!p.noise[0].clip);
     assert_eq!(p.initial.lo, [-0.005, -0.005, -0.05, -0.05]);
     assert_eq!(p.initial.hi, [0.005, 0.005, 0.05, 0.05]);
     assert_eq!(
@@ -221,7 +221,7 @@ fn f_is_hurwitz_and_observable_nominal_and_faulty() {
         for ev in eigenvalues(&lti.f) {
             assert!(ev.re < 0.0, "eigenvalue {ev} at {params:?}");
         }
-        assert_eq!(observability_rank(&lti.f, &lti.h), 4);
+        assert_eq!(observability_rank(&lti.f, &lti.h_row()), 4);
     }
     // the comments' values: -2.25 ± 2.22j, -22.54, -177.46
     let mut ev = eigenvalues(&p.matrices(p.parameters()).unwrap().f);
@@ -232,7 +232,7 @@ fn f_is_hurwitz_and_observable_nominal_and_faulty() {
     let mut zero = p.parameters().to_vec();
     zero.iter_mut().find(|(n, _)| n == "Ke").unwrap().1 = 0.0;
     let lti = p.matrices(&zero).unwrap();
-    assert!(observability_rank(&lti.f, &lti.h) < 4);
+    assert!(observability_rank(&lti.f, &lti.h_row()) < 4);
 }
 
 /// |H (jω I − F)⁻¹ b|.
@@ -256,7 +256,7 @@ fn response_sizes_stated_in_the_comments() {
     let nominal = p.matrices(p.parameters()).unwrap();
     let faulty = p.matrices(&p.parameters_with(Some(&p.faults[0]), None)).unwrap();
     let w_u = std::f64::consts::TAU * 0.1;
-    let y_u = 0.5 * gain(&nominal.f, &nominal.g, &nominal.h, w_u);
+    let y_u = 0.5 * gain(&nominal.f, &nominal.g_col(), &nominal.h_row(), w_u);
     assert!((0.022..0.028).contains(&y_u), "the input moves y by {y_u}");
     // the change of the response under the 10 % fault: |H((jω−F1)⁻¹ − (jω−F)⁻¹)G|·0.5, by difference of
     // the complex responses
@@ -265,7 +265,7 @@ fn response_sizes_stated_in_the_comments() {
         let a = DMatrix::from_fn(n, n, |i, j| {
             Complex::new(-lti.f[(i, j)], if i == j { w_u } else { 0.0 })
         });
-        let x = a.lu().solve(&lti.g.map(|x| Complex::new(x, 0.0))).unwrap();
+        let x = a.lu().solve(&lti.g_col().map(|x| Complex::new(x, 0.0))).unwrap();
         x[0] * 0.5
     };
     let dy = (response(&faulty) - response(&nominal)).norm();
@@ -275,7 +275,13 @@ fn response_sizes_stated_in_the_comments() {
     for (j, d) in p.disturbances.iter().enumerate() {
         let col = nominal.e.column(j).into_owned();
         for h in &d.harmonics {
-            worst += h.amplitude * gain(&nominal.f, &col, &nominal.h, std::f64::consts::TAU * h.frequency);
+            worst += h.amplitude
+                * gain(
+                    &nominal.f,
+                    &col,
+                    &nominal.h_row(),
+                    std::f64::consts::TAU * h.frequency,
+                );
         }
     }
     assert!(
@@ -295,15 +301,15 @@ fn envelope_width(p: &Plant, poles: &[f64]) -> (f64, f64) {
     for (i, l) in poles.iter().enumerate() {
         let a = &lti.f - DMatrix::identity(n, n) * *l;
         let inv = a.try_inverse().unwrap();
-        t.set_row(i, &(&lti.h * inv));
+        t.set_row(i, &(&lti.h_row() * inv));
     }
     let ti = t.clone().try_inverse().unwrap();
     let l = &ti * DVector::from_element(n, 1.0);
     let dw = DVector::from_iterator(2, p.disturbances.iter().map(|d| 2.0 * d.bound()));
-    let v = p.noise.bound();
+    let v = p.noise[0].bound();
     let te = (&t * &lti.e).abs();
     let tl = (&t * &l).abs();
-    let hti = (&lti.h * &ti).abs();
+    let hti = (&lti.h_row() * &ti).abs();
     let lam_inv = DMatrix::from_diagonal(&DVector::from_iterator(n, poles.iter().map(|l| -1.0 / l)));
     let wd = (&hti * &lam_inv * (te * dw))[0];
     let wv = (&hti * &lam_inv * (tl * (2.0 * v)))[0] + 2.0 * v;

@@ -72,22 +72,22 @@ fn prbs_holds_each_bit_for_its_time() {
         "kind = \"prbs\"\namplitude = 0.3\nbit_time = 0.05\norder = 7\nseed = 5\nstart = 1.0\noffset = 0.1",
     );
     let p = plant(&text);
-    let InputSignal::Prbs { ref sequence, .. } = p.input else {
-        panic!("{:?}", p.input)
+    let InputSignal::Prbs { ref sequence, .. } = p.inputs[0] else {
+        panic!("{:?}", p.inputs[0])
     };
     assert_eq!(sequence, &MSequence::new(7, 5).unwrap());
     let h = p.simulation.sample_time;
-    assert_eq!(p.input.value(0.5), 0.1, "before the start: the offset");
+    assert_eq!(p.inputs[0].value(0.5), 0.1, "before the start: the offset");
     for k in 100..6001usize {
         let t = k as f64 * h;
         let bit = (k - 100) / 5; // 0.05 s = 5 samples of 0.01 s
         let want = if sequence.bit(bit as u64) { 0.4 } else { 0.1 - 0.3 };
-        assert_eq!(p.input.value(t), want, "sample {k}, bit {bit}");
+        assert_eq!(p.inputs[0].value(t), want, "sample {k}, bit {bit}");
     }
     // defaults: order 11, seed 1, start 0, offset 0
     let p = plant(&with_input("kind = \"prbs\"\namplitude = 1\nbit_time = 0.01"));
     assert_eq!(
-        p.input,
+        p.inputs[0],
         InputSignal::Prbs {
             amplitude: 1.0,
             bit_time: 0.01,
@@ -141,9 +141,9 @@ fn ramp_and_sum() {
     let p = plant(&with_input(
         "kind = \"ramp\"\nslope = -0.02\nstart = 2\noffset = 0.5",
     ));
-    assert_eq!(p.input.value(1.0), 0.5);
-    assert_eq!(p.input.value(2.0), 0.5);
-    assert_eq!(p.input.value(12.0), 0.5 - 0.02 * 10.0);
+    assert_eq!(p.inputs[0].value(1.0), 0.5);
+    assert_eq!(p.inputs[0].value(2.0), 0.5);
+    assert_eq!(p.inputs[0].value(12.0), 0.5 - 0.02 * 10.0);
     assert_error(
         &with_input("kind = \"ramp\"\nslope = 1\nstart = -1"),
         "input.start",
@@ -157,15 +157,15 @@ fn ramp_and_sum() {
          [[input.terms]]\nkind = \"step\"\namplitude = 0.1\nstart = 20",
     );
     let p = plant(&text);
-    let InputSignal::Sum(ref terms) = p.input else {
-        panic!("{:?}", p.input)
+    let InputSignal::Sum(ref terms) = p.inputs[0] else {
+        panic!("{:?}", p.inputs[0])
     };
     assert_eq!(terms.len(), 3);
     for t in [0.0, 3.3, 19.99, 20.0, 45.5] {
         let want = 0.5 * (std::f64::consts::TAU * 0.1 * t).sin()
             + 0.2 * (std::f64::consts::TAU * 0.37 * t + 1.0).sin()
             + if t >= 20.0 { 0.1 } else { 0.0 };
-        assert!((p.input.value(t) - want).abs() < 1e-15, "t = {t}");
+        assert!((p.inputs[0].value(t) - want).abs() < 1e-15, "t = {t}");
     }
 }
 
@@ -346,13 +346,13 @@ fn csv_input_read_beside_the_plant_file() {
     dir.write("u.csv", &format!("t,u\n{rows}"));
     let path = dir.write("p.toml", &with_input(CSV_INPUT));
     let p = Plant::load(&path).unwrap_or_else(|d| panic!("{d}"));
-    let InputSignal::Recorded(ref r) = p.input else {
-        panic!("{:?}", p.input)
+    let InputSignal::Recorded(ref r) = p.inputs[0] else {
+        panic!("{:?}", p.inputs[0])
     };
     assert_eq!(r.times().len(), 601);
     assert_eq!(r.interpolation, Interpolation::Hold);
-    assert_eq!(p.input.value(0.25), 2.0);
-    assert_eq!(p.input.value(60.0), (600 % 7) as f64);
+    assert_eq!(p.inputs[0].value(0.25), 2.0);
+    assert_eq!(p.inputs[0].value(60.0), (600 % 7) as f64);
 
     // too short for the run
     dir.write("u.csv", "t,u\n0,1\n30,2\n");
@@ -508,8 +508,8 @@ fn the_documented_sum_reads() {
     );
     assert_ne!(text, common::EXAMPLE);
     let p = plant(&text);
-    let InputSignal::Sum(terms) = &p.input else {
-        panic!("{:?}", p.input)
+    let InputSignal::Sum(terms) = &p.inputs[0] else {
+        panic!("{:?}", p.inputs[0])
     };
     assert_eq!(terms.len(), 2);
     assert_eq!(terms[1].kind(), "prbs");

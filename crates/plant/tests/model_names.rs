@@ -30,7 +30,7 @@ fn both_spellings_give_the_same_plant() {
     let paper = plant(EXAMPLE);
     let control = plant(&usual());
     assert_eq!(matrices(&paper), matrices(&control));
-    assert_eq!(matrices(&paper)[0].d, 0.0);
+    assert_eq!(matrices(&paper)[0].d00(), 0.0);
     // mixed spellings, and B as a flat list, are accepted too
     let mixed = plant(&edits(&[(F, "A = ["), (H, "C = [1, 0, 0, 0]")]));
     assert_eq!(matrices(&paper), matrices(&mixed));
@@ -45,7 +45,7 @@ fn feedthrough_forms() {
         ("D = [[\"Ky - 0.2\"]]", 0.0),
     ] {
         let p = plant(&edit(H, &format!("{H}\n{text}")));
-        assert_eq!(matrices(&p)[0].d, want, "{text}");
+        assert_eq!(matrices(&p)[0].d00(), want, "{text}");
     }
     for bad in [
         "D = [1, 2]",

@@ -443,7 +443,7 @@ fn input() {
         "kind = \"step\"\namplitude = -0.5\nstart = 3.0",
     );
     assert_eq!(
-        plant(&text).input,
+        plant(&text).inputs[0],
         dyndiag_plant::InputSignal::Step {
             amplitude: -0.5,
             start: 3.0,
@@ -455,7 +455,7 @@ fn input() {
         "kind = \"constant\"\nvalue = 0.2",
     );
     assert_eq!(
-        plant(&text).input,
+        plant(&text).inputs[0],
         dyndiag_plant::InputSignal::Constant { value: 0.2 }
     );
     let text = edit(
@@ -581,7 +581,7 @@ fn noise() {
         "must be positive",
     );
     // sigma = 0 (no noise) is allowed
-    assert_eq!(plant(&edit("sigma = 5e-5", "sigma = 0")).noise.sigma, 0.0);
+    assert_eq!(plant(&edit("sigma = 5e-5", "sigma = 0")).noise[0].sigma, 0.0);
 }
 
 #[test]

@@ -490,7 +490,7 @@ pub fn notes(o: &Outcome) -> Vec<String> {
             p.name,
             u.host,
             p.file(),
-            p.input.kind(),
+            p.inputs[0].kind(),
             match p.dt() {
                 Some(h) => format!("discrete-time (x[k+1] = A x[k] + B u[k] + E w[k], dt = {h} s)"),
                 None => "continuous, discretised exactly at the sample time".to_string(),

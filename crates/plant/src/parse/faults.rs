@@ -267,32 +267,107 @@ pub(super) fn read_switching(cx: &mut Cx<'_>, v: &Val<'_>, key: &str, known: &Kn
     }
 }
 
-/// `additive = { kind = "sensor-bias" | "actuator-bias", size = b, ramp = T }`: b finite and not 0,
-/// T ≥ 0 seconds (default 0) and shorter than the run.
+/// `additive = { kind = ..., channel = NAME, ... }`: a bias (`size` = b finite and not 0, `ramp` =
+/// T ≥ 0 seconds, default 0, shorter than the run), a frozen sensor (no size) or a loss of an
+/// actuator's effect (`size` in (0, 1]). `channel` names an output (sensor kinds) or an input
+/// (actuator kinds); it may be left out when there is only one.
 pub(super) fn read_additive(cx: &mut Cx<'_>, v: &Val<'_>, key: &str, known: &Known) -> Option<Additive> {
-    let t = cx.table(v, key, &["kind", "size", "ramp"])?;
+    const ALL: &[&str] = &["kind", "channel", "size", "ramp"];
+    let t = cx.any_table(v, key)?;
     let kind = cx
         .required(t, "kind")
         .and_then(|k| cx.choice(k, &join(key, "kind"), "additive fault kind", ADDITIVE_KINDS));
-    let size = number_where(
-        cx,
-        t,
-        "size",
-        |x| x != 0.0,
-        "an additive fault must not be 0 (in the units of y, or of u for an actuator bias)",
-    );
-    let duration = known.simulation.as_ref().map_or(f64::INFINITY, |s| s.duration);
-    let ramp = optional_number_where(
-        cx,
-        t,
-        "ramp",
-        0.0,
-        |x| x >= 0.0 && x < duration,
-        &format!("the ramp must lie in [0, duration) = [0, {}) s", num(duration)),
-    );
-    let (kind, size, ramp) = (kind?, size?, ramp?);
-    Some(match ADDITIVE_KINDS[kind] {
-        "sensor-bias" => Additive::SensorBias { size, ramp },
-        _ => Additive::ActuatorBias { size, ramp },
-    })
+    let Some(kind) = kind.map(|i| ADDITIVE_KINDS[i]) else {
+        cx.check_keys(t, ALL, "");
+        return None;
+    };
+    let keys: &[&str] = match kind {
+        "sensor-freeze" => &["kind", "channel"],
+        "actuator-loss" => &["kind", "channel", "size"],
+        _ => ALL,
+    };
+    cx.check_keys(t, keys, &format!("for kind = \"{kind}\""));
+    let sensor = kind.starts_with("sensor");
+    let channel = read_fault_channel(cx, t, known, sensor);
+    match kind {
+        "sensor-freeze" => Some(Additive::SensorFreeze { channel: channel? }),
+        "actuator-loss" => {
+            let size = number_where(
+                cx,
+                t,
+                "size",
+                |x| x > 0.0 && x <= 1.0,
+                "the fraction of the input lost must lie in (0, 1] (1: the actuator has no effect)",
+            );
+            Some(Additive::ActuatorLoss {
+                channel: channel?,
+                size: size?,
+            })
+        }
+        _ => {
+            let size = number_where(
+                cx,
+                t,
+                "size",
+                |x| x != 0.0,
+                "an additive fault must not be 0 (in the units of y, or of u for an actuator bias)",
+            );
+            let duration = known.simulation.as_ref().map_or(f64::INFINITY, |s| s.duration);
+            let ramp = optional_number_where(
+                cx,
+                t,
+                "ramp",
+                0.0,
+                |x| x >= 0.0 && x < duration,
+                &format!("the ramp must lie in [0, duration) = [0, {}) s", num(duration)),
+            );
+            let (channel, size, ramp) = (channel?, size?, ramp?);
+            Some(if sensor {
+                Additive::SensorBias { channel, size, ramp }
+            } else {
+                Additive::ActuatorBias { channel, size, ramp }
+            })
+        }
+    }
+}
+
+/// The `channel` of an additive fault: the index of the output (`sensor`) or input it names; required
+/// when the plant has several, 0 when it has one and the key is absent.
+fn read_fault_channel(cx: &mut Cx<'_>, t: Tbl<'_, '_>, known: &Known, sensor: bool) -> Option<usize> {
+    let (names, what, list) = if sensor {
+        (known.outputs.as_deref(), "output", "outputs")
+    } else {
+        (known.inputs.as_deref(), "input", "inputs")
+    };
+    let ckey = join(t.key, "channel");
+    let Some(v) = t.table.get("channel") else {
+        let names = names?;
+        if names.len() == 1 {
+            return Some(0);
+        }
+        cx.error(
+            t.at,
+            ckey,
+            format!(
+                "missing key `channel` in {}: the plant has {} {list} ({}); name the {what} at fault",
+                t.key,
+                names.len(),
+                names.join(", ")
+            ),
+        );
+        return None;
+    };
+    let name = cx.string(v, &ckey)?;
+    let names = names?;
+    match names.iter().position(|n| n == name) {
+        Some(i) => Some(i),
+        None => {
+            let mut msg = format!("`{name}` is not an {what}; the {list} are {}", names.join(", "));
+            if let Some(s) = suggest(name, names.iter().map(String::as_str)) {
+                msg.push_str(&format!(" (did you mean `{s}`?)"));
+            }
+            cx.error(v.span().start, ckey, msg);
+            None
+        }
+    }
 }

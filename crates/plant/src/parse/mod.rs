@@ -28,8 +28,8 @@ use crate::expr::{CONSTANTS, Expr, FUNCTIONS, is_parameter_name, suggest};
 use crate::fault::{
     ADDITIVE_KINDS, Additive, Deviation, FaultHypothesis, SWITCHING_KINDS, Switching, Timing,
 };
-use crate::limits::{MAX_HARMONICS, MAX_STATES};
-use crate::model::{Entry, Model};
+use crate::limits::{MAX_CHANNELS, MAX_HARMONICS, MAX_STATES};
+use crate::model::{Entry, Forms, Model};
 use crate::read::{Cx, Tbl, Val, entries_in_order, index, join};
 use crate::recorded::{
     DEFAULT_PRBS_ORDER, INTERPOLATIONS, Interpolation, MAX_PRBS_ORDER, MIN_PRBS_ORDER, MSequence, Recording,
@@ -40,6 +40,8 @@ const TOP_KEYS: &[&str] = &[
     "name",
     "description",
     "states",
+    "inputs",
+    "outputs",
     "parameters",
     "model",
     "input",
@@ -60,6 +62,25 @@ struct Known {
     m: Option<usize>,
     parameters: Vec<(String, f64)>,
     simulation: Option<Simulation>,
+    /// The names of the inputs and of the outputs (`["u"]`, `["y"]` when the file names none; `None`
+    /// when the file's list is bad).
+    inputs: Option<Vec<String>>,
+    outputs: Option<Vec<String>>,
+    /// Where `inputs` and `outputs` are written (`None`: not given, the default names).
+    inputs_at: Option<usize>,
+    outputs_at: Option<usize>,
+}
+
+impl Known {
+    /// The number p of inputs, when the names were read.
+    fn p(&self) -> Option<usize> {
+        self.inputs.as_ref().map(Vec::len)
+    }
+
+    /// The number q of outputs, when the names were read.
+    fn q(&self) -> Option<usize> {
+        self.outputs.as_ref().map(Vec::len)
+    }
 }
 
 pub(crate) fn parse(file: &str, text: &str) -> Result<Plant, Diagnostics> {
@@ -98,6 +119,7 @@ pub(crate) fn parse(file: &str, text: &str) -> Result<Plant, Diagnostics> {
         .map(|a| a.len())
         .filter(|n| (1..=MAX_STATES).contains(n));
     let states = cx.required(top, "states").and_then(|v| read_states(&mut cx, v));
+    let (inputs, outputs, inputs_at, outputs_at) = read_channel_names(&mut cx, top);
     let parameters = match top.table.get("parameters") {
         Some(v) => read_parameters(&mut cx, v),
         None => Vec::new(),
@@ -114,6 +136,10 @@ pub(crate) fn parse(file: &str, text: &str) -> Result<Plant, Diagnostics> {
         m: None,
         parameters,
         simulation,
+        inputs,
+        outputs,
+        inputs_at,
+        outputs_at,
     };
     let disturbances = match top.table.get("disturbances") {
         Some(v) => read_disturbances(&mut cx, v, &mut known),
@@ -122,10 +148,12 @@ pub(crate) fn parse(file: &str, text: &str) -> Result<Plant, Diagnostics> {
             Some(Vec::new())
         }
     };
-    let input = cx
+    let inputs = cx
         .required(top, "input")
-        .and_then(|v| read_input(&mut cx, v, &known));
-    let noise = cx.required(top, "noise").and_then(|v| read_noise(&mut cx, v));
+        .and_then(|v| read_inputs(&mut cx, v, &known));
+    let noise = cx
+        .required(top, "noise")
+        .and_then(|v| read_noises(&mut cx, v, &known));
     let initial = cx
         .required(top, "initial")
         .and_then(|v| read_initial(&mut cx, v, &known));
@@ -152,7 +180,9 @@ pub(crate) fn parse(file: &str, text: &str) -> Result<Plant, Diagnostics> {
             states: states?,
             parameters: known.parameters.clone(),
             model: model.as_ref()?.0.clone(),
-            input: input?,
+            input_names: known.inputs.clone()?,
+            output_names: known.outputs.clone()?,
+            inputs: inputs?,
             disturbances: disturbances?,
             noise: noise?,
             initial: initial?,
@@ -372,6 +402,118 @@ fn read_states(cx: &mut Cx<'_>, v: &Val<'_>) -> Option<Vec<String>> {
     let before = cx.diags.len();
     check_unique(cx, &names, "state");
     (ok && cx.diags.len() == before).then(|| names.into_iter().map(|(s, _, _)| s).collect())
+}
+
+/// `inputs = [...]` and `outputs = [...]`: the names of the inputs and the outputs (the defaults
+/// `["u"]` and `["y"]` when absent), each list non-empty, at most [`MAX_CHANNELS`] long, its names
+/// non-empty, unique and usable as CSV column names; an input and an output may not share a name.
+/// Returns the names (`None` when a list is bad) and where each list is written.
+#[allow(clippy::type_complexity)]
+fn read_channel_names(
+    cx: &mut Cx<'_>,
+    top: Tbl<'_, '_>,
+) -> (
+    Option<Vec<String>>,
+    Option<Vec<String>>,
+    Option<usize>,
+    Option<usize>,
+) {
+    let read = |cx: &mut Cx<'_>,
+                key: &str,
+                default: &str,
+                what: &str|
+     -> (Option<Vec<(String, usize)>>, Option<usize>) {
+        let Some(v) = top.table.get(key) else {
+            return (Some(vec![(default.to_string(), 0)]), None);
+        };
+        let at = v.span().start;
+        let Some(items) = cx.array(v, key) else {
+            return (None, Some(at));
+        };
+        if items.is_empty() {
+            cx.error(
+                at,
+                key,
+                format!(
+                    "there must be at least one {what} (leave `{key}` out for one {what} named `{default}`)"
+                ),
+            );
+            return (None, Some(at));
+        }
+        if items.len() > MAX_CHANNELS {
+            cx.error(
+                at,
+                key,
+                format!(
+                    "{} {what}s, more than the limit of {MAX_CHANNELS} (docs/plant-format.md)",
+                    items.len()
+                ),
+            );
+            return (None, Some(at));
+        }
+        let mut names = Vec::new();
+        let mut ok = true;
+        for (i, item) in items.iter().enumerate() {
+            let ikey = index(key, i);
+            let Some(s) = non_empty_string(cx, item, &ikey) else {
+                ok = false;
+                continue;
+            };
+            if let Some(c) = s.chars().find(|c| matches!(c, ',' | '"' | '\n' | '\r')) {
+                cx.error(
+                    item.span().start,
+                    ikey,
+                    format!(
+                        "the {what} name {s:?} contains {c:?}: names of inputs and outputs are CSV column names (no comma, quote or line break)"
+                    ),
+                );
+                ok = false;
+                continue;
+            }
+            names.push((s, item.span().start, ikey));
+        }
+        let before = cx.diags.len();
+        check_unique(cx, &names, what);
+        let names =
+            (ok && cx.diags.len() == before).then(|| names.into_iter().map(|(s, at, _)| (s, at)).collect());
+        (names, Some(at))
+    };
+    let (inputs, inputs_at) = read(cx, "inputs", "u", "input");
+    let (outputs, outputs_at) = read(cx, "outputs", "y", "output");
+    let (mut inputs_ok, mut outputs_ok) = (inputs.is_some(), outputs.is_some());
+    if let (Some(ins), Some(outs)) = (&inputs, &outputs) {
+        for (j, (name, at)) in outs.iter().enumerate() {
+            if ins.iter().any(|(n, _)| n == name) {
+                // reported at the list the file wrote (the outputs, unless only the inputs are given)
+                let (at, key, other) = match (outputs_at, inputs_at) {
+                    (Some(_), _) => (*at, index("outputs", j), "an input"),
+                    (None, _) => {
+                        let i = ins.iter().position(|(n, _)| n == name).unwrap_or(0);
+                        (ins[i].1, index("inputs", i), "the output (named by default)")
+                    }
+                };
+                cx.error(
+                    at,
+                    key,
+                    format!("`{name}` names {other} too: inputs and outputs need different names (they are columns of one CSV file)"),
+                );
+                if outputs_at.is_some() {
+                    outputs_ok = false;
+                } else {
+                    inputs_ok = false;
+                }
+            }
+        }
+    }
+    let strip = |v: Option<Vec<(String, usize)>>, ok: bool| {
+        v.filter(|_| ok).map(|v| v.into_iter().map(|(s, _)| s).collect())
+    };
+    (
+        strip(inputs, inputs_ok),
+        strip(outputs, outputs_ok),
+        inputs_at,
+        outputs_at,
+    )
 }
 
 fn read_parameters(cx: &mut Cx<'_>, v: &Val<'_>) -> Vec<(String, f64)> {

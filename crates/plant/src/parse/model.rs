@@ -9,17 +9,18 @@ pub(super) struct ModelSpans {
     g: Vec<usize>,
     h: Vec<usize>,
     e: Vec<usize>,
-    d: usize,
+    d: Vec<usize>,
 }
 
 impl ModelSpans {
-    fn at(&self, entry: Entry, n: usize, m: usize) -> usize {
+    fn at(&self, entry: Entry, model: &Model) -> usize {
+        let (n, m, p) = (model.n, model.m, model.p);
         let got = match entry {
             Entry::F(i, j) => self.f.get(i * n + j),
-            Entry::G(i) => self.g.get(i),
-            Entry::H(j) => self.h.get(j),
+            Entry::G(i, j) => self.g.get(i * p + j),
+            Entry::H(i, j) => self.h.get(i * n + j),
             Entry::E(i, j) => self.e.get(i * m + j),
-            Entry::D => Some(&self.d),
+            Entry::D(i, j) => self.d.get(i * p + j),
         };
         got.copied().unwrap_or(0)
     }
@@ -197,7 +198,7 @@ pub(super) fn read_model(cx: &mut Cx<'_>, v: &Val<'_>, known: &Known) -> Option<
         }),
     };
     let names: Vec<&str> = known.parameters.iter().map(|(n, _)| n.as_str()).collect();
-    let (n, m) = (known.n, known.m);
+    let (n, m, p, q) = (known.n, known.m, known.p(), known.q());
     let fk = model_key(cx, t, ("A", "F"));
     let gk = model_key(cx, t, ("B", "G"));
     let hk = model_key(cx, t, ("C", "H"));
@@ -212,11 +213,15 @@ pub(super) fn read_model(cx: &mut Cx<'_>, v: &Val<'_>, known: &Known) -> Option<
             &names,
         )
     });
-    let g = gk.and_then(|(x, name)| row_or_column(cx, x, &join("model", name), n, &names));
-    let h = hk.and_then(|(x, name)| entry_row(cx, x, &join("model", name), n, "one per state", &names));
+    let inputs_why = channels_why(known.inputs_at.map(|at| (cx.idx.location(at).line, p)), "input");
+    let outputs_why = channels_why(known.outputs_at.map(|at| (cx.idx.location(at).line, q)), "output");
+    let g = gk.and_then(|(x, name)| input_matrix(cx, x, &join("model", name), n, p, &inputs_why, &names));
+    let h = hk.and_then(|(x, name)| output_matrix(cx, x, &join("model", name), n, q, &outputs_why, &names));
     let d = match t.table.get("D") {
-        None => Some((Expr::constant(0.0), t.at)),
-        Some(x) => scalar_entry(cx, x, "model.D", &names).map(|e| (e, x.span().start)),
+        None => p
+            .zip(q)
+            .map(|(p, q)| (vec![(Expr::constant(0.0), t.at); p * q], p == 1 && q == 1)),
+        Some(x) => feedthrough(cx, x, p, q, (&inputs_why, &outputs_why), &names),
     };
     let e = match (t.table.get("E"), m) {
         (Some(x), _) => entry_matrix(
@@ -242,14 +247,16 @@ pub(super) fn read_model(cx: &mut Cx<'_>, v: &Val<'_>, known: &Known) -> Option<
         }
         (None, None) => None,
     };
-    let (f, g, h, e, d, n, m, dt) = (f?, g?, h?, e?, d?, n?, m?, dt?);
+    let (f, (g, g_flat), (h, h_flat), e, (d, d_scalar), n, m, p, q, dt) =
+        (f?, g?, h?, e?, d?, n?, m?, p?, q?, dt?);
     // With m = 0 an E given as n empty rows is accepted; E given as [] is n × 0 too.
     let split = |v: Vec<(Expr, usize)>| -> (Vec<Expr>, Vec<usize>) { v.into_iter().unzip() };
     let (f, f_at) = split(f);
     let (g, g_at) = split(g);
     let (h, h_at) = split(h);
     let (e, e_at) = split(e);
-    if f.len() != n * n || g.len() != n || h.len() != n || e.len() != n * m {
+    let (d, d_at) = split(d);
+    if f.len() != n * n || g.len() != n * p || h.len() != q * n || e.len() != n * m || d.len() != q * p {
         return None; // shapes were reported above
     }
     let spelled = [fk?.1, gk?.1, hk?.1];
@@ -257,12 +264,19 @@ pub(super) fn read_model(cx: &mut Cx<'_>, v: &Val<'_>, known: &Known) -> Option<
         Model {
             n,
             m,
+            p,
+            q,
             f,
             g,
             h,
             e,
-            d: d.0,
+            d,
             names: spelled,
+            forms: Forms {
+                g_flat,
+                h_flat,
+                d_scalar,
+            },
             dt,
         },
         ModelSpans {
@@ -270,37 +284,153 @@ pub(super) fn read_model(cx: &mut Cx<'_>, v: &Val<'_>, known: &Known) -> Option<
             g: g_at,
             h: h_at,
             e: e_at,
-            d: d.1,
+            d: d_at,
         },
     ))
 }
 
-/// The input column: n entries, written as a list (`G = [0, 1]`) or, as python-control and MATLAB
-/// write B, as a column of n one-entry rows (`B = [[0], [1]]`).
-pub(super) fn row_or_column(
+/// Why a matrix has as many columns (inputs) or rows (outputs) as it must, for shape errors:
+/// "one per input: `inputs` at line 5 names 2", or, when the file names none, how to name several.
+fn channels_why(named: Option<(usize, Option<usize>)>, what: &str) -> String {
+    match named {
+        Some((line, Some(k))) => format!("one per {what}: `{what}s` at line {line} names {k}"),
+        Some((line, None)) => format!("one per {what}, as named by `{what}s` at line {line}"),
+        None => format!("one {what}; with several, name them with `{what}s = [...]` at the top of the file"),
+    }
+}
+
+/// Whether `v` is an array of arrays (a matrix written as rows), not a flat list of entries.
+fn is_matrix(v: &Val<'_>) -> bool {
+    v.get_ref()
+        .as_array()
+        .is_some_and(|a| !a.is_empty() && a.iter().all(|r| r.get_ref().as_array().is_some()))
+}
+
+/// The input matrix G, n × p: a flat list of n entries (one input, `G = [0, 1]`) or n rows of p
+/// entries (`B = [[0, 0], [1, 0.5]]`; a column `B = [[0], [1]]` for one input). The entries row-major
+/// and whether the flat form was used.
+pub(super) fn input_matrix(
     cx: &mut Cx<'_>,
     v: &Val<'_>,
     key: &str,
     n: Option<usize>,
+    p: Option<usize>,
+    why: &str,
+    names: &[&str],
+) -> Option<(Vec<(Expr, usize)>, bool)> {
+    if is_matrix(v) {
+        return entry_matrix_of(cx, v, key, n, p, ("n rows, one per state", why), names).map(|g| (g, false));
+    }
+    let g = entry_row(cx, v, key, n, "one per state", names)?;
+    if let Some(p) = p
+        && p != 1
+    {
+        cx.error(
+            v.span().start,
+            key,
+            format!("is a list of entries (one input), expected n rows of {p} entries ({why})"),
+        );
+        return None;
+    }
+    Some((g, true))
+}
+
+/// The output matrix H, q × n: a flat list of n entries (one output, `H = [0, 1]`) or q rows of n
+/// entries (`C = [[1, 0], [0, 1]]`). The entries row-major and whether the flat form was used.
+pub(super) fn output_matrix(
+    cx: &mut Cx<'_>,
+    v: &Val<'_>,
+    key: &str,
+    n: Option<usize>,
+    q: Option<usize>,
+    why: &str,
+    names: &[&str],
+) -> Option<(Vec<(Expr, usize)>, bool)> {
+    if is_matrix(v) {
+        return entry_matrix(cx, v, key, q, n, (why, "one per state"), names).map(|h| (h, false));
+    }
+    let h = entry_row(cx, v, key, n, "one per state", names)?;
+    if let Some(q) = q
+        && q != 1
+    {
+        cx.error(
+            v.span().start,
+            key,
+            format!("is a list of entries (one output), expected {q} rows of n entries ({why})"),
+        );
+        return None;
+    }
+    Some((h, true))
+}
+
+/// A matrix with `rows` rows of `cols` entries whose column count is a property of the plant (its
+/// inputs): rows that all have the same wrong length are one error at the matrix ("has 2 columns,
+/// expected 1"), rows of other lengths than the rest an error each.
+fn entry_matrix_of(
+    cx: &mut Cx<'_>,
+    v: &Val<'_>,
+    key: &str,
+    rows: Option<usize>,
+    cols: Option<usize>,
+    what: (&str, &str),
     names: &[&str],
 ) -> Option<Vec<(Expr, usize)>> {
-    let column = v
-        .get_ref()
-        .as_array()
-        .is_some_and(|a| !a.is_empty() && a.iter().all(|r| r.get_ref().as_array().is_some()));
-    if column {
-        entry_matrix(
-            cx,
-            v,
+    let items = cx.array(v, key)?;
+    let lengths: Vec<Option<usize>> = items
+        .iter()
+        .map(|r| r.get_ref().as_array().map(|a| a.len()))
+        .collect();
+    let uniform = lengths
+        .first()
+        .copied()
+        .flatten()
+        .filter(|l| lengths.iter().all(|x| *x == Some(*l)));
+    if let (Some(l), Some(c)) = (uniform, cols)
+        && l != c
+    {
+        // the entries are still read, for their own problems
+        entry_matrix(cx, v, key, rows, None, what, names);
+        cx.error(
+            v.span().start,
             key,
-            n,
-            Some(1),
-            ("n rows, one per state", "one entry: a single input"),
-            names,
-        )
-    } else {
-        entry_row(cx, v, key, n, "one per state", names)
+            format!("has {l} columns, expected {c} ({})", what.1),
+        );
+        return None;
     }
+    entry_matrix(cx, v, key, rows, cols, what, names)
+}
+
+/// The feed-through D, q × p: absent (zero), a single entry when p = q = 1 (a number, an expression,
+/// `[d]` or `[[d]]`), or q rows of p entries. The entries row-major and whether D is named `D` in
+/// messages (one input and one output).
+pub(super) fn feedthrough(
+    cx: &mut Cx<'_>,
+    v: &Val<'_>,
+    p: Option<usize>,
+    q: Option<usize>,
+    (inputs_why, outputs_why): (&str, &str),
+    names: &[&str],
+) -> Option<(Vec<(Expr, usize)>, bool)> {
+    let key = "model.D";
+    let single = p == Some(1) && q == Some(1);
+    if single {
+        return scalar_entry(cx, v, key, names).map(|e| (vec![(e, v.span().start)], true));
+    }
+    if is_matrix(v) {
+        return entry_matrix_of(cx, v, key, q, p, (outputs_why, inputs_why), names).map(|d| (d, false));
+    }
+    if let (Some(p), Some(q)) = (p, q) {
+        cx.error(
+            v.span().start,
+            key,
+            format!(
+                "expected {q} rows of {p} entries (D is q × p: {q} output{}, {p} input{}); a single entry is for one input and one output",
+                if q == 1 { "" } else { "s" },
+                if p == 1 { "" } else { "s" }
+            ),
+        );
+    }
+    None
 }
 
 /// A scalar entry: a number, an expression, a list of one `[d]` or a 1 × 1 matrix `[[d]]`.
@@ -335,9 +465,10 @@ pub(super) fn scalar_entry(cx: &mut Cx<'_>, v: &Val<'_>, key: &str, names: &[&st
 // Evaluation at load time
 
 pub(super) fn check_evaluation(cx: &mut Cx<'_>, plant: &Plant, spans: &ModelSpans, root: &DeTable<'_>) {
-    let (n, m) = (plant.model.n, plant.model.m);
+    let model = &plant.model;
+    let name = |entry: Entry| entry.name(model.names, model.forms);
     let nominal_values: Vec<f64> = plant.parameters.iter().map(|(_, v)| *v).collect();
-    let (nominal, bad) = plant.model.eval(&nominal_values);
+    let (nominal, bad) = model.eval(&nominal_values);
     let mut reported: Vec<Entry> = Vec::new();
     let describe = |values: &[(String, f64)]| {
         values
@@ -349,11 +480,11 @@ pub(super) fn check_evaluation(cx: &mut Cx<'_>, plant: &Plant, spans: &ModelSpan
     for (entry, value) in bad {
         reported.push(entry);
         cx.error(
-            spans.at(entry, n, m),
-            format!("model.{}", entry.name(plant.model.names)),
+            spans.at(entry, model),
+            format!("model.{}", name(entry)),
             format!(
                 "`{}` evaluates to {value} at the nominal parameters ({})",
-                plant.model.expr(entry).source(),
+                model.expr(entry).source(),
                 describe(&plant.parameters)
             ),
         );
@@ -362,7 +493,7 @@ pub(super) fn check_evaluation(cx: &mut Cx<'_>, plant: &Plant, spans: &ModelSpan
     for (i, fault) in plant.faults.iter().enumerate() {
         let params = plant.parameters_with(Some(fault), None);
         let values: Vec<f64> = params.iter().map(|(_, v)| *v).collect();
-        let (lti, bad) = plant.model.eval(&values);
+        let (lti, bad) = model.eval(&values);
         let mut any_bad = false;
         for (entry, value) in bad {
             any_bad = true;
@@ -371,27 +502,34 @@ pub(super) fn check_evaluation(cx: &mut Cx<'_>, plant: &Plant, spans: &ModelSpan
             }
             reported.push(entry);
             cx.error(
-                spans.at(entry, n, m),
-                format!("model.{}", entry.name(plant.model.names)),
+                spans.at(entry, model),
+                format!("model.{}", name(entry)),
                 format!(
                     "`{}` evaluates to {value} under the fault hypothesis \"{}\" ({})",
-                    plant.model.expr(entry).source(),
+                    model.expr(entry).source(),
                     fault.name,
                     describe(&params)
                 ),
             );
         }
-        if !any_bad && lti.d != nominal.d && !reported.contains(&Entry::D) {
-            reported.push(Entry::D);
+        let changed = (0..model.q)
+            .flat_map(|i| (0..model.p).map(move |j| (i, j)))
+            .find(|&(i, j)| lti.d[(i, j)] != nominal.d[(i, j)]);
+        if let (false, Some((i, j))) = (any_bad, changed)
+            && !reported.contains(&Entry::D(i, j))
+        {
+            let entry = Entry::D(i, j);
+            reported.push(entry);
             cx.error(
-                spans.d,
+                spans.at(entry, model),
                 "model.D",
                 format!(
-                    "D = `{}` changes under the fault hypothesis \"{}\" ({} instead of {}): a fault of the feed-through is not supported (the banks take y − D u, one D for every hypothesis)",
-                    plant.model.d.source(),
+                    "{} = `{}` changes under the fault hypothesis \"{}\" ({} instead of {}): a fault of the feed-through is not supported (the banks take y − D u, one D for every hypothesis)",
+                    name(entry),
+                    model.expr(entry).source(),
                     fault.name,
-                    num(lti.d),
-                    num(nominal.d)
+                    num(lti.d[(i, j)]),
+                    num(nominal.d[(i, j)])
                 ),
             );
         }
@@ -405,7 +543,7 @@ pub(super) fn check_evaluation(cx: &mut Cx<'_>, plant: &Plant, spans: &ModelSpan
                 index("faults", i),
                 format!(
                     "the fault hypothesis \"{}\" gives the same matrices as the nominal plant (its parameters enter no entry of {}, {}, {}, E or D): it cannot be diagnosed",
-                    fault.name, plant.model.names[0], plant.model.names[1], plant.model.names[2]
+                    fault.name, model.names[0], model.names[1], model.names[2]
                 ),
             );
         }

@@ -198,8 +198,93 @@ pub(super) fn read_harmonic(cx: &mut Cx<'_>, v: &Val<'_>, key: &str, known: &Kno
     })
 }
 
-pub(super) fn read_input(cx: &mut Cx<'_>, v: &Val<'_>, known: &Known) -> Option<InputSignal> {
-    read_input_at(cx, v, "input", known, true)
+/// `[input]` (one input) or one `[input.NAME]` per input: the signals in the order of the inputs.
+pub(super) fn read_inputs(cx: &mut Cx<'_>, v: &Val<'_>, known: &Known) -> Option<Vec<InputSignal>> {
+    per_channel(cx, v, "input", known.inputs.as_deref(), "input", |cx, v, key| {
+        read_input_at(cx, v, key, known, true)
+    })
+}
+
+/// `[noise]` (one output) or one `[noise.NAME]` per output: the settings in the order of the outputs.
+pub(super) fn read_noises(cx: &mut Cx<'_>, v: &Val<'_>, known: &Known) -> Option<Vec<Noise>> {
+    per_channel(cx, v, "noise", known.outputs.as_deref(), "output", read_noise)
+}
+
+/// A section written once per channel (`[input.voltage]`, `[input.load]`) or, for a single channel,
+/// directly (`[input]`): the table is per channel when it is not empty and every value in it is a
+/// table. Every channel of `names` needs its table and every table a channel; `read` reads one
+/// channel's table at its key (`input.voltage`, or `input` for the direct form). `names` is `None`
+/// when the names are bad (reported where they are written): a direct table is still read, for its
+/// own problems, and nothing is returned.
+fn per_channel<T>(
+    cx: &mut Cx<'_>,
+    v: &Val<'_>,
+    section: &str,
+    names: Option<&[String]>,
+    what: &str,
+    mut read: impl FnMut(&mut Cx<'_>, &Val<'_>, &str) -> Option<T>,
+) -> Option<Vec<T>> {
+    let t = cx.any_table(v, section)?;
+    let by_channel =
+        !t.table.is_empty() && t.table.values().all(|x| matches!(x.get_ref(), DeValue::Table(_)));
+    let Some(names) = names else {
+        if !by_channel {
+            read(cx, v, section);
+        }
+        return None;
+    };
+    if !by_channel {
+        if names.len() == 1 {
+            return read(cx, v, section).map(|x| vec![x]);
+        }
+        let tables: Vec<String> = names.iter().map(|n| format!("[{}]", join(section, n))).collect();
+        cx.error(
+            t.at,
+            section,
+            format!(
+                "the plant has {} {what}s ({}): give one table per {what}, {}, each with the keys of [{section}] for one {what}",
+                names.len(),
+                names.join(", "),
+                tables.join(", ")
+            ),
+        );
+        return None;
+    }
+    let mut ok = true;
+    for (k, _) in entries_in_order(t.table) {
+        let name = k.get_ref().as_ref();
+        if names.iter().any(|n| n == name) {
+            continue;
+        }
+        let mut msg = format!("`{name}` is not an {what}; the {what}s are {}", names.join(", "));
+        if let Some(s) = suggest(name, names.iter().map(String::as_str)) {
+            msg.push_str(&format!(" (did you mean `{s}`?)"));
+        }
+        cx.error(k.span().start, join(section, name), msg);
+        ok = false;
+    }
+    let mut out = Vec::new();
+    for name in names {
+        let key = join(section, name);
+        match t.table.get(name.as_str()) {
+            Some(x) => match read(cx, x, &key) {
+                Some(x) => out.push(x),
+                None => ok = false,
+            },
+            None => {
+                cx.error(
+                    t.at,
+                    key.as_str(),
+                    format!(
+                        "missing table [{key}]: every {what} needs one ({what}s: {})",
+                        names.join(", ")
+                    ),
+                );
+                ok = false;
+            }
+        }
+    }
+    ok.then_some(out)
 }
 
 /// `[input]`, or one of its `terms` (`key` = `input.terms[i]`, where a sum is not allowed).
@@ -491,13 +576,14 @@ pub(super) fn read_recorded(cx: &mut Cx<'_>, t: Tbl<'_, '_>, known: &Known) -> O
     Some(recording)
 }
 
-pub(super) fn read_noise(cx: &mut Cx<'_>, v: &Val<'_>) -> Option<Noise> {
-    let t = cx.table(v, "noise", &["sigma", "bandwidth", "k", "clip"])?;
+/// One output's noise settings, `[noise]` or `[noise.NAME]` (`key`).
+pub(super) fn read_noise(cx: &mut Cx<'_>, v: &Val<'_>, key: &str) -> Option<Noise> {
+    let t = cx.table(v, key, &["sigma", "bandwidth", "k", "clip"])?;
     let sigma = number_where(cx, t, "sigma", |x| x >= 0.0, "sigma must not be negative");
     let bandwidth = number_where(cx, t, "bandwidth", |x| x > 0.0, "the bandwidth must be positive");
     let k = number_where(cx, t, "k", |x| x > 0.0, "k must be positive");
     let clip = match t.table.get("clip") {
-        Some(c) => cx.boolean(c, "noise.clip"),
+        Some(c) => cx.boolean(c, &join(key, "clip")),
         None => Some(false),
     };
     Some(Noise {
