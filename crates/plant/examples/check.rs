@@ -10,8 +10,17 @@ fn main() {
     for path in std::env::args().skip(1) {
         match Plant::load(&path) {
             Ok(p) => {
+                let channels = if p.is_siso() {
+                    String::new()
+                } else {
+                    format!(
+                        ", inputs {}, outputs {}",
+                        p.input_names.join(", "),
+                        p.output_names.join(", ")
+                    )
+                };
                 println!(
-                    "{path}: ok: \"{}\", n = {}, m = {}, {} parameters, {} fault hypotheses, {} banks",
+                    "{path}: ok: \"{}\", n = {}, m = {}{channels}, {} parameters, {} fault hypotheses, {} banks",
                     p.name,
                     p.n(),
                     p.m(),
@@ -20,7 +29,11 @@ fn main() {
                     p.banks.len()
                 );
                 match p.matrices(p.parameters()) {
-                    Ok(lti) => println!("F ={}G ={}H ={}E ={}", lti.f, lti.g.transpose(), lti.h, lti.e),
+                    // one input: G printed as a row, as the file writes it
+                    Ok(lti) if lti.p() == 1 => {
+                        println!("F ={}G ={}H ={}E ={}", lti.f, lti.g.transpose(), lti.h, lti.e)
+                    }
+                    Ok(lti) => println!("F ={}G ={}H ={}E ={}D ={}", lti.f, lti.g, lti.h, lti.e, lti.d),
                     Err(e) => println!("{e}"),
                 }
             }
