@@ -382,9 +382,18 @@ impl Plant {
 
     /// `Ok` for a plant of one input and one output; otherwise the error of tools that handle only
     /// those yet: "plant `motor2.toml` has 2 inputs and 2 outputs; simulation and banks of several
-    /// inputs or outputs are not supported yet".
+    /// inputs or outputs are not supported yet". The public `inputs` and `noise` must then hold one
+    /// entry each (a plant changed after reading may not), so that callers may index them at 0.
     pub fn require_siso(&self) -> Result<(), String> {
         if self.is_siso() {
+            if self.inputs.len() != 1 || self.noise.len() != 1 {
+                return Err(format!(
+                    "plant `{}` has one input and one output but {} input signals and {} noise settings",
+                    self.source.file,
+                    self.inputs.len(),
+                    self.noise.len()
+                ));
+            }
             return Ok(());
         }
         let count = |k: usize, one: &str, many: &str| {

@@ -203,6 +203,13 @@ fn several_inputs_or_outputs_are_refused_by_the_tools_that_handle_one() {
             .contains("has 1 input and 2 outputs;")
     );
     assert!(plant(common::EXAMPLE).require_siso().is_ok());
+    // a plant changed after reading so that index 0 would not exist
+    let mut changed = plant(common::EXAMPLE);
+    changed.noise.clear();
+    assert_eq!(
+        changed.require_siso().unwrap_err(),
+        "plant `test.toml` has one input and one output but 1 input signals and 0 noise settings"
+    );
 }
 
 /// A plant of one input and one output written the old way has the default names and one signal
