@@ -433,9 +433,9 @@ fn option_error(
 /// and per worker one run and one design — within [`dyndiag_plant::limits::MEMORY_BUDGET`]. The workers
 /// are as many as asked for, and no more than fit.
 pub fn plan(plant: &Plant, opts: &CampaignOptions) -> Result<Plan, CampaignError> {
-    // one input and one output only, so far (the simulator and the banks)
+    // as many input signals and noise settings as the plant has inputs and outputs
     plant
-        .require_siso()
+        .require_channels()
         .map_err(|e| CampaignError::Model(dyndiag_plant::EvalError::Unsupported(e)))?;
     if plant.faults.is_empty() {
         return Err(CampaignError::NoFault);

@@ -2,13 +2,13 @@
 
 use dyndiag_observers::{
     BoundingObserver, DesignError, Discrete, HarmonicBound, HarmonicForcing, IntervalObserver,
-    LuenbergerObserver, PointObserver, TangObserver, TangOptions, discretise,
+    IntervalOptions, LuenbergerObserver, PointObserver, TangObserver, TangOptions, discretise,
 };
 use dyndiag_plant::{
     Bank, Decision, IntervalDecision, IntervalDisturbance, IntervalRule, KalmanDisturbance, KalmanRule,
     LuenbergerRule, Plant, PointDisturbance, Reinit, Tunable, Undetermined,
 };
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 
 use crate::scenario::{Hypothesis, Offsets, Trajectory};
 use crate::stochastic::{
@@ -34,6 +34,15 @@ pub enum BankError {
     Unsupported {
         /// Bank.
         bank: String,
+    },
+    /// A kind of bank, or a fault, that this version runs only on plants of one input and one
+    /// output.
+    #[error("bank {bank:?}: {why}")]
+    SeveralChannels {
+        /// Bank.
+        bank: String,
+        /// What is not supported.
+        why: String,
     },
     /// A Kalman filter could not be designed.
     #[error("bank {bank:?}, hypothesis {hypothesis:?}: Kalman filter: {source}")]
@@ -63,6 +72,7 @@ impl BankError {
         match self {
             BankError::Discretise { bank, .. }
             | BankError::Unsupported { bank }
+            | BankError::SeveralChannels { bank, .. }
             | BankError::Kalman { bank, .. }
             | BankError::Design { bank, .. } => bank,
         }
@@ -96,8 +106,8 @@ pub struct BankDesign {
     /// The value chosen for the bank's setting written `"tune"` (see [`tuning_grid`]); `None`
     /// until [`BankDesign::with_tuned`] sets it (the grid's default is used meanwhile).
     pub tuned: Option<f64>,
-    /// The plant's feed-through D (one for every hypothesis): the observers take y − D u.
-    pub feedthrough: f64,
+    /// The plant's feed-through D (q × p, one for every hypothesis): the observers take y − D u.
+    pub feedthrough: DMatrix<f64>,
     /// Per hypothesis, what its observer adds to the input and takes from the measurement (its
     /// additive fault: `input` = c, `output` = b + D c); all zero without additive faults.
     pub offsets: Vec<Offsets>,
@@ -533,8 +543,8 @@ pub fn design(
     for hy in hyps {
         let d = match plant.dt() {
             // a discrete-time model is its own sampled model
-            Some(_) => Discrete::from_discrete(&hy.lti.f, &hy.lti.g_col(), &hy.lti.e, h),
-            None => discretise(&hy.lti.f, &hy.lti.g_col(), &hy.lti.e, h).map_err(|source| {
+            Some(_) => Discrete::from_discrete(&hy.lti.f, &hy.lti.g, &hy.lti.e, h),
+            None => discretise(&hy.lti.f, &hy.lti.g, &hy.lti.e, h).map_err(|source| {
                 BankError::Discretise {
                     bank: bank.name.clone(),
                     hypothesis: hy.name.clone(),
@@ -561,13 +571,38 @@ pub fn design(
         .map_err(err(hy))
     };
     let zero = DVector::zeros(plant.m());
-    let v = plant.noise[0].bound();
+    // the noise bound of every output
+    let vs = DVector::from_iterator(plant.q(), plant.noise.iter().map(|n| n.bound()));
+    let several = |why: &str| BankError::SeveralChannels {
+        bank: bank.name.clone(),
+        why: format!(
+            "{why} (the plant has {} inputs and {} outputs)",
+            plant.p(),
+            plant.q()
+        ),
+    };
+    if !plant.is_siso() {
+        if matches!(bank.decision, Decision::TangInterval(_) | Decision::Kalman(_)) {
+            return Err(several(&format!(
+                "a {} bank takes one input and one output; for several, use a luenberger or interval bank",
+                bank.kind()
+            )));
+        }
+        if let Some(hy) = hyps.iter().find(|h| {
+            h.offsets.input != 0.0 && h.lti.d.column(h.offsets.input_channel).iter().any(|&v| v != 0.0)
+        }) {
+            return Err(several(&format!(
+                "hypothesis {:?} biases an input that feeds the outputs directly (a non-zero column of D)",
+                hy.name
+            )));
+        }
+    }
     let observers = match &bank.decision {
         Decision::Luenberger(dec) => Observers::Luenberger(
             hyps.iter()
                 .zip(&models)
                 .map(|(hy, m)| {
-                    let o = LuenbergerObserver::new(m, &hy.lti.h_row(), &poles).map_err(err(hy))?;
+                    let o = LuenbergerObserver::new(m, &hy.lti.h, &poles).map_err(err(hy))?;
                     match dec.disturbance {
                         PointDisturbance::None => Ok(o),
                         PointDisturbance::FeedForward => o.with_forcing(&forcing(hy)?).map_err(err(hy)),
@@ -579,15 +614,29 @@ pub fn design(
             hyps.iter()
                 .zip(&models)
                 .map(|(hy, m)| match dec.disturbance {
-                    IntervalDisturbance::AmplitudeSum => {
-                        IntervalObserver::new(m, &hy.lti.h_row(), &poles, &(-&bound), &bound, v)
-                            .map_err(err(hy))
-                    }
+                    IntervalDisturbance::AmplitudeSum => IntervalObserver::with_noise_bounds(
+                        m,
+                        &hy.lti.h,
+                        &poles,
+                        &(-&bound),
+                        &bound,
+                        &vs,
+                        &IntervalOptions::default(),
+                    )
+                    .map_err(err(hy)),
                     IntervalDisturbance::Harmonics => {
                         let f = forcing(hy)?;
-                        IntervalObserver::new(m, &hy.lti.h_row(), &poles, &zero, &zero, v)
-                            .and_then(|o| o.with_harmonics(&f))
-                            .map_err(err(hy))
+                        IntervalObserver::with_noise_bounds(
+                            m,
+                            &hy.lti.h,
+                            &poles,
+                            &zero,
+                            &zero,
+                            &vs,
+                            &IntervalOptions::default(),
+                        )
+                        .and_then(|o| o.with_harmonics(&f))
+                        .map_err(err(hy))
                     }
                 })
                 .collect::<Result<_, _>>()?,
@@ -597,7 +646,7 @@ pub fn design(
                 .zip(&models)
                 .map(|(hy, m)| match dec.disturbance {
                     IntervalDisturbance::AmplitudeSum => {
-                        TangObserver::new(m, &hy.lti.h_row(), &poles, &(-&bound), &bound, v).map_err(err(hy))
+                        TangObserver::new(m, &hy.lti.h_row(), &poles, &(-&bound), &bound, vs[0]).map_err(err(hy))
                     }
                     IntervalDisturbance::Harmonics => TangObserver::with_harmonics(
                         m,
@@ -606,7 +655,7 @@ pub fn design(
                         &zero,
                         &zero,
                         &forcing(hy)?,
-                        v,
+                        vs[0],
                         &TangOptions::default(),
                     )
                     .map_err(err(hy)),
@@ -638,7 +687,9 @@ pub fn design(
         models,
         observers,
         tuned: None,
-        feedthrough: hyps.first().map_or(0.0, |h| h.lti.d00()),
+        feedthrough: hyps
+            .first()
+            .map_or_else(|| DMatrix::zeros(plant.q(), plant.p()), |h| h.lti.d.clone()),
         offsets: hyps
             .iter()
             .map(|h| Offsets {
@@ -646,6 +697,7 @@ pub fn design(
                 output: h.offsets.output + h.lti.d00() * h.offsets.input,
                 // the observers assume the full values
                 ramp: 0.0,
+                ..h.offsets
             })
             .collect(),
     })
@@ -749,15 +801,21 @@ pub(crate) fn decision_instants(decision: &Decision, h: f64, samples: usize) -> 
 ///
 /// Complexity: O(samples · hypotheses · n²).
 pub fn run_bank(plant: &Plant, design: &BankDesign, traj: &Trajectory, trace: bool) -> BankRun {
-    if design.feedthrough != 0.0 {
+    let d = &design.feedthrough;
+    if d.iter().any(|&v| v != 0.0) {
         // The observers take y − D u; the trace's output envelopes are given back in y's terms.
-        let d = design.feedthrough;
         let mut run = run_bank_d0(plant, design, &without_feedthrough(traj, d), trace);
         if let Some(tr) = run.trace.as_mut() {
-            for (env, &u) in tr.envelopes.iter_mut().zip(&traj.u) {
-                for (lo, hi) in env.iter_mut() {
-                    *lo += d * u;
-                    *hi += d * u;
+            let q = traj.outputs;
+            for (k, env) in tr.envelopes.iter_mut().enumerate() {
+                let u = traj.u_at(k);
+                // hypothesis after hypothesis, output after output
+                for (slot, (lo, hi)) in env.iter_mut().enumerate() {
+                    let c = slot % q;
+                    for (j, &uj) in u.iter().enumerate() {
+                        *lo += d[(c, j)] * uj;
+                        *hi += d[(c, j)] * uj;
+                    }
                 }
             }
         }
@@ -778,12 +836,28 @@ fn seen(offsets: &[Offsets], i: usize, u: f64, y: f64) -> (f64, f64) {
 }
 
 /// The trajectory the observers see: `y − D u` in place of `y`.
-fn without_feedthrough(traj: &Trajectory, d: f64) -> Trajectory {
+fn without_feedthrough(traj: &Trajectory, d: &DMatrix<f64>) -> Trajectory {
     let mut t = traj.clone();
-    for (y, &u) in t.y.iter_mut().zip(&traj.u) {
-        *y -= d * u;
+    let (p, q) = (traj.inputs, traj.outputs);
+    for (y, u) in t.y.chunks_mut(q).zip(traj.u.chunks(p)) {
+        for (c, yc) in y.iter_mut().enumerate() {
+            for (j, &uj) in u.iter().enumerate() {
+                *yc -= d[(c, j)] * uj;
+            }
+        }
     }
     t
+}
+
+/// What observer `i` of a bank takes at a sample of several inputs or outputs: `u + c_i` and
+/// `y − b_i` on the channels of its hypothesis's additive offsets, written to `ub`, `yb`.
+fn seen_channels(offsets: &[Offsets], i: usize, (u, y): (&[f64], &[f64]), ub: &mut [f64], yb: &mut [f64]) {
+    ub.copy_from_slice(u);
+    yb.copy_from_slice(y);
+    if let Some(o) = offsets.get(i).filter(|o| !o.is_zero()) {
+        ub[o.input_channel] += o.input;
+        yb[o.output_channel] -= o.output;
+    }
 }
 
 /// [`run_bank`] of a plant without feed-through (or of data with `D u` taken out).
@@ -794,6 +868,11 @@ pub(crate) fn run_bank_d0(plant: &Plant, design: &BankDesign, traj: &Trajectory,
     let x_lo = DVector::from_vec(plant.initial.lo.clone());
     let x_hi = DVector::from_vec(plant.initial.hi.clone());
     let v = plant.noise[0].bound();
+    let (p, q) = (traj.inputs, traj.outputs);
+    let siso = p == 1 && q == 1;
+    // With several outputs the residuals are compared in units of their noise bounds.
+    let vs: Vec<f64> = plant.noise.iter().map(|n| n.bound()).collect();
+    let (mut ub, mut yb, mut rb) = (vec![0.0; p], vec![0.0; q], vec![0.0; q]);
     let mut decisions = Vec::new();
     let mut tr = trace.then(Trace::default);
     match (&design.observers, &design.bank.decision) {
@@ -813,17 +892,29 @@ pub(crate) fn run_bank_d0(plant: &Plant, design: &BankDesign, traj: &Trajectory,
                     t.estimates
                         .push(obs.iter().map(|o| o.estimate().clone()).collect());
                 }
-                let mut res = Vec::with_capacity(obs.len());
+                let mut res = Vec::with_capacity(obs.len() * q);
                 for (i, o) in obs.iter_mut().enumerate() {
-                    let (u, y) = seen(&design.offsets, i, traj.u[k], traj.y[k]);
-                    let r = o.step(u, y).unwrap_or(f64::INFINITY);
                     let slot = k % w;
-                    sum[i] += r * r - ring[i][slot];
-                    ring[i][slot] = r * r;
-                    res.push(r);
+                    let squared = if siso {
+                        let (u, y) = seen(&design.offsets, i, traj.u[k], traj.y[k]);
+                        let r = o.step(u, y).unwrap_or(f64::INFINITY);
+                        res.push(r);
+                        r * r
+                    } else {
+                        seen_channels(&design.offsets, i, (traj.u_at(k), traj.y_at(k)), &mut ub, &mut yb);
+                        if o.step_vec(&ub, &yb, &mut rb).is_err() {
+                            rb.fill(f64::INFINITY);
+                        }
+                        res.extend_from_slice(&rb);
+                        normalised_square(&rb, &vs)
+                    };
+                    sum[i] += squared - ring[i][slot];
+                    ring[i][slot] = squared;
                 }
                 if k >= guard && (k - guard) % every == 0 {
                     let n = (k + 1).min(w) as f64;
+                    // one output: in its own units against V; several: in units of their bounds
+                    let v = if siso { v } else { 1.0 };
                     let decided = luenberger_decision(&dec.rule, sum.iter().copied(), n, v);
                     current = decided;
                     decisions.push(DecisionRecord {
@@ -933,6 +1024,21 @@ pub(crate) fn run_bank_d0(plant: &Plant, design: &BankDesign, traj: &Trajectory,
     }
 }
 
+/// The squared residual of several outputs in units of their noise bounds, averaged over the
+/// outputs: `Σ_c (r_c / V_c)² / q` (a zero bound counts as 1). Its windowed RMS is then compared
+/// with `threshold` itself (V = 1 in [`luenberger_decision`]). O(q).
+fn normalised_square(r: &[f64], v: &[f64]) -> f64 {
+    let sum: f64 = r
+        .iter()
+        .zip(v)
+        .map(|(&rc, &vc)| {
+            let x = if vc > 0.0 { rc / vc } else { rc };
+            x * x
+        })
+        .sum();
+    sum / r.len().max(1) as f64
+}
+
 /// How a Luenberger bank's undetermined decisions count.
 pub(crate) fn luenberger_undetermined(dec: &dyndiag_plant::LuenbergerDecision) -> Undetermined {
     match &dec.rule {
@@ -981,8 +1087,8 @@ pub(crate) fn luenberger_decision(
 ///
 /// Complexity: O(trajectories · samples · hypotheses · n²), as many calls of [`run_bank`].
 pub fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) -> Vec<BankRun> {
-    if design.feedthrough != 0.0 {
-        let d = design.feedthrough;
+    let d = &design.feedthrough;
+    if d.iter().any(|&v| v != 0.0) {
         let seen: Vec<Trajectory> = trajs.iter().map(|t| without_feedthrough(t, d)).collect();
         return run_bank_block_d0(plant, design, &seen);
     }
@@ -991,8 +1097,9 @@ pub fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) 
 
 /// [`run_bank_block`] of a plant without feed-through.
 fn run_bank_block_d0(plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) -> Vec<BankRun> {
-    if design.offsets.iter().any(|o| !o.is_zero()) {
-        // additive faults: one run at a time (the lanes do not take offsets yet)
+    if design.offsets.iter().any(|o| !o.is_zero()) || !plant.is_siso() {
+        // additive faults, or several inputs or outputs: one run at a time (the lanes take one
+        // input, one output and no offsets yet)
         return trajs
             .iter()
             .map(|t| run_bank_d0(plant, design, t, false))
@@ -1095,6 +1202,10 @@ fn run_interval<O: BoundingObserver + Clone>(
         let _ = o.reset(x_lo, x_hi);
     }
     let guard_len = (dec.reinit_guard / h).round() as usize;
+    let (p, q) = (traj.inputs, traj.outputs);
+    let siso = p == 1 && q == 1;
+    let (mut ub, mut yb) = (vec![0.0; p], vec![0.0; q]);
+    let (mut ylo, mut yhi) = (vec![0.0; q], vec![0.0; q]);
     let mut rejected = vec![false; obs.len()];
     let mut guarded_until = vec![0usize; obs.len()];
     let mut current = None;
@@ -1106,12 +1217,27 @@ fn run_interval<O: BoundingObserver + Clone>(
                     .map(|o| (o.bounds().0.clone(), o.bounds().1.clone()))
                     .collect(),
             );
-            t.envelopes.push(obs.iter().map(|o| o.output_bounds()).collect());
+            if siso {
+                t.envelopes.push(obs.iter().map(|o| o.output_bounds()).collect());
+            } else {
+                // hypothesis after hypothesis, output after output
+                let mut env = Vec::with_capacity(obs.len() * q);
+                for o in &obs {
+                    o.output_bounds_vec(&mut ylo, &mut yhi);
+                    env.extend(ylo.iter().copied().zip(yhi.iter().copied()));
+                }
+                t.envelopes.push(env);
+            }
         }
         let mut cons = Vec::with_capacity(obs.len());
         for (i, o) in obs.iter_mut().enumerate() {
-            let (u_i, y_i) = seen(offsets, i, traj.u[k], traj.y[k]);
-            let ok = o.step(u_i, y_i).map(|c| c.consistent).unwrap_or(false);
+            let ok = if siso {
+                let (u_i, y_i) = seen(offsets, i, traj.u[k], traj.y[k]);
+                o.step(u_i, y_i).map(|c| c.consistent).unwrap_or(false)
+            } else {
+                seen_channels(offsets, i, (traj.u_at(k), traj.y_at(k)), &mut ub, &mut yb);
+                o.step_vec(&ub, &yb, &mut ylo, &mut yhi).unwrap_or(false)
+            };
             cons.push(ok);
             if !ok {
                 rejected[i] = true;

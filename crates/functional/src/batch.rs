@@ -126,8 +126,9 @@ pub(crate) fn simulate_block(
     if rngs.is_empty() {
         return;
     }
-    // States kept, or additive faults (the lanes do not add offsets yet): one run at a time.
-    if s.keep_states || sim.hypotheses().iter().any(|h| !h.offsets.is_zero()) {
+    // States kept, additive faults (the lanes do not add offsets yet), or several inputs or outputs
+    // (the lanes take one of each): one run at a time.
+    if s.keep_states || sim.hypotheses().iter().any(|h| !h.offsets.is_zero()) || !plant.is_siso() {
         for (o, r) in out.iter_mut().zip(rngs) {
             *o = sim.run(plant, s, r);
         }
@@ -255,7 +256,7 @@ fn simulate_lanes<const N: usize>(
         a_noise,
         drive,
         bound,
-    } = sim.noise_steps(plant);
+    } = sim.noise_steps(plant, 0);
     let clip = plant.noise[0].clip;
     // One D for every hypothesis (the plant reader refuses a fault of D).
     let d = sim.hypotheses()[0].lti.d00();
@@ -287,7 +288,7 @@ fn simulate_lanes<const N: usize>(
     let mut cb = vec![V::ZERO; n];
     let mut cxi = vec![V::ZERO; n * m2];
     let mut ch = vec![V::ZERO; n];
-    let mut v = V::new(std::array::from_fn(|l| starts[l].v));
+    let mut v = V::new(std::array::from_fn(|l| starts[l].v[0]));
     let (a_noise, drive, max) = (V::splat(a_noise), V::splat(drive), V::splat(MAX_STATE_MAGNITUDE));
     // Per lane: switch instants passed so far (t only grows: `SwitchingRealisation::active`'s
     // count, found incrementally).

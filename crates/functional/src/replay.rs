@@ -165,6 +165,8 @@ pub fn read_log(
             y,
             x: Vec::new(),
             truth,
+            inputs: 1,
+            outputs: 1,
             noise_outside: 0,
             d_bound,
             diverged: None,

@@ -36,6 +36,10 @@ pub struct Offsets {
     pub input: f64,
     /// Added to the measurement (a sensor bias).
     pub output: f64,
+    /// The input `input` is added to (0 with one input).
+    pub input_channel: usize,
+    /// The output `output` is added to (0 with one output).
+    pub output_channel: usize,
     /// Seconds the simulated fault takes to reach these values from its onset, linearly (a drift;
     /// 0: at once). The observers assume the full values.
     pub ramp: f64,
@@ -53,20 +57,36 @@ impl Offsets {
 ///
 /// A size at which a negative relative deviation would make its parameter zero or reverse its sign is
 /// refused ([`Plant::check_fault_size`], [`dyndiag_plant::EvalError::FaultSize`]). So are, as
-/// [`dyndiag_plant::EvalError::Unsupported`], a plant of several inputs or outputs
-/// ([`Plant::require_siso`]) and additive faults that the simulator and the banks cannot run yet (a
-/// frozen sensor, a loss of an actuator's effect): every simulation and bank starts here.
+/// [`dyndiag_plant::EvalError::Unsupported`], a plant whose input signals or noise settings do not
+/// match its inputs and outputs ([`Plant::require_channels`]), a frozen sensor (which the banks
+/// cannot model yet), and a loss of an actuator's effect that the size makes more than total or
+/// whose input feeds the output directly. A loss of effect `s` on input `c` is the hypothesis
+/// whose `B` has column `c` times `1 − s` (a parametric fault of `B`). Every simulation and bank
+/// starts here.
 pub fn hypotheses(plant: &Plant, size: Option<f64>) -> Result<Vec<Hypothesis>, dyndiag_plant::EvalError> {
     plant
-        .require_siso()
+        .require_channels()
         .map_err(dyndiag_plant::EvalError::Unsupported)?;
+    let scale = size.unwrap_or(1.0);
     for (i, f) in plant.faults.iter().enumerate() {
-        if let Some(a @ (Additive::SensorFreeze { .. } | Additive::ActuatorLoss { .. })) = f.additive {
-            return Err(dyndiag_plant::EvalError::Unsupported(plant.fault_at(i).error(format!(
-                "the additive fault kind \"{}\" of fault hypothesis \"{}\" cannot be simulated or diagnosed yet (only \"sensor-bias\" and \"actuator-bias\")",
-                a.kind(),
-                f.name
-            ))));
+        let refuse = |why: String| {
+            Err(dyndiag_plant::EvalError::Unsupported(
+                plant.fault_at(i).error(format!("fault hypothesis \"{}\": {why}", f.name)),
+            ))
+        };
+        match f.additive {
+            Some(Additive::SensorFreeze { .. }) => {
+                return refuse(
+                    "a frozen sensor (\"sensor-freeze\") cannot be diagnosed by the banks yet".to_string(),
+                );
+            }
+            Some(Additive::ActuatorLoss { size: loss, .. }) if !(loss * scale <= 1.0) => {
+                return refuse(format!(
+                    "a loss of {} of the actuator's effect at fault size {scale} is more than all of it",
+                    loss * scale
+                ));
+            }
+            _ => {}
         }
     }
     if let Some(s) = size {
@@ -82,25 +102,37 @@ pub fn hypotheses(plant: &Plant, size: Option<f64>) -> Result<Vec<Hypothesis>, d
     }];
     for (i, f) in plant.faults.iter().enumerate() {
         // an additive fault's size scales its written value (size 1: as written)
-        let scale = size.unwrap_or(1.0);
         let offsets = match f.additive {
-            Some(Additive::SensorBias { size, ramp, .. }) => Offsets {
-                input: 0.0,
+            Some(Additive::SensorBias { size, ramp, channel }) => Offsets {
                 output: size * scale,
+                output_channel: channel,
                 ramp,
+                ..Offsets::default()
             },
-            Some(Additive::ActuatorBias { size, ramp, .. }) => Offsets {
+            Some(Additive::ActuatorBias { size, ramp, channel }) => Offsets {
                 input: size * scale,
-                output: 0.0,
+                input_channel: channel,
                 ramp,
+                ..Offsets::default()
             },
-            // refused above
+            // a loss of effect is a change of B (below); a freeze is refused above
             Some(Additive::SensorFreeze { .. } | Additive::ActuatorLoss { .. }) | None => Offsets::default(),
         };
+        let mut lti = plant.matrices(&plant.parameters_with(Some(f), size))?;
+        if let Some(Additive::ActuatorLoss { size: loss, channel }) = f.additive {
+            if lti.d.column(channel).iter().any(|&v| v != 0.0) {
+                return Err(dyndiag_plant::EvalError::Unsupported(plant.fault_at(i).error(format!(
+                    "fault hypothesis \"{}\": a loss of effect of input \"{}\", which feeds the output directly (a non-zero column of D), cannot be diagnosed yet",
+                    f.name, plant.input_names[channel]
+                ))));
+            }
+            let keep = 1.0 - loss * scale;
+            lti.g.column_mut(channel).scale_mut(keep);
+        }
         out.push(Hypothesis {
             name: f.name.clone(),
             fault: Some(i),
-            lti: plant.matrices(&plant.parameters_with(Some(f), size))?,
+            lti,
             offsets,
         });
     }
@@ -111,7 +143,8 @@ pub fn hypotheses(plant: &Plant, size: Option<f64>) -> Result<Vec<Hypothesis>, d
 #[derive(Clone, Debug)]
 struct Stepper {
     a: DMatrix<f64>,
-    b: DVector<f64>,
+    /// n × p.
+    b: DMatrix<f64>,
     /// Columns: for each harmonic k, the responses to ξ_k = (sin, cos) (2 columns per harmonic).
     xi: DMatrix<f64>,
 }
@@ -145,11 +178,12 @@ impl Stepper {
             }
             return Stepper {
                 a: lti.f.clone(),
-                b: lti.g_col(),
+                b: lti.g.clone(),
                 xi,
             };
         }
-        let dim = n + 2 * nh + 1;
+        let p = lti.g.ncols();
+        let dim = n + 2 * nh + p;
         let mut m = DMatrix::zeros(dim, dim);
         m.view_mut((0, 0), (n, n)).copy_from(&lti.f);
         for (k, &(j, w)) in harm.iter().enumerate() {
@@ -162,12 +196,14 @@ impl Stepper {
             m[(s + 1, s)] = -w;
         }
         for r in 0..n {
-            m[(r, dim - 1)] = lti.g[(r, 0)];
+            for j in 0..p {
+                m[(r, n + 2 * nh + j)] = lti.g[(r, j)];
+            }
         }
         let phi = (m * h).exp();
         Stepper {
             a: phi.view((0, 0), (n, n)).into_owned(),
-            b: phi.view((0, dim - 1), (n, 1)).column(0).into_owned(),
+            b: phi.view((0, n + 2 * nh), (n, p)).into_owned(),
             xi: phi.view((0, n), (n, 2 * nh)).into_owned(),
         }
     }
@@ -178,14 +214,20 @@ impl Stepper {
 pub struct Trajectory {
     /// Sample times.
     pub t: Vec<f64>,
-    /// Input at each sample (held until the next).
+    /// Input at each sample (held until the next): `inputs` values a sample, sample after sample
+    /// (one value a sample for one input).
     pub u: Vec<f64>,
-    /// Measured output `y_k = H x_k + D u_k + v_k` (H of the hypothesis true at sample k).
+    /// Measured output `y_k = H x_k + D u_k + v_k` (H of the hypothesis true at sample k):
+    /// `outputs` values a sample, sample after sample.
     pub y: Vec<f64>,
     /// True state at each sample (empty unless [`RunSettings::keep_states`]).
     pub x: Vec<DVector<f64>>,
     /// The true hypothesis at each sample (index into the hypotheses).
     pub truth: Vec<usize>,
+    /// The number of inputs p (values of `u` per sample).
+    pub inputs: usize,
+    /// The number of outputs q (values of `y` per sample).
+    pub outputs: usize,
     /// Noise samples outside ±V (when the noise is not clipped).
     pub noise_outside: usize,
     /// The disturbance bound of each channel in this run (amplitude sums times the scale).
@@ -196,6 +238,16 @@ pub struct Trajectory {
 }
 
 impl Trajectory {
+    /// The inputs of sample `k` (`inputs` values).
+    pub fn u_at(&self, k: usize) -> &[f64] {
+        &self.u[k * self.inputs..(k + 1) * self.inputs]
+    }
+
+    /// The measurements of sample `k` (`outputs` values).
+    pub fn y_at(&self, k: usize) -> &[f64] {
+        &self.y[k * self.outputs..(k + 1) * self.outputs]
+    }
+
     /// A trajectory without samples (to be filled by [`Simulator::run_block_into`]).
     pub fn empty() -> Self {
         Trajectory {
@@ -204,6 +256,8 @@ impl Trajectory {
             y: Vec::new(),
             x: Vec::new(),
             truth: Vec::new(),
+            inputs: 1,
+            outputs: 1,
             noise_outside: 0,
             d_bound: Vec::new(),
             diverged: None,
@@ -350,7 +404,7 @@ impl Simulator {
 
     /// What a run draws before its first sample, in the order [`Simulator::run`] documents: the
     /// harmonic phases (and amplitudes drawn from intervals), the fault's switching, the initial
-    /// state, then the first noise sample.
+    /// state, then the first noise sample of every output (in output order).
     pub(crate) fn start(&self, plant: &Plant, s: &RunSettings, rng: &mut Rng) -> RunStart {
         let mut uni = || rng.uniform();
         let realised: Vec<_> = plant
@@ -365,7 +419,7 @@ impl Simulator {
                 .realise(plant.simulation.duration, &mut uni)
         });
         let x = plant.initial.realise(&mut uni);
-        let v = plant.noise[0].sigma * rng.normal();
+        let v = plant.noise.iter().map(|n| n.sigma * rng.normal()).collect();
         RunStart {
             terms,
             switching,
@@ -374,9 +428,9 @@ impl Simulator {
         }
     }
 
-    /// The noise's autoregression over one sample and its bound.
-    pub(crate) fn noise_steps(&self, plant: &Plant) -> NoiseSteps {
-        let noise = &plant.noise[0];
+    /// The noise's autoregression over one sample and its bound, of output `c`.
+    pub(crate) fn noise_steps(&self, plant: &Plant, c: usize) -> NoiseSteps {
+        let noise = &plant.noise[c];
         let a_noise = (-std::f64::consts::TAU * noise.bandwidth * self.h).exp();
         NoiseSteps {
             a_noise,
@@ -394,9 +448,13 @@ impl Simulator {
     }
 
     /// Simulate one run. What is drawn, in order: the harmonic phases not given in the file (channel by
-    /// channel), the fault's switching, the initial state, then per sample one normal deviate of noise.
-    /// A run whose state or output leaves the finite range ([`MAX_STATE_MAGNITUDE`]) stops there and
-    /// says so in [`Trajectory::diverged`]; callers must not use such a run as a complete one.
+    /// channel), the fault's switching, the initial state, then per sample one normal deviate of noise
+    /// per output (in output order). A run whose state or output leaves the finite range
+    /// ([`MAX_STATE_MAGNITUDE`]) stops there and says so in [`Trajectory::diverged`]; callers must not
+    /// use such a run as a complete one.
+    ///
+    /// With p inputs and q outputs the trajectory holds `u` and `y` sample by sample (p and q values
+    /// a sample); every output has its own noise process (its `[noise]` settings).
     pub fn run(&self, plant: &Plant, s: &RunSettings, rng: &mut Rng) -> Trajectory {
         let RunStart {
             terms,
@@ -405,22 +463,25 @@ impl Simulator {
             mut v,
         } = self.start(plant, s, rng);
         let samples = plant.simulation.samples();
-        let noise = &plant.noise[0];
-        let NoiseSteps {
-            a_noise,
-            drive,
-            bound,
-        } = self.noise_steps(plant);
+        let (p, q) = (plant.p(), plant.q());
+        let steps: Vec<NoiseSteps> = (0..q).map(|c| self.noise_steps(plant, c)).collect();
         // One D for every hypothesis (the plant reader refuses a fault of D).
-        let d = self.hyps[0].lti.d00();
-        // the output row of every hypothesis (one output)
-        let rows: Vec<RowDVector<f64>> = self.hyps.iter().map(|h| h.lti.h_row()).collect();
+        let d = &self.hyps[0].lti.d;
+        let feedthrough = d.iter().any(|&v| v != 0.0);
+        // the output rows of every hypothesis
+        let rows: Vec<Vec<RowDVector<f64>>> = self
+            .hyps
+            .iter()
+            .map(|h| (0..q).map(|c| h.lti.h.row(c).into_owned()).collect())
+            .collect();
         let mut out = Trajectory {
             t: Vec::with_capacity(samples),
-            u: Vec::with_capacity(samples),
-            y: Vec::with_capacity(samples),
+            u: Vec::with_capacity(samples * p),
+            y: Vec::with_capacity(samples * q),
             x: Vec::with_capacity(samples),
             truth: Vec::with_capacity(samples),
+            inputs: p,
+            outputs: q,
             noise_outside: 0,
             d_bound: d_bounds(plant, s),
             diverged: None,
@@ -428,20 +489,26 @@ impl Simulator {
         let mut xi = DVector::zeros(2 * self.harm.len());
         let mut next = DVector::zeros(x.len());
         let rotation = self.rotations(&terms);
+        let (mut u, mut u_plant, mut y) = (vec![0.0; p], vec![0.0; p], vec![0.0; q]);
         // the hypothesis of the previous sample and the instant the current one took effect
         let (mut previous, mut onset) = (usize::MAX, 0.0f64);
         for k in 0..samples {
             let t = k as f64 * self.h;
             let active = switching.as_ref().is_some_and(|sw| sw.active(t));
             let truth = truth_of(active, s.fault);
-            let u = plant.inputs[0].value(t);
-            if noise.clip {
-                v = v.clamp(-bound, bound);
-            } else if v.abs() > bound {
-                out.noise_outside += 1;
+            for (j, uj) in u.iter_mut().enumerate() {
+                *uj = plant.inputs[j].value(t);
+            }
+            for (c, vc) in v.iter_mut().enumerate() {
+                let bound = steps[c].bound;
+                if plant.noise[c].clip {
+                    *vc = vc.clamp(-bound, bound);
+                } else if vc.abs() > bound {
+                    out.noise_outside += 1;
+                }
             }
             // y = H x + D u + v with the true hypothesis's H (a sensor fault changes H); an additive
-            // fault adds to the plant's input and to the measurement
+            // fault adds to the plant's input and to the measurement, on its channel
             let mut off = self.hyps[truth].offsets;
             // a ramp from the first sample the fault is in force
             if truth != previous {
@@ -453,20 +520,43 @@ impl Simulator {
                 off.input *= f;
                 off.output *= f;
             }
-            let u_plant = if off.input != 0.0 { u + off.input } else { u };
-            let mut y = (&rows[truth] * &x)[0];
-            if d != 0.0 {
-                y += d * u_plant;
+            for (j, (up, &uj)) in u_plant.iter_mut().zip(&u).enumerate() {
+                *up = if off.input != 0.0 && j == off.input_channel {
+                    uj + off.input
+                } else {
+                    uj
+                };
             }
-            if off.output != 0.0 {
-                y += off.output;
+            for (c, yc) in y.iter_mut().enumerate() {
+                let mut value = (&rows[truth][c] * &x)[0];
+                if feedthrough {
+                    for (j, &up) in u_plant.iter().enumerate() {
+                        if d[(c, j)] != 0.0 {
+                            value += d[(c, j)] * up;
+                        }
+                    }
+                }
+                if off.output != 0.0 && c == off.output_channel {
+                    value += off.output;
+                }
+                *yc = value + v[c];
             }
-            let y = y + v;
+            let output_name = |c: usize| {
+                if q == 1 {
+                    "y".to_string()
+                } else {
+                    plant.output_names[c].clone()
+                }
+            };
             let bad = x
                 .iter()
                 .position(|&xi| out_of_range(xi))
                 .map(|i| (format!("x{i}"), x[i]))
-                .or_else(|| out_of_range(y).then(|| ("y".to_string(), y)));
+                .or_else(|| {
+                    y.iter()
+                        .position(|&yc| out_of_range(yc))
+                        .map(|c| (output_name(c), y[c]))
+                });
             if let Some((what, value)) = bad {
                 out.diverged = Some(Divergence {
                     sample: k,
@@ -478,8 +568,8 @@ impl Simulator {
                 break;
             }
             out.t.push(t);
-            out.u.push(u);
-            out.y.push(y);
+            out.u.extend_from_slice(&u);
+            out.y.extend_from_slice(&y);
             if s.keep_states {
                 out.x.push(x.clone());
             }
@@ -496,7 +586,9 @@ impl Simulator {
             }
             let st = &self.steppers[truth];
             next.gemv(1.0, &st.a, &x, 0.0);
-            next.axpy(u_plant, &st.b, 1.0);
+            for (j, &up) in u_plant.iter().enumerate() {
+                next.axpy(up, &st.b.column(j), 1.0);
+            }
             next.gemv(1.0, &st.xi, &xi, 1.0);
             std::mem::swap(&mut x, &mut next);
             for (k2, &(cr, sr)) in rotation.iter().enumerate() {
@@ -504,7 +596,9 @@ impl Simulator {
                 xi[2 * k2] = sn * cr + cs * sr;
                 xi[2 * k2 + 1] = cs * cr - sn * sr;
             }
-            v = a_noise * v + drive * rng.normal();
+            for (vc, st) in v.iter_mut().zip(&steps) {
+                *vc = st.a_noise * *vc + st.drive * rng.normal();
+            }
         }
         out
     }
@@ -518,8 +612,8 @@ pub(crate) struct RunStart {
     pub(crate) switching: Option<SwitchingRealisation>,
     /// The initial state.
     pub(crate) x: DVector<f64>,
-    /// The first noise sample.
-    pub(crate) v: f64,
+    /// The first noise sample of every output.
+    pub(crate) v: Vec<f64>,
 }
 
 /// The noise's autoregression `v ← a v + drive ξ` and its bound V.

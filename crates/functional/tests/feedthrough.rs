@@ -76,7 +76,7 @@ fn interval_banks_take_y_minus_d_u() {
         .filter(|b| matches!(b.kind().as_str(), "interval" | "tang-interval"))
     {
         let d = design(&p, bank, &hyps, 1.0).unwrap();
-        assert_eq!(d.feedthrough, 0.05);
+        assert_eq!(d.feedthrough[(0, 0)], 0.05);
         let run = run_bank(&p, &d, &traj, true);
         let tr = run.trace.as_ref().unwrap();
         for k in 0..traj.y.len() {
@@ -94,7 +94,7 @@ fn interval_banks_take_y_minus_d_u() {
         }
         // the same bank fed y itself (D u not taken out) leaves the envelope
         let mut blind = d.clone();
-        blind.feedthrough = 0.0;
+        blind.feedthrough.fill(0.0);
         let run = run_bank(&p, &blind, &traj, true);
         let tr = run.trace.as_ref().unwrap();
         assert!(

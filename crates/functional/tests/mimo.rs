@@ -1,8 +1,10 @@
-//! Plants the simulator and the banks cannot run yet are refused at their entry points with a clear
-//! error, never a panic: several inputs or outputs, and the additive kinds without a simulation.
+//! Plants of several inputs and outputs through the simulator and the banks (the DC motor with a
+//! current and a speed sensor, `examples/dc-motor/motor2.toml`), and the additive kinds: a loss of
+//! an actuator's effect is a change of `B`; a frozen sensor is refused with a clear error.
 
-use dyndiag_functional::outlook::outlook;
-use dyndiag_functional::scenario::hypotheses;
+use dyndiag_functional::bank::{design, run_bank};
+use dyndiag_functional::rng::Rng;
+use dyndiag_functional::scenario::{RunSettings, Simulator, hypotheses};
 use dyndiag_plant::{EvalError, Plant};
 
 const MOTOR: &str = include_str!("../../../examples/dc-motor/motor.toml");
@@ -16,48 +18,122 @@ fn motor2() -> Plant {
 }
 
 #[test]
-fn several_inputs_and_outputs_are_refused() {
+fn the_two_sensor_motor_simulates_every_channel_and_its_banks_decide_mostly_right() {
     let p = motor2();
-    let want =
-        "has 2 inputs and 2 outputs; simulation and banks of several inputs or outputs are not supported yet";
-    for size in [None, Some(0.5)] {
-        match hypotheses(&p, size) {
-            Err(EvalError::Unsupported(m)) => assert!(m.contains(want) && m.contains("motor2.toml"), "{m}"),
-            other => panic!("{other:?}"),
+    // R at +100 % (the size scales the relative deviation; the biases keep their written sizes)
+    let hyps = hypotheses(&p, Some(1.0)).unwrap();
+    assert_eq!(hyps.len(), 4);
+    let sim = Simulator::new(&p, hyps.clone());
+    for fault in 0..p.faults.len() {
+        let s = RunSettings {
+            fault: Some(fault),
+            disturbance_scale: 1.0,
+            keep_states: true,
+        };
+        let traj = sim.run(&p, &s, &mut Rng::new(7 + fault as u64));
+        assert!(traj.diverged.is_none());
+        assert_eq!((traj.inputs, traj.outputs), (2, 2));
+        let samples = traj.t.len();
+        assert_eq!(traj.u.len(), 2 * samples);
+        assert_eq!(traj.y.len(), 2 * samples);
+        // The outputs are the states plus noise within the bounds (C = I, D = 0) and the fault's
+        // bias on the speed sensor.
+        for k in 0..samples {
+            let (x, y) = (&traj.x[k], traj.y_at(k));
+            let truth = traj.truth[k];
+            let bias = if hyps[truth].name == "tacho-bias" { 0.05 } else { 0.0 };
+            assert!((y[0] - x[0]).abs() <= 3.0 * 0.01 * 2.0, "k {k}: current {} vs {}", y[0], x[0]);
+            assert!((y[1] - x[1] - bias).abs() <= 3.0 * 0.005 * 2.0, "k {k}: speed {} vs {}", y[1], x[1]);
+            assert_eq!(traj.u_at(k)[0], p.inputs[0].value(traj.t[k]));
+            assert_eq!(traj.u_at(k)[1], p.inputs[1].value(traj.t[k]));
+        }
+        for bank in &p.banks {
+            let d = design(&p, bank, &hyps, 1.0).unwrap();
+            let run = run_bank(&p, &d, &traj, true);
+            let (counted, wrong, _) = run.tally();
+            assert!(counted > 50, "{}: {counted} decisions", bank.name);
+            let tr = run.trace.unwrap();
+            if bank.name.contains("envelope") {
+                // every hypothesis's envelope of both outputs
+                assert_eq!(tr.envelopes[0].len(), 2 * hyps.len());
+            } else {
+                assert_eq!(tr.residuals[0].len(), 2 * hyps.len());
+                // the Luenberger bank on both sensors tells these four hypotheses apart
+                assert!(
+                    (wrong as f64) < 0.35 * counted as f64,
+                    "{} on fault {fault}: {wrong} of {counted} wrong",
+                    bank.name
+                );
+            }
         }
     }
-    let e = outlook(&p, &[0.1], &[1.0]).unwrap_err();
-    assert!(e.to_string().contains(want), "{e}");
-    let e = outlook(&p, &[], &[]).unwrap_err();
-    assert!(e.to_string().contains(want), "{e}");
+    // The guarantee of the interval bank with vector outputs: on a fault-free run the nominal
+    // observer accepts both sensors at every sample.
+    let s = RunSettings {
+        fault: None,
+        disturbance_scale: 1.0,
+        keep_states: false,
+    };
+    let bank = p.banks.iter().find(|b| b.name == "two-sensor-envelope").unwrap();
+    let d = design(&p, bank, &hyps, 1.0).unwrap();
+    for seed in 0..5 {
+        let traj = sim.run(&p, &s, &mut Rng::new(100 + seed));
+        let tr = run_bank(&p, &d, &traj, true).trace.unwrap();
+        for (k, cons) in tr.consistent.iter().enumerate() {
+            assert!(cons[0], "seed {seed}: the nominal envelope rejects sample {k}");
+            let (lo, hi) = (tr.envelopes[k][0], tr.envelopes[k][1]);
+            let y = traj.y_at(k);
+            assert!(lo.0 <= y[0] && y[0] <= lo.1 && hi.0 <= y[1] && y[1] <= hi.1, "seed {seed}, sample {k}");
+        }
+    }
 }
 
 #[test]
-fn frozen_sensors_and_lost_actuators_are_refused_naming_the_fault() {
-    for (additive, kind) in [
-        ("additive = { kind = \"sensor-freeze\" }", "sensor-freeze"),
-        (
-            "additive = { kind = \"actuator-loss\", size = 0.5 }",
-            "actuator-loss",
-        ),
-    ] {
-        let text = MOTOR.replacen("additive = { kind = \"sensor-bias\", size = 0.05 }", additive, 1);
-        assert_ne!(text, MOTOR);
-        let p = Plant::from_toml("motor.toml", &text).unwrap();
-        match hypotheses(&p, None) {
-            Err(EvalError::Unsupported(m)) => {
-                assert!(m.starts_with("motor.toml:"), "{m}");
-                assert!(
-                    m.contains(&format!(
-                        "the additive fault kind \"{kind}\" of fault hypothesis \"tacho-bias\""
-                    )),
-                    "{m}"
-                );
-            }
-            other => panic!("{other:?}"),
-        }
+fn banks_that_take_one_channel_are_refused_on_the_two_sensor_motor() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/dc-motor/motor2.toml"
+    ))
+    .unwrap()
+    .replace("kind = \"interval\"", "kind = \"tang-interval\"");
+    let p = Plant::from_toml("motor2.toml", &text).unwrap();
+    let hyps = hypotheses(&p, None).unwrap();
+    let bank = p.banks.iter().find(|b| b.name == "two-sensor-envelope").unwrap();
+    let e = design(&p, bank, &hyps, 1.0).unwrap_err().to_string();
+    assert!(e.contains("takes one input and one output") && e.contains("2 inputs and 2 outputs"), "{e}");
+}
+
+#[test]
+fn a_lost_actuator_is_the_plant_with_that_column_of_b_scaled_and_a_frozen_sensor_is_refused() {
+    let text = MOTOR.replacen(
+        "additive = { kind = \"sensor-bias\", size = 0.05 }",
+        "additive = { kind = \"actuator-loss\", size = 0.5 }",
+        1,
+    );
+    let p = Plant::from_toml("motor.toml", &text).unwrap();
+    let nominal = p.matrices(p.parameters()).unwrap();
+    for (size, keep) in [(None, 0.5), (Some(0.4), 0.8)] {
+        let hyps = hypotheses(&p, size).unwrap();
+        let lost = hyps.iter().find(|h| h.name == "tacho-bias").unwrap();
+        assert_eq!(lost.lti.g, &nominal.g * keep);
+        assert!(lost.offsets.is_zero());
     }
-    // the biases still run
-    let p = Plant::from_toml("motor.toml", MOTOR).unwrap();
-    assert_eq!(hypotheses(&p, None).unwrap().len(), 3);
+    // more than all of the effect
+    match hypotheses(&p, Some(2.5)) {
+        Err(EvalError::Unsupported(m)) => assert!(m.contains("more than all of it"), "{m}"),
+        other => panic!("{other:?}"),
+    }
+    let text = MOTOR.replacen(
+        "additive = { kind = \"sensor-bias\", size = 0.05 }",
+        "additive = { kind = \"sensor-freeze\" }",
+        1,
+    );
+    let p = Plant::from_toml("motor.toml", &text).unwrap();
+    match hypotheses(&p, None) {
+        Err(EvalError::Unsupported(m)) => {
+            assert!(m.starts_with("motor.toml:"), "{m}");
+            assert!(m.contains("fault hypothesis \"tacho-bias\": a frozen sensor"), "{m}");
+        }
+        other => panic!("{other:?}"),
+    }
 }

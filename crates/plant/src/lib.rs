@@ -380,10 +380,27 @@ impl Plant {
         self.model.p == 1 && self.model.q == 1
     }
 
+    /// `Ok` when the plant holds one input signal per input and one noise setting per output (a
+    /// plant as read always does; one changed after reading may not), so that callers may index
+    /// `inputs` by input and `noise` by output.
+    pub fn require_channels(&self) -> Result<(), String> {
+        if self.inputs.len() != self.model.p || self.noise.len() != self.model.q {
+            return Err(format!(
+                "plant `{}` has {} inputs and {} outputs but {} input signals and {} noise settings",
+                self.source.file,
+                self.model.p,
+                self.model.q,
+                self.inputs.len(),
+                self.noise.len()
+            ));
+        }
+        Ok(())
+    }
+
     /// `Ok` for a plant of one input and one output; otherwise the error of tools that handle only
-    /// those yet: "plant `motor2.toml` has 2 inputs and 2 outputs; simulation and banks of several
-    /// inputs or outputs are not supported yet". The public `inputs` and `noise` must then hold one
-    /// entry each (a plant changed after reading may not), so that callers may index them at 0.
+    /// those yet: "plant `motor2.toml` has 2 inputs and 2 outputs; … several inputs or outputs are
+    /// not supported yet". The public `inputs` and `noise` must then hold one entry each (a plant
+    /// changed after reading may not), so that callers may index them at 0.
     pub fn require_siso(&self) -> Result<(), String> {
         if self.is_siso() {
             if self.inputs.len() != 1 || self.noise.len() != 1 {
