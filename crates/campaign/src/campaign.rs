@@ -192,8 +192,11 @@ pub struct Protocol {
     /// Every fault hypothesis evaluated, in the plant file's order.
     #[serde(default)]
     pub faults: Vec<String>,
-    /// Noise bound V = kσ.
+    /// Noise bound V = kσ (of the first output when there are several).
     pub noise_bound: f64,
+    /// The noise bound of every output, when there are several (absent for one output).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub noise_bounds: Vec<f64>,
     /// The random source.
     pub rng: String,
 }
@@ -1264,6 +1267,11 @@ pub fn evaluate_in_blocks(
             fault: plant.faults[0].name.clone(),
             faults: plant.faults.iter().map(|f| f.name.clone()).collect(),
             noise_bound: plant.noise[0].bound(),
+            noise_bounds: if plant.q() > 1 {
+                plant.noise.iter().map(|n| n.bound()).collect()
+            } else {
+                Vec::new()
+            },
             rng: "SplitMix64, Rng::for_run(fault_stream(seed, hypothesis), cell, run); normals by Box-Muller"
                 .into(),
         },

@@ -1,26 +1,61 @@
-//! A campaign of a plant of several inputs or outputs is refused before any work.
+//! A campaign of a plant of several inputs and outputs (the DC motor with current and speed
+//! sensors, `examples/dc-motor/motor2.toml`): every bank, cell and fault hypothesis counted, the
+//! same results whatever the block size and thread count, and each sensor's noise bound in the
+//! protocol.
 
-use dyndiag_campaign::{CampaignOptions, plan};
+use dyndiag_campaign::{CampaignOptions, evaluate_in_blocks};
 use dyndiag_plant::Plant;
 
-#[test]
-fn several_inputs_and_outputs_are_refused_by_the_plan() {
-    let mut p = Plant::load(concat!(
+fn motor2() -> Plant {
+    Plant::load(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/../../examples/dc-motor/motor2.toml"
     ))
+    .unwrap()
+}
+
+#[test]
+fn a_two_sensor_campaign_counts_every_decision_and_does_not_depend_on_blocks_or_threads() {
+    let mut p = motor2();
+    p.simulation.duration = 4.0;
+    let opts = CampaignOptions {
+        runs: 6,
+        seed: 3,
+        threads: 1,
+        faults: vec![0.5, 1.0],
+        disturbances: vec![1.0],
+        ..CampaignOptions::default()
+    };
+    let a = evaluate_in_blocks(&p, &opts, 1, &|_, _| {}).unwrap();
+    let b = evaluate_in_blocks(
+        &p,
+        &CampaignOptions {
+            threads: 2,
+            ..opts.clone()
+        },
+        4,
+        &|_, _| {},
+    )
     .unwrap();
-    // give it a bank, so that only the inputs and outputs stand in the way
-    let motor = Plant::load(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../examples/dc-motor/motor.toml"
-    ))
-    .unwrap();
-    p.banks = motor.banks.clone();
-    let e = plan(&p, &CampaignOptions::default()).unwrap_err();
+    assert_eq!(a.cells.len(), 2 * p.banks.len());
+    for (x, y) in a.cells.iter().zip(&b.cells) {
+        assert_eq!(
+            (x.decisions, x.errors, x.undetermined),
+            (y.decisions, y.errors, y.undetermined)
+        );
+        assert!(x.decisions > 0, "{}: no decisions", x.bank);
+    }
+    assert_eq!(a.protocol.noise_bounds, vec![0.03, 0.015]);
+    // the Luenberger bank on both sensors decides mostly right at the larger size
+    let lu = a
+        .cells
+        .iter()
+        .find(|c| c.bank == "two-sensor-residual" && c.fault == 1.0)
+        .unwrap();
     assert!(
-        e.to_string()
-            .contains("has 2 inputs and 2 outputs; simulation and banks of several inputs or outputs are not supported yet"),
-        "{e}"
+        (lu.errors as f64) < 0.4 * lu.decisions as f64,
+        "{} of {}",
+        lu.errors,
+        lu.decisions
     );
 }

@@ -71,7 +71,9 @@ pub fn hypotheses(plant: &Plant, size: Option<f64>) -> Result<Vec<Hypothesis>, d
     for (i, f) in plant.faults.iter().enumerate() {
         let refuse = |why: String| {
             Err(dyndiag_plant::EvalError::Unsupported(
-                plant.fault_at(i).error(format!("fault hypothesis \"{}\": {why}", f.name)),
+                plant
+                    .fault_at(i)
+                    .error(format!("fault hypothesis \"{}\": {why}", f.name)),
             ))
         };
         match f.additive {

@@ -811,7 +811,7 @@ fn the_two_input_two_output_motor_is_read() {
         p.faults[1].additive,
         Some(Additive::SensorBias {
             channel: 1,
-            size: 0.05,
+            size: 0.2,
             ramp: 0.0
         })
     );
@@ -819,7 +819,7 @@ fn the_two_input_two_output_motor_is_read() {
         p.faults[2].additive,
         Some(Additive::ActuatorBias {
             channel: 0,
-            size: 0.3,
+            size: 1.0,
             ramp: 2.0
         })
     );

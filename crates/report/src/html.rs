@@ -486,11 +486,11 @@ pub fn notes(o: &Outcome) -> Vec<String> {
             .collect::<Vec<_>>()
             .join(", ");
         v.push(format!(
-            "The dynamic unit “{}” (hosted by {}) is read from the plant file {}: its parameter values ({values}), input ({}), disturbances, noise, initial box, fault hypotheses and observer banks ({banks}) are that file's; its model is {}.",
+            "The dynamic unit “{}” (hosted by {}) is read from the plant file {}: its parameter values ({values}), {}, disturbances, noise, initial box, fault hypotheses and observer banks ({banks}) are that file's; its model is {}.",
             p.name,
             u.host,
             p.file(),
-            p.inputs[0].kind(),
+            inputs_described(p),
             match p.dt() {
                 Some(h) => format!("discrete-time (x[k+1] = A x[k] + B u[k] + E w[k], dt = {h} s)"),
                 None => "continuous, discretised exactly at the sample time".to_string(),
@@ -910,4 +910,20 @@ fn pivot_md(m: &mut String, t: &Pivot) {
         m.push('\n');
     }
     m.push('\n');
+}
+
+/// "input (sine)" for one input; "inputs voltage (sine), load (prbs)" for several; with the outputs
+/// when there are several.
+fn inputs_described(p: &dyndiag_plant::Plant) -> String {
+    if p.inputs.len() == 1 && p.q() == 1 {
+        return format!("input ({})", p.inputs[0].kind());
+    }
+    let inputs = p
+        .input_names
+        .iter()
+        .zip(&p.inputs)
+        .map(|(n, i)| format!("{n} ({})", i.kind()))
+        .collect::<Vec<_>>()
+        .join(", ");
+    format!("inputs {inputs} and outputs {}", p.output_names.join(", "))
 }

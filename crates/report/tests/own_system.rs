@@ -261,18 +261,18 @@ fn the_outlook_stands_beside_the_campaign() {
     for text in [&md, &html] {
         assert_eq!(
             text.matches("Predicted before the campaign").count(),
-            2,
+            o.units.len(),
             "one per unit"
         );
     }
     for u in &o.units {
         let t = dyndiag_report::tables::outlook(&u.results, &u.outlook).expect("an outlook table");
         let banks: Vec<&str> = t.rows.iter().map(|(b, _)| b.as_str()).collect();
-        assert!(
-            banks.contains(&"speed-residual") && banks.contains(&"speed-envelope"),
-            "{banks:?}"
-        );
-        assert!(!banks.contains(&"speed-kalman"), "{banks:?}");
+        // every bank but the Kalman ones (the outlook does not assess them)
+        for b in &u.plant.banks {
+            let kalman = b.kind().as_str() == "kalman";
+            assert_eq!(banks.contains(&b.name.as_str()), !kalman, "{}: {banks:?}", b.name);
+        }
         for (_, entries) in &t.rows {
             assert_eq!(entries.len(), t.columns.len());
             for e in entries.iter().flatten() {
