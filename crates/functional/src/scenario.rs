@@ -82,7 +82,9 @@ pub fn hypotheses(plant: &Plant, size: Option<f64>) -> Result<Vec<Hypothesis>, d
                     "a frozen sensor (\"sensor-freeze\") cannot be diagnosed by the banks yet".to_string(),
                 );
             }
-            Some(Additive::ActuatorLoss { size: loss, .. }) if !(loss * scale <= 1.0) => {
+            Some(Additive::ActuatorLoss { size: loss, .. })
+                if loss * scale > 1.0 || (loss * scale).is_nan() =>
+            {
                 return refuse(format!(
                     "a loss of {} of the actuator's effect at fault size {scale} is more than all of it",
                     loss * scale
