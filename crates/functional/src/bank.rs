@@ -12,8 +12,8 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::scenario::{Hypothesis, Offsets, Trajectory};
 use crate::stochastic::{
-    DisturbanceModel, GlrSettings, KalmanBank, TrackSettings, run_glr, run_posterior, run_posterior_runs,
-    run_tracks,
+    DisturbanceModel, GlrSettings, KalmanBank, TrackSettings, run_glr, run_posterior, run_posterior_channels,
+    run_posterior_runs, run_tracks,
 };
 
 /// Why a bank could not be built.
@@ -582,11 +582,18 @@ pub fn design(
         ),
     };
     if !plant.is_siso() {
-        if matches!(bank.decision, Decision::TangInterval(_) | Decision::Kalman(_)) {
+        if matches!(bank.decision, Decision::TangInterval(_)) {
             return Err(several(&format!(
-                "a {} bank takes one input and one output; for several, use a luenberger or interval bank",
+                "a {} bank takes one input and one output; for several, use a luenberger, interval or kalman bank",
                 bank.kind()
             )));
+        }
+        if let Decision::Kalman(k) = &bank.decision
+            && !matches!(k.rule, KalmanRule::Posterior { .. })
+        {
+            return Err(several(
+                "a kalman bank's glr and tracks rules take one input and one output; with several, use rule = \"posterior\"",
+            ));
         }
         if let Some(hy) = hyps.iter().find(|h| {
             h.offsets.input != 0.0 && h.lti.d.column(h.offsets.input_channel).iter().any(|&v| v != 0.0)
@@ -957,6 +964,16 @@ pub(crate) fn run_bank_d0(plant: &Plant, design: &BankDesign, traj: &Trajectory,
         (Observers::Kalman(kb), Decision::Kalman(dec)) => {
             let steps = |secs: f64| ((secs / h).round() as usize).max(1);
             let (list, per_sample) = match dec.rule {
+                // several inputs or outputs: the predictors (the design allows only this rule)
+                KalmanRule::Posterior { switch_probability } if !kb.predictors.is_empty() => {
+                    run_posterior_channels(
+                        kb,
+                        (&traj.u, &traj.y),
+                        (p, q),
+                        design.tunable(switch_probability),
+                        (guard, every),
+                    )
+                }
                 KalmanRule::Tracks {
                     penalty,
                     grid,

@@ -16,25 +16,25 @@
 //!
 //! The continuous part is sampled exactly (ZOH input, Van Loan noise covariance).
 
-use dyndiag_observers::{KalmanError, KalmanFilter, PointObserver, van_loan};
+use dyndiag_observers::{KalmanError, KalmanFilter, KalmanPredictor, PointObserver, van_loan};
 use dyndiag_plant::Plant;
-use nalgebra::{DMatrix, DVector, RowDVector};
+use nalgebra::{DMatrix, DVector};
 
-use crate::scenario::Hypothesis;
+use crate::scenario::{Hypothesis, Offsets};
 
 /// The sampled augmented model of one hypothesis.
 #[derive(Clone, Debug)]
 pub struct AugmentedModel {
     /// `x_{k+1} = A x_k + B u_k + w_k`.
     pub a: DMatrix<f64>,
-    /// Input column.
-    pub b: DVector<f64>,
-    /// Output row (`y = H x + v`).
-    pub c: RowDVector<f64>,
+    /// Input matrix, one column per input.
+    pub b: DMatrix<f64>,
+    /// Output matrix, one row per output (`y = H x + v`, each output's coloured noise a state).
+    pub c: DMatrix<f64>,
     /// Covariance of `w_k`.
     pub q: DMatrix<f64>,
-    /// Variance of the white measurement error.
-    pub r: f64,
+    /// Covariance of the white measurement error (diagonal, one entry per output).
+    pub r: DMatrix<f64>,
     /// Prior covariance of the initial augmented state.
     pub p0: DMatrix<f64>,
     /// Prior mean of the initial augmented state.
@@ -168,7 +168,7 @@ pub fn augmented_dim(plant: &Plant, model: &DisturbanceModel) -> usize {
             DisturbanceModel::Harmonics { .. } => (2 * d.harmonics.len()).max(1),
         })
         .sum();
-    plant.n() + generators + 1
+    plant.n() + generators + plant.q()
 }
 
 /// Build hypothesis `hy`'s augmented model (module doc) for disturbance level `scale`.
@@ -181,6 +181,7 @@ pub fn augmented_model(
 ) -> Result<AugmentedModel, KalmanError> {
     let h = plant.simulation.sample_time;
     let n = hy.lti.f.nrows();
+    let (p, outputs) = (hy.lti.g.ncols(), hy.lti.h.nrows());
     let gens: Vec<Generator> = plant
         .disturbances
         .iter()
@@ -223,48 +224,55 @@ pub fn augmented_model(
         phi.view_mut((n, n), (ng, ng)).copy_from(&phig);
         let mut qd = DMatrix::zeros(nc, nc);
         qd.view_mut((n, n), (ng, ng)).copy_from(&qdg);
-        let mut b_in = DVector::zeros(nc);
-        b_in.rows_mut(0, n).copy_from(&hy.lti.g_col());
+        let mut b_in = DMatrix::zeros(nc, p);
+        b_in.view_mut((0, 0), (n, p)).copy_from(&hy.lti.g);
         (phi, qd, b_in)
     } else {
         let (phi, qd) = van_loan(&f, &qc, h)?;
-        // ZOH input column: the top-right block of exp([[F, g], [0, 0]] h).
-        let mut fg = DMatrix::zeros(nc + 1, nc + 1);
+        // ZOH input columns: the top-right block of exp([[F, G], [0, 0]] h).
+        let mut fg = DMatrix::zeros(nc + p, nc + p);
         fg.view_mut((0, 0), (nc, nc)).copy_from(&f);
         for r in 0..n {
-            fg[(r, nc)] = hy.lti.g[(r, 0)];
+            for j in 0..p {
+                fg[(r, nc + j)] = hy.lti.g[(r, j)];
+            }
         }
         let eg = (fg * h).exp();
-        (phi, qd, eg.view((0, nc), (nc, 1)).column(0).into_owned())
+        (phi, qd, eg.view((0, nc), (nc, p)).into_owned())
     };
-    let big = nc + 1;
+    // one coloured-noise state per output
+    let big = nc + outputs;
     let mut a = DMatrix::zeros(big, big);
     a.view_mut((0, 0), (nc, nc)).copy_from(&phi);
     let mut q = DMatrix::zeros(big, big);
     q.view_mut((0, 0), (nc, nc)).copy_from(&qd);
     let mut p0 = DMatrix::zeros(big, big);
     p0.view_mut((0, 0), (nc, nc)).copy_from(&p0c);
-    let noise = &plant.noise[0];
-    let an = noise.correlation(h);
-    a[(nc, nc)] = an;
-    q[(nc, nc)] = noise.sigma * noise.sigma * (1.0 - an * an);
-    p0[(nc, nc)] = noise.sigma * noise.sigma;
-    let mut b = DVector::zeros(big);
-    b.rows_mut(0, nc).copy_from(&b_in);
-    let mut c = RowDVector::zeros(big);
-    for r in 0..n {
-        c[r] = hy.lti.h[(0, r)];
+    let mut b = DMatrix::zeros(big, p);
+    b.view_mut((0, 0), (nc, p)).copy_from(&b_in);
+    let mut c = DMatrix::zeros(outputs, big);
+    let mut r = DMatrix::zeros(outputs, outputs);
+    for (o, noise) in plant.noise.iter().enumerate().take(outputs) {
+        let s = nc + o;
+        let an = noise.correlation(h);
+        a[(s, s)] = an;
+        q[(s, s)] = noise.sigma * noise.sigma * (1.0 - an * an);
+        p0[(s, s)] = noise.sigma * noise.sigma;
+        for col in 0..n {
+            c[(o, col)] = hy.lti.h[(o, col)];
+        }
+        c[(o, s)] = 1.0;
+        let floor = 0.1 * noise.sigma.max(f64::MIN_POSITIVE.sqrt());
+        r[(o, o)] = floor * floor;
     }
-    c[nc] = 1.0;
     let mut x0 = DVector::zeros(big);
     x0.rows_mut(0, n).copy_from(&plant.initial.centre());
-    let floor = 0.1 * noise.sigma.max(f64::MIN_POSITIVE.sqrt());
     Ok(AugmentedModel {
         a,
         b,
         c,
         q,
-        r: floor * floor,
+        r,
         p0,
         x0,
         n_plant: n,
@@ -276,8 +284,14 @@ pub fn augmented_model(
 pub struct KalmanBank {
     /// The augmented models.
     pub models: Vec<AugmentedModel>,
-    /// The filters, time-varying from the prior, estimates at the prior mean.
+    /// The filters of a plant of one input and one output, time-varying from the prior, estimates
+    /// at the prior mean (empty for a plant of several).
     pub filters: Vec<KalmanFilter>,
+    /// The predictors of a plant of several inputs or outputs, likewise (empty for one of each).
+    pub predictors: Vec<KalmanPredictor>,
+    /// Per hypothesis, its additive offsets (which the predictors' callers take out: see
+    /// [`run_posterior_channels`]).
+    pub offsets: Vec<Offsets>,
 }
 
 impl KalmanBank {
@@ -291,10 +305,20 @@ impl KalmanBank {
     ) -> Result<KalmanBank, (usize, KalmanError)> {
         let mut models = Vec::new();
         let mut filters = Vec::new();
+        let mut predictors = Vec::new();
         for (i, hy) in hyps.iter().enumerate() {
             let m = augmented_model(plant, hy, model, scale).map_err(|e| (i, e))?;
-            let mut f =
-                KalmanFilter::with_prior(&m.a, &m.b, &m.c, &m.q, m.r, &m.p0, samples).map_err(|e| (i, e))?;
+            if !plant.is_siso() {
+                let mut f = KalmanPredictor::with_prior(&m.a, &m.b, &m.c, &m.q, &m.r, &m.p0, samples)
+                    .map_err(|e| (i, e))?;
+                let _ = f.reset(&m.x0);
+                predictors.push(f);
+                models.push(m);
+                continue;
+            }
+            let (b, c) = (m.b.column(0).into_owned(), m.c.row(0).into_owned());
+            let mut f = KalmanFilter::with_prior(&m.a, &b, &c, &m.q, m.r[(0, 0)], &m.p0, samples)
+                .map_err(|e| (i, e))?;
             let _ = f.reset(&m.x0);
             // an additive fault: the filter of its hypothesis takes it out (the measurement offset
             // with the feed-through of the input offset, as `BankDesign::offsets`)
@@ -307,7 +331,12 @@ impl KalmanBank {
             models.push(m);
             filters.push(f);
         }
-        Ok(KalmanBank { models, filters })
+        Ok(KalmanBank {
+            models,
+            filters,
+            predictors,
+            offsets: hyps.iter().map(|h| h.offsets).collect(),
+        })
     }
 }
 
@@ -465,6 +494,58 @@ pub fn run_posterior(
         posterior_update(&mut p, &lls, switch_prob, spread);
         if k >= guard {
             let a = most_probable(&p);
+            if (k - guard).is_multiple_of(every.max(1)) {
+                decisions.push((k, a));
+            }
+            per_sample[k] = Some(a);
+        }
+    }
+    (decisions, per_sample)
+}
+
+/// [`run_posterior`] of a bank of a plant of several inputs or outputs (its
+/// [`KalmanBank::predictors`]) over a multi-channel trajectory (`u`, `y` sample after sample, `p`
+/// and `q` values a sample, `D u` taken out): each hypothesis's predictor takes the inputs with its
+/// actuator offset added and the outputs with its sensor offset taken off (the banks refuse an
+/// actuator offset on an input with a non-zero column of D here), and scores the innovation by its exact
+/// likelihood `−½ (ln det 2πS + rᵀ S⁻¹ r)`; the posterior and the decisions as in
+/// [`run_posterior`]. O(samples · hypotheses · (N² + q³)).
+pub fn run_posterior_channels(
+    bank: &KalmanBank,
+    (u, y): (&[f64], &[f64]),
+    (p, q): (usize, usize),
+    switch_prob: f64,
+    (guard, every): (usize, usize),
+) -> (Vec<(usize, usize)>, Vec<Option<usize>>) {
+    let nh = bank.predictors.len();
+    let samples = if q == 0 { 0 } else { y.len() / q };
+    let mut f = bank.predictors.clone();
+    let mut prob = vec![1.0 / nh.max(1) as f64; nh];
+    let mut decisions = Vec::new();
+    let mut per_sample = vec![None; samples];
+    let spread = if nh > 1 {
+        switch_prob / (nh - 1) as f64
+    } else {
+        0.0
+    };
+    let mut lls = vec![0.0; nh];
+    let (mut ub, mut yb, mut r) = (vec![0.0; p], vec![0.0; q], vec![0.0; q]);
+    for k in 0..samples {
+        for (i, fi) in f.iter_mut().enumerate() {
+            ub.copy_from_slice(&u[k * p..(k + 1) * p]);
+            yb.copy_from_slice(&y[k * q..(k + 1) * q]);
+            if let Some(o) = bank.offsets.get(i).filter(|o| !o.is_zero()) {
+                ub[o.input_channel] += o.input;
+                yb[o.output_channel] -= o.output;
+            }
+            lls[i] = match fi.step_vec(&ub, &yb, &mut r) {
+                Ok(()) => fi.log_likelihood_vec(&r),
+                Err(_) => f64::NEG_INFINITY,
+            };
+        }
+        posterior_update(&mut prob, &lls, switch_prob, spread);
+        if k >= guard {
+            let a = most_probable(&prob);
             if (k - guard).is_multiple_of(every.max(1)) {
                 decisions.push((k, a));
             }

@@ -70,6 +70,13 @@ fn the_two_sensor_motor_simulates_every_channel_and_its_banks_decide_mostly_righ
             if bank.name.contains("envelope") {
                 // every hypothesis's envelope of both outputs
                 assert_eq!(tr.envelopes[0].len(), 2 * hyps.len());
+            } else if bank.name.contains("kalman") {
+                // the posterior over the two sensors' exact likelihoods
+                assert!(
+                    (wrong as f64) < 0.2 * counted as f64,
+                    "{} on fault {fault}: {wrong} of {counted} wrong",
+                    bank.name
+                );
             } else {
                 assert_eq!(tr.residuals[0].len(), 2 * hyps.len());
                 // the Luenberger bank on both sensors tells these four hypotheses apart
@@ -111,16 +118,32 @@ fn banks_that_take_one_channel_are_refused_on_the_two_sensor_motor() {
         env!("CARGO_MANIFEST_DIR"),
         "/../../examples/dc-motor/motor2.toml"
     ))
-    .unwrap()
-    .replace("kind = \"interval\"", "kind = \"tang-interval\"");
-    let p = Plant::from_toml("motor2.toml", &text).unwrap();
-    let hyps = hypotheses(&p, None).unwrap();
-    let bank = p.banks.iter().find(|b| b.name == "two-sensor-envelope").unwrap();
-    let e = design(&p, bank, &hyps, 1.0).unwrap_err().to_string();
-    assert!(
-        e.contains("takes one input and one output") && e.contains("2 inputs and 2 outputs"),
-        "{e}"
-    );
+    .unwrap();
+    for (from, to, bank, want) in [
+        (
+            "kind = \"interval\"",
+            "kind = \"tang-interval\"",
+            "two-sensor-envelope",
+            "takes one input and one output",
+        ),
+        (
+            "rule = \"posterior\"",
+            "rule = \"glr\"",
+            "two-sensor-kalman",
+            "glr and tracks rules take one input and one output",
+        ),
+    ] {
+        let changed = text.replacen(from, to, 1).replacen(
+            "switch_probability = 1e-3",
+            "threshold = 8.0\nwindow = 1.0\nrestart_every = 0.5",
+            usize::from(to.contains("glr")),
+        );
+        let p = Plant::from_toml("motor2.toml", &changed).unwrap();
+        let hyps = hypotheses(&p, None).unwrap();
+        let bank = p.banks.iter().find(|b| b.name == bank).unwrap();
+        let e = design(&p, bank, &hyps, 1.0).unwrap_err().to_string();
+        assert!(e.contains(want) && e.contains("2 inputs and 2 outputs"), "{e}");
+    }
 }
 
 #[test]

@@ -130,6 +130,8 @@ fn tracks_together_decide_as_one_filter_per_track_with_dense_models() {
     let bank = KalmanBank {
         models: Vec::new(),
         filters,
+        predictors: Vec::new(),
+        offsets: Vec::new(),
     };
     let samples = 400;
     let u: Vec<f64> = (0..samples).map(|k| (0.05 * k as f64).sin()).collect();
