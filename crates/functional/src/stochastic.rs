@@ -518,7 +518,7 @@ pub fn run_posterior_channels(
     (guard, every): (usize, usize),
 ) -> (Vec<(usize, usize)>, Vec<Option<usize>>) {
     let nh = bank.predictors.len();
-    let samples = if q == 0 { 0 } else { y.len() / q };
+    let samples = y.len().checked_div(q).unwrap_or(0);
     let mut f = bank.predictors.clone();
     let mut prob = vec![1.0 / nh.max(1) as f64; nh];
     let mut decisions = Vec::new();
