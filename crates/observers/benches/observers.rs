@@ -9,8 +9,8 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use dyndiag_observers::{
-    BoundingObserver, IntervalObserver, KalmanFilter, LuenbergerObserver, PointObserver, TangObserver,
-    discretise, place_observer,
+    BoundingObserver, IntervalObserver, IntervalOptions, KalmanFilter, KalmanPredictor, LuenbergerObserver,
+    PointObserver, TangObserver, discretise, place_observer,
 };
 use nalgebra::{DMatrix, DVector, RowDVector, dmatrix, dvector};
 
@@ -92,6 +92,37 @@ fn main() {
     let (mut cu, mut cy) = (vec![0.0; COLS], vec![0.0; COLS]);
     let mut eight: Vec<KalmanFilter> = (0..COLS).map(|_| kal_sparse.clone()).collect();
 
+    // Two outputs (the platform angle and the motor angle) for the several-output observers, and
+    // the same one-output observers built from a 1 × n matrix: the cost of the general step.
+    let h2 = dmatrix![1.0, 0.0, 0.0, 0.0; 0.0, 0.0, 1.0, 0.0];
+    let mut luen2 = LuenbergerObserver::new(&model, &h2, &poles).expect("Luenberger design, 2 outputs");
+    let mut int2 = IntervalObserver::with_noise_bounds(
+        &model,
+        &h2,
+        &poles,
+        &d_lo,
+        &d_hi,
+        &dvector![v, v],
+        &IntervalOptions::default(),
+    )
+    .expect("interval design, 2 outputs");
+    int2.reset(&lo0, &hi0).expect("reset");
+    let ca2 = DMatrix::from_fn(2, na, |i, j| {
+        if (i, j) == (0, 0) || (i, j) == (1, 2) {
+            1.0
+        } else {
+            0.0
+        }
+    });
+    let ba_m = DMatrix::from_column_slice(na, 1, ba.as_slice());
+    let ca_m = DMatrix::from_row_slice(1, na, ca.as_slice());
+    let mut pred1 = KalmanPredictor::new(&aa, &ba_m, &ca_m, &qa, &DMatrix::from_element(1, 1, 1e-8))
+        .expect("predictor design");
+    let mut pred2 = KalmanPredictor::new(&aa, &ba_m, &ca2, &qa, &(DMatrix::identity(2, 2) * 1e-8))
+        .expect("predictor design, 2 outputs");
+    let (mut k8, mut k9, mut k10, mut k11) = (0usize, 0usize, 0usize, 0usize);
+    let (mut r2, mut r3, mut lo2, mut hi2, mut r1) = ([0.0; 2], [0.0; 2], [0.0; 2], [0.0; 2], [0.0; 1]);
+
     println!("n = 4 (gravimeter-like plant, h = {step}, poles {poles:?})");
     println!("{:<34} {:>14} {:>14}", "operation", "median ns", "min ns");
     let mut cases: Vec<(&str, Case<'_>)> = vec![
@@ -160,6 +191,48 @@ fn main() {
             Box::new(|| {
                 k5 = (k5 + 1) & 1023;
                 black_box(kal_dense.step(black_box(0.0), black_box(ys[k5])).unwrap());
+            }),
+        ),
+        (
+            "Luenberger step, 2 outputs",
+            Box::new(|| {
+                k8 = (k8 + 1) & 1023;
+                let y = [ys[k8], -ys[k8]];
+                luen2.step_vec(black_box(&[0.0]), black_box(&y), &mut r2).unwrap();
+                black_box(r2);
+            }),
+        ),
+        (
+            "interval step, 2 outputs",
+            Box::new(|| {
+                k9 = (k9 + 1) & 1023;
+                if int2.steps() > 1_000_000 {
+                    int2.reset(&lo0, &hi0).unwrap();
+                }
+                let y = [ys[k9], -ys[k9]];
+                black_box(
+                    int2.step_vec(black_box(&[0.0]), black_box(&y), &mut lo2, &mut hi2)
+                        .unwrap(),
+                );
+            }),
+        ),
+        (
+            "KalmanPredictor step, n = 15, 1 output",
+            Box::new(|| {
+                k10 = (k10 + 1) & 1023;
+                pred1
+                    .step_vec(black_box(&[0.0]), black_box(&[ys[k10]]), &mut r1)
+                    .unwrap();
+                black_box(pred1.log_likelihood_vec(&r1));
+            }),
+        ),
+        (
+            "KalmanPredictor step, n = 15, 2 outputs",
+            Box::new(|| {
+                k11 = (k11 + 1) & 1023;
+                let y = [ys[k11], -ys[k11]];
+                pred2.step_vec(black_box(&[0.0]), black_box(&y), &mut r3).unwrap();
+                black_box(pred2.log_likelihood_vec(&r3));
             }),
         ),
         (

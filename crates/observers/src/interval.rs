@@ -948,11 +948,11 @@ impl<T: Lanes> StepConsts<T> {
     fn y_interval<const N: usize>(&self, z_lo: &[T], z_hi: &[T], zmag: &[T], z_xinf: T, k: usize) -> (T, T) {
         let n = dim::<N>(self.n);
         let (z_lo, z_hi, zmag) = (&z_lo[..n], &z_hi[..n], &zmag[..n]);
-        let row = k * n..k * n + n;
+        let at = k * n;
         let (c_pos, c_neg, c_mag) = (
-            &self.c_pos[row.clone()],
-            &self.c_neg[row.clone()],
-            &self.c_mag[row],
+            &self.c_pos[at..][..n],
+            &self.c_neg[at..][..n],
+            &self.c_mag[at..][..n],
         );
         let zero = T::splat(0.0);
         let (mut cz_lo, mut cz_hi, mut cz_mag) = (zero, zero, zero);
@@ -1025,14 +1025,24 @@ impl<T: Lanes> StepConsts<T> {
         let n = dim::<N>(self.n);
         let (r, q) = (self.inputs, self.outputs);
         let (u, y) = (&u[..r], &y[..q]);
+        // One input and one output (the paper's case and every lane) take their own loop below:
+        // the same operations, without the loops over channels.
+        let single = r == 1 && q == 1;
         // 1. Consistency of y_k with the bounds on z_k, output by output.
-        let mut consistent = u32::MAX;
-        for (k, yk) in y.iter().enumerate() {
-            let (lo, hi) = self.y_interval::<N>(st.z_lo, st.z_hi, st.zmag, *st.z_xinf, k);
-            consistent &= yk.within(lo, hi);
-            st.y_lo[k] = lo;
-            st.y_hi[k] = hi;
-        }
+        let consistent = if single {
+            let (lo, hi) = self.y_interval::<N>(st.z_lo, st.z_hi, st.zmag, *st.z_xinf, 0);
+            (st.y_lo[0], st.y_hi[0]) = (lo, hi);
+            y[0].within(lo, hi)
+        } else {
+            let mut consistent = u32::MAX;
+            for (k, yk) in y.iter().enumerate() {
+                let (lo, hi) = self.y_interval::<N>(st.z_lo, st.z_hi, st.zmag, *st.z_xinf, k);
+                consistent &= yk.within(lo, hi);
+                st.y_lo[k] = lo;
+                st.y_hi[k] = hi;
+            }
+            consistent
+        };
 
         // 2. Allowances: Sylvester residual and model accuracy, applied to |x_k|.
         let (x_lo, x_hi, s3, s1) = (&st.x_lo[..n], &st.x_hi[..n], &mut st.s3[..n], &mut st.s1[..n]);
@@ -1046,8 +1056,10 @@ impl<T: Lanes> StepConsts<T> {
             s3_sum = s3_sum + s;
         }
         let mut u_sum = u[0].abs();
-        for &uj in &u[1..] {
-            u_sum = u_sum + uj.abs();
+        if !single {
+            for &uj in &u[1..] {
+                u_sum = u_sum + uj.abs();
+            }
         }
         let model = self.model_a * s3_sum + self.model_b * u_sum;
 
@@ -1055,6 +1067,7 @@ impl<T: Lanes> StepConsts<T> {
         //    magnitude of z_k is its summary's (`max(|z_hi|, |z_lo|)`: the same either way round).
         let (z_lo, z_hi, zmag) = (&mut st.z_lo[..n], &mut st.z_hi[..n], &st.zmag[..n]);
         let (h_lo, h_hi, s1) = (&h_lo[..n], &h_hi[..n], &s1[..n]);
+        let (r, q) = if single { (1, 1) } else { (r, q) };
         let (mu, tb, tb_abs, m, m_abs) = (
             &self.mu[..n],
             &self.tb[..n * r],
@@ -1068,6 +1081,21 @@ impl<T: Lanes> StepConsts<T> {
             &self.k_lo[..n],
             &self.t_rowsum[..n],
         );
+        if single {
+            // slices of length n (a constant for N > 0): no bounds checks in the loop
+            let (tb, tb_abs, m, m_abs) = (&tb[..n], &tb_abs[..n], &m[..n], &m_abs[..n]);
+            let (u, y) = (u[0], y[0]);
+            let (u_abs, y_abs) = (u.abs(), y.abs());
+            for i in 0..n {
+                let common = tb[i] * u + m[i] * y;
+                let round = self.gamma * (mu[i] * zmag[i] + tb_abs[i] * u_abs + m_abs[i] * y_abs + k_abs[i]);
+                let slack = s1[i] + t_rowsum[i] * model + round;
+                z_hi[i] = mu[i] * z_hi[i] + common + k_hi[i] + h_hi[i] + slack;
+                z_lo[i] = mu[i] * z_lo[i] + common + k_lo[i] + h_lo[i] - slack;
+            }
+            self.x_from_z::<N>(st);
+            return consistent;
+        }
         for i in 0..n {
             // Column j of T B (of M) starts at j n: with one input and one output these are the
             // two products of the paper's case, in the same order.
