@@ -523,7 +523,10 @@ pub fn plan(plant: &Plant, opts: &CampaignOptions) -> Result<Plan, CampaignError
         .saturating_mul(nb as u64 * BYTES_PER_RUN_AND_BANK)
         .saturating_add(cells as u64 * nb as u64 * 4096);
     let samples = plant.simulation.samples();
-    let run_bytes = samples as u64 * dyndiag_plant::limits::RUN_BYTES_PER_SAMPLE;
+    // every input and output beyond the first of each: a number a sample, twice (the copy without
+    // the feed-through the banks take)
+    let extra_channels = (plant.p() + plant.q()).saturating_sub(2) as u64;
+    let run_bytes = samples as u64 * (dyndiag_plant::limits::RUN_BYTES_PER_SAMPLE + 16 * extra_channels);
     let design_bytes = plant
         .banks
         .iter()

@@ -493,7 +493,14 @@ pub fn design_bytes_bound(plant: &Plant, bank: &Bank, hypotheses: usize) -> u64 
         Decision::TangInterval(_) => dyndiag_observers::MAX_HORIZON_BYTES as u64,
         Decision::Kalman(k) => {
             let big = crate::stochastic::augmented_dim(plant, &kalman_model(k)) as u64 + 1;
-            let schedule = (dyndiag_observers::MAX_SCHEDULE_BYTES as u64).min(samples * (8 * big + 40));
+            let q = plant.q() as u64;
+            // a gain a step: n + 5 numbers with one output, N q + q² + 8 with several
+            let per_step = if q == 1 {
+                8 * big + 40
+            } else {
+                8 * (big * q + q * q) + 64
+            };
+            let schedule = (dyndiag_observers::MAX_SCHEDULE_BYTES as u64).min(samples * per_step);
             10 * 8 * big * big + schedule
         }
         _ => 0,
@@ -702,7 +709,15 @@ pub fn design(
             .iter()
             .map(|h| Offsets {
                 input: h.offsets.input,
-                output: h.offsets.output + h.lti.d00() * h.offsets.input,
+                // the feed-through of the input offset, D[:, j] c: on the one output with one of
+                // each; zero with several (the design refuses an offset on an input with a
+                // non-zero column of D there)
+                output: h.offsets.output
+                    + if plant.is_siso() {
+                        h.lti.d00() * h.offsets.input
+                    } else {
+                        0.0
+                    },
                 // the observers assume the full values
                 ramp: 0.0,
                 ..h.offsets

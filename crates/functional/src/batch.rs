@@ -297,6 +297,8 @@ fn simulate_lanes<const N: usize>(
     let mut alive = [true; B];
     let mut live = B;
     for o in outs.iter_mut() {
+        // one input and one output (a reused trajectory may have held several)
+        (o.inputs, o.outputs) = (1, 1);
         o.y.clear();
         o.y.reserve(samples);
         o.truth.clear();

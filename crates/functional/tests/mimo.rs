@@ -183,3 +183,62 @@ fn a_lost_actuator_is_the_plant_with_that_column_of_b_scaled_and_a_frozen_sensor
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn an_input_offset_is_taken_out_on_its_own_channel_only() {
+    // A feed-through of the voltage into the current sensor, and a bias of the load input (whose
+    // column of D is zero): no output offset follows from the load bias.
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/dc-motor/motor2.toml"
+    ))
+    .unwrap()
+    .replace("C = [", "D = [[0.5, 0], [0, 0]]\nC = [")
+    .replace(
+        "additive = { kind = \"actuator-bias\", channel = \"voltage\", size = 1.0, ramp = 2.0 }",
+        "additive = { kind = \"actuator-bias\", channel = \"load\", size = 0.5 }",
+    );
+    let p = Plant::from_toml("motor2.toml", &text).unwrap();
+    let hyps = hypotheses(&p, None).unwrap();
+    let i = hyps.iter().position(|h| h.name == "driver-offset").unwrap();
+    assert_eq!((hyps[i].offsets.input, hyps[i].offsets.input_channel), (0.5, 1));
+    for bank in &p.banks {
+        let d = design(&p, bank, &hyps, 1.0).unwrap();
+        assert_eq!(d.offsets[i].output, 0.0, "{}", bank.name);
+        assert_eq!(d.offsets[i].input, 0.5, "{}", bank.name);
+    }
+    // A bias of the voltage, whose column of D is not zero, is refused by the banks.
+    let text = text.replace(
+        "additive = { kind = \"actuator-bias\", channel = \"load\", size = 0.5 }",
+        "additive = { kind = \"actuator-bias\", channel = \"voltage\", size = 0.5 }",
+    );
+    let p = Plant::from_toml("motor2.toml", &text).unwrap();
+    let hyps = hypotheses(&p, None).unwrap();
+    let e = design(&p, &p.banks[0], &hyps, 1.0).unwrap_err().to_string();
+    assert!(e.contains("non-zero column of D"), "{e}");
+}
+
+#[test]
+fn trajectories_reused_from_a_plant_of_several_channels_hold_one_channel_each_after_a_run_of_one() {
+    let two = motor2();
+    let one = Plant::from_toml("motor.toml", MOTOR).unwrap();
+    let s = RunSettings {
+        fault: Some(0),
+        disturbance_scale: 1.0,
+        keep_states: false,
+    };
+    let mut out = Vec::new();
+    let sim2 = Simulator::new(&two, hypotheses(&two, None).unwrap());
+    sim2.run_block_into(&two, &s, &mut [Rng::new(1), Rng::new(2)], &mut out);
+    assert!(out.iter().all(|t| (t.inputs, t.outputs) == (2, 2)));
+    // the motor without its additive fault runs in lanes
+    let mut one_lanes = one.clone();
+    one_lanes.faults.retain(|f| f.additive.is_none());
+    let sim1 = Simulator::new(&one_lanes, hypotheses(&one_lanes, None).unwrap());
+    sim1.run_block_into(&one_lanes, &s, &mut [Rng::new(1), Rng::new(2)], &mut out);
+    for t in &out {
+        assert_eq!((t.inputs, t.outputs), (1, 1));
+        assert_eq!(t.u.len(), t.t.len());
+        assert_eq!(t.y.len(), t.t.len());
+    }
+}

@@ -13,14 +13,21 @@ use crate::error::DesignError;
 use crate::luenberger::check_output;
 use crate::util::all_finite;
 
-/// The output matrix `H` is `q × n` (q ≥ 1) and finite, and the model's `A`, `B` and `e_int` are
-/// finite (`NonFinite { what: "model" }`). Returns the state dimension `n` and `H` as a matrix.
+/// The output matrix `H` is `q × n` (q ≥ 1) and finite, `B` has n rows and at least one column,
+/// and the model's `A`, `B` and `e_int` are finite (`NonFinite { what: "model" }`). Returns the state dimension `n` and `H` as a matrix.
 pub(crate) fn check_plant<R: Dim, S: RawStorage<f64, R, Dyn>>(
     model: &Discrete,
     h: &Matrix<f64, R, Dyn, S>,
 ) -> Result<(usize, DMatrix<f64>), DesignError> {
     let n = model.n();
     let h = check_output(h, n)?;
+    if model.b.nrows() != n || model.b.ncols() == 0 {
+        return Err(DesignError::Shape {
+            what: "B",
+            expected: (n, model.b.ncols().max(1)),
+            found: model.b.shape(),
+        });
+    }
     if !(all_finite(model.a.iter()) && all_finite(model.b.iter()) && all_finite(model.e_int.iter())) {
         return Err(DesignError::NonFinite { what: "model" });
     }

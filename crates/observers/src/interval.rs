@@ -498,7 +498,8 @@ impl IntervalObserver {
         let gain = &t_inv * &m;
 
         // Constant terms.
-        let gamma = 4.0 * (n + 4) as f64 * f64::EPSILON;
+        // the z update sums n + 4 terms with one input and one output, r + q + 3 more with several
+        let gamma = 4.0 * (n + 4).max(model.b.ncols() + q + 3) as f64 * f64::EPSILON;
         let t_pos = pos_part(&t);
         let t_neg = neg_part(&t);
         let t_abs = t.abs();

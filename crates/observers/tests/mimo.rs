@@ -555,3 +555,26 @@ fn several_output_innovations_have_the_covariance_and_likelihood_the_predictor_s
         );
     }
 }
+
+#[test]
+fn an_input_matrix_without_columns_is_refused_by_the_bounding_observers() {
+    let a = DMatrix::from_row_slice(2, 2, &[0.9, 0.1, 0.0, 0.8]);
+    let model =
+        dyndiag_observers::Discrete::from_discrete(&a, &DMatrix::zeros(2, 0), &DMatrix::zeros(2, 1), 0.01);
+    let c = DMatrix::identity(2, 2);
+    let one = DVector::from_element(1, 0.1);
+    let e = IntervalObserver::with_noise_bounds(
+        &model,
+        &c,
+        &[-4.0, -6.0],
+        &(-&one),
+        &one,
+        &DVector::from_element(2, 0.01),
+        &IntervalOptions::default(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, dyndiag_observers::DesignError::Shape { what: "B", .. }),
+        "{e:?}"
+    );
+}
