@@ -27,9 +27,20 @@
 //! shows when the input reaches the output). Hypotheses that differ only in how the disturbances
 //! enter are not distinguishable from the input, and this says so.
 //!
+//! **Several inputs and outputs.** The Markov parameters are then q × p matrices, and two
+//! hypotheses differ when one entry of one of them does; an additive offset counts on its channel
+//! (a measurement offset on its output, an input offset where `H A^k B` carries its input to some
+//! output). The signature is the residual of every output. A Luenberger bank compares the windowed
+//! RMS of `Σ_c (r_c / V_c)² / q` (each output in units of its noise bound, as the bank decides), and
+//! so does its outlook, the nuisance the same way; an interval bank rejects a hypothesis when any
+//! output leaves its envelope, and its outlook counts the samples at which the signature of some
+//! output exceeds that output's steady-state half-width ([`SteadyState::outputs`]). With one input and
+//! one output every number is the one of the single-channel computation.
+//!
 //! Kalman banks are not assessed here (their filters follow histories of switches).
+//!
+//! [`SteadyState::outputs`]: dyndiag_observers::SteadyState::outputs
 
-use dyndiag_observers::Discrete;
 use dyndiag_plant::{BankKind, Plant};
 use nalgebra::{DMatrix, DVector, RowDVector};
 
@@ -52,16 +63,84 @@ pub fn distinguishable(
     a: (&DMatrix<f64>, &DVector<f64>, &RowDVector<f64>),
     b: (&DMatrix<f64>, &DVector<f64>, &RowDVector<f64>),
 ) -> bool {
-    let steps = a.0.nrows() + b.0.nrows();
-    let markov = |(m, g, h): (&DMatrix<f64>, &DVector<f64>, &RowDVector<f64>)| {
-        let mut v = g.clone();
-        (0..steps)
-            .map(|_| {
-                let p = (h * &v)[0];
-                v = m * &v;
-                p
-            })
-            .collect::<Vec<f64>>()
+    let channels = |(m, g, h): (&DMatrix<f64>, &DVector<f64>, &RowDVector<f64>)| Channels {
+        a: m.clone(),
+        b: vec![g.clone()],
+        h: vec![h.clone()],
+    };
+    channels_distinguishable(&channels(a), &channels(b))
+}
+
+/// Whether two discrete models of several inputs and outputs (`A` n × n, `B` n × p, `H` q × n, the
+/// same p and q) have different transfer matrices: one entry of one of the Markov parameters
+/// `H A^k B`, k = 0 … n₁ + n₂ − 1, differs by more than [`MARKOV_TOL`] relative to the largest
+/// entry of them all. For one input and one output this is [`distinguishable`].
+/// O((n₁ + n₂) n² p + (n₁ + n₂) n p q).
+///
+/// # Panics
+/// When `B` or `H` of the two models have different numbers of columns or rows.
+pub fn distinguishable_channels(
+    a: (&DMatrix<f64>, &DMatrix<f64>, &DMatrix<f64>),
+    b: (&DMatrix<f64>, &DMatrix<f64>, &DMatrix<f64>),
+) -> bool {
+    assert!(
+        a.1.ncols() == b.1.ncols() && a.2.nrows() == b.2.nrows(),
+        "two models of different inputs or outputs"
+    );
+    channels_distinguishable(&Channels::new(a.0, a.1, a.2), &Channels::new(b.0, b.1, b.2))
+}
+
+/// A discrete model `(A, B, H)` kept as the columns of `B` (one per input) and the rows of `H` (one
+/// per output): every product below is then the single-channel one, term for term.
+#[derive(Clone, Debug)]
+struct Channels {
+    a: DMatrix<f64>,
+    b: Vec<DVector<f64>>,
+    h: Vec<RowDVector<f64>>,
+}
+
+impl Channels {
+    fn new(a: &DMatrix<f64>, b: &DMatrix<f64>, h: &DMatrix<f64>) -> Self {
+        Channels {
+            a: a.clone(),
+            b: b.column_iter().map(|c| c.into_owned()).collect(),
+            h: h.row_iter().map(|r| r.into_owned()).collect(),
+        }
+    }
+
+    /// The same `(A, H)` driven through the single column `b`.
+    fn through(&self, b: DVector<f64>) -> Self {
+        Channels {
+            a: self.a.clone(),
+            b: vec![b],
+            h: self.h.clone(),
+        }
+    }
+
+    /// `A x + Σ_j b_j u_j` (one input: `A x + b u`).
+    fn advance(&self, x: &DVector<f64>, u: &[f64]) -> DVector<f64> {
+        let mut next = &self.a * x + &self.b[0] * u[0];
+        for (b, &uj) in self.b.iter().zip(u).skip(1) {
+            next += b * uj;
+        }
+        next
+    }
+}
+
+/// The Markov parameters of both models, entry by entry (input after input, step after step,
+/// output after output), and whether one pair differs by more than [`MARKOV_TOL`] of the largest.
+fn channels_distinguishable(a: &Channels, b: &Channels) -> bool {
+    let steps = a.a.nrows() + b.a.nrows();
+    let markov = |m: &Channels| {
+        let mut out = Vec::with_capacity(steps * m.b.len() * m.h.len());
+        for g in &m.b {
+            let mut v = g.clone();
+            for _ in 0..steps {
+                out.extend(m.h.iter().map(|h| (h * &v)[0]));
+                v = &m.a * &v;
+            }
+        }
+        out
     };
     let (ma, mb) = (markov(a), markov(b));
     let scale = ma
@@ -74,54 +153,88 @@ pub fn distinguishable(
         .any(|(x, y)| (x - y).abs() > MARKOV_TOL * scale)
 }
 
-/// Whether the input reaches the output at all: some Markov parameter `H A^k B` is not zero.
-fn reaches_output(m: (&DMatrix<f64>, &DVector<f64>, &RowDVector<f64>)) -> bool {
-    let zero = DVector::zeros(m.1.nrows());
-    distinguishable(m, (m.0, &zero, m.2))
+/// Whether the input combination `delta` (one value per input) reaches an output at all: some
+/// Markov parameter `H A^k B δ` is not zero. A change of one input is tested through its column of
+/// `B` alone.
+fn reaches_output(m: &Channels, delta: &[f64]) -> bool {
+    let changed: Vec<usize> = (0..delta.len()).filter(|&j| delta[j] != 0.0).collect();
+    let through = match changed.as_slice() {
+        [] => return false,
+        &[j] => m.through(m.b[j].clone()),
+        _ => m.through(
+            m.b.iter()
+                .zip(delta)
+                .fold(DVector::zeros(m.a.nrows()), |acc, (b, &d)| acc + b * d),
+        ),
+    };
+    let zero = through.through(DVector::zeros(m.a.nrows()));
+    channels_distinguishable(&through, &zero)
 }
 
-/// The residuals `r_k = y_k − h x̂_k` of the point filter `x̂' = A x̂ + B u + L r` from `x̂₀`. O(samples n²).
-fn residuals(
-    (a, b, h, l): (&DMatrix<f64>, &DVector<f64>, &RowDVector<f64>, &DVector<f64>),
-    x0: &DVector<f64>,
-    u: &[f64],
-    y: &[f64],
-) -> Vec<f64> {
+/// The residuals `r_k = y_k − H x̂_k` of the point filter `x̂' = A x̂ + B u + L r` from `x̂₀`, `L`
+/// given by its columns (one per output): q values a sample, sample after sample, for `u` of p and
+/// `y` of q values a sample. O(samples n (n + p + q)).
+fn residuals(m: &Channels, l: &[DVector<f64>], x0: &DVector<f64>, u: &[f64], y: &[f64]) -> Vec<f64> {
+    let (p, q) = (m.b.len(), m.h.len());
     let mut x = x0.clone();
-    u.iter()
-        .zip(y)
-        .map(|(&u, &y)| {
-            let r = y - (h * &x)[0];
-            x = a * &x + b * u + l * r;
-            r
+    let mut out = Vec::with_capacity(y.len());
+    for (u, y) in u.chunks(p).zip(y.chunks(q)) {
+        let at = out.len();
+        out.extend(m.h.iter().zip(y).map(|(h, &yc)| yc - (h * &x)[0]));
+        let mut next = m.advance(&x, u);
+        for (lc, &rc) in l.iter().zip(&out[at..]) {
+            next += lc * rc;
+        }
+        x = next;
+    }
+    out
+}
+
+/// The noise-free, disturbance-free outputs of `(A, B, H)` from `x₀` under `u` (p values a
+/// sample): q values a sample. O(samples n (n + p + q)).
+fn response(m: &Channels, x0: &DVector<f64>, u: &[f64]) -> Vec<f64> {
+    let (p, q) = (m.b.len(), m.h.len());
+    let mut x = x0.clone();
+    let mut out = Vec::with_capacity(u.len() / p.max(1) * q);
+    for u in u.chunks(p) {
+        out.extend(m.h.iter().map(|h| (h * &x)[0]));
+        x = m.advance(&x, u);
+    }
+    out
+}
+
+/// The per-sample square a Luenberger bank averages over its window, from the q residuals of a
+/// sample: `r²` for one output, `Σ_c (r_c / V_c)² / q` for several (a zero bound counts as 1;
+/// `normalised_square` of [`crate::bank`]).
+fn squares(r: &[f64], v: &[f64]) -> Vec<f64> {
+    let q = v.len().max(1);
+    if q == 1 {
+        return r.iter().map(|x| x * x).collect();
+    }
+    r.chunks(q)
+        .map(|rs| {
+            let sum: f64 = rs
+                .iter()
+                .zip(v)
+                .map(|(&rc, &vc)| {
+                    let x = if vc > 0.0 { rc / vc } else { rc };
+                    x * x
+                })
+                .sum();
+            sum / rs.len().max(1) as f64
         })
         .collect()
 }
 
-/// The noise-free, disturbance-free output of `(A, B, h)` from `x₀` under `u`. O(samples n²).
-fn response(
-    (a, b, h): (&DMatrix<f64>, &DVector<f64>, &RowDVector<f64>),
-    x0: &DVector<f64>,
-    u: &[f64],
-) -> Vec<f64> {
-    let mut x = x0.clone();
-    u.iter()
-        .map(|&u| {
-            let y = (h * &x)[0];
-            x = a * &x + b * u;
-            y
-        })
-        .collect()
-}
-
-/// Windowed RMS of `r` over `w` samples at the decision instants `guard, guard + every, …`.
-fn windowed_rms(r: &[f64], w: usize, guard: usize, every: usize) -> Vec<f64> {
+/// Windowed RMS of the per-sample squares `s` over `w` samples at the decision instants
+/// `guard, guard + every, …`.
+fn windowed_rms(s: &[f64], w: usize, guard: usize, every: usize) -> Vec<f64> {
     let mut out = Vec::new();
     let mut k = guard;
-    while k < r.len() {
+    while k < s.len() {
         let from = (k + 1).saturating_sub(w);
-        let s: f64 = r[from..=k].iter().map(|x| x * x).sum();
-        out.push((s / (k + 1 - from) as f64).sqrt());
+        let sum: f64 = s[from..=k].iter().sum();
+        out.push((sum / (k + 1 - from) as f64).sqrt());
         k += every;
     }
     out
@@ -134,7 +247,6 @@ fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
 }
-
 /// How hypothesis `truth` stands against hypothesis `other` in one bank at one cell.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PairOutlook {
@@ -142,16 +254,20 @@ pub struct PairOutlook {
     pub truth: usize,
     /// The hypothesis to be told from it.
     pub other: usize,
-    /// Whether their transfer functions from u to y differ ([`distinguishable`]).
+    /// Whether their transfer functions from u to y differ, or their additive offsets show
+    /// ([`distinguishable`], [`distinguishable_channels`]).
     pub distinguishable: bool,
-    /// The largest |signature| after the bank's guard (units of y).
+    /// The largest |signature| after the bank's guard (units of y; with several outputs, the
+    /// largest over them, each in its own units).
     pub peak: f64,
-    /// Interval kinds: `other`'s steady-state output half-width (noise bound included).
+    /// Interval kinds: `other`'s steady-state output half-width (noise bound included; with several
+    /// outputs, the widest output's).
     pub half_width: Option<f64>,
-    /// Interval kinds: the share of samples after the guard at which |signature| exceeds it.
+    /// Interval kinds: the share of samples after the guard at which |signature| exceeds it (with
+    /// several outputs: at which some output's exceeds that output's half-width).
     pub separation: Option<f64>,
     /// Luenberger: the median over decision instants of the signature's windowed RMS over the
-    /// nuisance's.
+    /// nuisance's (with several outputs, of `Σ_c (r_c / V_c)² / q`, as the bank decides).
     pub snr: Option<f64>,
 }
 
@@ -204,28 +320,36 @@ pub struct BankOutlook {
     pub cells: Vec<CellOutlook>,
 }
 
-/// The point filter of hypothesis `j` in a bank: its model and gain (`None` for Kalman banks).
-fn filter_of(d: &BankDesign, j: usize) -> Option<(&Discrete, DVector<f64>)> {
-    let gain = match &d.observers {
-        Observers::Luenberger(o) => o[j].gain().column(0).into_owned(),
-        Observers::Interval(o) => o[j].gain().column(0).into_owned(),
-        Observers::Tang(o) => o[j].gain().clone(),
-        Observers::Kalman(_) => return None,
-    };
-    Some((&d.models[j], gain))
+/// The gain of hypothesis `j`'s point filter in a bank, by its columns (one per output; `None` for
+/// Kalman banks).
+fn gain_of(d: &BankDesign, j: usize) -> Option<Vec<DVector<f64>>> {
+    let columns = |g: &DMatrix<f64>| g.column_iter().map(|c| c.into_owned()).collect();
+    match &d.observers {
+        Observers::Luenberger(o) => Some(columns(o[j].gain())),
+        Observers::Interval(o) => Some(columns(o[j].gain())),
+        Observers::Tang(o) => Some(vec![o[j].gain().clone()]),
+        Observers::Kalman(_) => None,
+    }
 }
 
-/// The outlook of every bank of `plant` over `faults` × `levels` (the grid of a campaign).
+/// The outlook of every bank of `plant` over `faults` × `levels` (the grid of a campaign), for any
+/// number of inputs and outputs.
 ///
 /// Per cell: the hypotheses at that fault size, each bank designed at that level (as the campaign
-/// does; a bank that cannot be designed there is reported in [`CellOutlook::error`]), the signatures from the file's input over one run, and for Luenberger banks the nuisance
-/// from one simulated fault-free run at that level (seed 0 of a stream of its own). Deterministic.
+/// does; a bank that cannot be designed there is reported in [`CellOutlook::error`]), the signatures
+/// from the file's inputs over one run, and for Luenberger banks the nuisance from one simulated
+/// fault-free run at that level (seed 0 of a stream of its own). Deterministic.
 ///
-/// Complexity: per cell and bank, O(H² · samples · n²) for H hypotheses and at most
+/// # Errors
+/// [`OutlookError::Unsupported`] for a plant whose input signals or noise settings do not match its
+/// inputs and outputs ([`Plant::require_channels`]), [`OutlookError::Size`] for a fault size the
+/// hypotheses refuse.
+///
+/// Complexity: per cell and bank, O(H² · samples · n (n + p + q)) for H hypotheses and at most
 /// [`OUTLOOK_SAMPLES`] samples, plus one simulated run per cell; about 2 ms per assessed bank and
 /// cell on the gravimeter (6001 samples).
 pub fn outlook(plant: &Plant, faults: &[f64], levels: &[f64]) -> Result<Vec<BankOutlook>, OutlookError> {
-    plant.require_siso().map_err(OutlookError::Unsupported)?;
+    plant.require_channels().map_err(OutlookError::Unsupported)?;
     // At most OUTLOOK_SAMPLES samples of the run: a prediction, not a campaign.
     let mut short;
     let plant = if plant.simulation.samples() > OUTLOOK_SAMPLES {
@@ -241,9 +365,11 @@ pub fn outlook(plant: &Plant, faults: &[f64], levels: &[f64]) -> Result<Vec<Bank
     };
     let samples = plant.simulation.samples();
     let h = plant.simulation.sample_time;
+    // every input at every sample, sample after sample
     let u: Vec<f64> = (0..samples)
-        .map(|k| plant.inputs[0].value(k as f64 * h))
+        .flat_map(|k| plant.inputs.iter().map(move |s| s.value(k as f64 * h)))
         .collect();
+    let bounds: Vec<f64> = plant.noise.iter().map(|n| n.bound()).collect();
     let centre = plant.initial.centre();
     let mut out: Vec<BankOutlook> = plant
         .banks
@@ -270,7 +396,10 @@ pub fn outlook(plant: &Plant, faults: &[f64], levels: &[f64]) -> Result<Vec<Bank
                     continue;
                 }
                 let (pairs, error) = match design(plant, bank, &hyps, level) {
-                    Ok(d) => (pairs(&d, &hyps, (&u, &centre), &nuisance_run, samples), None),
+                    Ok(d) => (
+                        pairs(&d, &hyps, (&u, &centre), (&nuisance_run, &bounds), samples),
+                        None,
+                    ),
                     Err(e) => (Vec::new(), Some(e.to_string())),
                 };
                 o.cells.push(CellOutlook {
@@ -286,7 +415,8 @@ pub fn outlook(plant: &Plant, faults: &[f64], levels: &[f64]) -> Result<Vec<Bank
 }
 
 /// The nuisance in the data: one fault-free simulated run at `level` minus the nominal model's
-/// noise-free, disturbance-free response from the centre (its disturbances, noise and initial error).
+/// noise-free, disturbance-free response from the centre (its disturbances, noise and initial error):
+/// here the run's `y − D u`, q values a sample.
 fn nuisance(plant: &Plant, hyps: &[Hypothesis], level: f64) -> Vec<f64> {
     let sim = Simulator::new(plant, hyps.to_vec());
     let settings = RunSettings {
@@ -297,54 +427,98 @@ fn nuisance(plant: &Plant, hyps: &[Hypothesis], level: f64) -> Vec<f64> {
     // A stream of its own: never one of a campaign's runs (those use Rng::for_run(seed, …)).
     let traj = sim.run(plant, &settings, &mut Rng::new(0x6f75_746c_6f6f_6b00));
     // the observers take y − D u
-    let d = hyps.first().map_or(0.0, |h| h.lti.d00());
-    traj.y.iter().zip(&traj.u).map(|(y, u)| y - d * u).collect()
+    let (p, q) = (traj.inputs, traj.outputs);
+    let Some(d) = hyps.first().map(|h| &h.lti.d) else {
+        return traj.y;
+    };
+    traj.y
+        .chunks(q)
+        .zip(traj.u.chunks(p))
+        .flat_map(|(y, u)| {
+            (0..q).map(move |c| {
+                let mut v = y[c];
+                for (j, &uj) in u.iter().enumerate() {
+                    v -= d[(c, j)] * uj;
+                }
+                v
+            })
+        })
+        .collect()
+}
+
+/// `values` (`width` a sample) with `by` added on `channel` of every sample.
+fn shifted(values: &[f64], width: usize, channel: usize, by: f64) -> Vec<f64> {
+    let mut out = values.to_vec();
+    for v in out.iter_mut().skip(channel).step_by(width.max(1)) {
+        *v += by;
+    }
+    out
+}
+
+/// One value per channel: `by` on `channel`, 0 elsewhere.
+fn on_channel(width: usize, channel: usize, by: f64) -> Vec<f64> {
+    let mut v = vec![0.0; width];
+    if let Some(x) = v.get_mut(channel) {
+        *x += by;
+    }
+    v
 }
 
 fn pairs(
     d: &BankDesign,
     hyps: &[Hypothesis],
     (u, centre): (&[f64], &DVector<f64>),
-    nuisance_y: &[f64],
+    (nuisance_y, bounds): (&[f64], &[f64]),
     samples: usize,
 ) -> Vec<PairOutlook> {
     let step = d.models.first().map_or(1.0, |m| m.step);
     let guard = ((d.bank.decision.guard() / step).round() as usize).min(samples);
     let every = ((d.bank.decision.decide_every() / step).round() as usize).max(1);
     let mut out = Vec::new();
-    if filter_of(d, 0).is_none() {
+    if gain_of(d, 0).is_none() {
         return out;
     }
-    // B's column and the output row of every hypothesis (one input, one output)
-    let b: Vec<DVector<f64>> = d.models.iter().map(|m| m.b.column(0).into_owned()).collect();
-    let rows: Vec<RowDVector<f64>> = hyps.iter().map(|h| h.lti.h_row()).collect();
-    let model = |i: usize| (&d.models[i].a, &b[i], &rows[i]);
+    // A, the columns of B and the rows of H of every hypothesis
+    let models: Vec<Channels> = d
+        .models
+        .iter()
+        .zip(hyps)
+        .map(|(m, h)| Channels::new(&m.a, &m.b, &h.lti.h))
+        .collect();
+    let (p, q) = (d.feedthrough.ncols().max(1), d.feedthrough.nrows().max(1));
     // What the observers see of each hypothesis without disturbance or noise: its response to the
-    // input its plant receives (u + c_i), plus its measurement offset (b_i + D c_i, as
-    // `BankDesign::offsets`).
+    // input its plant receives (u + c_i on its input), plus its measurement offset (b_i + D c_i on
+    // its output, as `BankDesign::offsets`).
     let off = |i: usize| d.offsets.get(i).copied().unwrap_or_default();
-    let shifted = |by: f64| -> Vec<f64> { u.iter().map(|v| v + by).collect() };
     let outputs: Vec<Vec<f64>> = (0..hyps.len())
         .map(|i| {
             let o = off(i);
-            response(model(i), centre, &shifted(o.input))
-                .into_iter()
-                .map(|y| y + o.output)
-                .collect()
+            let y = response(&models[i], centre, &shifted(u, p, o.input_channel, o.input));
+            shifted(&y, q, o.output_channel, o.output)
         })
         .collect();
     for j in 0..hyps.len() {
-        let Some((m, l)) = filter_of(d, j) else {
+        let Some(l) = gain_of(d, j) else {
             continue;
         };
-        let f = (&m.a, &b[j], &rows[j], &l);
-        let half_width = match &d.observers {
-            Observers::Interval(o) => Some(0.5 * o[j].steady_state().y),
-            Observers::Tang(o) => Some(o[j].steady_state().y),
-            _ => None,
+        let f = &models[j];
+        // the half-width of every output's envelope, and the one reported
+        let (half_widths, half_width) = match &d.observers {
+            Observers::Interval(o) => {
+                let ss = o[j].steady_state();
+                (
+                    Some(ss.outputs.iter().map(|w| 0.5 * w).collect::<Vec<f64>>()),
+                    Some(0.5 * ss.y),
+                )
+            }
+            Observers::Tang(o) => {
+                let y = o[j].steady_state().y;
+                (Some(vec![y]), Some(y))
+            }
+            _ => (None, None),
         };
         let nuisance_rms = match &d.observers {
-            Observers::Luenberger(o) => {
+            Observers::Luenberger(_) => {
                 let w = match &d.bank.decision {
                     dyndiag_plant::Decision::Luenberger(dec) => ((dec.window / step).round() as usize).max(1),
                     _ => 1,
@@ -352,9 +526,9 @@ fn pairs(
                 // the nuisance in the data (the run minus the nominal clean response) through j's filter
                 let clean = &outputs[0];
                 let y: Vec<f64> = nuisance_y.iter().zip(clean).map(|(a, b)| a - b).collect();
-                let zero = vec![0.0; y.len()];
-                let r = residuals(f, &DVector::zeros(o[j].gain().nrows()), &zero, &y);
-                Some((w, windowed_rms(&r, w, guard, every)))
+                let zero = vec![0.0; y.len() / q * p];
+                let r = residuals(f, &l, &DVector::zeros(f.a.nrows()), &zero, &y);
+                Some((w, windowed_rms(&squares(&r, bounds), w, guard, every)))
             }
             _ => None,
         };
@@ -364,18 +538,28 @@ fn pairs(
             }
             let (oi, oj) = (off(i), off(j));
             // a different measurement offset always shows; a different input offset shows unless
-            // the input does not reach the output at all
-            let dist = distinguishable(model(i), model(j))
-                || oi.output != oj.output
-                || (oi.input != oj.input && reaches_output(model(i)));
-            let seen_y: Vec<f64> = y_i.iter().map(|y| y - oj.output).collect();
-            let sig = residuals(f, centre, &shifted(oj.input), &seen_y);
-            let after = &sig[guard.min(sig.len())..];
+            // the input does not reach the outputs at all
+            let input_change: Vec<f64> = on_channel(p, oi.input_channel, oi.input)
+                .iter()
+                .zip(on_channel(p, oj.input_channel, oj.input))
+                .map(|(a, b)| a - b)
+                .collect();
+            let dist = channels_distinguishable(&models[i], f)
+                || on_channel(q, oi.output_channel, oi.output) != on_channel(q, oj.output_channel, oj.output)
+                || reaches_output(&models[i], &input_change);
+            let seen_y = shifted(y_i, q, oj.output_channel, -oj.output);
+            let sig = residuals(f, &l, centre, &shifted(u, p, oj.input_channel, oj.input), &seen_y);
+            let after = &sig[(guard * q).min(sig.len())..];
             let peak = after.iter().fold(0.0f64, |p, x| p.max(x.abs()));
-            let separation = half_width
-                .map(|hw| after.iter().filter(|x| x.abs() > hw).count() as f64 / after.len().max(1) as f64);
+            let separation = half_widths.as_ref().map(|hw| {
+                let outside = after
+                    .chunks(q)
+                    .filter(|r| r.iter().zip(hw).any(|(x, w)| x.abs() > *w))
+                    .count();
+                outside as f64 / (after.len() / q).max(1) as f64
+            });
             let snr = nuisance_rms.as_ref().map(|(w, noise)| {
-                let s = windowed_rms(&sig, *w, guard, every);
+                let s = windowed_rms(&squares(&sig, bounds), *w, guard, every);
                 median(
                     s.iter()
                         .zip(noise)
@@ -402,7 +586,8 @@ fn pairs(
 pub enum OutlookError {
     /// A fault size the plant's deviations refuse.
     Size(f64, String),
-    /// A plant the outlook cannot assess yet (several inputs or outputs, [`Plant::require_siso`]).
+    /// A plant whose input signals or noise settings do not match its inputs and outputs
+    /// ([`Plant::require_channels`]; a plant changed after reading).
     Unsupported(String),
 }
 
