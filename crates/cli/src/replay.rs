@@ -122,8 +122,8 @@ pub fn replay(a: &ReplayArgs) -> Result<()> {
     })?;
     let columns = LogColumns {
         time: &a.time_column,
-        input: &a.input_column,
-        output: &a.output_column,
+        inputs: vec![&a.input_column],
+        outputs: vec![&a.output_column],
         truth: a.truth_column.as_deref().unwrap_or("truth"),
         truth_required: a.truth_column.is_some(),
     };

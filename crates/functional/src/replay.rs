@@ -1,13 +1,14 @@
-//! Banks run offline on logged data: a CSV log of the input and the measured output (and, when it is
-//! known, the true hypothesis) read into a [`Trajectory`] that every bank runs on as on a simulated
-//! run ([`crate::bank::run_bank`]).
+//! Banks run offline on logged data: a CSV log of the inputs and the measured outputs (and, when it
+//! is known, the true hypothesis) read into a [`Trajectory`] that every bank runs on as on a
+//! simulated run ([`crate::bank::run_bank`]).
 //!
 //! This is how a bank is used on a real vehicle's log. The log has no true state: the banks' decisions
 //! are the result; when the log also says which hypothesis was true at each sample (a simulated run
 //! written by `dyndiag simulate --csv`, a test bench that knows when it injected a fault), the wrong
 //! decisions are counted as in a campaign. A log written by `simulate` replays to the same decisions
 //! bit for bit: the CSV holds the shortest decimal form of every number, which reads back to the
-//! same bits.
+//! same bits. A plant of several inputs and outputs reads one column per input and one per output
+//! ([`input_columns`], [`output_columns`]: the names `simulate` writes).
 
 use dyndiag_plant::Plant;
 use dyndiag_plant::limits::MAX_SAMPLES;
@@ -16,15 +17,15 @@ use dyndiag_plant::recorded::{Column, ColumnSpec, CsvError, read_csv};
 use crate::scenario::{Hypothesis, RunSettings, Trajectory, d_bounds};
 
 /// The columns of a log.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct LogColumns<'a> {
     /// The sample instants, seconds from the start of the run: row k must be at k·h, h the plant's
     /// sample time.
     pub time: &'a str,
-    /// The input u_k.
-    pub input: &'a str,
-    /// The measured output y_k.
-    pub output: &'a str,
+    /// The inputs u_k, one column per input of the plant, in the plant's order.
+    pub inputs: Vec<&'a str>,
+    /// The measured outputs y_k, one column per output of the plant, in the plant's order.
+    pub outputs: Vec<&'a str>,
     /// The true hypothesis of each row, by name; `required` says whether a log without it is an
     /// error (else the decisions are not scored).
     pub truth: &'a str,
@@ -33,23 +34,57 @@ pub struct LogColumns<'a> {
 }
 
 impl Default for LogColumns<'_> {
-    /// `t`, `u`, `y` and, when present, `truth`: the columns of `dyndiag simulate --csv`.
+    /// `t`, `u`, `y` and, when present, `truth`: the columns of `dyndiag simulate --csv` for a plant
+    /// of one input and one output.
     fn default() -> Self {
         LogColumns {
             time: "t",
-            input: "u",
-            output: "y",
+            inputs: vec!["u"],
+            outputs: vec!["y"],
             truth: "truth",
             truth_required: false,
         }
     }
 }
 
+impl<'a> LogColumns<'a> {
+    /// The columns `dyndiag simulate --csv` writes for `plant`: `t`, [`input_columns`],
+    /// [`output_columns`] and, when present, `truth`.
+    pub fn of(plant: &'a Plant) -> Self {
+        LogColumns {
+            inputs: input_columns(plant),
+            outputs: output_columns(plant),
+            ..LogColumns::default()
+        }
+    }
+}
+
+/// The names of the input columns of `simulate`'s CSV and of a log: `u` for a plant of one input
+/// and one output, else the inputs' names.
+pub fn input_columns(plant: &Plant) -> Vec<&str> {
+    if plant.is_siso() {
+        vec!["u"]
+    } else {
+        plant.input_names.iter().map(String::as_str).collect()
+    }
+}
+
+/// The names of the output columns of `simulate`'s CSV and of a log: `y` for a plant of one input
+/// and one output, else the outputs' names.
+pub fn output_columns(plant: &Plant) -> Vec<&str> {
+    if plant.is_siso() {
+        vec!["y"]
+    } else {
+        plant.output_names.iter().map(String::as_str).collect()
+    }
+}
+
 /// A log read for the banks.
 #[derive(Clone, Debug)]
 pub struct Log {
-    /// The samples: `t`, `u`, `y`; `truth` the log's true hypotheses (all 0 when the log has none);
-    /// no true state; the disturbance bounds of the plant at the scale asked.
+    /// The samples: `t`, `u` (p values a sample), `y` (q values a sample); `truth` the log's true
+    /// hypotheses (all 0 when the log has none); no true state; the disturbance bounds of the plant
+    /// at the scale asked.
     pub traj: Trajectory,
     /// Whether the log said which hypothesis was true (the decisions can be scored).
     pub truth_known: bool,
@@ -62,8 +97,11 @@ pub const GRID_TOLERANCE: f64 = 1e-6;
 /// Read a log from CSV `text` for `plant` with hypotheses `hyps` (the names a truth column may use);
 /// `disturbance_scale` scales the disturbance bounds the interval banks assume, as in a simulated
 /// run. Row k must be at t = k·h (within [`GRID_TOLERANCE`]·h): the observers were designed at the
-/// plant's sample time h, and the rows are their samples, from the start of the run. At least two
-/// rows, at most [`MAX_SAMPLES`]. Errors name the CSV line and column. Never panics.
+/// plant's sample time h, and the rows are their samples, from the start of the run. One column per
+/// input and one per output of the plant (`columns.inputs`, `columns.outputs`, in the plant's
+/// order), every one present. At least two rows, at most [`MAX_SAMPLES`]. Errors name the CSV line
+/// and column (line 0 for an error of the whole log, such as fewer input columns than the plant
+/// has inputs). Never panics.
 ///
 /// Complexity: linear in the text.
 pub fn read_log(
@@ -73,29 +111,54 @@ pub fn read_log(
     columns: LogColumns<'_>,
     disturbance_scale: f64,
 ) -> Result<Log, CsvError> {
+    let (p, q) = (plant.p(), plant.q());
+    for (what, given, names) in [
+        ("input", &columns.inputs, &plant.input_names),
+        ("output", &columns.outputs, &plant.output_names),
+    ] {
+        if given.len() != names.len() {
+            return Err(CsvError {
+                line: 0,
+                message: format!(
+                    "{} {what} column{} ({}) for a plant of {} {what}{} ({}): one column per {what}",
+                    given.len(),
+                    if given.len() == 1 { "" } else { "s" },
+                    given
+                        .iter()
+                        .map(|c| format!("`{c}`"))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    names.len(),
+                    if names.len() == 1 { "" } else { "s" },
+                    names.join(", ")
+                ),
+            });
+        }
+    }
     let number = |name| ColumnSpec {
         name,
         required: true,
         labels: false,
     };
-    let read = read_csv(
-        text,
-        &[
-            number(columns.time),
-            number(columns.input),
-            number(columns.output),
-            ColumnSpec {
-                name: columns.truth,
-                required: columns.truth_required,
-                labels: true,
-            },
-        ],
-    )?;
+    let mut specs = vec![number(columns.time)];
+    specs.extend(columns.inputs.iter().map(|&c| number(c)));
+    specs.extend(columns.outputs.iter().map(|&c| number(c)));
+    specs.push(ColumnSpec {
+        name: columns.truth,
+        required: columns.truth_required,
+        labels: true,
+    });
+    let read = read_csv(text, &specs)?;
     let lines = read.lines;
     let mut it = read.columns.into_iter();
-    let (Some(Column::Numbers(t)), Some(Column::Numbers(u)), Some(Column::Numbers(y)), Some(truth)) =
-        (it.next(), it.next(), it.next(), it.next())
-    else {
+    let mut number = || match it.next() {
+        Some(Column::Numbers(v)) => Some(v),
+        _ => None,
+    };
+    let t = number();
+    let u: Option<Vec<Vec<f64>>> = (0..p).map(|_| number()).collect();
+    let y: Option<Vec<Vec<f64>>> = (0..q).map(|_| number()).collect();
+    let (Some(t), Some(u), Some(y), Some(truth)) = (t, u, y, it.next()) else {
         return Err(CsvError {
             line: 0,
             message: "the columns could not be read".into(),
@@ -158,6 +221,13 @@ pub fn read_log(
             keep_states: false,
         },
     );
+    // sample after sample, channel after channel
+    let interleave = |cols: &[Vec<f64>]| -> Vec<f64> {
+        (0..t.len())
+            .flat_map(|k| cols.iter().map(move |c| c[k]))
+            .collect()
+    };
+    let (u, y) = (interleave(&u), interleave(&y));
     Ok(Log {
         traj: Trajectory {
             t,
@@ -165,8 +235,8 @@ pub fn read_log(
             y,
             x: Vec::new(),
             truth,
-            inputs: 1,
-            outputs: 1,
+            inputs: p,
+            outputs: q,
             noise_outside: 0,
             d_bound,
             diverged: None,
