@@ -1,6 +1,7 @@
 //! The plot of one simulated run (`dyndiag simulate --svg`): panels sharing the time axis — the
-//! measured output with each interval bank's output envelopes, each Luenberger bank's residuals, and
-//! the true hypothesis with every bank's decision over time.
+//! measured output with each interval bank's output envelopes, each Luenberger bank's residuals (a
+//! panel per output and bank when there are several outputs), and the true hypothesis with every
+//! bank's decision over time.
 
 use std::fmt::Write as _;
 
@@ -31,14 +32,18 @@ pub struct RunPlot<'a> {
     pub title: String,
     /// Sample times.
     pub t: &'a [f64],
-    /// The measured output at each sample.
+    /// The measured outputs at each sample: one value a sample for one output, else as many as
+    /// `outputs` names, sample after sample.
     pub y: &'a [f64],
+    /// The names of the outputs, one per output (one output: its panels say `y`, whatever its
+    /// name).
+    pub outputs: &'a [String],
     /// The true hypothesis at each sample (index into `hypotheses`).
     pub truth: &'a [usize],
     /// The hypotheses' names: nominal first.
     pub hypotheses: &'a [String],
-    /// The noise bound `V` (drawn as ±V around a Luenberger residual's zero).
-    pub noise_bound: f64,
+    /// The noise bound `V` of each output (drawn as ±V around a Luenberger residual's zero).
+    pub noise_bounds: &'a [f64],
     /// The banks, in the plant file's order.
     pub banks: Vec<PlotBank<'a>>,
 }
@@ -456,7 +461,8 @@ fn panel(o: &mut String, frame: &Frame, ax: &VAxis, id: usize, title: &str, y_ti
 /// Panels from top to bottom, sharing the time axis (labelled under the last): for each interval
 /// bank, the measured output `y` and each hypothesis' output envelope `[y_lo, y_hi]` (the interval
 /// `y_k` must lie in to be consistent with it, noise bound included; [`dyndiag_functional::bank::Trace::envelopes`]);
-/// for each Luenberger bank, each hypothesis' residual `y − H x̂` with the noise bound ±V; then one
+/// for each Luenberger bank, each hypothesis' residual `y − H x̂` with the noise bound ±V — with
+/// several outputs, one such panel per bank and output, named by the output; then one
 /// lane for the true hypothesis and one per bank with the decision in force (coloured by the
 /// decided hypothesis, hatched grey when undetermined, empty before the bank's first decision, a
 /// red stripe under a decision that is not the true hypothesis). Value ranges follow the data after
@@ -464,7 +470,16 @@ fn panel(o: &mut String, frame: &Frame, ax: &VAxis, id: usize, title: &str, y_ti
 /// can show (the first, lowest, highest and last sample of each column; envelopes to the hull of
 /// the column), so the file stays small whatever the run's length.
 pub fn run_svg(p: &RunPlot<'_>) -> String {
-    let samples = p.t.len().min(p.y.len()).min(p.truth.len());
+    // one output unless several are named
+    let q = p.outputs.len().max(1);
+    let samples = p.t.len().min(p.y.len() / q).min(p.truth.len());
+    let name = |c: usize| -> &str {
+        if q == 1 {
+            "y"
+        } else {
+            p.outputs.get(c).map_or("?", String::as_str)
+        }
+    };
     let t = &p.t[..samples];
     let title_lines: Vec<String> = if p.title.trim().is_empty() {
         Vec::new()
@@ -498,7 +513,7 @@ pub fn run_svg(p: &RunPlot<'_>) -> String {
                 .is_some_and(|t| t.residuals.len() >= samples && samples > 0)
         })
         .collect();
-    let panels = envelope_banks.len() + residual_banks.len();
+    let panels = (envelope_banks.len() + residual_banks.len()) * q;
     let lanes_h = lane_names.len() as f64 * (LANE_H + LANE_GAP) - LANE_GAP;
     let top0 = below_title(title_lines.len(), 12.0, 8.0) + 24.0;
     let height = top0 + panels as f64 * (PLOT_H + PANEL_GAP) + lanes_h + 8.0 + TICK_FONT + 40.0;
@@ -510,8 +525,8 @@ pub fn run_svg(p: &RunPlot<'_>) -> String {
         "<desc>{}</desc>",
         esc(&format!(
             "{samples} samples; panels sharing the time axis: {} output-envelope panel(s), {} residual panel(s), and the true hypothesis with the decisions of {} bank(s).",
-            envelope_banks.len(),
-            residual_banks.len(),
+            envelope_banks.len() * q,
+            residual_banks.len() * q,
             p.banks.len()
         ))
     );
@@ -542,16 +557,17 @@ pub fn run_svg(p: &RunPlot<'_>) -> String {
     let mut id = 0;
     let hyp = |i: usize| p.hypotheses.get(i).map_or("?", String::as_str);
 
-    // Envelope panels.
-    for b in &envelope_banks {
+    // Envelope panels: one per bank and output.
+    for (b, ch) in envelope_banks.iter().flat_map(|b| (0..q).map(move |ch| (b, ch))) {
         let tr = b.run.trace.as_ref().expect("filtered on its trace");
         let guard = after_guard(b.run, samples);
-        let y_range = padded(p.y[..samples].iter().copied(), 0.0).unwrap_or((-1.0, 1.0));
+        let y = |k: usize| p.y[k * q + ch];
+        let y_range = padded((0..samples).map(y), 0.0).unwrap_or((-1.0, 1.0));
         let span = (y_range.1 - y_range.0).max(y_range.0.abs().max(y_range.1.abs()) * 0.1);
         let env = padded(
             tr.envelopes[guard]
                 .iter()
-                .flatten()
+                .flat_map(|e| e.iter().skip(ch).step_by(q))
                 .flat_map(|&(l, h)| [l, h])
                 .map(|v| v.clamp(y_range.0 - span, y_range.1 + span)),
             0.0,
@@ -565,25 +581,45 @@ pub fn run_svg(p: &RunPlot<'_>) -> String {
             bottom: top + PLOT_H,
         };
         id += 1;
-        let title = format!(
-            "bank {} ({}): measured output y and each hypothesis' envelope [y_lo, y_hi]",
-            b.name, b.kind
-        );
-        panel(o, &frame, &ax, id, &title, "y", false);
+        let title = if q == 1 {
+            format!(
+                "bank {} ({}): measured output y and each hypothesis' envelope [y_lo, y_hi]",
+                b.name, b.kind
+            )
+        } else {
+            format!(
+                "bank {} ({}): measured output {} and each hypothesis' envelope [lo, hi] of it",
+                b.name,
+                b.kind,
+                name(ch)
+            )
+        };
+        panel(o, &frame, &ax, id, &title, name(ch), false);
         let mut entries = Vec::new();
         for i in 0..p.hypotheses.len() {
             let c = colour(i);
+            let tip = if q == 1 {
+                format!("bank {}: envelope of hypothesis {}", b.name, hyp(i))
+            } else {
+                format!(
+                    "bank {}: envelope of hypothesis {} on {}",
+                    b.name,
+                    hyp(i),
+                    name(ch)
+                )
+            };
             let _ = write!(
                 o,
                 "<g class=\"envelope\" data-hypothesis=\"{}\"><title>{}</title>",
                 esc(hyp(i)),
-                esc(&format!("bank {}: envelope of hypothesis {}", b.name, hyp(i)))
+                esc(&tip)
             );
+            let slot = i * q + ch;
             let band = thinned_band(
                 &frame,
                 t,
-                |k| tr.envelopes[k].get(i).map_or(f64::NAN, |e| e.0),
-                |k| tr.envelopes[k].get(i).map_or(f64::NAN, |e| e.1),
+                |k| tr.envelopes[k].get(slot).map_or(f64::NAN, |e| e.0),
+                |k| tr.envelopes[k].get(slot).map_or(f64::NAN, |e| e.1),
             );
             for run in band {
                 let mut d = String::new();
@@ -614,15 +650,16 @@ pub fn run_svg(p: &RunPlot<'_>) -> String {
             width: 1.2,
             dash: "",
         };
-        for run in thinned(&frame, t, |k| p.y[k]) {
+        let measured = format!("measured output {}", name(ch));
+        for run in thinned(&frame, t, y) {
             let pts: Vec<(f64, f64)> = run.iter().map(|&(tt, v)| (frame.x(tt), ax.y(v))).collect();
-            polyline(o, "output", &pts, &line, "measured output y");
+            polyline(o, "output", &pts, &line, &measured);
         }
         o.push_str("</g>");
         entries.insert(
             0,
             (
-                "measured output y".to_string(),
+                measured,
                 Sample::Line {
                     colour: OUTPUT_COLOUR.to_string(),
                     width: 1.2,
@@ -634,14 +671,14 @@ pub fn run_svg(p: &RunPlot<'_>) -> String {
         top += PLOT_H + PANEL_GAP;
     }
 
-    // Residual panels.
-    for b in &residual_banks {
+    // Residual panels: one per bank and output.
+    for (b, ch) in residual_banks.iter().flat_map(|b| (0..q).map(move |ch| (b, ch))) {
         let tr = b.run.trace.as_ref().expect("filtered on its trace");
         let guard = after_guard(b.run, samples);
-        let v = p.noise_bound;
+        let v = p.noise_bounds.get(ch).copied().unwrap_or(f64::NAN);
         let m = tr.residuals[guard]
             .iter()
-            .flatten()
+            .flat_map(|r| r.iter().skip(ch).step_by(q))
             .map(|r| r.abs())
             .filter(|r| r.is_finite())
             .fold(if v.is_finite() { 1.5 * v } else { 0.0 }, f64::max);
@@ -653,8 +690,23 @@ pub fn run_svg(p: &RunPlot<'_>) -> String {
             bottom: top + PLOT_H,
         };
         id += 1;
-        let title = format!("bank {} ({}): each hypothesis' residual y − H x̂", b.name, b.kind);
-        panel(o, &frame, &ax, id, &title, "residual", false);
+        let (title, axis) = if q == 1 {
+            (
+                format!("bank {} ({}): each hypothesis' residual y − H x̂", b.name, b.kind),
+                "residual".to_string(),
+            )
+        } else {
+            (
+                format!(
+                    "bank {} ({}): each hypothesis' residual of {}, its row of y − H x̂",
+                    b.name,
+                    b.kind,
+                    name(ch)
+                ),
+                format!("{} residual", name(ch)),
+            )
+        };
+        panel(o, &frame, &ax, id, &title, &axis, false);
         let mut entries = Vec::new();
         if v.is_finite() && v > 0.0 {
             let attrs =
@@ -677,8 +729,20 @@ pub fn run_svg(p: &RunPlot<'_>) -> String {
                 width: 1.2,
                 dash: "",
             };
-            let tip = format!("bank {}: residual of hypothesis {}", b.name, hyp(i));
-            for run in thinned(&frame, t, |k| tr.residuals[k].get(i).copied().unwrap_or(f64::NAN)) {
+            let tip = if q == 1 {
+                format!("bank {}: residual of hypothesis {}", b.name, hyp(i))
+            } else {
+                format!(
+                    "bank {}: residual of hypothesis {} on {}",
+                    b.name,
+                    hyp(i),
+                    name(ch)
+                )
+            };
+            let slot = i * q + ch;
+            for run in thinned(&frame, t, |k| {
+                tr.residuals[k].get(slot).copied().unwrap_or(f64::NAN)
+            }) {
                 let pts: Vec<(f64, f64)> = run.iter().map(|&(tt, r)| (frame.x(tt), ax.y(r))).collect();
                 polyline(o, "residual", &pts, &line, &tip);
             }
@@ -975,7 +1039,8 @@ mod tests {
             y: &y,
             truth: &truth,
             hypotheses: &hyps,
-            noise_bound: 1.5e-4,
+            outputs: &["y".to_string()],
+            noise_bounds: &[1.5e-4],
             banks: vec![
                 PlotBank {
                     name: "int, \"erval\"",
@@ -1009,6 +1074,119 @@ mod tests {
         assert_eq!(lanes, ["true hypothesis", "int, \"erval\"", "luenberger"]);
         assert!(doc.descendants().any(|n| n.attribute("class") == Some("wrong")));
         // No coordinate is out of all proportion (an infinite envelope is left out, not drawn).
+        assert!(!svg.contains("inf") && !svg.contains("NaN"));
+    }
+
+    #[test]
+    fn several_outputs_get_a_panel_each_in_every_bank() {
+        use dyndiag_functional::bank::{DecisionRecord, Trace};
+        use dyndiag_plant::Undetermined;
+        let samples = 300;
+        let t: Vec<f64> = (0..samples).map(|k| k as f64 * 0.01).collect();
+        // two outputs of very different sizes, sample after sample
+        let y: Vec<f64> = t.iter().flat_map(|t| [5.0 + t.sin(), 1e-3 * t.cos()]).collect();
+        let truth = vec![0; samples];
+        let hyps = vec!["nominal".to_string(), "f".to_string()];
+        let outputs = vec!["current".to_string(), "speed".to_string()];
+        let decisions: Vec<DecisionRecord> = (50..samples)
+            .step_by(10)
+            .map(|k| DecisionRecord {
+                k,
+                decided: Some(0),
+                truth: 0,
+            })
+            .collect();
+        let decision: Vec<Option<usize>> = (0..samples).map(|k| (k >= 50).then_some(0)).collect();
+        let interval = BankRun {
+            decisions: decisions.clone(),
+            undetermined: Undetermined::Error,
+            trace: Some(Trace {
+                // hypothesis after hypothesis, output after output
+                envelopes: (0..samples)
+                    .map(|k| {
+                        let (a, b) = (y[2 * k], y[2 * k + 1]);
+                        vec![
+                            (a - 0.1, a + 0.1),
+                            (b - 1e-4, b + 1e-4),
+                            (a - 0.3, a),
+                            (b, b + 3e-4),
+                        ]
+                    })
+                    .collect(),
+                decision: decision.clone(),
+                ..Trace::default()
+            }),
+        };
+        let luenberger = BankRun {
+            decisions,
+            undetermined: Undetermined::Error,
+            trace: Some(Trace {
+                residuals: (0..samples).map(|_| vec![0.01, 1e-5, 0.2, 4e-4]).collect(),
+                decision,
+                ..Trace::default()
+            }),
+        };
+        let svg = run_svg(&RunPlot {
+            title: "two sensors".to_string(),
+            t: &t,
+            y: &y,
+            outputs: &outputs,
+            truth: &truth,
+            hypotheses: &hyps,
+            noise_bounds: &[0.03, 1.5e-4],
+            banks: vec![
+                PlotBank {
+                    name: "env",
+                    kind: "interval",
+                    run: &interval,
+                },
+                PlotBank {
+                    name: "res",
+                    kind: "luenberger",
+                    run: &luenberger,
+                },
+            ],
+        });
+        let doc = roxmltree::Document::parse(&svg).unwrap();
+        let titles: Vec<&str> = doc
+            .descendants()
+            .filter(|n| n.attribute("class") == Some("panel-title"))
+            .filter_map(|n| n.text())
+            .collect();
+        assert_eq!(
+            titles,
+            [
+                "bank env (interval): measured output current and each hypothesis' envelope [lo, hi] of it",
+                "bank env (interval): measured output speed and each hypothesis' envelope [lo, hi] of it",
+                "bank res (luenberger): each hypothesis' residual of current, its row of y − H x̂",
+                "bank res (luenberger): each hypothesis' residual of speed, its row of y − H x̂",
+                "true hypothesis and each bank's decision in force",
+            ]
+        );
+        let axes: Vec<&str> = doc
+            .descendants()
+            .filter(|n| n.attribute("class") == Some("axis-title"))
+            .filter_map(|n| n.text())
+            .collect();
+        // the speed's values are read in thousandths
+        assert!(
+            axes.contains(&"current") && axes.contains(&"speed (×10⁻³)"),
+            "{axes:?}"
+        );
+        assert!(axes.contains(&"current residual"), "{axes:?}");
+        // ±V of each output in its own panel: four dashed lines, two heights per panel
+        let bounds = doc
+            .descendants()
+            .filter(|n| n.attribute("class") == Some("noise-bound"))
+            .count();
+        assert_eq!(bounds, 4);
+        let texts: Vec<&str> = doc.descendants().filter_map(|n| n.text()).collect();
+        assert!(texts.contains(&"measured output speed"), "{texts:?}");
+        assert!(
+            texts
+                .iter()
+                .any(|t| t.contains("envelope of hypothesis f on speed"))
+        );
         assert!(!svg.contains("inf") && !svg.contains("NaN"));
     }
 }

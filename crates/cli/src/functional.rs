@@ -285,13 +285,15 @@ fn run_svg(o: &Outputs<'_>, a: &SimulateArgs, fault: Option<usize>) -> String {
         a.disturbance_scale,
         a.seed
     );
+    let bounds: Vec<f64> = o.plant.noise.iter().map(|n| n.bound()).collect();
     dyndiag_campaign::run_svg(&dyndiag_campaign::RunPlot {
         title,
         t: &o.traj.t,
         y: &o.traj.y,
+        outputs: &o.plant.output_names,
         truth: &o.traj.truth,
         hypotheses: &names,
-        noise_bound: o.plant.noise[0].bound(),
+        noise_bounds: &bounds,
         banks: o
             .designs
             .iter()
