@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Result, anyhow, bail};
 use dyndiag_functional::bank::{BankDesign, BankRun, Observers, Trace, design, run_bank};
+use dyndiag_functional::replay::{input_columns, output_columns};
 use dyndiag_functional::rng::Rng;
 use dyndiag_functional::scenario::{
     Hypothesis, RunSettings, Simulator, Trajectory, fault_by_name, hypotheses,
@@ -14,17 +15,13 @@ use dyndiag_plant::Plant;
 use crate::output::{files, refuse_same_files, write_atomic, write_with};
 
 /// Read the plant of a command that simulates it or designs its banks (design, simulate, replay,
-/// evaluate): refused, after reading, when it has several inputs or outputs ([`require_siso`]).
+/// evaluate), of any number of inputs and outputs: refused, after reading, when its input signals
+/// or noise settings do not match its inputs and outputs ([`Plant::require_channels`]; a plant as
+/// read always matches), so that every input and output may be indexed.
 pub fn load(path: &Path) -> Result<Plant> {
     let plant = Plant::load(path).map_err(|d| anyhow!("{d}"))?;
-    require_siso(&plant)?;
+    plant.require_channels().map_err(|e| anyhow!(e))?;
     Ok(plant)
-}
-
-/// The one check of the commands that simulate a plant or design its banks: those handle one input
-/// and one output only, so far ([`Plant::require_siso`]).
-pub fn require_siso(plant: &Plant) -> Result<()> {
-    plant.require_siso().map_err(|e| anyhow!(e))
 }
 
 /// Options of `dyndiag simulate`.
@@ -48,11 +45,29 @@ pub const SIMULATE_BYTES_PER_VALUE: u64 = 64;
 
 /// The header of the CSV of `simulate`: `t, u, y, x0…, truth`, then per bank `BANK.HYP.xhat0…,
 /// BANK.HYP.residual` (Luenberger), `BANK.HYP.lo0…, BANK.HYP.hi0…, BANK.HYP.ylo, BANK.HYP.yhi,
-/// BANK.HYP.consistent` (interval kinds) for each hypothesis, and `BANK.decision`. Names that
-/// coincide (a bank or hypothesis name with a dot can make two columns one name) are an error.
+/// BANK.HYP.consistent` (interval kinds) for each hypothesis, and `BANK.decision`.
+///
+/// A plant of several inputs or outputs has one column per input and one per output, named by the
+/// channels' names ([`input_columns`], [`output_columns`]: `t, voltage, load, current, speed,
+/// x0…`), and the columns of a bank that are per output carry the output's name after a dot:
+/// `BANK.HYP.residual.OUT` (Luenberger), `BANK.HYP.ylo.OUT…, BANK.HYP.yhi.OUT…` (interval kinds,
+/// every output's lower bound, then every output's upper bound); `BANK.HYP.consistent` is that of
+/// every output at once. Names that coincide (a name with a dot can make two columns one name, a
+/// channel may be named like a column) are an error.
 fn csv_header(plant: &Plant, designs: &[BankDesign], hyps: &[Hypothesis]) -> Result<Vec<String>> {
     let n = plant.n();
-    let mut header = vec!["t".to_string(), "u".into(), "y".into()];
+    let mut header = vec!["t".to_string()];
+    header.extend(input_columns(plant).into_iter().map(str::to_string));
+    let outputs = output_columns(plant);
+    header.extend(outputs.iter().map(|o| o.to_string()));
+    // a column per output: `NAME` alone for one output, `NAME.OUT` for several
+    let per_output = |name: String| -> Vec<String> {
+        if outputs.len() == 1 {
+            vec![name]
+        } else {
+            outputs.iter().map(|o| format!("{name}.{o}")).collect()
+        }
+    };
     header.extend((0..n).map(|i| format!("x{i}")));
     header.push("truth".into());
     for d in designs {
@@ -62,13 +77,13 @@ fn csv_header(plant: &Plant, designs: &[BankDesign], hyps: &[Hypothesis]) -> Res
             match d.observers {
                 Observers::Luenberger(_) => {
                     header.extend((0..n).map(|i| format!("{b}.{h}.xhat{i}")));
-                    header.push(format!("{b}.{h}.residual"));
+                    header.extend(per_output(format!("{b}.{h}.residual")));
                 }
                 Observers::Interval(_) | Observers::Tang(_) => {
                     header.extend((0..n).map(|i| format!("{b}.{h}.lo{i}")));
                     header.extend((0..n).map(|i| format!("{b}.{h}.hi{i}")));
-                    header.push(format!("{b}.{h}.ylo"));
-                    header.push(format!("{b}.{h}.yhi"));
+                    header.extend(per_output(format!("{b}.{h}.ylo")));
+                    header.extend(per_output(format!("{b}.{h}.yhi")));
                     header.push(format!("{b}.{h}.consistent"));
                 }
                 // A Kalman bank's filters follow histories, not hypotheses: only its decision.
@@ -80,8 +95,18 @@ fn csv_header(plant: &Plant, designs: &[BankDesign], hyps: &[Hypothesis]) -> Res
     let mut seen = std::collections::HashSet::new();
     if let Some(dup) = header.iter().find(|c| !seen.insert(c.as_str())) {
         bail!(
-            "{}: two CSV columns would both be named {dup:?} (bank and hypothesis names joined by dots); rename a bank or a fault hypothesis",
-            plant.file()
+            "{}: two CSV columns would both be named {dup:?} ({}); rename {}",
+            plant.file(),
+            if plant.is_siso() {
+                "bank and hypothesis names joined by dots"
+            } else {
+                "input, output, bank and hypothesis names, joined by dots"
+            },
+            if plant.is_siso() {
+                "a bank or a fault hypothesis"
+            } else {
+                "an input, an output, a bank or a fault hypothesis"
+            }
         );
     }
     Ok(header)
@@ -130,9 +155,15 @@ pub fn simulate(a: &SimulateArgs) -> Result<()> {
             .simulation
             .with_duration(d)
             .map_err(|e| anyhow!("--duration {d}: {e}"))?;
-        plant.inputs[0]
-            .covers(&plant.simulation)
-            .map_err(|e| anyhow!("--duration {d}: the input of {}: {e}", plant.file()))?;
+        for (signal, name) in plant.inputs.iter().zip(&plant.input_names) {
+            signal.covers(&plant.simulation).map_err(|e| {
+                if plant.p() == 1 {
+                    anyhow!("--duration {d}: the input of {}: {e}", plant.file())
+                } else {
+                    anyhow!("--duration {d}: input {name:?} of {}: {e}", plant.file())
+                }
+            })?;
+        }
     }
     if !(a.disturbance_scale.is_finite() && a.disturbance_scale >= 0.0) {
         bail!(
@@ -308,7 +339,7 @@ fn run_svg(o: &Outputs<'_>, a: &SimulateArgs, fault: Option<usize>) -> String {
 }
 
 /// The CSV of `simulate` (see [`csv_header`]), one record per sample, streamed into `w`. Row `k`
-/// holds the sample at `t_k`: `u_k`, `y_k`, the true state `x_k`, and each observer's estimate or
+/// holds the sample at `t_k`: `u_k`, `y_k` (every input, every output), the true state `x_k`, and each observer's estimate or
 /// bounds *of `x_k`* (before it takes in `y_k`), its residual or the envelope `y_k` is tested against
 /// and the verdict on `y_k`, and the decision in force at `t_k`. Fields are quoted as CSV requires
 /// (a name with a comma, a quote or a line break).
@@ -326,10 +357,12 @@ fn write_csv(w: &mut dyn Write, o: &Outputs<'_>, header: &[String]) -> io::Resul
         rec.push_field(&field);
     };
     let traj = o.traj;
+    let q = traj.outputs;
     for k in 0..traj.t.len() {
         rec.clear();
-        for v in [traj.t[k], traj.u[k], traj.y[k]]
-            .into_iter()
+        for v in std::iter::once(traj.t[k])
+            .chain(traj.u_at(k).iter().copied())
+            .chain(traj.y_at(k).iter().copied())
             .chain(traj.x[k].iter().copied())
         {
             num(&mut rec, v);
@@ -346,16 +379,22 @@ fn write_csv(w: &mut dyn Write, o: &Outputs<'_>, header: &[String]) -> io::Resul
                         for &v in tr.estimates[k][i].iter() {
                             num(&mut rec, v);
                         }
-                        num(&mut rec, tr.residuals[k][i]);
+                        for &r in &tr.residuals[k][i * q..(i + 1) * q] {
+                            num(&mut rec, r);
+                        }
                     }
                     Observers::Interval(_) | Observers::Tang(_) => {
                         let (lo, hi) = &tr.bounds[k][i];
                         for &v in lo.iter().chain(hi.iter()) {
                             num(&mut rec, v);
                         }
-                        let (ylo, yhi) = tr.envelopes[k][i];
-                        num(&mut rec, ylo);
-                        num(&mut rec, yhi);
+                        let envelope = &tr.envelopes[k][i * q..(i + 1) * q];
+                        for &(ylo, _) in envelope {
+                            num(&mut rec, ylo);
+                        }
+                        for &(_, yhi) in envelope {
+                            num(&mut rec, yhi);
+                        }
                         rec.push_field(if tr.consistent[k][i] { "1" } else { "0" });
                     }
                     Observers::Kalman(_) => {}
@@ -371,6 +410,16 @@ fn write_csv(w: &mut dyn Write, o: &Outputs<'_>, header: &[String]) -> io::Resul
 fn fmt_vec<'a>(v: impl IntoIterator<Item = &'a f64>) -> String {
     let parts: Vec<String> = v.into_iter().map(|x| format!("{x:.6e}")).collect();
     format!("[{}]", parts.join(", "))
+}
+
+/// An observer's gain: its n entries for one output (`[l0, l1, …]`, as always), its n rows of q
+/// entries for several (`[[…], […]]`, row i the correction of state i by every output).
+fn fmt_gain(l: &nalgebra::DMatrix<f64>) -> String {
+    if l.ncols() == 1 {
+        return fmt_vec(l.iter());
+    }
+    let rows: Vec<String> = l.row_iter().map(|r| fmt_vec(r.iter())).collect();
+    format!("[{}]", rows.join(", "))
 }
 
 /// `design`; `faults`: the outlook's sizes as given (`None`: the default grid, less the sizes the
@@ -401,6 +450,13 @@ pub fn design_cmd(path: &Path, faults: Option<&[f64]>, levels: &[f64]) -> Result
     check_grid(&faults, levels)?;
     let faults = &faults[..];
     let hyps = hypotheses(&plant, None).map_err(|e| anyhow!("{}: {e}", plant.file()))?;
+    // Every bank designed before anything is printed: a bank that cannot be designed (a kind that
+    // takes one channel on a plant of several, poles it cannot place) is the one message.
+    let designs: Vec<BankDesign> = plant
+        .banks
+        .iter()
+        .map(|bank| design(&plant, bank, &hyps, 1.0).map_err(|e| bank_error(&plant, &e)))
+        .collect::<Result<_>>()?;
     let mut out = io::stdout().lock();
     writeln!(
         out,
@@ -419,9 +475,22 @@ pub fn design_cmd(path: &Path, faults: Option<&[f64]>, levels: &[f64]) -> Result
     } else {
         "eig(F)"
     };
+    if !plant.is_siso() {
+        writeln!(
+            out,
+            "inputs {}; outputs {} (gains L are n × q: row i corrects state i by every output)",
+            plant.input_names.join(", "),
+            plant.output_names.join(", ")
+        )?;
+    }
     for hy in &hyps {
-        let obs = dyndiag_observers::is_observable(&hy.lti.f, &hy.lti.h_row()).unwrap_or(false);
-        let ctrl = dyndiag_observers::is_controllable(&hy.lti.f, &hy.lti.g_col()).unwrap_or(false);
+        let obs = dyndiag_observers::is_observable(&hy.lti.f, &hy.lti.h).unwrap_or(false);
+        // (F, G) is controllable exactly when (Fᵀ, Gᵀ) is observable: the test of several inputs
+        let ctrl = if hy.lti.p() == 1 {
+            dyndiag_observers::is_controllable(&hy.lti.f, &hy.lti.g_col()).unwrap_or(false)
+        } else {
+            dyndiag_observers::is_observable(&hy.lti.f.transpose(), &hy.lti.g.transpose()).unwrap_or(false)
+        };
         let eig = hy.lti.f.complex_eigenvalues();
         let eig: Vec<String> = eig.iter().map(|c| format!("{:.4}{:+.4}i", c.re, c.im)).collect();
         writeln!(
@@ -430,19 +499,41 @@ pub fn design_cmd(path: &Path, faults: Option<&[f64]>, levels: &[f64]) -> Result
             hy.name,
             eig.join(", "),
             match hy.fault.and_then(|i| plant.faults[i].additive) {
-                Some(a) => format!(
+                Some(a) if plant.is_siso() => format!(
                     "; additive {} {} (input + {}, measurement + {})",
                     a.kind(),
                     a.value(),
                     hy.offsets.input,
                     hy.offsets.output
                 ),
+                // several channels: the offsets on the channels they are on
+                Some(a) => {
+                    let o = &hy.offsets;
+                    let mut on = Vec::new();
+                    if o.input != 0.0 {
+                        on.push(format!(
+                            "input {} + {}",
+                            plant.input_names[o.input_channel], o.input
+                        ));
+                    }
+                    if o.output != 0.0 {
+                        on.push(format!(
+                            "measurement {} + {}",
+                            plant.output_names[o.output_channel], o.output
+                        ));
+                    }
+                    let on = if on.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" ({})", on.join(", "))
+                    };
+                    format!("; additive {} {}{on}", a.kind(), a.value())
+                }
                 None => String::new(),
             }
         )?;
     }
-    for bank in &plant.banks {
-        let d = design(&plant, bank, &hyps, 1.0).map_err(|e| bank_error(&plant, &e))?;
+    for (bank, d) in plant.banks.iter().zip(&designs) {
         writeln!(out)?;
         if d.poles.is_empty() {
             // A Kalman bank: its gains come from its noise model.
@@ -465,13 +556,13 @@ pub fn design_cmd(path: &Path, faults: Option<&[f64]>, levels: &[f64]) -> Result
         match &d.observers {
             Observers::Luenberger(obs) => {
                 for (hy, (o, m)) in hyps.iter().zip(obs.iter().zip(&d.models)) {
-                    let closed = &m.a - o.gain() * &hy.lti.h_row();
+                    let closed = &m.a - o.gain() * &hy.lti.h;
                     let eig: Vec<String> = closed
                         .complex_eigenvalues()
                         .iter()
                         .map(|c| format!("{:.6}{:+.6}i", c.re, c.im))
                         .collect();
-                    writeln!(out, "  {:<10} L = {}", hy.name, fmt_vec(o.gain().iter()))?;
+                    writeln!(out, "  {:<10} L = {}", hy.name, fmt_gain(o.gain()))?;
                     writeln!(
                         out,
                         "  {:<10} eig(A − L H) = [{}] (checked against the poles)",
@@ -483,16 +574,27 @@ pub fn design_cmd(path: &Path, faults: Option<&[f64]>, levels: &[f64]) -> Result
             Observers::Interval(obs) => {
                 for (hy, o) in hyps.iter().zip(obs) {
                     let ss = o.steady_state();
-                    writeln!(out, "  {:<10} L = {}", hy.name, fmt_vec(o.gain().iter()))?;
+                    writeln!(out, "  {:<10} L = {}", hy.name, fmt_gain(o.gain()))?;
                     writeln!(out, "  {:<10} cond(T) = {:.3e}", "", o.cond_t())?;
                     for r in 0..o.t().nrows() {
                         writeln!(out, "  {:<10} T[{r}] = {}", "", fmt_vec(o.t().row(r).iter()))?;
                     }
+                    // every output's width, each by its name (one output: `y`)
+                    let widths = if plant.q() == 1 {
+                        format!("y {:.3e}", ss.y)
+                    } else {
+                        let each: Vec<String> = plant
+                            .output_names
+                            .iter()
+                            .zip(ss.outputs.iter())
+                            .map(|(n, w)| format!("{n} {w:.3e}"))
+                            .collect();
+                        each.join(", ")
+                    };
                     writeln!(
                         out,
-                        "  {:<10} predicted steady-state width: y {:.3e}, x {}",
+                        "  {:<10} predicted steady-state width: {widths}, x {}",
                         "",
-                        ss.y,
                         fmt_vec(ss.x.iter())
                     )?;
                 }
@@ -606,10 +708,19 @@ fn print_outlook(
             }
             continue;
         };
-        let what = if first.pairs[0].separation.is_some() {
-            "share of samples at which the signature alone leaves the other hypothesis' steady-state envelope"
-        } else {
-            "median over decisions of the signature's windowed RMS residual over the nuisance's"
+        let what = match (first.pairs[0].separation.is_some(), plant.q() == 1) {
+            (true, true) => {
+                "share of samples at which the signature alone leaves the other hypothesis' steady-state envelope"
+            }
+            (true, false) => {
+                "share of samples at which the signature alone leaves the other hypothesis' steady-state envelope of some output"
+            }
+            (false, true) => {
+                "median over decisions of the signature's windowed RMS residual over the nuisance's"
+            }
+            (false, false) => {
+                "median over decisions of the signature's windowed RMS residual over the nuisance's, every output in units of its noise bound"
+            }
         };
         writeln!(out, "  bank {} ({}): {what}", b.bank, b.kind)?;
         let header: Vec<String> = first

@@ -120,10 +120,13 @@ enum Command {
     /// B.H.xhat0…, B.H.residual; of an interval bank B.H.lo0…, B.H.hi0…, B.H.ylo, B.H.yhi,
     /// B.H.consistent; and B.decision. Row k is the sample at t_k: the estimates and bounds are those
     /// of the state x_k of the same row (before the observer takes in y_k), the residual, envelope
-    /// [ylo, yhi] and consistency those of y_k.
+    /// [ylo, yhi] and consistency those of y_k. A plant of several inputs and outputs has a column
+    /// per input and per output, named as the plant names them, in place of u and y, and
+    /// B.H.residual.OUT, B.H.ylo.OUT, B.H.yhi.OUT per output OUT.
     ///
     /// SVG: panels over time — y with each interval bank's output envelopes, each Luenberger bank's
-    /// residuals, and the true hypothesis with every bank's decisions.
+    /// residuals (a panel per output with several), and the true hypothesis with every bank's
+    /// decisions.
     #[command(group(clap::ArgGroup::new("outputs").required(true).multiple(true).args(["csv", "svg"])))]
     Simulate {
         /// The plant file (TOML).
@@ -156,7 +159,8 @@ enum Command {
     },
     /// Run the banks of a plant offline on a logged run: a CSV with a header and one row per sample
     /// (columns t, u, y and, when known, truth; other columns ignored), as `simulate --csv` writes it
-    /// or a vehicle's log converted to it.
+    /// or a vehicle's log converted to it. A plant of several inputs and outputs reads a column per
+    /// input and one per output, named as the plant names them (or as the column options say).
     ///
     /// Row k must be the sample at t = k·h, h the plant's sample time (within 10⁻⁶·h). Prints each
     /// bank's decisions (how many chose each hypothesis, how many were undetermined) and, when the
@@ -182,12 +186,15 @@ enum Command {
         /// The log's column of sample instants, s.
         #[arg(long, default_value = "t", value_name = "NAME")]
         time_column: String,
-        /// The log's column of the input u.
-        #[arg(long, default_value = "u", value_name = "NAME")]
-        input_column: String,
-        /// The log's column of the measured output y.
-        #[arg(long, default_value = "y", value_name = "NAME")]
-        output_column: String,
+        /// The log's column of the input u; for a plant of several inputs, one column per input,
+        /// comma-separated, in the plant's order (default: u, or the plant's input names).
+        #[arg(long, value_name = "NAME[,NAME…]")]
+        input_column: Option<String>,
+        /// The log's column of the measured output y; for a plant of several outputs, one column
+        /// per output, comma-separated, in the plant's order (default: y, or the plant's output
+        /// names).
+        #[arg(long, value_name = "NAME[,NAME…]")]
+        output_column: Option<String>,
         /// The log's column of the true hypothesis (names); given, it must be present (default: a
         /// column `truth` is used when there is one).
         #[arg(long, value_name = "NAME")]

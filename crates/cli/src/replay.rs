@@ -1,13 +1,15 @@
 //! `dyndiag replay`: the banks of a plant run offline on a logged run (a CSV of t, u, y and, when
-//! known, the true hypothesis).
+//! known, the true hypothesis; for a plant of several inputs and outputs, a column per input and
+//! one per output, named as the plant names them).
 
 use std::io::{self, Write};
 use std::path::PathBuf;
 
 use anyhow::{Result, anyhow, bail};
 use dyndiag_functional::bank::{BankDesign, BankRun, Observers, design, run_bank};
-use dyndiag_functional::replay::{LogColumns, read_log};
+use dyndiag_functional::replay::{LogColumns, input_columns, output_columns, read_log};
 use dyndiag_functional::scenario::{Hypothesis, hypotheses};
+use dyndiag_plant::Plant;
 use serde::Serialize;
 
 use crate::functional::{bank_error, decision_field, load, select_banks, size_error};
@@ -21,8 +23,10 @@ pub struct ReplayArgs {
     pub disturbance_scale: f64,
     pub bank: Option<String>,
     pub time_column: String,
-    pub input_column: String,
-    pub output_column: String,
+    /// The input columns, comma-separated, one per input (default: [`input_columns`]).
+    pub input_column: Option<String>,
+    /// The output columns, comma-separated, one per output (default: [`output_columns`]).
+    pub output_column: Option<String>,
     pub truth_column: Option<String>,
     pub csv: Option<PathBuf>,
     pub json: Option<PathBuf>,
@@ -86,6 +90,40 @@ fn decision_column<'a>(run: &BankRun, samples: usize, hyps: &'a [Hypothesis]) ->
     out
 }
 
+/// The log's columns of one kind of channel: those of `--input-column` / `--output-column` (a
+/// comma-separated list, one name per channel, in the plant's order), else the names `simulate`
+/// writes.
+fn channel_columns<'a>(
+    plant: &Plant,
+    flag: &str,
+    given: Option<&'a str>,
+    (what, names): (&str, &[String]),
+    default: Vec<&'a str>,
+) -> Result<Vec<&'a str>> {
+    let Some(given) = given else {
+        return Ok(default);
+    };
+    let columns: Vec<&str> = given.split(',').map(str::trim).collect();
+    if columns.iter().any(|c| c.is_empty()) {
+        bail!("{flag} {given:?}: an empty column name (give NAME or NAME,NAME,…)");
+    }
+    if columns.len() != names.len() {
+        bail!(
+            "{flag} {given}: {} column{} for {} of `{}`: one column per {what}, in order, e.g. {flag} {}",
+            columns.len(),
+            if columns.len() == 1 { "" } else { "s" },
+            if names.len() == 1 {
+                format!("the one {what}")
+            } else {
+                format!("the {} {what}s ({})", names.len(), names.join(", "))
+            },
+            plant.file(),
+            names.join(",")
+        );
+    }
+    Ok(columns)
+}
+
 pub fn replay(a: &ReplayArgs) -> Result<()> {
     refuse_same_files(
         &[&a.plant, &a.log],
@@ -122,8 +160,20 @@ pub fn replay(a: &ReplayArgs) -> Result<()> {
     })?;
     let columns = LogColumns {
         time: &a.time_column,
-        inputs: vec![&a.input_column],
-        outputs: vec![&a.output_column],
+        inputs: channel_columns(
+            &plant,
+            "--input-column",
+            a.input_column.as_deref(),
+            ("input", &plant.input_names),
+            input_columns(&plant),
+        )?,
+        outputs: channel_columns(
+            &plant,
+            "--output-column",
+            a.output_column.as_deref(),
+            ("output", &plant.output_names),
+            output_columns(&plant),
+        )?,
         truth: a.truth_column.as_deref().unwrap_or("truth"),
         truth_required: a.truth_column.is_some(),
     };
