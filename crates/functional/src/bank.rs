@@ -694,7 +694,15 @@ pub fn design(
             .iter()
             .map(|h| Offsets {
                 input: h.offsets.input,
-                output: h.offsets.output + h.lti.d00() * h.offsets.input,
+                // D c on the biased output (one channel: D₀₀ c; several: 0, the biased input's
+                // column of D being zero, as checked above)
+                output: h.offsets.output
+                    + h.lti
+                        .d
+                        .get((h.offsets.output_channel, h.offsets.input_channel))
+                        .copied()
+                        .unwrap_or(0.0)
+                        * h.offsets.input,
                 // the observers assume the full values
                 ramp: 0.0,
                 ..h.offsets
