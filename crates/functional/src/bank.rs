@@ -544,13 +544,13 @@ pub fn design(
         let d = match plant.dt() {
             // a discrete-time model is its own sampled model
             Some(_) => Discrete::from_discrete(&hy.lti.f, &hy.lti.g, &hy.lti.e, h),
-            None => discretise(&hy.lti.f, &hy.lti.g, &hy.lti.e, h).map_err(|source| {
-                BankError::Discretise {
+            None => {
+                discretise(&hy.lti.f, &hy.lti.g, &hy.lti.e, h).map_err(|source| BankError::Discretise {
                     bank: bank.name.clone(),
                     hypothesis: hy.name.clone(),
                     source,
-                }
-            })?,
+                })?
+            }
         };
         models.push(d);
     }
@@ -646,7 +646,8 @@ pub fn design(
                 .zip(&models)
                 .map(|(hy, m)| match dec.disturbance {
                     IntervalDisturbance::AmplitudeSum => {
-                        TangObserver::new(m, &hy.lti.h_row(), &poles, &(-&bound), &bound, vs[0]).map_err(err(hy))
+                        TangObserver::new(m, &hy.lti.h_row(), &poles, &(-&bound), &bound, vs[0])
+                            .map_err(err(hy))
                     }
                     IntervalDisturbance::Harmonics => TangObserver::with_harmonics(
                         m,

@@ -71,7 +71,9 @@ pub fn hypotheses(plant: &Plant, size: Option<f64>) -> Result<Vec<Hypothesis>, d
     for (i, f) in plant.faults.iter().enumerate() {
         let refuse = |why: String| {
             Err(dyndiag_plant::EvalError::Unsupported(
-                plant.fault_at(i).error(format!("fault hypothesis \"{}\": {why}", f.name)),
+                plant
+                    .fault_at(i)
+                    .error(format!("fault hypothesis \"{}\": {why}", f.name)),
             ))
         };
         match f.additive {
@@ -80,7 +82,13 @@ pub fn hypotheses(plant: &Plant, size: Option<f64>) -> Result<Vec<Hypothesis>, d
                     "a frozen sensor (\"sensor-freeze\") cannot be diagnosed by the banks yet".to_string(),
                 );
             }
-            Some(Additive::ActuatorLoss { size: loss, .. }) if !(loss * scale <= 1.0) => {
+            // more than all of it, or not a number
+            Some(Additive::ActuatorLoss { size: loss, .. })
+                if !matches!(
+                    (loss * scale).partial_cmp(&1.0),
+                    Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
+                ) =>
+            {
                 return refuse(format!(
                     "a loss of {} of the actuator's effect at fault size {scale} is more than all of it",
                     loss * scale

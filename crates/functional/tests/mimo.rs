@@ -41,9 +41,23 @@ fn the_two_sensor_motor_simulates_every_channel_and_its_banks_decide_mostly_righ
         for k in 0..samples {
             let (x, y) = (&traj.x[k], traj.y_at(k));
             let truth = traj.truth[k];
-            let bias = if hyps[truth].name == "tacho-bias" { 0.05 } else { 0.0 };
-            assert!((y[0] - x[0]).abs() <= 3.0 * 0.01 * 2.0, "k {k}: current {} vs {}", y[0], x[0]);
-            assert!((y[1] - x[1] - bias).abs() <= 3.0 * 0.005 * 2.0, "k {k}: speed {} vs {}", y[1], x[1]);
+            let bias = if hyps[truth].name == "tacho-bias" {
+                0.05
+            } else {
+                0.0
+            };
+            assert!(
+                (y[0] - x[0]).abs() <= 3.0 * 0.01 * 2.0,
+                "k {k}: current {} vs {}",
+                y[0],
+                x[0]
+            );
+            assert!(
+                (y[1] - x[1] - bias).abs() <= 3.0 * 0.005 * 2.0,
+                "k {k}: speed {} vs {}",
+                y[1],
+                x[1]
+            );
             assert_eq!(traj.u_at(k)[0], p.inputs[0].value(traj.t[k]));
             assert_eq!(traj.u_at(k)[1], p.inputs[1].value(traj.t[k]));
         }
@@ -83,7 +97,10 @@ fn the_two_sensor_motor_simulates_every_channel_and_its_banks_decide_mostly_righ
             assert!(cons[0], "seed {seed}: the nominal envelope rejects sample {k}");
             let (lo, hi) = (tr.envelopes[k][0], tr.envelopes[k][1]);
             let y = traj.y_at(k);
-            assert!(lo.0 <= y[0] && y[0] <= lo.1 && hi.0 <= y[1] && y[1] <= hi.1, "seed {seed}, sample {k}");
+            assert!(
+                lo.0 <= y[0] && y[0] <= lo.1 && hi.0 <= y[1] && y[1] <= hi.1,
+                "seed {seed}, sample {k}"
+            );
         }
     }
 }
@@ -100,7 +117,10 @@ fn banks_that_take_one_channel_are_refused_on_the_two_sensor_motor() {
     let hyps = hypotheses(&p, None).unwrap();
     let bank = p.banks.iter().find(|b| b.name == "two-sensor-envelope").unwrap();
     let e = design(&p, bank, &hyps, 1.0).unwrap_err().to_string();
-    assert!(e.contains("takes one input and one output") && e.contains("2 inputs and 2 outputs"), "{e}");
+    assert!(
+        e.contains("takes one input and one output") && e.contains("2 inputs and 2 outputs"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -132,7 +152,10 @@ fn a_lost_actuator_is_the_plant_with_that_column_of_b_scaled_and_a_frozen_sensor
     match hypotheses(&p, None) {
         Err(EvalError::Unsupported(m)) => {
             assert!(m.starts_with("motor.toml:"), "{m}");
-            assert!(m.contains("fault hypothesis \"tacho-bias\": a frozen sensor"), "{m}");
+            assert!(
+                m.contains("fault hypothesis \"tacho-bias\": a frozen sensor"),
+                "{m}"
+            );
         }
         other => panic!("{other:?}"),
     }
