@@ -761,7 +761,10 @@ pub struct Trace {
     pub residuals: Vec<Vec<f64>>,
     /// Interval bounds `(lo, hi)` of `x_k`.
     pub bounds: Vec<Vec<(DVector<f64>, DVector<f64>)>>,
-    /// Interval output envelopes `(y_lo, y_hi)` that `y_k` is tested against (noise bound included).
+    /// Interval output envelopes `(y_lo, y_hi)` that `y_k` is tested against (noise bound included),
+    /// in the measurement's terms (a sensor-bias hypothesis's envelope includes its bias, the
+    /// feed-through D u is added back); with several outputs, hypothesis after hypothesis, output
+    /// after output (`[i · q + c]`).
     pub envelopes: Vec<Vec<(f64, f64)>>,
     /// Interval consistency of `y_k` with each envelope.
     pub consistent: Vec<Vec<bool>>,
@@ -1250,8 +1253,8 @@ fn run_interval<O: BoundingObserver + Clone>(
                     .map(|o| (o.bounds().0.clone(), o.bounds().1.clone()))
                     .collect(),
             );
-            if siso {
-                t.envelopes.push(obs.iter().map(|o| o.output_bounds()).collect());
+            let mut env = if siso {
+                obs.iter().map(|o| o.output_bounds()).collect::<Vec<_>>()
             } else {
                 // hypothesis after hypothesis, output after output
                 let mut env = Vec::with_capacity(obs.len() * q);
@@ -1259,8 +1262,16 @@ fn run_interval<O: BoundingObserver + Clone>(
                     o.output_bounds_vec(&mut ylo, &mut yhi);
                     env.extend(ylo.iter().copied().zip(yhi.iter().copied()));
                 }
-                t.envelopes.push(env);
+                env
+            };
+            // In the measurement's terms: an observer of a sensor bias b tests y − b.
+            for (i, o) in offsets.iter().enumerate().filter(|(_, o)| o.output != 0.0) {
+                if let Some((lo, hi)) = env.get_mut(i * q + o.output_channel) {
+                    *lo += o.output;
+                    *hi += o.output;
+                }
             }
+            t.envelopes.push(env);
         }
         let mut cons = Vec::with_capacity(obs.len());
         for (i, o) in obs.iter_mut().enumerate() {

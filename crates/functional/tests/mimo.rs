@@ -242,3 +242,38 @@ fn trajectories_reused_from_a_plant_of_several_channels_hold_one_channel_each_af
         assert_eq!(t.y.len(), t.t.len());
     }
 }
+
+#[test]
+fn the_envelopes_of_a_sensor_bias_hypothesis_are_in_the_measurements_terms() {
+    // the tachometer bias in force from the start: its observer's envelope holds every measurement
+    let text = MOTOR.replace(
+        "switching = { kind = \"periodic\", period = 4.0, duty = 0.5, offset = \"random\" }",
+        "switching = { kind = \"abrupt\", at = 0.0 }",
+    );
+    assert_ne!(text, MOTOR);
+    let p = Plant::from_toml("motor.toml", &text).unwrap();
+    let hyps = hypotheses(&p, None).unwrap();
+    let i = hyps.iter().position(|h| h.name == "tacho-bias").unwrap();
+    let sim = Simulator::new(&p, hyps.clone());
+    let bank = p.banks.iter().find(|b| b.name == "speed-envelope").unwrap();
+    let d = design(&p, bank, &hyps, 1.0).unwrap();
+    for seed in 0..4 {
+        let s = RunSettings {
+            fault: Some(i - 1),
+            disturbance_scale: 1.0,
+            keep_states: false,
+        };
+        let traj = sim.run(&p, &s, &mut Rng::new(seed));
+        assert!(traj.truth.iter().all(|&t| t == i));
+        let tr = run_bank(&p, &d, &traj, true).trace.unwrap();
+        for k in 0..traj.t.len() {
+            let (lo, hi) = tr.envelopes[k][i];
+            assert!(tr.consistent[k][i], "seed {seed}, sample {k}");
+            assert!(
+                lo <= traj.y[k] && traj.y[k] <= hi,
+                "seed {seed}, sample {k}: {} not in [{lo}, {hi}]",
+                traj.y[k]
+            );
+        }
+    }
+}

@@ -287,14 +287,12 @@ fn on_clean_runs_of_the_family_the_signature_is_the_banks_residual() {
                 for j in (0..hyps.len()).filter(|&j| j != f + 1) {
                     // the residual of every output of j's point filter: y − H x̂ (Luenberger), y
                     // minus the envelope's middle (interval: its centre is a point filter; the
-                    // trace's envelope is the observer's, which takes y less j's sensor offset)
-                    let o = d.offsets[j];
+                    // trace's envelope is in the measurement's terms, j's sensor offset included)
                     let r = |k: usize, c: usize| match &d.observers {
                         Observers::Luenberger(_) => tr.residuals[k][j * q + c],
                         _ => {
                             let (lo, hi) = tr.envelopes[k][j * q + c];
-                            let b = if c == o.output_channel { o.output } else { 0.0 };
-                            traj.y_at(k)[c] - b - 0.5 * (lo + hi)
+                            traj.y_at(k)[c] - 0.5 * (lo + hi)
                         }
                     };
                     let peak = (guard..n)
