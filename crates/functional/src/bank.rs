@@ -242,9 +242,12 @@ pub const OPTIMISE_BYTES_PER_RUN_SAMPLE: u64 = 64;
 /// The most runs the decisions objective of [`optimise_bank_poles`] may simulate for `plant`: those
 /// that fit in [`dyndiag_plant::limits::MEMORY_BUDGET`] at [`OPTIMISE_BYTES_PER_RUN_SAMPLE`] (1.3 · 10⁸
 /// run-samples: 22 000 runs of the gravimeter's 6001 samples).
+/// A plant of several inputs and outputs holds 8 B more per sample for every channel beyond the
+/// first input and the first output.
 pub fn max_optimise_runs(plant: &Plant) -> usize {
     let samples = plant.simulation.samples().max(1) as u64;
-    (dyndiag_plant::limits::MEMORY_BUDGET / (OPTIMISE_BYTES_PER_RUN_SAMPLE * samples)) as usize
+    let extra = 8 * (plant.p() + plant.q()).saturating_sub(2) as u64;
+    (dyndiag_plant::limits::MEMORY_BUDGET / ((OPTIMISE_BYTES_PER_RUN_SAMPLE + extra) * samples)) as usize
 }
 
 /// `bytes` in GB, one decimal.
