@@ -1009,41 +1009,21 @@ impl<T: Lanes> StepConsts<T> {
         }
     }
 
-    /// One step of the bounds of one run or of lanes, in the order documented at
-    /// [`IntervalObserver`]: the consistency interval of `y` from the current bounds, then the
-    /// bounds of the next state (with this sample's harmonic ranges `h_lo`, `h_hi`), for the r
-    /// inputs `u` and q outputs `y`. Returns the lanes in which every output is consistent (bit
-    /// `l`); the intervals are left in `st.y_lo`, `st.y_hi`. `O(n² + n (r + q))`, no allocation;
-    /// for `N > 0` the loops over the state have constant bounds.
+    /// [`advance`](Self::advance) for one input and one output (the paper's case and every
+    /// lane): the same operations without the loops over channels. Returns the lanes in which `y`
+    /// is consistent and its interval. `O(n²)`, no allocation.
     #[inline(always)]
-    fn advance<const N: usize>(
+    fn advance_one<const N: usize>(
         &self,
         st: &mut IntervalState<'_, T>,
         (h_lo, h_hi): (&[T], &[T]),
-        u: &[T],
-        y: &[T],
-    ) -> u32 {
+        u: T,
+        y: T,
+    ) -> (u32, T, T) {
         let n = dim::<N>(self.n);
-        let (r, q) = (self.inputs, self.outputs);
-        let (u, y) = (&u[..r], &y[..q]);
-        // One input and one output (the paper's case and every lane) take their own loop below:
-        // the same operations, without the loops over channels.
-        let single = r == 1 && q == 1;
-        // 1. Consistency of y_k with the bounds on z_k, output by output.
-        let consistent = if single {
-            let (lo, hi) = self.y_interval::<N>(st.z_lo, st.z_hi, st.zmag, *st.z_xinf, 0);
-            (st.y_lo[0], st.y_hi[0]) = (lo, hi);
-            y[0].within(lo, hi)
-        } else {
-            let mut consistent = u32::MAX;
-            for (k, yk) in y.iter().enumerate() {
-                let (lo, hi) = self.y_interval::<N>(st.z_lo, st.z_hi, st.zmag, *st.z_xinf, k);
-                consistent &= yk.within(lo, hi);
-                st.y_lo[k] = lo;
-                st.y_hi[k] = hi;
-            }
-            consistent
-        };
+        // 1. Consistency of y_k with the bounds on z_k.
+        let (y_lo, y_hi) = self.y_interval::<N>(st.z_lo, st.z_hi, st.zmag, *st.z_xinf, 0);
+        let consistent = y.within(y_lo, y_hi);
 
         // 2. Allowances: Sylvester residual and model accuracy, applied to |x_k|.
         let (x_lo, x_hi, s3, s1) = (&st.x_lo[..n], &st.x_hi[..n], &mut st.s3[..n], &mut st.s1[..n]);
@@ -1056,19 +1036,91 @@ impl<T: Lanes> StepConsts<T> {
         for &s in s3.iter() {
             s3_sum = s3_sum + s;
         }
-        let mut u_sum = u[0].abs();
-        if !single {
-            for &uj in &u[1..] {
-                u_sum = u_sum + uj.abs();
-            }
-        }
-        let model = self.model_a * s3_sum + self.model_b * u_sum;
+        let model = self.model_a * s3_sum + self.model_b * u.abs();
 
         // 3. z_{k+1} bounds (with the harmonic disturbance's range at this sample, if any); the
         //    magnitude of z_k is its summary's (`max(|z_hi|, |z_lo|)`: the same either way round).
         let (z_lo, z_hi, zmag) = (&mut st.z_lo[..n], &mut st.z_hi[..n], &st.zmag[..n]);
         let (h_lo, h_hi, s1) = (&h_lo[..n], &h_hi[..n], &s1[..n]);
-        let (r, q) = if single { (1, 1) } else { (r, q) };
+        let (mu, tb, tb_abs, m, m_abs) = (
+            &self.mu[..n],
+            &self.tb[..n],
+            &self.tb_abs[..n],
+            &self.m[..n],
+            &self.m_abs[..n],
+        );
+        let (k_abs, k_hi, k_lo, t_rowsum) = (
+            &self.k_abs[..n],
+            &self.k_hi[..n],
+            &self.k_lo[..n],
+            &self.t_rowsum[..n],
+        );
+        let (u_abs, y_abs) = (u.abs(), y.abs());
+        for i in 0..n {
+            let common = tb[i] * u + m[i] * y;
+            let round = self.gamma * (mu[i] * zmag[i] + tb_abs[i] * u_abs + m_abs[i] * y_abs + k_abs[i]);
+            let slack = s1[i] + t_rowsum[i] * model + round;
+            z_hi[i] = mu[i] * z_hi[i] + common + k_hi[i] + h_hi[i] + slack;
+            z_lo[i] = mu[i] * z_lo[i] + common + k_lo[i] + h_lo[i] - slack;
+        }
+
+        // 4. x_{k+1} bounds.
+        self.x_from_z::<N>(st);
+        (consistent, y_lo, y_hi)
+    }
+
+    /// One step of the bounds of one run or of lanes, in the order documented at
+    /// [`IntervalObserver`]: the consistency interval of `y` from the current bounds, then the
+    /// bounds of the next state (with this sample's harmonic ranges `h_lo`, `h_hi`), for the r
+    /// inputs `u` and q outputs `y`. Returns the lanes in which every output is consistent (bit
+    /// `l`); the intervals are left in `st.y_lo`, `st.y_hi`. `O(n² + n (r + q))`, no allocation;
+    /// for `N > 0` the loops over the state have constant bounds.
+    #[inline(always)]
+    fn advance<const N: usize>(
+        &self,
+        st: &mut IntervalState<'_, T>,
+        h: (&[T], &[T]),
+        u: &[T],
+        y: &[T],
+    ) -> u32 {
+        let (r, q) = (self.inputs, self.outputs);
+        if r == 1 && q == 1 {
+            let (consistent, lo, hi) = self.advance_one::<N>(st, h, u[0], y[0]);
+            (st.y_lo[0], st.y_hi[0]) = (lo, hi);
+            return consistent;
+        }
+        let (h_lo, h_hi) = h;
+        let n = dim::<N>(self.n);
+        let (u, y) = (&u[..r], &y[..q]);
+        // 1. Consistency of y_k with the bounds on z_k, output by output.
+        let mut consistent = u32::MAX;
+        for (k, yk) in y.iter().enumerate() {
+            let (lo, hi) = self.y_interval::<N>(st.z_lo, st.z_hi, st.zmag, *st.z_xinf, k);
+            consistent &= yk.within(lo, hi);
+            st.y_lo[k] = lo;
+            st.y_hi[k] = hi;
+        }
+
+        // 2. Allowances: Sylvester residual and model accuracy, applied to |x_k|.
+        let (x_lo, x_hi, s3, s1) = (&st.x_lo[..n], &st.x_hi[..n], &mut st.s3[..n], &mut st.s1[..n]);
+        for i in 0..n {
+            s3[i] = x_lo[i].abs().max(x_hi[i].abs());
+        }
+        gemv(&self.r_abs, s3, s1);
+        // As `nalgebra`'s `sum`, from +0.
+        let mut s3_sum = T::splat(0.0);
+        for &s in s3.iter() {
+            s3_sum = s3_sum + s;
+        }
+        let mut u_sum = T::splat(0.0);
+        for &uj in u {
+            u_sum = u_sum + uj.abs();
+        }
+        let model = self.model_a * s3_sum + self.model_b * u_sum;
+
+        // 3. z_{k+1} bounds: column j of T B (of M) starts at j n.
+        let (z_lo, z_hi, zmag) = (&mut st.z_lo[..n], &mut st.z_hi[..n], &st.zmag[..n]);
+        let (h_lo, h_hi, s1) = (&h_lo[..n], &h_hi[..n], &s1[..n]);
         let (mu, tb, tb_abs, m, m_abs) = (
             &self.mu[..n],
             &self.tb[..n * r],
@@ -1082,27 +1134,10 @@ impl<T: Lanes> StepConsts<T> {
             &self.k_lo[..n],
             &self.t_rowsum[..n],
         );
-        if single {
-            // slices of length n (a constant for N > 0): no bounds checks in the loop
-            let (tb, tb_abs, m, m_abs) = (&tb[..n], &tb_abs[..n], &m[..n], &m_abs[..n]);
-            let (u, y) = (u[0], y[0]);
-            let (u_abs, y_abs) = (u.abs(), y.abs());
-            for i in 0..n {
-                let common = tb[i] * u + m[i] * y;
-                let round = self.gamma * (mu[i] * zmag[i] + tb_abs[i] * u_abs + m_abs[i] * y_abs + k_abs[i]);
-                let slack = s1[i] + t_rowsum[i] * model + round;
-                z_hi[i] = mu[i] * z_hi[i] + common + k_hi[i] + h_hi[i] + slack;
-                z_lo[i] = mu[i] * z_lo[i] + common + k_lo[i] + h_lo[i] - slack;
-            }
-            self.x_from_z::<N>(st);
-            return consistent;
-        }
         for i in 0..n {
-            // Column j of T B (of M) starts at j n: with one input and one output these are the
-            // two products of the paper's case, in the same order.
-            let mut common = tb[i] * u[0];
-            let mut mag = mu[i] * zmag[i] + tb_abs[i] * u[0].abs();
-            for j in 1..r {
+            let mut common = T::splat(0.0);
+            let mut mag = mu[i] * zmag[i];
+            for j in 0..r {
                 common = common + tb[j * n + i] * u[j];
                 mag = mag + tb_abs[j * n + i] * u[j].abs();
             }
@@ -1358,12 +1393,13 @@ impl BoundingLanes for IntervalLanes {
             y_hi: &mut self.y_hi,
         };
         let h = (self.h_lo.as_slice(), self.h_hi.as_slice());
-        let consistent = by_dim!(self.obs.n, N => self.consts.advance::<N>(&mut st, h, &[u], &[y]));
+        let (consistent, y_lo, y_hi) =
+            by_dim!(self.obs.n, N => self.consts.advance_one::<N>(&mut st, h, u, y));
         self.obs.clock += 1;
         LanesConsistency {
             consistent,
-            y_lo: self.y_lo[0],
-            y_hi: self.y_hi[0],
+            y_lo,
+            y_hi,
         }
     }
 
