@@ -1136,9 +1136,8 @@ pub fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) 
 
 /// [`run_bank_block`] of a plant without feed-through.
 fn run_bank_block_d0(plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) -> Vec<BankRun> {
-    if design.offsets.iter().any(|o| !o.is_zero()) || !plant.is_siso() {
-        // additive faults, or several inputs or outputs: one run at a time (the lanes take one
-        // input, one output and no offsets yet)
+    if !plant.is_siso() {
+        // several inputs or outputs: one run at a time (the lanes take one input and one output)
         return trajs
             .iter()
             .map(|t| run_bank_d0(plant, design, t, false))

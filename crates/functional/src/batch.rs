@@ -51,8 +51,8 @@ use wide::{CmpGe, CmpGt, CmpLe, CmpLt, f64x4};
 use crate::bank::{BankDesign, BankRun, DecisionRecord, Observers, luenberger_decision, run_bank_d0};
 use crate::rng::{Rng, normals_ahead};
 use crate::scenario::{
-    Divergence, MAX_STATE_MAGNITUDE, NoiseSteps, RunSettings, RunStart, Simulator, Trajectory, d_bounds,
-    out_of_range, truth_of,
+    Divergence, MAX_STATE_MAGNITUDE, NoiseSteps, Offsets, RunSettings, RunStart, Simulator, Trajectory,
+    d_bounds, out_of_range, truth_of,
 };
 
 /// Runs per block of lanes: 4, one 4-wide vector of `f64` per state component (two SSE2
@@ -624,7 +624,7 @@ pub(crate) fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajec
                     std::array::from_fn(|l| &chunk[if l < chunk.len() { l } else { 0 }]);
                 match by_dim!(
                     plant.n(),
-                    luenberger_lanes(plant, obs, dec, &lanes, instants, undetermined)
+                    luenberger_lanes(plant, (obs, &design.offsets), dec, &lanes, instants, undetermined)
                 ) {
                     Some(runs) => out.extend(runs.into_iter().take(chunk.len())),
                     None => out.extend(chunk.iter().map(|t| run_bank_d0(plant, design, t, false))),
@@ -645,13 +645,13 @@ pub(crate) fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajec
 /// The Luenberger bank in lanes for state dimension `N` (0: runtime).
 fn luenberger_lanes<const N: usize>(
     plant: &Plant,
-    obs: &[LuenbergerObserver],
+    (obs, offsets): (&[LuenbergerObserver], &[Offsets]),
     dec: &LuenbergerDecision,
     trajs: &[&Trajectory; LANES],
     instants: (usize, usize),
     undetermined: Undetermined,
 ) -> Option<Vec<BankRun>> {
-    let mut bank = LuenbergerLanes::<N>::new(plant, obs, dec);
+    let mut bank = LuenbergerLanes::<N>::new(plant, obs, dec, offsets);
     run_lanes(&mut bank, trajs, instants, undetermined)
 }
 
@@ -819,11 +819,27 @@ struct LuenbergerLanes<const N: usize> {
     sum: Vec<V>,
     rule: LuenbergerRule,
     v: f64,
+    /// Per observer, what it adds to the input and takes from the measurement (its hypothesis's
+    /// additive fault), `None` when nothing.
+    offsets: Vec<Option<(V, V)>>,
+}
+
+/// Per observer, its additive offsets splatted to every lane (`None` where they are zero, so that
+/// those observers do exactly the arithmetic they do without offsets), as [`crate::bank`]'s `seen`.
+pub(crate) fn lane_offsets(offsets: &[Offsets], observers: usize) -> Vec<Option<(V, V)>> {
+    (0..observers)
+        .map(|i| {
+            offsets
+                .get(i)
+                .filter(|o| !o.is_zero())
+                .map(|o| (V::splat(o.input), V::splat(o.output)))
+        })
+        .collect()
 }
 
 impl<const N: usize> LuenbergerLanes<N> {
     /// Every observer of the bank starts from the centre of the initial box, as in [`run_bank`].
-    fn new(plant: &Plant, obs: &[LuenbergerObserver], dec: &LuenbergerDecision) -> Self {
+    fn new(plant: &Plant, obs: &[LuenbergerObserver], dec: &LuenbergerDecision, offsets: &[Offsets]) -> Self {
         let h = plant.simulation.sample_time;
         let centre: Vec<f64> = plant.initial.centre().iter().copied().collect();
         let w = ((dec.window / h).round() as usize).max(1);
@@ -837,6 +853,7 @@ impl<const N: usize> LuenbergerLanes<N> {
             sum: vec![V::ZERO; obs.len()],
             rule: dec.rule.clone(),
             v: plant.noise[0].bound(),
+            offsets: lane_offsets(offsets, obs.len()),
         }
     }
 }
@@ -849,6 +866,10 @@ impl<const N: usize> BankLanes for LuenbergerLanes<N> {
         self.slot = if slot + 1 == self.w { 0 } else { slot + 1 };
         let (u, y) = (V::new(*u), V::new(*y));
         for (i, o) in self.obs.iter_mut().enumerate() {
+            let (u, y) = match self.offsets[i] {
+                Some((c, b)) => (u + c, y - b),
+                None => (u, y),
+            };
             let r = o.step::<N>(n, u, y);
             let rr = r * r;
             let ring = &mut self.ring[i * self.w + slot];

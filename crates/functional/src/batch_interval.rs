@@ -23,8 +23,9 @@ use wide::f64x4;
 use crate::bank::{
     BankDesign, BankRun, Observers, decision_instants, interval_decision, restart_box, run_bank_d0,
 };
+use crate::batch::lane_offsets;
 use crate::batch::{BankLanes, LANES, run_lanes};
-use crate::scenario::Trajectory;
+use crate::scenario::{Offsets, Trajectory};
 
 /// An interval bank (one bounding observer per hypothesis) over [`LANES`] lanes.
 struct IntervalBankLanes<L> {
@@ -41,6 +42,8 @@ struct IntervalBankLanes<L> {
     guarded_until: Vec<[usize; LANES]>,
     /// Per observer: the lanes in which this sample's measurement is consistent.
     cons: Vec<u32>,
+    /// Per observer, its additive offsets in every lane (`None`: none), as [`crate::bank`]'s `seen`.
+    offsets: Vec<Option<(f64x4, f64x4)>>,
     /// Per observer: one lane's bounds.
     lo: Vec<Vec<f64>>,
     hi: Vec<Vec<f64>>,
@@ -51,7 +54,7 @@ impl<L: BoundingLanes> IntervalBankLanes<L> {
     /// `None` when some observer cannot be (several inputs or outputs).
     fn new<O: BoundingObserver + Clone>(
         plant: &Plant,
-        obs: &[O],
+        (obs, offsets): (&[O], &[Offsets]),
         dec: &IntervalDecision,
         lanes: impl Fn(&O) -> Option<L>,
     ) -> Option<Self> {
@@ -77,6 +80,7 @@ impl<L: BoundingLanes> IntervalBankLanes<L> {
             rejected: vec![[false; LANES]; m],
             guarded_until: vec![[0; LANES]; m],
             cons: vec![0; m],
+            offsets: lane_offsets(offsets, m),
             lo: vec![vec![0.0; n]; m],
             hi: vec![vec![0.0; n]; m],
         })
@@ -129,6 +133,10 @@ impl<L: BoundingLanes> BankLanes for IntervalBankLanes<L> {
         let every = (1u32 << LANES) - 1;
         let mut any_inconsistent = 0;
         for (i, o) in self.obs.iter_mut().enumerate() {
+            let (u, y) = match self.offsets[i] {
+                Some((c, b)) => (u + c, y - b),
+                None => (u, y),
+            };
             let c = o.step(u, y).consistent;
             self.cons[i] = c;
             for (l, r) in self.rejected[i].iter_mut().enumerate() {
@@ -176,11 +184,11 @@ pub(crate) fn run_interval_block(plant: &Plant, design: &BankDesign, trajs: &[Tr
             std::array::from_fn(|l| &chunk[if l < chunk.len() { l } else { 0 }]);
         let runs = match (&design.observers, &design.bank.decision) {
             (Observers::Interval(obs), Decision::Interval(dec)) => {
-                IntervalBankLanes::new(plant, obs, dec, IntervalLanes::new)
+                IntervalBankLanes::new(plant, (obs, &design.offsets), dec, IntervalLanes::new)
                     .and_then(|mut bank| run_lanes(&mut bank, &lanes, instants, dec.undetermined))
             }
             (Observers::Tang(obs), Decision::TangInterval(dec)) => {
-                IntervalBankLanes::new(plant, obs, dec, |o| Some(TangLanes::new(o)))
+                IntervalBankLanes::new(plant, (obs, &design.offsets), dec, |o| Some(TangLanes::new(o)))
                     .and_then(|mut bank| run_lanes(&mut bank, &lanes, instants, dec.undetermined))
             }
             _ => None,

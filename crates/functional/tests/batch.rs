@@ -652,3 +652,27 @@ fn logged_runs_of_generated_plants_replay_to_the_same_decisions() {
         }
     }
 }
+
+/// Additive faults: the DC motor's tachometer bias and a driver offset (an actuator bias with a
+/// feed-through), every bank in lanes with each observer's offsets, against the single runs' bits,
+/// with every hypothesis true in turn.
+#[test]
+fn banks_of_additive_faults_in_lanes_are_bit_identical_to_single_runs() {
+    let motor = include_str!("../../../examples/dc-motor/motor.toml");
+    let with_actuator = format!(
+        "{}\n[[faults]]\nname = \"driver\"\nadditive = {{ kind = \"actuator-bias\", size = 0.4 }}\nswitching = {{ kind = \"abrupt\", at = \"random\" }}\n",
+        motor.replacen("H = [0, 1]", "H = [0, 1]\nD = 0.01", 1)
+    );
+    for text in [motor.to_string(), with_actuator] {
+        let mut p = Plant::from_toml("motor.toml", &text).unwrap_or_else(|d| panic!("{d}"));
+        p.simulation.duration = 4.0;
+        for fault in 0..p.faults.len() {
+            let s = RunSettings {
+                fault: Some(fault),
+                disturbance_scale: 1.0,
+                keep_states: false,
+            };
+            check(&p, 1.0, &s, 9, &[1, LANES, 9]);
+        }
+    }
+}
