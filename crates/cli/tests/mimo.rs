@@ -5,8 +5,11 @@
 //! (`examples/dc-motor/motor2.toml`) and on a generated family of plants of 2–3 outputs. Banks that
 //! take one channel are refused with one clear message and no output.
 
+mod common;
 #[path = "../../functional/tests/family/mod.rs"]
 mod family;
+
+use common::{columns, ok, same_decisions, tallies, text};
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -20,15 +23,6 @@ fn dyndiag(args: &[&str]) -> Output {
         .expect("run dyndiag")
 }
 
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
-
-fn ok(o: &Output) -> String {
-    assert!(o.status.success(), "{}", text(&o.stderr));
-    text(&o.stdout)
-}
-
 /// A refusal: exit status 1, nothing on standard output, one message.
 fn failed(o: &Output) -> String {
     assert_eq!(o.status.code(), Some(1), "{}", text(&o.stdout));
@@ -36,53 +30,6 @@ fn failed(o: &Output) -> String {
     let e = text(&o.stderr);
     assert!(!e.contains("panicked"), "{e}");
     e
-}
-
-fn columns(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let mut rd = csv::Reader::from_path(path).unwrap();
-    let header: Vec<String> = rd.headers().unwrap().iter().map(str::to_string).collect();
-    let rows = rd
-        .records()
-        .map(|r| r.unwrap().iter().map(str::to_string).collect())
-        .collect();
-    (header, rows)
-}
-
-/// The `BANK.decision` columns of `sim` and `rep` agree row by row, and so do the times.
-fn same_decisions(sim: &Path, rep: &Path, what: &str) {
-    let (hs, rs) = columns(sim);
-    let (hr, rr) = columns(rep);
-    assert_eq!(rs.len(), rr.len(), "{what}: rows");
-    assert_eq!(hr[0], "t");
-    assert!(hr.len() > 1);
-    for (j, name) in hr.iter().enumerate() {
-        let i = hs
-            .iter()
-            .position(|h| h == name)
-            .unwrap_or_else(|| panic!("{name}"));
-        for (k, (a, b)) in rs.iter().zip(&rr).enumerate() {
-            assert_eq!(a[i], b[j], "{what}: column {name}, row {k}");
-        }
-    }
-}
-
-/// Bank name and wrong-decision count of every `bank …` line.
-fn tallies(stdout: &str) -> Vec<(String, String)> {
-    stdout
-        .lines()
-        .filter_map(|l| l.strip_prefix("bank "))
-        .map(|l| {
-            let name = l.split_whitespace().next().unwrap().to_string();
-            let wrong = l
-                .split("wrong ")
-                .nth(1)
-                .unwrap()
-                .split_whitespace()
-                .next()
-                .unwrap();
-            (name, wrong.to_string())
-        })
-        .collect()
 }
 
 /// The panel titles of a `simulate --svg` plot.

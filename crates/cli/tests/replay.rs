@@ -2,6 +2,9 @@
 //! across seeds, faults, fault sizes and disturbance levels; without the truth column the same
 //! decisions, unscored; bad logs are refused with the log's line.
 
+mod common;
+
+use common::{columns, ok, same_decisions, tallies, text};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -15,62 +18,6 @@ fn dyndiag(args: &[&str]) -> Output {
         .current_dir(repo_root())
         .output()
         .expect("run dyndiag")
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
-
-fn ok(o: &Output) -> String {
-    assert!(o.status.success(), "{}", text(&o.stderr));
-    text(&o.stdout)
-}
-
-fn columns(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {
-    let mut rd = csv::Reader::from_path(path).unwrap();
-    let header: Vec<String> = rd.headers().unwrap().iter().map(str::to_string).collect();
-    let rows = rd
-        .records()
-        .map(|r| r.unwrap().iter().map(str::to_string).collect())
-        .collect();
-    (header, rows)
-}
-
-/// `BANK.decision` columns of `sim` and `rep` agree row by row, and so do the times.
-fn same_decisions(sim: &Path, rep: &Path, what: &str) {
-    let (hs, rs) = columns(sim);
-    let (hr, rr) = columns(rep);
-    assert_eq!(rs.len(), rr.len(), "{what}: rows");
-    assert_eq!(hr[0], "t");
-    assert!(hr.len() > 1);
-    for (j, name) in hr.iter().enumerate() {
-        let i = hs
-            .iter()
-            .position(|h| h == name)
-            .unwrap_or_else(|| panic!("{name}"));
-        for (k, (a, b)) in rs.iter().zip(&rr).enumerate() {
-            assert_eq!(a[i], b[j], "{what}: column {name}, row {k}");
-        }
-    }
-}
-
-/// The wrong-decision tallies `simulate` prints, bank by bank.
-fn tallies(stdout: &str) -> Vec<(String, String)> {
-    stdout
-        .lines()
-        .filter_map(|l| l.strip_prefix("bank "))
-        .map(|l| {
-            let name = l.split_whitespace().next().unwrap().to_string();
-            let wrong = l
-                .split("wrong ")
-                .nth(1)
-                .unwrap()
-                .split_whitespace()
-                .next()
-                .unwrap();
-            (name, wrong.to_string())
-        })
-        .collect()
 }
 
 #[test]

@@ -492,15 +492,26 @@ pub fn run_posterior(
             lls[i] = fi.log_likelihood(r);
         }
         posterior_update(&mut p, &lls, switch_prob, spread);
-        if k >= guard {
-            let a = most_probable(&p);
-            if (k - guard).is_multiple_of(every.max(1)) {
-                decisions.push((k, a));
-            }
-            per_sample[k] = Some(a);
-        }
+        record_most_probable(&p, (k, guard, every), &mut decisions, &mut per_sample);
     }
     (decisions, per_sample)
+}
+
+/// After the guard, the most probable hypothesis of sample `k` in force, and a decision at every
+/// `every`-th sample. O(hypotheses).
+fn record_most_probable(
+    p: &[f64],
+    (k, guard, every): (usize, usize, usize),
+    decisions: &mut Vec<(usize, usize)>,
+    per_sample: &mut [Option<usize>],
+) {
+    if k >= guard {
+        let a = most_probable(p);
+        if (k - guard).is_multiple_of(every.max(1)) {
+            decisions.push((k, a));
+        }
+        per_sample[k] = Some(a);
+    }
 }
 
 /// [`run_posterior`] of a bank of a plant of several inputs or outputs (its
@@ -544,13 +555,7 @@ pub fn run_posterior_channels(
             };
         }
         posterior_update(&mut prob, &lls, switch_prob, spread);
-        if k >= guard {
-            let a = most_probable(&prob);
-            if (k - guard).is_multiple_of(every.max(1)) {
-                decisions.push((k, a));
-            }
-            per_sample[k] = Some(a);
-        }
+        record_most_probable(&prob, (k, guard, every), &mut decisions, &mut per_sample);
     }
     (decisions, per_sample)
 }

@@ -4,7 +4,7 @@ use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
 use crate::error::InputError;
 use crate::kalman::{KalmanError, MAX_SCHEDULE_BYTES, filter_riccati_outputs};
-use crate::traits::{PointObserver, check_step_lengths};
+use crate::traits::{PointObserver, check_step_lengths, predictor_step};
 use crate::util::all_finite;
 
 /// One step's gain `K_k` (n × q), the factor of its innovation covariance `S_k` (q × q) and
@@ -273,20 +273,14 @@ impl PointObserver for KalmanPredictor {
     /// `r = y − C x̂`, then `x̂ ← A x̂ + B u + K_k r`. `O(n² + n (r + q))`, no allocation.
     fn step_vec(&mut self, u: &[f64], y: &[f64], r: &mut [f64]) -> Result<(), InputError> {
         check_step_lengths((self.inputs(), self.outputs()), u, y, &[r])?;
-        if !u.iter().all(|v| v.is_finite()) {
-            return Err(InputError::NonFinite { what: "u" });
-        }
-        if !y.iter().all(|v| v.is_finite()) {
-            return Err(InputError::NonFinite { what: "y" });
-        }
-        self.r.copy_from_slice(y);
-        self.r.gemv(-1.0, &self.c, &self.x, 1.0);
-        self.scratch.gemv(1.0, &self.a, &self.x, 0.0);
-        for (j, &uj) in u.iter().enumerate() {
-            self.scratch.axpy(uj, &self.b.column(j), 1.0);
-        }
         let k = &self.schedule.get(self.step).unwrap_or(&self.steady).k;
-        self.scratch.gemv(1.0, k, &self.r, 1.0);
+        predictor_step(
+            (&self.a, &self.b, &self.c, k),
+            &self.x,
+            (u, y),
+            &mut self.r,
+            &mut self.scratch,
+        )?;
         std::mem::swap(&mut self.x, &mut self.scratch);
         self.step = self.step.saturating_add(1);
         r.copy_from_slice(self.r.as_slice());

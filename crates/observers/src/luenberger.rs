@@ -6,7 +6,7 @@ use crate::discretise::Discrete;
 use crate::error::{DesignError, InputError};
 use crate::harmonic::HarmonicForcing;
 use crate::place::{Placement, PlacementOptions, place_observer_with};
-use crate::traits::{PointObserver, check_step_lengths};
+use crate::traits::{PointObserver, check_step_lengths, predictor_step};
 use crate::util::{all_finite, check_vec, exp_complex};
 
 /// A Luenberger observer in *predictor* form on the sampled plant `x_{k+1} = A x_k + B u_k + w_k`,
@@ -258,23 +258,17 @@ impl PointObserver for LuenbergerObserver {
     /// `r = y − H x̂`, then `x̂ ← A x̂ + B u + L r`. `O(n² + n (r + q))`, no allocation.
     fn step_vec(&mut self, u: &[f64], y: &[f64], r: &mut [f64]) -> Result<(), InputError> {
         check_step_lengths((self.inputs(), self.outputs()), u, y, &[r])?;
-        if !u.iter().all(|v| v.is_finite()) {
-            return Err(InputError::NonFinite { what: "u" });
-        }
-        if !y.iter().all(|v| v.is_finite()) {
-            return Err(InputError::NonFinite { what: "y" });
-        }
         if u.len() == 1 && y.len() == 1 {
             r[0] = self.step(u[0], y[0])?;
             return Ok(());
         }
-        self.r.copy_from_slice(y);
-        self.r.gemv(-1.0, &self.h, &self.x, 1.0);
-        self.scratch.gemv(1.0, &self.a, &self.x, 0.0);
-        for (j, &uj) in u.iter().enumerate() {
-            self.scratch.axpy(uj, &self.b.column(j), 1.0);
-        }
-        self.scratch.gemv(1.0, &self.l, &self.r, 1.0);
+        predictor_step(
+            (&self.a, &self.b, &self.h, &self.l),
+            &self.x,
+            (u, y),
+            &mut self.r,
+            &mut self.scratch,
+        )?;
         if let Some(f) = self.forcing.as_mut() {
             f.add_known(self.clock, &mut self.scratch);
         }

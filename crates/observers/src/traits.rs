@@ -2,7 +2,7 @@
 //! observer produces a guaranteed box and a consistency verdict. Banks of observers can be built on
 //! either trait without knowing the construction behind it.
 
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 
 use crate::error::InputError;
 
@@ -49,6 +49,33 @@ pub struct Consistency {
     pub y_lo: f64,
     /// Largest output value compatible with the model, the bounds and the noise bound.
     pub y_hi: f64,
+}
+
+/// The step of a predictor-form observer of r inputs and q outputs on arguments of the right lengths
+/// (checked by the caller with [`check_step_lengths`]): refuses non-finite ones, then writes the
+/// residual `r = y − C x̂` to `r` and `A x̂ + B u + K r` to `next` (the caller adds what it feeds
+/// forward and swaps `next` in). `O(n² + n (r + q))`, no allocation.
+pub(crate) fn predictor_step(
+    (a, b, c, k): (&DMatrix<f64>, &DMatrix<f64>, &DMatrix<f64>, &DMatrix<f64>),
+    x: &DVector<f64>,
+    (u, y): (&[f64], &[f64]),
+    r: &mut DVector<f64>,
+    next: &mut DVector<f64>,
+) -> Result<(), InputError> {
+    if !u.iter().all(|v| v.is_finite()) {
+        return Err(InputError::NonFinite { what: "u" });
+    }
+    if !y.iter().all(|v| v.is_finite()) {
+        return Err(InputError::NonFinite { what: "y" });
+    }
+    r.copy_from_slice(y);
+    r.gemv(-1.0, c, x, 1.0);
+    next.gemv(1.0, a, x, 0.0);
+    for (j, &uj) in u.iter().enumerate() {
+        next.axpy(uj, &b.column(j), 1.0);
+    }
+    next.gemv(1.0, k, r, 1.0);
+    Ok(())
 }
 
 /// A discrete-time observer that tracks one state estimate `x̂_k` of a sampled plant and reports
