@@ -429,6 +429,24 @@ impl Design {
     }
 }
 
+/// A prior covariance of the initial state is n × n and finite.
+pub(crate) fn check_prior(p0: &DMatrix<f64>, n: usize) -> Result<(), KalmanError> {
+    if p0.shape() != (n, n) {
+        return Err(KalmanError::Shape {
+            what: "P0",
+            expected: (n, n),
+            found: p0.shape(),
+        });
+    }
+    if !all_finite(p0.iter()) {
+        return Err(KalmanError::Invalid {
+            what: "P0",
+            why: "non-finite entry",
+        });
+    }
+    Ok(())
+}
+
 /// The most memory the time-varying gains of one filter ([`KalmanFilter::with_prior`]) may take: 8 MiB.
 ///
 /// Derivation: the gains do not depend on the data, so they are computed once per filter and kept (one
@@ -487,19 +505,7 @@ impl KalmanFilter {
     ) -> Result<KalmanFilter, KalmanError> {
         let mut d = Design::steady(a, b, c, q, r)?;
         let n = a.nrows();
-        if p0.shape() != (n, n) {
-            return Err(KalmanError::Shape {
-                what: "P0",
-                expected: (n, n),
-                found: p0.shape(),
-            });
-        }
-        if !all_finite(p0.iter()) {
-            return Err(KalmanError::Invalid {
-                what: "P0",
-                why: "non-finite entry",
-            });
-        }
+        check_prior(p0, n)?;
         let per_step = 8 * n + 40;
         let steps = max_steps.min(MAX_SCHEDULE_BYTES / per_step);
         d.schedule = riccati_schedule(&d, q, r, p0, steps);

@@ -3,7 +3,7 @@
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
 use crate::error::InputError;
-use crate::kalman::{KalmanError, MAX_SCHEDULE_BYTES, filter_riccati_outputs};
+use crate::kalman::{KalmanError, MAX_SCHEDULE_BYTES, check_prior, filter_riccati_outputs};
 use crate::traits::{PointObserver, check_step_lengths, predictor_step};
 use crate::util::all_finite;
 
@@ -163,19 +163,7 @@ impl KalmanPredictor {
     ) -> Result<KalmanPredictor, KalmanError> {
         let mut f = KalmanPredictor::new(a, b, c, q, r)?;
         let n = a.nrows();
-        if p0.shape() != (n, n) {
-            return Err(KalmanError::Shape {
-                what: "P0",
-                expected: (n, n),
-                found: p0.shape(),
-            });
-        }
-        if !all_finite(p0.iter()) {
-            return Err(KalmanError::Invalid {
-                what: "P0",
-                why: "non-finite entry",
-            });
-        }
+        check_prior(p0, n)?;
         let outputs = c.nrows();
         let per_step = 8 * (n * outputs + outputs * outputs) + 64;
         let steps = max_steps.min(MAX_SCHEDULE_BYTES / per_step);

@@ -1096,16 +1096,7 @@ mod mutated {
     use dyndiag_plant::Plant;
     use proptest::prelude::*;
 
-    /// A random edit of a valid file: delete, insert or replace at a place, or move whole lines.
-    #[derive(Clone, Debug)]
-    enum Edit {
-        Delete { at: usize, len: usize },
-        Insert { at: usize, text: String },
-        Replace { at: usize, text: String },
-        DuplicateLine { line: usize },
-        DeleteLine { line: usize },
-        SwapLines { a: usize, b: usize },
-    }
+    use crate::common::mutate::{Edit, apply, edit_with};
 
     fn fragment() -> impl Strategy<Value = String> {
         prop_oneof![
@@ -1137,63 +1128,7 @@ mod mutated {
     }
 
     fn edit() -> impl Strategy<Value = Edit> {
-        prop_oneof![
-            (any::<usize>(), 1..20usize).prop_map(|(at, len)| Edit::Delete { at, len }),
-            (any::<usize>(), fragment()).prop_map(|(at, text)| Edit::Insert { at, text }),
-            (any::<usize>(), fragment()).prop_map(|(at, text)| Edit::Replace { at, text }),
-            any::<usize>().prop_map(|line| Edit::DuplicateLine { line }),
-            any::<usize>().prop_map(|line| Edit::DeleteLine { line }),
-            (any::<usize>(), any::<usize>()).prop_map(|(a, b)| Edit::SwapLines { a, b }),
-        ]
-    }
-
-    /// The char boundary at or before `at % (len + 1)`.
-    fn boundary(s: &str, at: usize) -> usize {
-        let mut i = at % (s.len() + 1);
-        while !s.is_char_boundary(i) {
-            i -= 1;
-        }
-        i
-    }
-
-    fn apply(text: &str, e: &Edit) -> String {
-        let mut s = text.to_string();
-        let lines = |f: &mut dyn FnMut(&mut Vec<&str>)| {
-            let mut l: Vec<&str> = text.split('\n').collect();
-            f(&mut l);
-            l.join("\n")
-        };
-        match e {
-            Edit::Delete { at, len } => {
-                let a = boundary(&s, *at);
-                let b = boundary(&s, (a + len).min(s.len())).max(a);
-                s.replace_range(a..b, "");
-                s
-            }
-            Edit::Insert { at, text } => {
-                let a = boundary(&s, *at);
-                s.insert_str(a, text);
-                s
-            }
-            Edit::Replace { at, text } => {
-                let a = boundary(&s, *at);
-                let b = boundary(&s, (a + text.len().max(1)).min(s.len())).max(a);
-                s.replace_range(a..b, text);
-                s
-            }
-            Edit::DuplicateLine { line } => lines(&mut |l| {
-                let i = line % l.len();
-                l.insert(i, l[i]);
-            }),
-            Edit::DeleteLine { line } => lines(&mut |l| {
-                let i = line % l.len();
-                l.remove(i);
-            }),
-            Edit::SwapLines { a, b } => lines(&mut |l| {
-                let n = l.len();
-                l.swap(a % n, b % n);
-            }),
-        }
+        edit_with(fragment)
     }
 
     /// Read `text`: a plant whose matrices evaluate and whose shapes agree with its names, or errors

@@ -3,6 +3,8 @@
 
 use dyndiag_plant::{Diagnostic, Diagnostics, Plant};
 
+pub mod mutate;
+
 /// The gravimeter example, as shipped.
 pub const EXAMPLE: &str = include_str!("../../../../examples/auv/gravimeter.toml");
 
