@@ -831,6 +831,9 @@ impl IntervalObserver {
     /// Runs `f` on the observer's constants and its own bounds (moved out meanwhile, no copy).
     fn with_state<R>(&mut self, f: impl FnOnce(&Self, &mut IntervalState<'_, f64>) -> R) -> R {
         use std::mem::take;
+        // the consistency intervals of several outputs (none needed for one: the step returns it)
+        let several = self.c.nrows() > 1 || self.tb.ncols() > 1;
+        let ys = |v: &mut DVector<f64>| if several { take(v) } else { DVector::zeros(0) };
         let mut v = [
             take(&mut self.z_lo),
             take(&mut self.z_hi),
@@ -839,8 +842,8 @@ impl IntervalObserver {
             take(&mut self.zmag),
             take(&mut self.s1),
             take(&mut self.s3),
-            take(&mut self.y_lo),
-            take(&mut self.y_hi),
+            ys(&mut self.y_lo),
+            ys(&mut self.y_hi),
         ];
         let mut z_xinf = self.z_xinf;
         let r = {
@@ -862,7 +865,9 @@ impl IntervalObserver {
         let [z_lo, z_hi, x_lo, x_hi, zmag, s1, s3, y_lo, y_hi] = v;
         (self.z_lo, self.z_hi, self.x_lo, self.x_hi) = (z_lo, z_hi, x_lo, x_hi);
         (self.zmag, self.z_xinf, self.s1, self.s3) = (zmag, z_xinf, s1, s3);
-        (self.y_lo, self.y_hi) = (y_lo, y_hi);
+        if several {
+            (self.y_lo, self.y_hi) = (y_lo, y_hi);
+        }
         r
     }
 
@@ -1086,7 +1091,9 @@ impl<T: Lanes> StepConsts<T> {
         let (r, q) = (self.inputs, self.outputs);
         if r == 1 && q == 1 {
             let (consistent, lo, hi) = self.advance_one::<N>(st, h, u[0], y[0]);
-            (st.y_lo[0], st.y_hi[0]) = (lo, hi);
+            if let (Some(l), Some(u)) = (st.y_lo.first_mut(), st.y_hi.first_mut()) {
+                (*l, *u) = (lo, hi);
+            }
             return consistent;
         }
         let (h_lo, h_hi) = h;
@@ -1195,11 +1202,31 @@ impl BoundingObserver for IntervalObserver {
     /// update. `O(n²)`, no allocation.
     fn step(&mut self, u: f64, y: f64) -> Result<Consistency, InputError> {
         check_step_lengths((self.inputs(), self.outputs()), &[u], &[y], &[])?;
-        let consistent = self.advance_checked(&[u], &[y])?;
+        if !u.is_finite() {
+            return Err(InputError::NonFinite { what: "u" });
+        }
+        if !y.is_finite() {
+            return Err(InputError::NonFinite { what: "y" });
+        }
+        Self::harmonic_ranges(
+            &mut self.harmonic,
+            self.clock,
+            self.h_lo.as_mut_slice(),
+            self.h_hi.as_mut_slice(),
+        );
+        // one input and one output: the step of the paper's case, as the lanes take it
+        let (consistent, y_lo, y_hi) = self.with_state(|o, st| {
+            let h = (o.h_lo.as_slice(), o.h_hi.as_slice());
+            by_dim!(o.n, N => o.consts.advance_one::<N>(st, h, u, y))
+        });
+        let consistent = consistent != 0;
+        self.all_consistent &= consistent;
+        self.steps += 1;
+        self.clock += 1;
         Ok(Consistency {
             consistent,
-            y_lo: self.y_lo[0],
-            y_hi: self.y_hi[0],
+            y_lo,
+            y_hi,
         })
     }
 
@@ -1221,6 +1248,11 @@ impl BoundingObserver for IntervalObserver {
         y_hi: &mut [f64],
     ) -> Result<bool, InputError> {
         check_step_lengths((self.inputs(), self.outputs()), u, y, &[y_lo, y_hi])?;
+        if u.len() == 1 && y.len() == 1 {
+            let c = self.step(u[0], y[0])?;
+            (y_lo[0], y_hi[0]) = (c.y_lo, c.y_hi);
+            return Ok(c.consistent);
+        }
         let consistent = self.advance_checked(u, y)?;
         y_lo.copy_from_slice(self.y_lo.as_slice());
         y_hi.copy_from_slice(self.y_hi.as_slice());
