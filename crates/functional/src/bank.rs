@@ -880,7 +880,13 @@ fn without_feedthrough(traj: &Trajectory, d: &DMatrix<f64>) -> Trajectory {
 
 /// What observer `i` of a bank takes at a sample of several inputs or outputs: `u + c_i` and
 /// `y − b_i` on the channels of its hypothesis's additive offsets, written to `ub`, `yb`.
-fn seen_channels(offsets: &[Offsets], i: usize, (u, y): (&[f64], &[f64]), ub: &mut [f64], yb: &mut [f64]) {
+pub(crate) fn seen_channels(
+    offsets: &[Offsets],
+    i: usize,
+    (u, y): (&[f64], &[f64]),
+    ub: &mut [f64],
+    yb: &mut [f64],
+) {
     ub.copy_from_slice(u);
     yb.copy_from_slice(y);
     if let Some(o) = offsets.get(i).filter(|o| !o.is_zero()) {

@@ -543,12 +543,8 @@ pub fn run_posterior_channels(
     let (mut ub, mut yb, mut r) = (vec![0.0; p], vec![0.0; q], vec![0.0; q]);
     for k in 0..samples {
         for (i, fi) in f.iter_mut().enumerate() {
-            ub.copy_from_slice(&u[k * p..(k + 1) * p]);
-            yb.copy_from_slice(&y[k * q..(k + 1) * q]);
-            if let Some(o) = bank.offsets.get(i).filter(|o| !o.is_zero()) {
-                ub[o.input_channel] += o.input;
-                yb[o.output_channel] -= o.output;
-            }
+            let sample = (&u[k * p..(k + 1) * p], &y[k * q..(k + 1) * q]);
+            crate::bank::seen_channels(&bank.offsets, i, sample, &mut ub, &mut yb);
             lls[i] = match fi.step_vec(&ub, &yb, &mut r) {
                 Ok(()) => fi.log_likelihood_vec(&r),
                 Err(_) => f64::NEG_INFINITY,

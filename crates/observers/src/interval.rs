@@ -872,8 +872,10 @@ impl IntervalObserver {
     }
 
     /// One step on arguments of the right lengths: rejects non-finite ones (state unchanged),
-    /// then tests and updates; the intervals are left in `y_lo`, `y_hi`.
-    fn advance_checked(&mut self, u: &[f64], y: &[f64]) -> Result<bool, InputError> {
+    /// then tests and updates. Returns whether every output was consistent and the interval of
+    /// the first; with several inputs or outputs every interval is left in `y_lo`, `y_hi`. One
+    /// input and one output take [`StepConsts::advance_one`], the lanes' step.
+    fn advance_checked(&mut self, u: &[f64], y: &[f64]) -> Result<(bool, f64, f64), InputError> {
         if !u.iter().all(|v| v.is_finite()) {
             return Err(InputError::NonFinite { what: "u" });
         }
@@ -886,15 +888,21 @@ impl IntervalObserver {
             self.h_lo.as_mut_slice(),
             self.h_hi.as_mut_slice(),
         );
-        let consistent = self.with_state(|o, st| {
+        let single = u.len() == 1 && y.len() == 1;
+        let (consistent, y_lo, y_hi) = self.with_state(|o, st| {
             let h = (o.h_lo.as_slice(), o.h_hi.as_slice());
-            by_dim!(o.n, N => o.consts.advance::<N>(st, h, u, y))
+            if single {
+                by_dim!(o.n, N => o.consts.advance_one::<N>(st, h, u[0], y[0]))
+            } else {
+                let c = by_dim!(o.n, N => o.consts.advance::<N>(st, h, u, y));
+                (c, st.y_lo[0], st.y_hi[0])
+            }
         });
         let consistent = consistent != 0;
         self.all_consistent &= consistent;
         self.steps += 1;
         self.clock += 1;
-        Ok(consistent)
+        Ok((consistent, y_lo, y_hi))
     }
 
     /// Recompute the x box from the z box.
@@ -1079,7 +1087,9 @@ impl<T: Lanes> StepConsts<T> {
     /// bounds of the next state (with this sample's harmonic ranges `h_lo`, `h_hi`), for the r
     /// inputs `u` and q outputs `y`. Returns the lanes in which every output is consistent (bit
     /// `l`); the intervals are left in `st.y_lo`, `st.y_hi`. `O(n² + n (r + q))`, no allocation;
-    /// for `N > 0` the loops over the state have constant bounds.
+    /// for `N > 0` the loops over the state have constant bounds. One input and one output take
+    /// [`advance_one`](Self::advance_one) (the public steps and the lanes choose it): this path is
+    /// for several.
     #[inline(always)]
     fn advance<const N: usize>(
         &self,
@@ -1089,13 +1099,6 @@ impl<T: Lanes> StepConsts<T> {
         y: &[T],
     ) -> u32 {
         let (r, q) = (self.inputs, self.outputs);
-        if r == 1 && q == 1 {
-            let (consistent, lo, hi) = self.advance_one::<N>(st, h, u[0], y[0]);
-            if let (Some(l), Some(u)) = (st.y_lo.first_mut(), st.y_hi.first_mut()) {
-                (*l, *u) = (lo, hi);
-            }
-            return consistent;
-        }
         let (h_lo, h_hi) = h;
         let n = dim::<N>(self.n);
         let (u, y) = (&u[..r], &y[..q]);
@@ -1202,27 +1205,7 @@ impl BoundingObserver for IntervalObserver {
     /// update. `O(n²)`, no allocation.
     fn step(&mut self, u: f64, y: f64) -> Result<Consistency, InputError> {
         check_step_lengths((self.inputs(), self.outputs()), &[u], &[y], &[])?;
-        if !u.is_finite() {
-            return Err(InputError::NonFinite { what: "u" });
-        }
-        if !y.is_finite() {
-            return Err(InputError::NonFinite { what: "y" });
-        }
-        Self::harmonic_ranges(
-            &mut self.harmonic,
-            self.clock,
-            self.h_lo.as_mut_slice(),
-            self.h_hi.as_mut_slice(),
-        );
-        // one input and one output: the step of the paper's case, as the lanes take it
-        let (consistent, y_lo, y_hi) = self.with_state(|o, st| {
-            let h = (o.h_lo.as_slice(), o.h_hi.as_slice());
-            by_dim!(o.n, N => o.consts.advance_one::<N>(st, h, u, y))
-        });
-        let consistent = consistent != 0;
-        self.all_consistent &= consistent;
-        self.steps += 1;
-        self.clock += 1;
+        let (consistent, y_lo, y_hi) = self.advance_checked(&[u], &[y])?;
         Ok(Consistency {
             consistent,
             y_lo,
@@ -1248,14 +1231,13 @@ impl BoundingObserver for IntervalObserver {
         y_hi: &mut [f64],
     ) -> Result<bool, InputError> {
         check_step_lengths((self.inputs(), self.outputs()), u, y, &[y_lo, y_hi])?;
+        let (consistent, lo, hi) = self.advance_checked(u, y)?;
         if u.len() == 1 && y.len() == 1 {
-            let c = self.step(u[0], y[0])?;
-            (y_lo[0], y_hi[0]) = (c.y_lo, c.y_hi);
-            return Ok(c.consistent);
+            (y_lo[0], y_hi[0]) = (lo, hi);
+        } else {
+            y_lo.copy_from_slice(self.y_lo.as_slice());
+            y_hi.copy_from_slice(self.y_hi.as_slice());
         }
-        let consistent = self.advance_checked(u, y)?;
-        y_lo.copy_from_slice(self.y_lo.as_slice());
-        y_hi.copy_from_slice(self.y_hi.as_slice());
         Ok(consistent)
     }
 
