@@ -4,7 +4,8 @@ use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Result, anyhow, bail};
-use dyndiag_functional::bank::{BankDesign, BankRun, Observers, Trace, design, run_bank};
+use dyndiag_functional::bank::{BankDesign, BankRun, Trace, design, run_bank};
+use dyndiag_functional::kinds::{CsvField, fmt_vec, kind_of};
 use dyndiag_functional::replay::{input_columns, output_columns};
 use dyndiag_functional::rng::Rng;
 use dyndiag_functional::scenario::{
@@ -60,35 +61,13 @@ fn csv_header(plant: &Plant, designs: &[BankDesign], hyps: &[Hypothesis]) -> Res
     header.extend(input_columns(plant).into_iter().map(str::to_string));
     let outputs = output_columns(plant);
     header.extend(outputs.iter().map(|o| o.to_string()));
-    // a column per output: `NAME` alone for one output, `NAME.OUT` for several
-    let per_output = |name: String| -> Vec<String> {
-        if outputs.len() == 1 {
-            vec![name]
-        } else {
-            outputs.iter().map(|o| format!("{name}.{o}")).collect()
-        }
-    };
     header.extend((0..n).map(|i| format!("x{i}")));
     header.push("truth".into());
     for d in designs {
         let b = &d.bank.name;
         for hy in hyps {
             let h = &hy.name;
-            match d.observers {
-                Observers::Luenberger(_) => {
-                    header.extend((0..n).map(|i| format!("{b}.{h}.xhat{i}")));
-                    header.extend(per_output(format!("{b}.{h}.residual")));
-                }
-                Observers::Interval(_) | Observers::Tang(_) => {
-                    header.extend((0..n).map(|i| format!("{b}.{h}.lo{i}")));
-                    header.extend((0..n).map(|i| format!("{b}.{h}.hi{i}")));
-                    header.extend(per_output(format!("{b}.{h}.ylo")));
-                    header.extend(per_output(format!("{b}.{h}.yhi")));
-                    header.push(format!("{b}.{h}.consistent"));
-                }
-                // A Kalman bank's filters follow histories, not hypotheses: only its decision.
-                Observers::Kalman(_) => {}
-            }
+            header.extend(d.observers.csv_columns(&format!("{b}.{h}"), n, &outputs));
         }
         header.push(format!("{b}.decision"));
     }
@@ -358,6 +337,7 @@ fn write_csv(w: &mut dyn Write, o: &Outputs<'_>, header: &[String]) -> io::Resul
     };
     let traj = o.traj;
     let q = traj.outputs;
+    let mut fields = Vec::new();
     for k in 0..traj.t.len() {
         rec.clear();
         for v in std::iter::once(traj.t[k])
@@ -374,30 +354,13 @@ fn write_csv(w: &mut dyn Write, o: &Outputs<'_>, header: &[String]) -> io::Resul
                 .as_ref()
                 .ok_or_else(|| io::Error::other("bank run without a trace"))?;
             for i in 0..o.hyps.len() {
-                match d.observers {
-                    Observers::Luenberger(_) => {
-                        for &v in tr.estimates[k][i].iter() {
-                            num(&mut rec, v);
-                        }
-                        for &r in &tr.residuals[k][i * q..(i + 1) * q] {
-                            num(&mut rec, r);
-                        }
+                fields.clear();
+                d.observers.csv_fields(tr, k, i, q, &mut fields);
+                for f in &fields {
+                    match *f {
+                        CsvField::Number(v) => num(&mut rec, v),
+                        CsvField::Flag(b) => rec.push_field(if b { "1" } else { "0" }),
                     }
-                    Observers::Interval(_) | Observers::Tang(_) => {
-                        let (lo, hi) = &tr.bounds[k][i];
-                        for &v in lo.iter().chain(hi.iter()) {
-                            num(&mut rec, v);
-                        }
-                        let envelope = &tr.envelopes[k][i * q..(i + 1) * q];
-                        for &(ylo, _) in envelope {
-                            num(&mut rec, ylo);
-                        }
-                        for &(_, yhi) in envelope {
-                            num(&mut rec, yhi);
-                        }
-                        rec.push_field(if tr.consistent[k][i] { "1" } else { "0" });
-                    }
-                    Observers::Kalman(_) => {}
                 }
             }
             rec.push_field(decision_field(run, tr, k, o.hyps));
@@ -405,21 +368,6 @@ fn write_csv(w: &mut dyn Write, o: &Outputs<'_>, header: &[String]) -> io::Resul
         csv.write_record(&rec)?;
     }
     csv.flush()
-}
-
-fn fmt_vec<'a>(v: impl IntoIterator<Item = &'a f64>) -> String {
-    let parts: Vec<String> = v.into_iter().map(|x| format!("{x:.6e}")).collect();
-    format!("[{}]", parts.join(", "))
-}
-
-/// An observer's gain: its n entries for one output (`[l0, l1, …]`, as always), its n rows of q
-/// entries for several (`[[…], […]]`, row i the correction of state i by every output).
-fn fmt_gain(l: &nalgebra::DMatrix<f64>) -> String {
-    if l.ncols() == 1 {
-        return fmt_vec(l.iter());
-    }
-    let rows: Vec<String> = l.row_iter().map(|r| fmt_vec(r.iter())).collect();
-    format!("[{}]", rows.join(", "))
 }
 
 /// `design`; `faults`: the outlook's sizes as given (`None`: the default grid, less the sizes the
@@ -553,78 +501,7 @@ pub fn design_cmd(path: &Path, faults: Option<&[f64]>, levels: &[f64]) -> Result
                 .collect();
             writeln!(out, "  discrete poles e^(λh) = {}", fmt_vec(&mu))?;
         }
-        match &d.observers {
-            Observers::Luenberger(obs) => {
-                for (hy, (o, m)) in hyps.iter().zip(obs.iter().zip(&d.models)) {
-                    let closed = &m.a - o.gain() * &hy.lti.h;
-                    let eig: Vec<String> = closed
-                        .complex_eigenvalues()
-                        .iter()
-                        .map(|c| format!("{:.6}{:+.6}i", c.re, c.im))
-                        .collect();
-                    writeln!(out, "  {:<10} L = {}", hy.name, fmt_gain(o.gain()))?;
-                    writeln!(
-                        out,
-                        "  {:<10} eig(A − L H) = [{}] (checked against the poles)",
-                        "",
-                        eig.join(", ")
-                    )?;
-                }
-            }
-            Observers::Interval(obs) => {
-                for (hy, o) in hyps.iter().zip(obs) {
-                    let ss = o.steady_state();
-                    writeln!(out, "  {:<10} L = {}", hy.name, fmt_gain(o.gain()))?;
-                    writeln!(out, "  {:<10} cond(T) = {:.3e}", "", o.cond_t())?;
-                    for r in 0..o.t().nrows() {
-                        writeln!(out, "  {:<10} T[{r}] = {}", "", fmt_vec(o.t().row(r).iter()))?;
-                    }
-                    // every output's width, each by its name (one output: `y`)
-                    let widths = if plant.q() == 1 {
-                        format!("y {:.3e}", ss.y)
-                    } else {
-                        let each: Vec<String> = plant
-                            .output_names
-                            .iter()
-                            .zip(ss.outputs.iter())
-                            .map(|(n, w)| format!("{n} {w:.3e}"))
-                            .collect();
-                        each.join(", ")
-                    };
-                    writeln!(
-                        out,
-                        "  {:<10} predicted steady-state width: {widths}, x {}",
-                        "",
-                        fmt_vec(ss.x.iter())
-                    )?;
-                }
-            }
-            Observers::Tang(obs) => {
-                for (hy, o) in hyps.iter().zip(obs) {
-                    let ss = o.steady_state();
-                    writeln!(out, "  {:<10} L = {}", hy.name, fmt_vec(o.gain().iter()))?;
-                    writeln!(
-                        out,
-                        "  {:<10} predicted steady-state half-width: y ±{:.3e}, x ±{}",
-                        "",
-                        ss.y,
-                        fmt_vec(ss.x.iter())
-                    )?;
-                }
-            }
-            Observers::Kalman(kb) => {
-                for (hy, f) in hyps.iter().zip(&kb.filters) {
-                    writeln!(
-                        out,
-                        "  {:<10} augmented state {} (plant {}), steady-state innovation std {:.3e}",
-                        hy.name,
-                        f.covariance().nrows(),
-                        plant.n(),
-                        f.innovation_variance_steady().sqrt()
-                    )?;
-                }
-            }
-        }
+        d.observers.describe(&plant, d, &hyps, &mut out)?;
     }
     print_outlook(&mut out, &plant, &hyps, faults, levels)?;
     for r in &refused {
@@ -878,10 +755,7 @@ pub fn optimise_cmd(a: &OptimiseArgs) -> Result<()> {
     writeln!(out)?;
     writeln!(out, "optimising: {what}")?;
     for bank in &plant.banks {
-        if !matches!(
-            bank.decision,
-            dyndiag_plant::Decision::Interval(_) | dyndiag_plant::Decision::TangInterval(_)
-        ) {
+        if !kind_of(bank).is_some_and(|k| k.has_envelopes()) {
             continue;
         }
         eprintln!("dyndiag: optimising the poles of bank {} …", bank.name);

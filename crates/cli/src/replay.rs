@@ -6,7 +6,7 @@ use std::io::{self, Write};
 use std::path::PathBuf;
 
 use anyhow::{Result, anyhow, bail};
-use dyndiag_functional::bank::{BankDesign, BankRun, Observers, design, run_bank};
+use dyndiag_functional::bank::{BankDesign, BankRun, design, run_bank};
 use dyndiag_functional::replay::{LogColumns, input_columns, output_columns, read_log};
 use dyndiag_functional::scenario::{Hypothesis, hypotheses};
 use dyndiag_plant::Plant;
@@ -199,7 +199,7 @@ pub fn replay(a: &ReplayArgs) -> Result<()> {
     let runs: Vec<BankRun> = designs
         .iter()
         .map(|d| {
-            let per_sample = a.csv.is_some() && matches!(d.observers, Observers::Kalman(_));
+            let per_sample = a.csv.is_some() && d.observers.decides_every_sample();
             run_bank(&plant, d, &log.traj, per_sample)
         })
         .collect();

@@ -1,20 +1,13 @@
 //! Banks of observers, one per hypothesis, and their explicit decision rules.
 
-use dyndiag_observers::{
-    BoundingObserver, DesignError, Discrete, HarmonicBound, HarmonicForcing, IntervalObserver,
-    IntervalOptions, LuenbergerObserver, PointObserver, TangObserver, TangOptions, discretise,
-};
-use dyndiag_plant::{
-    Bank, Decision, IntervalDecision, IntervalDisturbance, IntervalRule, KalmanDisturbance, KalmanRule,
-    LuenbergerRule, Plant, PointDisturbance, Reinit, Tunable, Undetermined,
-};
+use std::sync::Arc;
+
+use dyndiag_observers::{DesignError, Discrete, HarmonicBound, discretise};
+use dyndiag_plant::{Bank, Decision, Plant, Tunable, Undetermined};
 use nalgebra::{DMatrix, DVector};
 
+use crate::kinds::{BankObservers, DesignInput, Kind, kind_of, widest_envelope};
 use crate::scenario::{Hypothesis, Offsets, Trajectory};
-use crate::stochastic::{
-    DisturbanceModel, GlrSettings, KalmanBank, TrackSettings, run_glr, run_posterior, run_posterior_channels,
-    run_posterior_runs, run_tracks,
-};
 
 /// Why a bank could not be built.
 #[derive(Debug, thiserror::Error)]
@@ -79,19 +72,6 @@ impl BankError {
     }
 }
 
-/// The observers of a bank.
-#[derive(Clone, Debug)]
-pub enum Observers {
-    /// One Luenberger observer per hypothesis.
-    Luenberger(Vec<LuenbergerObserver>),
-    /// One interval observer per hypothesis.
-    Interval(Vec<IntervalObserver>),
-    /// One Tang interval observer per hypothesis.
-    Tang(Vec<TangObserver>),
-    /// One Kalman filter per hypothesis on the augmented plant.
-    Kalman(KalmanBank),
-}
-
 /// A bank built for a plant: its settings, its hypotheses' discrete models and observers.
 #[derive(Clone, Debug)]
 pub struct BankDesign {
@@ -101,8 +81,9 @@ pub struct BankDesign {
     pub poles: Vec<f64>,
     /// The exact discretisation under each hypothesis.
     pub models: Vec<Discrete>,
-    /// The observers.
-    pub observers: Observers,
+    /// The observers, one per hypothesis, with the bank's settings: what the bank's kind built
+    /// ([`crate::kinds`]).
+    pub observers: Arc<dyn BankObservers>,
     /// The value chosen for the bank's setting written `"tune"` (see [`tuning_grid`]); `None`
     /// until [`BankDesign::with_tuned`] sets it (the grid's default is used meanwhile).
     pub tuned: Option<f64>,
@@ -117,23 +98,7 @@ pub struct BankDesign {
 /// tuned: the switch penalty of `tracks` (nats), the threshold of `glr` (nats), the switch
 /// probability of `posterior`. `None` when the bank has nothing to tune.
 pub fn tuning_grid(bank: &Bank) -> Option<(&'static [f64], f64)> {
-    let Decision::Kalman(d) = &bank.decision else {
-        return None;
-    };
-    match d.rule {
-        KalmanRule::Tracks {
-            penalty: Tunable::Tune,
-            ..
-        } => Some((&[2.0, 4.0, 7.0, 10.0, 14.0], 4.0)),
-        KalmanRule::Glr {
-            threshold: Tunable::Tune,
-            ..
-        } => Some((&[4.0, 6.0, 8.0, 12.0, 16.0], 8.0)),
-        KalmanRule::Posterior {
-            switch_probability: Tunable::Tune,
-        } => Some((&[1e-4, 1e-3, 1e-2], 1e-3)),
-        _ => None,
-    }
+    kind_of(bank)?.tuning_grid(bank)
 }
 
 impl BankDesign {
@@ -144,7 +109,8 @@ impl BankDesign {
         self
     }
 
-    fn tunable(&self, t: Tunable) -> f64 {
+    /// The value of a setting that may be written `"tune"`.
+    pub(crate) fn tunable(&self, t: Tunable) -> f64 {
         match t {
             Tunable::Value(v) => v,
             Tunable::Tune => self
@@ -255,21 +221,6 @@ pub(crate) fn gb(bytes: u64) -> String {
     format!("{:.1}", bytes as f64 / 1e9)
 }
 
-/// The widest steady-state output envelope of an interval bank over its hypotheses, full width
-/// (`None` for banks without envelopes, or when a width is not finite).
-fn widest_envelope(d: &BankDesign) -> Option<f64> {
-    let widths: Vec<f64> = match &d.observers {
-        Observers::Interval(obs) => obs.iter().map(|o| o.steady_state().y).collect(),
-        // The Tang observer reports a half-width.
-        Observers::Tang(obs) => obs.iter().map(|o| 2.0 * o.steady_state().y).collect(),
-        _ => return None,
-    };
-    widths
-        .iter()
-        .all(|w| w.is_finite())
-        .then(|| widths.iter().copied().fold(0.0, f64::max))
-}
-
 /// The share of the runs' decision instants that are not the true state, undetermined ones counted
 /// as wrong whatever the bank's `undetermined` setting (so that poles which make a bank never decide
 /// cannot look good); `None` without any instant.
@@ -348,7 +299,7 @@ pub fn optimise_bank_poles(
     range: (f64, f64),
     opts: &dyndiag_observers::PoleSearchOptions,
 ) -> Result<BankPoles, OptimiseError> {
-    if !matches!(bank.decision, Decision::Interval(_) | Decision::TangInterval(_)) {
+    if !kind_of(bank).is_some_and(|k| k.has_envelopes()) {
         return Err(OptimiseError::NotInterval {
             bank: bank.name.clone(),
         });
@@ -473,14 +424,6 @@ pub fn optimise_bank_poles(
     })
 }
 
-/// The disturbance model of a Kalman bank's settings.
-fn kalman_model(k: &dyndiag_plant::KalmanDecision) -> DisturbanceModel {
-    match k.disturbance {
-        KalmanDisturbance::Harmonics { drift } => DisturbanceModel::Harmonics { drift },
-        KalmanDisturbance::Band { band, order } => DisturbanceModel::Band { band, order },
-    }
-}
-
 /// An upper bound of the memory, in bytes, that [`design`] of `bank` over `hypotheses` hypotheses
 /// holds, computed without designing: per hypothesis the discretised model and the observer's
 /// matrices (a few dozen n × n), plus a Tang observer's stored sums (at most
@@ -490,24 +433,8 @@ fn kalman_model(k: &dyndiag_plant::KalmanDecision) -> DisturbanceModel {
 pub fn design_bytes_bound(plant: &Plant, bank: &Bank, hypotheses: usize) -> u64 {
     let n = plant.n() as u64;
     let m = plant.m() as u64;
-    let samples = plant.simulation.samples() as u64;
     let base = 8 * (32 * n * n + 8 * n * m + 64 * n) + 4096;
-    let extra = match &bank.decision {
-        Decision::TangInterval(_) => dyndiag_observers::MAX_HORIZON_BYTES as u64,
-        Decision::Kalman(k) => {
-            let big = crate::stochastic::augmented_dim(plant, &kalman_model(k)) as u64 + 1;
-            let q = plant.q() as u64;
-            // a gain a step: n + 5 numbers with one output, N q + q² + 8 with several
-            let per_step = if q == 1 {
-                8 * big + 40
-            } else {
-                8 * (big * q + q * q) + 64
-            };
-            let schedule = (dyndiag_observers::MAX_SCHEDULE_BYTES as u64).min(samples * per_step);
-            10 * 8 * big * big + schedule
-        }
-        _ => 0,
-    };
+    let extra = kind_of(bank).map_or(0, |k| k.extra_design_bytes(plant, bank));
     hypotheses as u64 * (base + extra)
 }
 
@@ -530,29 +457,73 @@ pub fn harmonic_bounds(plant: &Plant, scale: f64) -> Vec<HarmonicBound> {
         .collect()
 }
 
-/// Build bank `bank` for the hypotheses: discretise each hypothesis exactly and design its observer at
-/// the bank's poles. Interval observers get the noise bound V = kσ and either the constant box of the
-/// amplitude sums scaled by `disturbance_scale` (`disturbance = "amplitude-sum"`) or the time-varying
-/// bounds of the file's harmonics at that level ([`harmonic_bounds`], `disturbance = "harmonics"`:
-/// [`IntervalObserver::with_harmonics`], [`TangObserver::with_harmonics`]); Luenberger observers with
-/// `disturbance = "feed-forward"` feed the harmonics' known part forward
-/// ([`LuenbergerObserver::with_forcing`]).
+/// Build bank `bank` for the hypotheses: discretise each hypothesis exactly (a discrete-time model is
+/// its own sampled model) and let the bank's kind ([`crate::kinds::kind_of`]) design its observers
+/// at the bank's poles and the disturbance level `disturbance_scale` ([`crate::kinds::Kind::design`]:
+/// interval observers get the noise bound V = kσ of every output and either the constant box of the
+/// amplitude sums at that level or the harmonics' time-varying bounds ([`harmonic_bounds`]);
+/// Luenberger observers may feed the harmonics' known part forward; Kalman filters work on the
+/// augmented plant).
+///
+/// # Errors
+/// [`BankError`]: a kind no module implements, a kind or an additive fault this version runs only
+/// on one input and one output, a discretisation or an observer design that fails.
+///
+/// Complexity: `O(hypotheses · n³)` for the discretisation, plus the kind's design.
 pub fn design(
     plant: &Plant,
     bank: &Bank,
     hyps: &[Hypothesis],
     disturbance_scale: f64,
 ) -> Result<BankDesign, BankError> {
+    let Some(kind) = kind_of(bank) else {
+        return Err(BankError::Unsupported {
+            bank: bank.name.clone(),
+        });
+    };
+    design_with(kind, plant, bank, hyps, disturbance_scale)
+}
+
+/// [`design`] by a given kind rather than the registered kind of the bank's settings: the same
+/// checks, discretisation and offsets, the observers `kind` builds. For a kind of one's own
+/// ([`crate::kinds`]) before it is registered, or one that reads another kind's settings.
+///
+/// # Errors
+/// As [`design`].
+///
+/// Complexity: as [`design`].
+pub fn design_with(
+    kind: &dyn Kind,
+    plant: &Plant,
+    bank: &Bank,
+    hyps: &[Hypothesis],
+    disturbance_scale: f64,
+) -> Result<BankDesign, BankError> {
     let h = plant.simulation.sample_time;
-    let poles = bank.poles.clone();
-    let bound: DVector<f64> = DVector::from_iterator(
-        plant.m(),
-        plant.disturbances.iter().map(|d| d.bound() * disturbance_scale),
-    );
+    let several = |why: &str| BankError::SeveralChannels {
+        bank: bank.name.clone(),
+        why: format!(
+            "{why} (the plant has {} inputs and {} outputs)",
+            plant.p(),
+            plant.q()
+        ),
+    };
+    if !plant.is_siso() {
+        if let Some(why) = kind.refuse_channels(plant, bank) {
+            return Err(several(&why));
+        }
+        if let Some(hy) = hyps.iter().find(|h| {
+            h.offsets.input != 0.0 && h.lti.d.column(h.offsets.input_channel).iter().any(|&v| v != 0.0)
+        }) {
+            return Err(several(&format!(
+                "hypothesis {:?} biases an input that feeds the outputs directly (a non-zero column of D)",
+                hy.name
+            )));
+        }
+    }
     let mut models = Vec::new();
     for hy in hyps {
         let d = match plant.dt() {
-            // a discrete-time model is its own sampled model
             Some(_) => Discrete::from_discrete(&hy.lti.f, &hy.lti.g, &hy.lti.e, h),
             None => {
                 discretise(&hy.lti.f, &hy.lti.g, &hy.lti.e, h).map_err(|source| BankError::Discretise {
@@ -564,141 +535,14 @@ pub fn design(
         };
         models.push(d);
     }
-    let err = |hy: &Hypothesis| {
-        let (b, n) = (bank.name.clone(), hy.name.clone());
-        move |source| BankError::Design {
-            bank: b,
-            hypothesis: n,
-            source,
-        }
-    };
-    let harmonics = harmonic_bounds(plant, disturbance_scale);
-    let forcing = |hy: &Hypothesis| {
-        match plant.dt() {
-            Some(_) => HarmonicForcing::new_discrete(&hy.lti.e, h, &harmonics),
-            None => HarmonicForcing::new(&hy.lti.f, &hy.lti.e, h, &harmonics),
-        }
-        .map_err(err(hy))
-    };
-    let zero = DVector::zeros(plant.m());
-    // the noise bound of every output
-    let vs = DVector::from_iterator(plant.q(), plant.noise.iter().map(|n| n.bound()));
-    let several = |why: &str| BankError::SeveralChannels {
-        bank: bank.name.clone(),
-        why: format!(
-            "{why} (the plant has {} inputs and {} outputs)",
-            plant.p(),
-            plant.q()
-        ),
-    };
-    if !plant.is_siso() {
-        if matches!(bank.decision, Decision::TangInterval(_)) {
-            return Err(several(&format!(
-                "a {} bank takes one input and one output; for several, use a luenberger, interval or kalman bank",
-                bank.kind()
-            )));
-        }
-        if let Decision::Kalman(k) = &bank.decision
-            && !matches!(k.rule, KalmanRule::Posterior { .. })
-        {
-            return Err(several(
-                "a kalman bank's glr and tracks rules take one input and one output; with several, use rule = \"posterior\"",
-            ));
-        }
-        if let Some(hy) = hyps.iter().find(|h| {
-            h.offsets.input != 0.0 && h.lti.d.column(h.offsets.input_channel).iter().any(|&v| v != 0.0)
-        }) {
-            return Err(several(&format!(
-                "hypothesis {:?} biases an input that feeds the outputs directly (a non-zero column of D)",
-                hy.name
-            )));
-        }
-    }
-    let observers = match &bank.decision {
-        Decision::Luenberger(dec) => Observers::Luenberger(
-            hyps.iter()
-                .zip(&models)
-                .map(|(hy, m)| {
-                    let o = LuenbergerObserver::new(m, &hy.lti.h, &poles).map_err(err(hy))?;
-                    match dec.disturbance {
-                        PointDisturbance::None => Ok(o),
-                        PointDisturbance::FeedForward => o.with_forcing(&forcing(hy)?).map_err(err(hy)),
-                    }
-                })
-                .collect::<Result<_, _>>()?,
-        ),
-        Decision::Interval(dec) => Observers::Interval(
-            hyps.iter()
-                .zip(&models)
-                .map(|(hy, m)| match dec.disturbance {
-                    IntervalDisturbance::AmplitudeSum => IntervalObserver::with_noise_bounds(
-                        m,
-                        &hy.lti.h,
-                        &poles,
-                        &(-&bound),
-                        &bound,
-                        &vs,
-                        &IntervalOptions::default(),
-                    )
-                    .map_err(err(hy)),
-                    IntervalDisturbance::Harmonics => {
-                        let f = forcing(hy)?;
-                        IntervalObserver::with_noise_bounds(
-                            m,
-                            &hy.lti.h,
-                            &poles,
-                            &zero,
-                            &zero,
-                            &vs,
-                            &IntervalOptions::default(),
-                        )
-                        .and_then(|o| o.with_harmonics(&f))
-                        .map_err(err(hy))
-                    }
-                })
-                .collect::<Result<_, _>>()?,
-        ),
-        Decision::TangInterval(dec) => Observers::Tang(
-            hyps.iter()
-                .zip(&models)
-                .map(|(hy, m)| match dec.disturbance {
-                    IntervalDisturbance::AmplitudeSum => {
-                        TangObserver::new(m, &hy.lti.h_row(), &poles, &(-&bound), &bound, vs[0])
-                            .map_err(err(hy))
-                    }
-                    IntervalDisturbance::Harmonics => TangObserver::with_harmonics(
-                        m,
-                        &hy.lti.h_row(),
-                        &poles,
-                        &zero,
-                        &zero,
-                        &forcing(hy)?,
-                        vs[0],
-                        &TangOptions::default(),
-                    )
-                    .map_err(err(hy)),
-                })
-                .collect::<Result<_, _>>()?,
-        ),
-        Decision::Kalman(k) => {
-            let model = kalman_model(k);
-            let samples = (plant.simulation.duration / h).round() as usize + 1;
-            Observers::Kalman(
-                KalmanBank::design(plant, hyps, &model, disturbance_scale, samples).map_err(
-                    |(i, source)| BankError::Kalman {
-                        bank: bank.name.clone(),
-                        hypothesis: hyps[i].name.clone(),
-                        source,
-                    },
-                )?,
-            )
-        }
-        _ => {
-            return Err(BankError::Unsupported {
-                bank: bank.name.clone(),
-            });
-        }
-    };
+    let observers = kind.design(&DesignInput {
+        plant,
+        bank,
+        hyps,
+        models: &models,
+        disturbance_scale,
+    })?;
+    let poles = bank.poles.clone();
     Ok(BankDesign {
         bank: bank.clone(),
         poles,
@@ -814,21 +658,13 @@ pub(crate) fn decision_instants(decision: &Decision, h: f64, samples: usize) -> 
 
 /// Run a bank over a trajectory. `trace` keeps the per-sample outputs (for CSV).
 ///
-/// - Luenberger bank: every observer starts from the centre of the initial box; the residual of each is
-///   evaluated as its RMS over the last `window` seconds. At each decision instant after the guard:
-///   `smallest-residual` decides the hypothesis with the smallest RMS; `threshold` the unique hypothesis
-///   whose RMS is at most threshold·V (none or several: undetermined).
-/// - Interval bank: every observer starts from the initial box. A hypothesis is *rejected* when the
-///   measurement leaves its output envelope (widened by ±V). With `reinit = on-inconsistency` a rejected
-///   observer restarts at once from the hull of every observer's current bounds and the initial box
-///   (centred on that hull; this box is a heuristic, the guarantee holds between re-initialisations) and
-///   takes no part in decisions for `guard` seconds. With `reinit = from-consistent` (interacting
-///   observers), when exactly one hypothesis stays consistent the rejected ones restart from its box
-///   instead, with no guard; otherwise as `on-inconsistency`. Tang interval banks decide the same way. At each decision instant after the guard the decided
-///   state is the unique hypothesis neither rejected since the previous instant nor in its guard; none or
-///   several is undetermined.
+/// The measurements with the feed-through taken out (`y − D u`) go to the kind's run
+/// ([`BankObservers::run`]: [`crate::kinds::luenberger`], [`crate::kinds::interval`],
+/// [`crate::kinds::kalman`] document their rules); the trace's output envelopes are given back in
+/// y's terms.
 ///
-/// Complexity: O(samples · hypotheses · n²).
+/// Complexity: the kind's run, `O(samples · hypotheses · n²)` for every kind but Kalman
+/// (`O(samples · hypotheses · N²)` in the augmented dimension N), plus `O(samples · p q)`.
 pub fn run_bank(plant: &Plant, design: &BankDesign, traj: &Trajectory, trace: bool) -> BankRun {
     let d = &design.feedthrough;
     if d.iter().any(|&v| v != 0.0) {
@@ -857,7 +693,7 @@ pub fn run_bank(plant: &Plant, design: &BankDesign, traj: &Trajectory, trace: bo
 /// additive offsets (`(u, y)` itself when they are zero, so that banks without additive faults do
 /// exactly the arithmetic they always did).
 #[inline]
-fn seen(offsets: &[Offsets], i: usize, u: f64, y: f64) -> (f64, f64) {
+pub(crate) fn seen(offsets: &[Offsets], i: usize, u: f64, y: f64) -> (f64, f64) {
     match offsets.get(i) {
         Some(o) if !o.is_zero() => (u + o.input, y - o.output),
         _ => (u, y),
@@ -895,240 +731,24 @@ pub(crate) fn seen_channels(
     }
 }
 
-/// [`run_bank`] of a plant without feed-through (or of data with `D u` taken out).
+/// [`run_bank`] of a plant without feed-through (or of data with `D u` taken out): the kind's own
+/// run ([`BankObservers::run`]).
 pub(crate) fn run_bank_d0(plant: &Plant, design: &BankDesign, traj: &Trajectory, trace: bool) -> BankRun {
-    let h = plant.simulation.sample_time;
-    let samples = traj.t.len();
-    let (guard, every) = decision_instants(&design.bank.decision, h, samples);
-    let x_lo = DVector::from_vec(plant.initial.lo.clone());
-    let x_hi = DVector::from_vec(plant.initial.hi.clone());
-    let v = plant.noise[0].bound();
-    let (p, q) = (traj.inputs, traj.outputs);
-    let siso = p == 1 && q == 1;
-    // With several outputs the residuals are compared in units of their noise bounds.
-    let vs: Vec<f64> = plant.noise.iter().map(|n| n.bound()).collect();
-    let (mut ub, mut yb, mut rb) = (vec![0.0; p], vec![0.0; q], vec![0.0; q]);
-    let mut decisions = Vec::new();
-    let mut tr = trace.then(Trace::default);
-    match (&design.observers, &design.bank.decision) {
-        (Observers::Luenberger(obs), Decision::Luenberger(dec)) => {
-            let mut obs = obs.clone();
-            let centre = plant.initial.centre();
-            for o in &mut obs {
-                let _ = o.reset(&centre);
-            }
-            let w = ((dec.window / h).round() as usize).max(1);
-            let mut ring = vec![vec![0.0f64; w]; obs.len()];
-            let mut sum = vec![0.0f64; obs.len()];
-            let mut current = None;
-            for k in 0..samples {
-                if let Some(t) = tr.as_mut() {
-                    // x̂_k: the estimate before the step that takes in y_k.
-                    t.estimates
-                        .push(obs.iter().map(|o| o.estimate().clone()).collect());
-                }
-                let mut res = Vec::with_capacity(obs.len() * q);
-                for (i, o) in obs.iter_mut().enumerate() {
-                    let slot = k % w;
-                    let squared = if siso {
-                        let (u, y) = seen(&design.offsets, i, traj.u[k], traj.y[k]);
-                        let r = o.step(u, y).unwrap_or(f64::INFINITY);
-                        res.push(r);
-                        r * r
-                    } else {
-                        seen_channels(&design.offsets, i, (traj.u_at(k), traj.y_at(k)), &mut ub, &mut yb);
-                        if o.step_vec(&ub, &yb, &mut rb).is_err() {
-                            rb.fill(f64::INFINITY);
-                        }
-                        res.extend_from_slice(&rb);
-                        normalised_square(&rb, &vs)
-                    };
-                    sum[i] += squared - ring[i][slot];
-                    ring[i][slot] = squared;
-                }
-                if k >= guard && (k - guard) % every == 0 {
-                    let n = (k + 1).min(w) as f64;
-                    // one output: in its own units against V; several: in units of their bounds
-                    let v = if siso { v } else { 1.0 };
-                    let decided = luenberger_decision(&dec.rule, sum.iter().copied(), n, v);
-                    current = decided;
-                    decisions.push(DecisionRecord {
-                        k,
-                        decided,
-                        truth: traj.truth[k],
-                    });
-                }
-                if let Some(t) = tr.as_mut() {
-                    t.residuals.push(res);
-                    t.decision.push(current);
-                }
-            }
-            let undetermined = luenberger_undetermined(dec);
-            BankRun {
-                decisions,
-                undetermined,
-                trace: tr,
-            }
-        }
-        (Observers::Interval(obs), Decision::Interval(dec)) => run_interval(
-            obs,
-            &design.offsets,
-            dec,
-            traj,
-            (&x_lo, &x_hi),
-            (h, guard, every),
-            tr,
-        ),
-        (Observers::Tang(obs), Decision::TangInterval(dec)) => run_interval(
-            obs,
-            &design.offsets,
-            dec,
-            traj,
-            (&x_lo, &x_hi),
-            (h, guard, every),
-            tr,
-        ),
-        (Observers::Kalman(kb), Decision::Kalman(dec)) => {
-            let steps = |secs: f64| ((secs / h).round() as usize).max(1);
-            let (list, per_sample) = match dec.rule {
-                // several inputs or outputs: the predictors (the design allows only this rule)
-                KalmanRule::Posterior { switch_probability } if !kb.predictors.is_empty() => {
-                    run_posterior_channels(
-                        kb,
-                        (&traj.u, &traj.y),
-                        (p, q),
-                        design.tunable(switch_probability),
-                        (guard, every),
-                    )
-                }
-                KalmanRule::Tracks {
-                    penalty,
-                    grid,
-                    tracks,
-                    merge_after,
-                } => run_tracks(
-                    kb,
-                    &traj.u,
-                    &traj.y,
-                    &TrackSettings {
-                        penalty: design.tunable(penalty),
-                        grid: steps(grid),
-                        tracks,
-                        merge_after: steps(merge_after),
-                        guard,
-                        every,
-                    },
-                ),
-                KalmanRule::Glr {
-                    threshold,
-                    window,
-                    restart_every,
-                } => run_glr(
-                    kb,
-                    &traj.u,
-                    &traj.y,
-                    &GlrSettings {
-                        threshold: design.tunable(threshold),
-                        window: steps(window),
-                        restart_every: steps(restart_every),
-                        guard,
-                        every,
-                    },
-                ),
-                KalmanRule::Posterior { switch_probability } => run_posterior(
-                    kb,
-                    &traj.u,
-                    &traj.y,
-                    design.tunable(switch_probability),
-                    guard,
-                    every,
-                ),
-                _ => (Vec::new(), vec![None; samples]),
-            };
-            for (k, a) in list {
-                decisions.push(DecisionRecord {
-                    k,
-                    decided: Some(a),
-                    truth: traj.truth[k],
-                });
-            }
-            if let Some(t) = tr.as_mut() {
-                t.decision = per_sample;
-            }
-            BankRun {
-                decisions,
-                undetermined: Undetermined::Error,
-                trace: tr,
-            }
-        }
-        _ => BankRun {
-            decisions,
-            undetermined: Undetermined::Error,
-            trace: tr,
-        },
-    }
-}
-
-/// The squared residual of several outputs in units of their noise bounds, averaged over the
-/// outputs: `Σ_c (r_c / V_c)² / q` (a zero bound counts as 1). Its windowed RMS is then compared
-/// with `threshold` itself (V = 1 in [`luenberger_decision`]). O(q).
-fn normalised_square(r: &[f64], v: &[f64]) -> f64 {
-    let sum: f64 = r
-        .iter()
-        .zip(v)
-        .map(|(&rc, &vc)| {
-            let x = if vc > 0.0 { rc / vc } else { rc };
-            x * x
-        })
-        .sum();
-    sum / r.len().max(1) as f64
-}
-
-/// How a Luenberger bank's undetermined decisions count.
-pub(crate) fn luenberger_undetermined(dec: &dyndiag_plant::LuenbergerDecision) -> Undetermined {
-    match &dec.rule {
-        LuenbergerRule::Threshold { undetermined, .. } => *undetermined,
-        _ => Undetermined::Error,
-    }
-}
-
-/// A Luenberger bank's decision from the windowed sums of squared residuals of its hypotheses
-/// (`n` samples in the window, noise bound `v`): the RMS of each is `√(max(sum, 0) / n)`;
-/// `smallest-residual` decides the first hypothesis with the smallest RMS (by `total_cmp`),
-/// `threshold` the unique one with RMS ≤ threshold·V. O(hypotheses), no allocation.
-pub(crate) fn luenberger_decision(
-    rule: &LuenbergerRule,
-    sums: impl Iterator<Item = f64>,
-    n: f64,
-    v: f64,
-) -> Option<usize> {
-    let rms = sums.map(|s| (s.max(0.0) / n).sqrt());
-    match rule {
-        LuenbergerRule::SmallestResidual => {
-            rms.enumerate().min_by(|a, b| a.1.total_cmp(&b.1)).map(|(i, _)| i)
-        }
-        LuenbergerRule::Threshold { threshold, .. } => {
-            let mut quiet = rms.enumerate().filter(|&(_, r)| r <= threshold * v);
-            match (quiet.next(), quiet.next()) {
-                (Some((i, _)), None) => Some(i),
-                _ => None,
-            }
-        }
-        _ => None,
-    }
+    design.observers.run(plant, design, traj, trace)
 }
 
 /// Run a bank over a block of trajectories: for every `trajs[i]` exactly what
 /// [`run_bank`]`(plant, design, &trajs[i], false)` gives (decisions, tallies), bit for bit.
 ///
+/// Each kind decides how ([`BankObservers::run_block`]): on plants of one input and one output,
 /// Luenberger, interval and Tang interval banks run [`crate::batch::LANES`] trajectories at a time
 /// in lanes ([`crate::batch`]: the per-run arithmetic vectorised across runs; for the interval
 /// kinds every reinit policy, guard and harmonic setting) when the block's trajectories have one
 /// length and finite inputs and outputs (as every complete simulated run has). Kalman banks with
 /// the `posterior` rule advance the block's runs together, one column per run
-/// ([`run_posterior_runs`]), on the same condition; the `tracks` rule advances the histories of
-/// one run together within [`run_tracks`] in any case. Other blocks and the `glr` rule run one
-/// trajectory at a time.
+/// ([`crate::stochastic::run_posterior_runs`]), on the same condition; the `tracks` rule advances
+/// the histories of one run together within [`crate::stochastic::run_tracks`] in any case. Other
+/// blocks and the `glr` rule run one trajectory at a time.
 ///
 /// Complexity: O(trajectories · samples · hypotheses · n²), as many calls of [`run_bank`].
 pub fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) -> Vec<BankRun> {
@@ -1140,211 +760,16 @@ pub fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) 
     run_bank_block_d0(plant, design, trajs)
 }
 
-/// [`run_bank_block`] of a plant without feed-through.
+/// [`run_bank_block`] of a plant without feed-through: the kind's block
+/// ([`BankObservers::run_block`]), else one trajectory at a time.
 fn run_bank_block_d0(plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) -> Vec<BankRun> {
-    if !plant.is_siso() {
-        // several inputs or outputs: one run at a time (the lanes take one input and one output)
-        return trajs
-            .iter()
-            .map(|t| run_bank_d0(plant, design, t, false))
-            .collect();
-    }
-    if let (Observers::Kalman(kb), Decision::Kalman(dec)) = (&design.observers, &design.bank.decision)
-        && let KalmanRule::Posterior { switch_probability } = dec.rule
-        && let Some(first) = trajs.first()
-    {
-        let h = plant.simulation.sample_time;
-        let (guard, every) = decision_instants(&design.bank.decision, h, first.t.len());
-        let runs: Vec<(&[f64], &[f64])> = trajs.iter().map(|t| (&t.u[..], &t.y[..])).collect();
-        let consistent = trajs.iter().all(|t| t.truth.len() == t.y.len());
-        if consistent
-            && let Some(all) = run_posterior_runs(kb, &runs, design.tunable(switch_probability), guard, every)
-        {
-            return all
-                .into_iter()
-                .zip(trajs)
-                .map(|(list, traj)| BankRun {
-                    decisions: list
-                        .into_iter()
-                        .map(|(k, a)| DecisionRecord {
-                            k,
-                            decided: Some(a),
-                            truth: traj.truth[k],
-                        })
-                        .collect(),
-                    undetermined: Undetermined::Error,
-                    trace: None,
-                })
-                .collect();
-        }
-    }
-    crate::batch::run_bank_block(plant, design, trajs)
-}
-
-/// The box a rejected observer of an interval bank restarts from (`reinit` other than `never`,
-/// unless `from-consistent` applies): the hull of every observer's current bounds (components
-/// with a non-finite end left out; the initial box where none is finite), widened on each side by
-/// half the initial box `(x_lo, x_hi)`. A heuristic: the guarantee holds between
-/// re-initialisations. `O(observers · n)`.
-pub(crate) fn restart_box<'a>(
-    (x_lo, x_hi): (&DVector<f64>, &DVector<f64>),
-    bounds: impl Iterator<Item = (&'a [f64], &'a [f64])>,
-) -> (DVector<f64>, DVector<f64>) {
-    let n = x_lo.len();
-    let mut lo = DVector::from_element(n, f64::INFINITY);
-    let mut hi = DVector::from_element(n, f64::NEG_INFINITY);
-    for (l, u) in bounds {
-        for r in 0..n {
-            if l[r].is_finite() && u[r].is_finite() {
-                lo[r] = lo[r].min(l[r]);
-                hi[r] = hi[r].max(u[r]);
-            }
-        }
-    }
-    for r in 0..n {
-        let half = 0.5 * (x_hi[r] - x_lo[r]);
-        if !lo[r].is_finite() {
-            lo[r] = x_lo[r];
-            hi[r] = x_hi[r];
-        }
-        lo[r] -= half;
-        hi[r] += half;
-    }
-    (lo, hi)
-}
-
-/// An interval bank's decision from its candidates (hypotheses neither rejected since the previous
-/// instant nor in their guard, in order): `unique-consistent` decides the only one; none or several
-/// is undetermined. `O(1)`.
-pub(crate) fn interval_decision(
-    rule: &IntervalRule,
-    mut candidates: impl Iterator<Item = usize>,
-) -> Option<usize> {
-    match rule {
-        IntervalRule::UniqueConsistent => match (candidates.next(), candidates.next()) {
-            (Some(i), None) => Some(i),
-            _ => None,
-        },
-        _ => None,
-    }
-}
-
-/// The interval bank's decisions (see [`run_bank`]) for any bounding observer.
-fn run_interval<O: BoundingObserver + Clone>(
-    obs: &[O],
-    offsets: &[Offsets],
-    dec: &IntervalDecision,
-    traj: &Trajectory,
-    (x_lo, x_hi): (&DVector<f64>, &DVector<f64>),
-    (h, guard, every): (f64, usize, usize),
-    mut tr: Option<Trace>,
-) -> BankRun {
-    let samples = traj.t.len();
-    let mut decisions = Vec::new();
-    let mut obs = obs.to_vec();
-    for o in &mut obs {
-        let _ = o.reset(x_lo, x_hi);
-    }
-    let guard_len = (dec.reinit_guard / h).round() as usize;
-    let (p, q) = (traj.inputs, traj.outputs);
-    let siso = p == 1 && q == 1;
-    let (mut ub, mut yb) = (vec![0.0; p], vec![0.0; q]);
-    let (mut ylo, mut yhi) = (vec![0.0; q], vec![0.0; q]);
-    let mut rejected = vec![false; obs.len()];
-    let mut guarded_until = vec![0usize; obs.len()];
-    let mut current = None;
-    for k in 0..samples {
-        if let Some(t) = tr.as_mut() {
-            // The bounds of x_k and the envelope y_k is tested against: before the step.
-            t.bounds.push(
-                obs.iter()
-                    .map(|o| (o.bounds().0.clone(), o.bounds().1.clone()))
-                    .collect(),
-            );
-            let mut env = if siso {
-                obs.iter().map(|o| o.output_bounds()).collect::<Vec<_>>()
-            } else {
-                // hypothesis after hypothesis, output after output
-                let mut env = Vec::with_capacity(obs.len() * q);
-                for o in &obs {
-                    o.output_bounds_vec(&mut ylo, &mut yhi);
-                    env.extend(ylo.iter().copied().zip(yhi.iter().copied()));
-                }
-                env
-            };
-            // In the measurement's terms: an observer of a sensor bias b tests y − b.
-            for (i, o) in offsets.iter().enumerate().filter(|(_, o)| o.output != 0.0) {
-                if let Some((lo, hi)) = env.get_mut(i * q + o.output_channel) {
-                    *lo += o.output;
-                    *hi += o.output;
-                }
-            }
-            t.envelopes.push(env);
-        }
-        let mut cons = Vec::with_capacity(obs.len());
-        for (i, o) in obs.iter_mut().enumerate() {
-            let ok = if siso {
-                let (u_i, y_i) = seen(offsets, i, traj.u[k], traj.y[k]);
-                o.step(u_i, y_i).map(|c| c.consistent).unwrap_or(false)
-            } else {
-                seen_channels(offsets, i, (traj.u_at(k), traj.y_at(k)), &mut ub, &mut yb);
-                o.step_vec(&ub, &yb, &mut ylo, &mut yhi).unwrap_or(false)
-            };
-            cons.push(ok);
-            if !ok {
-                rejected[i] = true;
-            }
-        }
-        let consistent: Vec<usize> = (0..obs.len()).filter(|&i| cons[i]).collect();
-        if dec.reinit == Reinit::FromConsistent && consistent.len() == 1 && consistent.len() < obs.len() {
-            // Interaction: the rejected hypotheses restart from the one consistent hypothesis's box,
-            // which contains the state if that hypothesis is true; no guard (the box is as tight).
-            let (l, u) = obs[consistent[0]].bounds();
-            let (l, u) = (l.clone(), u.clone());
-            for (i, o) in obs.iter_mut().enumerate() {
-                if !cons[i] {
-                    let _ = o.reset(&l, &u);
-                    guarded_until[i] = k + guard_len;
-                }
-            }
-        } else if dec.reinit != Reinit::Never && cons.iter().any(|c| !c) {
-            let (lo, hi) = restart_box(
-                (x_lo, x_hi),
-                obs.iter()
-                    .map(|o| (o.bounds().0.as_slice(), o.bounds().1.as_slice())),
-            );
-            for (i, o) in obs.iter_mut().enumerate() {
-                if !cons[i] {
-                    let _ = o.reset(&lo, &hi);
-                    guarded_until[i] = k + guard_len;
-                }
-            }
-        }
-        if k >= guard && (k - guard) % every == 0 {
-            let decided = interval_decision(
-                &dec.rule,
-                (0..obs.len()).filter(|&i| !rejected[i] && k >= guarded_until[i]),
-            );
-            current = decided;
-            decisions.push(DecisionRecord {
-                k,
-                decided,
-                truth: traj.truth[k],
-            });
-            // A rejection lasts until the next instant, unless nothing re-initialises the observer:
-            // then its bounds are no longer guaranteed and the hypothesis stays rejected.
-            if dec.reinit != Reinit::Never {
-                rejected.iter_mut().for_each(|r| *r = false);
-            }
-        }
-        if let Some(t) = tr.as_mut() {
-            t.consistent.push(cons);
-            t.decision.push(current);
-        }
-    }
-    BankRun {
-        decisions,
-        undetermined: dec.undetermined,
-        trace: tr,
-    }
+    design
+        .observers
+        .run_block(plant, design, trajs)
+        .unwrap_or_else(|| {
+            trajs
+                .iter()
+                .map(|t| run_bank_d0(plant, design, t, false))
+                .collect()
+        })
 }

@@ -38,17 +38,18 @@
 //! # Extending to other banks
 //! A kind of bank runs in lanes by implementing [`BankLanes`] (advance every lane by one sample,
 //! decide for one lane); [`run_lanes`] drives it over a block of trajectories and records the
-//! decisions exactly as [`crate::bank::run_bank`] does, and [`crate::bank::run_bank_block`]
-//! dispatches to it. Luenberger banks (here), interval and Tang interval banks
+//! decisions exactly as [`crate::bank::run_bank`] does, and the kind's
+//! [`crate::kinds::BankObservers::run_block`] calls it. Luenberger banks (here), interval and Tang interval banks
 //! (`crate::batch_interval`: each observer's step is the observer's own, generic over one run or
 //! four — `dyndiag_observers::IntervalLanes`, `TangLanes` — with every reinit policy, guard and
 //! harmonic setting) run in lanes; Kalman banks run one trajectory at a time.
 
 use dyndiag_observers::{HarmonicForcing, LuenbergerObserver, PointObserver};
-use dyndiag_plant::{Decision, LuenbergerDecision, LuenbergerRule, Plant, Undetermined};
+use dyndiag_plant::{LuenbergerDecision, LuenbergerRule, Plant, Undetermined};
 use wide::{CmpGe, CmpGt, CmpLe, CmpLt, f64x4};
 
-use crate::bank::{BankDesign, BankRun, DecisionRecord, Observers, luenberger_decision, run_bank_d0};
+use crate::bank::{BankDesign, BankRun, DecisionRecord, run_bank_d0};
+use crate::kinds::luenberger::{luenberger_decision, luenberger_undetermined};
 use crate::rng::{Rng, normals_ahead};
 use crate::scenario::{
     Divergence, MAX_STATE_MAGNITUDE, NoiseSteps, Offsets, RunSettings, RunStart, Simulator, Trajectory,
@@ -592,54 +593,56 @@ pub fn run_lanes<K: BankLanes>(
     )
 }
 
-/// Run a bank over a block of trajectories: for every `trajs[i]` the result of
-/// `run_bank(plant, design, &trajs[i], false)`, bit for bit. Luenberger, interval and Tang
-/// interval banks run [`LANES`] trajectories at a time when the block's trajectories have one
-/// length and finite inputs and outputs; anything else runs one trajectory at a time.
-///
-/// Complexity: as [`run_bank`] for each trajectory, with the per-lane arithmetic vectorised.
-pub(crate) fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) -> Vec<BankRun> {
+/// Whether a block of trajectories can run in lanes: a plant of one input and one output, at least
+/// one trajectory, all of one length, each with an input, a measurement and a true state per
+/// sample.
+pub(crate) fn lanes_fit(plant: &Plant, trajs: &[Trajectory]) -> bool {
     let one_length = trajs.windows(2).all(|w| w[0].t.len() == w[1].t.len());
     let consistent = trajs.iter().all(|t| {
         let k = t.t.len();
         t.u.len() == k && t.y.len() == k && t.truth.len() == k
     });
-    match (&design.observers, &design.bank.decision) {
-        (Observers::Luenberger(obs), Decision::Luenberger(dec))
-            if !trajs.is_empty()
-                && one_length
-                && consistent
-                && matches!(
-                    dec.rule,
-                    LuenbergerRule::SmallestResidual | LuenbergerRule::Threshold { .. }
-                ) =>
-        {
-            let h = plant.simulation.sample_time;
-            let instants = crate::bank::decision_instants(&design.bank.decision, h, trajs[0].t.len());
-            let undetermined = crate::bank::luenberger_undetermined(dec);
-            let mut out = Vec::with_capacity(trajs.len());
-            for chunk in trajs.chunks(LANES) {
-                // A short block is filled with its first trajectory, whose results are dropped.
-                let lanes: [&Trajectory; LANES] =
-                    std::array::from_fn(|l| &chunk[if l < chunk.len() { l } else { 0 }]);
-                match by_dim!(
-                    plant.n(),
-                    luenberger_lanes(plant, (obs, &design.offsets), dec, &lanes, instants, undetermined)
-                ) {
-                    Some(runs) => out.extend(runs.into_iter().take(chunk.len())),
-                    None => out.extend(chunk.iter().map(|t| run_bank_d0(plant, design, t, false))),
-                }
-            }
-            out
-        }
-        (Observers::Interval(_) | Observers::Tang(_), _) if !trajs.is_empty() && one_length && consistent => {
-            crate::batch_interval::run_interval_block(plant, design, trajs)
-        }
-        _ => trajs
-            .iter()
-            .map(|t| run_bank_d0(plant, design, t, false))
-            .collect(),
+    plant.is_siso() && !trajs.is_empty() && one_length && consistent
+}
+
+/// A Luenberger bank over a block of trajectories in lanes: for every `trajs[i]` the result of
+/// `run_bank(plant, design, &trajs[i], false)`, bit for bit, when [`lanes_fit`] and the rule is
+/// `smallest-residual` or `threshold` (`None` otherwise); a chunk of [`LANES`] that the lanes
+/// refuse (a non-finite sample) runs one trajectory at a time.
+///
+/// Complexity: as [`crate::bank::run_bank`] for each trajectory, with the per-lane arithmetic
+/// vectorised.
+pub(crate) fn luenberger_block(
+    plant: &Plant,
+    design: &BankDesign,
+    (obs, dec): (&[LuenbergerObserver], &LuenbergerDecision),
+    trajs: &[Trajectory],
+) -> Option<Vec<BankRun>> {
+    if !lanes_fit(plant, trajs)
+        || !matches!(
+            dec.rule,
+            LuenbergerRule::SmallestResidual | LuenbergerRule::Threshold { .. }
+        )
+    {
+        return None;
     }
+    let h = plant.simulation.sample_time;
+    let instants = crate::bank::decision_instants(&design.bank.decision, h, trajs[0].t.len());
+    let undetermined = luenberger_undetermined(dec);
+    let mut out = Vec::with_capacity(trajs.len());
+    for chunk in trajs.chunks(LANES) {
+        // A short block is filled with its first trajectory, whose results are dropped.
+        let lanes: [&Trajectory; LANES] =
+            std::array::from_fn(|l| &chunk[if l < chunk.len() { l } else { 0 }]);
+        match by_dim!(
+            plant.n(),
+            luenberger_lanes(plant, (obs, &design.offsets), dec, &lanes, instants, undetermined)
+        ) {
+            Some(runs) => out.extend(runs.into_iter().take(chunk.len())),
+            None => out.extend(chunk.iter().map(|t| run_bank_d0(plant, design, t, false))),
+        }
+    }
+    Some(out)
 }
 
 /// The Luenberger bank in lanes for state dimension `N` (0: runtime).

@@ -15,16 +15,17 @@
 //! samples the scalar observers refuse) run one trajectory at a time, as for the Luenberger bank.
 //! Every reinit policy, guard, rule, harmonic setting and state dimension runs in lanes.
 
-use dyndiag_observers::{BoundingLanes, BoundingObserver, IntervalLanes, TangLanes};
-use dyndiag_plant::{Decision, IntervalDecision, Plant, Reinit};
+use dyndiag_observers::{
+    BoundingLanes, BoundingObserver, IntervalLanes, IntervalObserver, TangLanes, TangObserver,
+};
+use dyndiag_plant::{IntervalDecision, Plant, Reinit};
 use nalgebra::DVector;
 use wide::f64x4;
 
-use crate::bank::{
-    BankDesign, BankRun, Observers, decision_instants, interval_decision, restart_box, run_bank_d0,
-};
-use crate::batch::lane_offsets;
+use crate::bank::{BankDesign, BankRun, decision_instants, run_bank_d0};
 use crate::batch::{BankLanes, LANES, run_lanes};
+use crate::batch::{lane_offsets, lanes_fit};
+use crate::kinds::interval::{interval_decision, restart_box};
 use crate::scenario::{Offsets, Trajectory};
 
 /// An interval bank (one bounding observer per hypothesis) over [`LANES`] lanes.
@@ -164,39 +165,60 @@ impl<L: BoundingLanes> BankLanes for IntervalBankLanes<L> {
     }
 }
 
-/// An interval or Tang interval bank over a block of trajectories of one length (checked by the
-/// caller), [`LANES`] at a time: for every `trajs[i]` the result of
-/// `run_bank(plant, design, &trajs[i], false)`, bit for bit. A block of lanes with a non-finite
-/// input or measurement, or a design whose observers do not match its decision, runs one trajectory
-/// at a time.
+/// An interval bank over a block of trajectories, [`LANES`] at a time: for every `trajs[i]` the
+/// result of `run_bank(plant, design, &trajs[i], false)`, bit for bit, when
+/// [`crate::batch::lanes_fit`] (`None` otherwise). A chunk of lanes with a non-finite input or
+/// measurement runs one trajectory at a time.
 ///
 /// Complexity: `O(trajectories · samples · hypotheses · n²)` as the scalar path, with the
 /// per-lane arithmetic vectorised (the Tang observer's stored sums gathered per lane); the
 /// re-initialisations are scalar, `O(hypotheses · n²)` per lane that has one.
-pub(crate) fn run_interval_block(plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) -> Vec<BankRun> {
+pub(crate) fn interval_block(
+    plant: &Plant,
+    design: &BankDesign,
+    (obs, dec): (&[IntervalObserver], &IntervalDecision),
+    trajs: &[Trajectory],
+) -> Option<Vec<BankRun>> {
+    block(plant, design, trajs, |lanes, instants| {
+        IntervalBankLanes::new(plant, (obs, &design.offsets), dec, IntervalLanes::new)
+            .and_then(|mut bank| run_lanes(&mut bank, lanes, instants, dec.undetermined))
+    })
+}
+
+/// [`interval_block`] of a Tang interval bank ([`TangLanes`]).
+pub(crate) fn tang_block(
+    plant: &Plant,
+    design: &BankDesign,
+    (obs, dec): (&[TangObserver], &IntervalDecision),
+    trajs: &[Trajectory],
+) -> Option<Vec<BankRun>> {
+    block(plant, design, trajs, |lanes, instants| {
+        IntervalBankLanes::new(plant, (obs, &design.offsets), dec, |o| Some(TangLanes::new(o)))
+            .and_then(|mut bank| run_lanes(&mut bank, lanes, instants, dec.undetermined))
+    })
+}
+
+/// The block's chunks of [`LANES`] through `lanes` (a chunk it refuses one trajectory at a time).
+fn block(
+    plant: &Plant,
+    design: &BankDesign,
+    trajs: &[Trajectory],
+    mut lanes: impl FnMut(&[&Trajectory; LANES], (usize, usize)) -> Option<Vec<BankRun>>,
+) -> Option<Vec<BankRun>> {
+    if !lanes_fit(plant, trajs) {
+        return None;
+    }
     let h = plant.simulation.sample_time;
-    let samples = trajs.first().map_or(0, |t| t.t.len());
-    let instants = decision_instants(&design.bank.decision, h, samples);
+    let instants = decision_instants(&design.bank.decision, h, trajs[0].t.len());
     let mut out = Vec::with_capacity(trajs.len());
     for chunk in trajs.chunks(LANES) {
         // A short block is filled with its first trajectory, whose results are dropped.
-        let lanes: [&Trajectory; LANES] =
+        let chunk_lanes: [&Trajectory; LANES] =
             std::array::from_fn(|l| &chunk[if l < chunk.len() { l } else { 0 }]);
-        let runs = match (&design.observers, &design.bank.decision) {
-            (Observers::Interval(obs), Decision::Interval(dec)) => {
-                IntervalBankLanes::new(plant, (obs, &design.offsets), dec, IntervalLanes::new)
-                    .and_then(|mut bank| run_lanes(&mut bank, &lanes, instants, dec.undetermined))
-            }
-            (Observers::Tang(obs), Decision::TangInterval(dec)) => {
-                IntervalBankLanes::new(plant, (obs, &design.offsets), dec, |o| Some(TangLanes::new(o)))
-                    .and_then(|mut bank| run_lanes(&mut bank, &lanes, instants, dec.undetermined))
-            }
-            _ => None,
-        };
-        match runs {
+        match lanes(&chunk_lanes, instants) {
             Some(runs) => out.extend(runs.into_iter().take(chunk.len())),
             None => out.extend(chunk.iter().map(|t| run_bank_d0(plant, design, t, false))),
         }
     }
-    out
+    Some(out)
 }

@@ -17,6 +17,7 @@
 pub mod bank;
 pub mod batch;
 mod batch_interval;
+pub mod kinds;
 pub mod outlook;
 pub mod replay;
 pub mod rng;

@@ -41,10 +41,11 @@
 //!
 //! [`SteadyState::outputs`]: dyndiag_observers::SteadyState::outputs
 
-use dyndiag_plant::{BankKind, Plant};
+use dyndiag_plant::Plant;
 use nalgebra::{DMatrix, DVector, RowDVector};
 
-use crate::bank::{BankDesign, Observers, design};
+use crate::bank::{BankDesign, design};
+use crate::kinds::kind_of;
 use crate::rng::Rng;
 use crate::scenario::{Hypothesis, RunSettings, Simulator, hypotheses};
 
@@ -321,15 +322,9 @@ pub struct BankOutlook {
 }
 
 /// The gain of hypothesis `j`'s point filter in a bank, by its columns (one per output; `None` for
-/// Kalman banks).
+/// kinds without a constant gain: Kalman banks).
 fn gain_of(d: &BankDesign, j: usize) -> Option<Vec<DVector<f64>>> {
-    let columns = |g: &DMatrix<f64>| g.column_iter().map(|c| c.into_owned()).collect();
-    match &d.observers {
-        Observers::Luenberger(o) => Some(columns(o[j].gain())),
-        Observers::Interval(o) => Some(columns(o[j].gain())),
-        Observers::Tang(o) => Some(vec![o[j].gain().clone()]),
-        Observers::Kalman(_) => None,
-    }
+    d.observers.point_gain(j)
 }
 
 /// The outlook of every bank of `plant` over `faults` × `levels` (the grid of a campaign), for any
@@ -385,7 +380,7 @@ pub fn outlook(plant: &Plant, faults: &[f64], levels: &[f64]) -> Result<Vec<Bank
         for &level in levels {
             let nuisance_run = nuisance(plant, &hyps, level);
             for (bank, o) in plant.banks.iter().zip(&mut out) {
-                if bank.kind() == BankKind::Kalman {
+                if !kind_of(bank).is_some_and(|k| k.in_outlook()) {
                     // not assessed: no design needed (a Kalman design is O(N³) in the augmented state)
                     o.cells.push(CellOutlook {
                         fault_size: size,
@@ -503,35 +498,18 @@ fn pairs(
         };
         let f = &models[j];
         // the half-width of every output's envelope, and the one reported
-        let (half_widths, half_width) = match &d.observers {
-            Observers::Interval(o) => {
-                let ss = o[j].steady_state();
-                (
-                    Some(ss.outputs.iter().map(|w| 0.5 * w).collect::<Vec<f64>>()),
-                    Some(0.5 * ss.y),
-                )
-            }
-            Observers::Tang(o) => {
-                let y = o[j].steady_state().y;
-                (Some(vec![y]), Some(y))
-            }
-            _ => (None, None),
+        let (half_widths, half_width) = match d.observers.steady_half_widths(j) {
+            Some((each, widest)) => (Some(each), Some(widest)),
+            None => (None, None),
         };
-        let nuisance_rms = match &d.observers {
-            Observers::Luenberger(_) => {
-                let w = match &d.bank.decision {
-                    dyndiag_plant::Decision::Luenberger(dec) => ((dec.window / step).round() as usize).max(1),
-                    _ => 1,
-                };
-                // the nuisance in the data (the run minus the nominal clean response) through j's filter
-                let clean = &outputs[0];
-                let y: Vec<f64> = nuisance_y.iter().zip(clean).map(|(a, b)| a - b).collect();
-                let zero = vec![0.0; y.len() / q * p];
-                let r = residuals(f, &l, &DVector::zeros(f.a.nrows()), &zero, &y);
-                Some((w, windowed_rms(&squares(&r, bounds), w, guard, every)))
-            }
-            _ => None,
-        };
+        let nuisance_rms = d.observers.residual_window(step).map(|w| {
+            // the nuisance in the data (the run minus the nominal clean response) through j's filter
+            let clean = &outputs[0];
+            let y: Vec<f64> = nuisance_y.iter().zip(clean).map(|(a, b)| a - b).collect();
+            let zero = vec![0.0; y.len() / q * p];
+            let r = residuals(f, &l, &DVector::zeros(f.a.nrows()), &zero, &y);
+            (w, windowed_rms(&squares(&r, bounds), w, guard, every))
+        });
         for (i, y_i) in outputs.iter().enumerate() {
             if i == j {
                 continue;

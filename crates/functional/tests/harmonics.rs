@@ -1,7 +1,8 @@
 //! Banks given the plant's harmonics (`disturbance = "harmonics"` / `"feed-forward"`) on the
 //! paper-regime gravimeter, and the re-initialisation settings of interval banks.
 
-use dyndiag_functional::bank::{BankRun, Observers, design, run_bank};
+use dyndiag_functional::bank::{BankRun, design, run_bank};
+use dyndiag_functional::kinds::interval::{IntervalObservers, TangObservers};
 use dyndiag_functional::rng::Rng;
 use dyndiag_functional::scenario::{RunSettings, Simulator, Trajectory, hypotheses};
 use dyndiag_observers::BoundingObserver;
@@ -88,10 +89,12 @@ fn harmonic_interval_banks_contain_the_true_state() {
                     &mut Rng::new(seed),
                 );
                 let what = format!("bank {}, scale {scale}, seed {seed}", b.name);
-                match &d.observers {
-                    Observers::Interval(obs) => check_nominal_contains(obs, &p, &traj, &what),
-                    Observers::Tang(obs) => check_nominal_contains(obs, &p, &traj, &what),
-                    _ => unreachable!(),
+                if let Some(o) = d.observers.downcast_ref::<IntervalObservers>() {
+                    check_nominal_contains(&o.observers, &p, &traj, &what);
+                } else if let Some(o) = d.observers.downcast_ref::<TangObservers>() {
+                    check_nominal_contains(&o.observers, &p, &traj, &what);
+                } else {
+                    panic!("{what}: not an interval bank");
                 }
             }
         }

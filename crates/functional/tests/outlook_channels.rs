@@ -6,7 +6,9 @@
 
 mod family;
 
-use dyndiag_functional::bank::{Observers, design, run_bank};
+use dyndiag_functional::bank::{design, run_bank};
+use dyndiag_functional::kinds::interval::IntervalObservers;
+use dyndiag_functional::kinds::luenberger::LuenbergerObservers;
 use dyndiag_functional::outlook::{PairOutlook, distinguishable, distinguishable_channels, outlook};
 use dyndiag_functional::rng::Rng;
 use dyndiag_functional::scenario::{RunSettings, Simulator, hypotheses};
@@ -239,7 +241,9 @@ fn on_a_generated_family_the_verdicts_follow_the_structure() {
                 let bank = plant.banks.iter().find(|x| x.name == b.bank).unwrap();
                 let hyps = hypotheses(&plant, Some(1.0)).unwrap();
                 let design = design(&plant, bank, &hyps, 0.5).unwrap();
-                let Observers::Interval(obs) = &design.observers else {
+                let Some(IntervalObservers { observers: obs, .. }) =
+                    design.observers.downcast_ref::<IntervalObservers>()
+                else {
                     panic!("an interval bank");
                 };
                 for p in &c.pairs {
@@ -288,9 +292,10 @@ fn on_clean_runs_of_the_family_the_signature_is_the_banks_residual() {
                     // the residual of every output of j's point filter: y − H x̂ (Luenberger), y
                     // minus the envelope's middle (interval: its centre is a point filter; the
                     // trace's envelope is in the measurement's terms, j's sensor offset included)
-                    let r = |k: usize, c: usize| match &d.observers {
-                        Observers::Luenberger(_) => tr.residuals[k][j * q + c],
-                        _ => {
+                    let luenberger = d.observers.downcast_ref::<LuenbergerObservers>().is_some();
+                    let r = |k: usize, c: usize| match luenberger {
+                        true => tr.residuals[k][j * q + c],
+                        false => {
                             let (lo, hi) = tr.envelopes[k][j * q + c];
                             traj.y_at(k)[c] - 0.5 * (lo + hi)
                         }
@@ -308,7 +313,9 @@ fn on_clean_runs_of_the_family_the_signature_is_the_banks_residual() {
                         hyps[j].name,
                         p.peak
                     );
-                    if let Observers::Interval(obs) = &d.observers {
+                    if let Some(IntervalObservers { observers: obs, .. }) =
+                        d.observers.downcast_ref::<IntervalObservers>()
+                    {
                         let hw: Vec<f64> = obs[j].steady_state().outputs.iter().map(|w| 0.5 * w).collect();
                         let outside = (guard..n)
                             .filter(|&k| (0..q).any(|c| r(k, c).abs() > hw[c] + 1e-9))

@@ -6,7 +6,8 @@
 //! Likewise the posterior decision with several runs advanced together (`run_posterior_runs`, and
 //! `run_bank_block` on the example's `mmae` bank) against `run_posterior` one run at a time.
 
-use dyndiag_functional::bank::{Observers, design, run_bank, run_bank_block};
+use dyndiag_functional::bank::{design, run_bank, run_bank_block};
+use dyndiag_functional::kinds::kalman::KalmanObservers;
 use dyndiag_functional::rng::Rng;
 use dyndiag_functional::scenario::{RunSettings, Simulator, hypotheses};
 use dyndiag_functional::stochastic::{
@@ -74,7 +75,8 @@ fn tracks_together_decide_as_one_filter_per_track_on_the_gravimeter() {
         };
         for b in &plant.banks {
             let d = design(&plant, b, &hyps, 1.0).unwrap();
-            let Observers::Kalman(kb) = &d.observers else {
+            let Some(KalmanObservers { kalman: kb, .. }) = d.observers.downcast_ref::<KalmanObservers>()
+            else {
                 continue;
             };
             kalman_banks += 1;
@@ -154,7 +156,7 @@ fn runs_together_decide_as_one_run_at_a_time_for_the_posterior() {
     let mut banks = 0;
     for b in &plant.banks {
         let d = design(&plant, b, &hyps, 1.0).unwrap();
-        let Observers::Kalman(kb) = &d.observers else {
+        let Some(KalmanObservers { kalman: kb, .. }) = d.observers.downcast_ref::<KalmanObservers>() else {
             continue;
         };
         banks += 1;

@@ -212,6 +212,13 @@ impl KalmanPredictor {
         &l * l.transpose()
     }
 
+    /// The steady-state innovation covariance `S = C P Cᵀ + R` (q × q), the one every step after
+    /// the schedule has.
+    pub fn innovation_covariance_steady(&self) -> DMatrix<f64> {
+        let l = self.steady.s.l();
+        &l * l.transpose()
+    }
+
     fn gain_at(&self, k: usize) -> &Gain {
         self.schedule.get(k).unwrap_or(&self.steady)
     }
