@@ -37,28 +37,28 @@ enum {
 
 /* Create a core from a module image (the words are copied). On error returns NULL and, if `error` is
  * not NULL, stores the error code there. */
-dd_core *dd_core_new(const uint64_t *image, size_t len, int *error);
+dd_core *dd_core_new(const uint64_t *image, size_t len, int32_t *error);
 
 /* Free a core (NULL is allowed). */
 void dd_core_free(dd_core *core);
 
 /* Numbers of in-edges and out-edges, and slots of one of them (negative error code if out of range). */
-long dd_core_ins(const dd_core *core);
-long dd_core_outs(const dd_core *core);
-long dd_core_in_slots(const dd_core *core, size_t in_edge);
-long dd_core_out_slots(const dd_core *core, size_t out_edge);
+int64_t dd_core_ins(const dd_core *core);
+int64_t dd_core_outs(const dd_core *core);
+int64_t dd_core_in_slots(const dd_core *core, size_t in_edge);
+int64_t dd_core_out_slots(const dd_core *core, size_t out_edge);
 
 /* A message arrived on `in_edge` with `n` test words and reset markers (0 or 1 each). */
-int dd_core_receive(dd_core *core, size_t in_edge, const uint64_t *words, const uint8_t *resets, size_t n);
+int32_t dd_core_receive(dd_core *core, size_t in_edge, const uint64_t *words, const uint8_t *resets, size_t n);
 
 /* The `n` test words and reset markers to attach to a message on `out_edge`. */
-int dd_core_send(dd_core *core, size_t out_edge, uint64_t *words, uint8_t *resets, size_t n);
+int32_t dd_core_send(dd_core *core, size_t out_edge, uint64_t *words, uint8_t *resets, size_t n);
 
 /* Zero every link state. */
-int dd_core_clear(dd_core *core);
+int32_t dd_core_clear(dd_core *core);
 
 /* A short English description of an error code. */
-const char *dd_strerror(int code);
+const char *dd_strerror(int32_t code);
 
 #ifdef __cplusplus
 }

@@ -1,5 +1,6 @@
 /* Reads a module image and a script of exchanges, drives the core through the C API, and prints every
  * word and marker it is asked to send. Used by tests/c_api.rs, which compares with the Rust core. */
+#include <inttypes.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include "dyndiag.h"
@@ -22,7 +23,7 @@ int main(int argc, char **argv) {
     size_t len = 0;
     uint64_t *image = read_words(argv[1], &len);
     if (!image) { fprintf(stderr, "cannot read image\n"); return 2; }
-    int err = 0;
+    int32_t err = 0;
     dd_core *core = dd_core_new(image, len, &err);
     free(image);
     if (!core) { fprintf(stderr, "dd_core_new: %s\n", dd_strerror(err)); return 3; }
@@ -32,7 +33,7 @@ int main(int argc, char **argv) {
     uint64_t junk[2] = {1, 2};
     if (dd_core_new(junk, 2, &err) != NULL || err != DD_ERR_IMAGE) return 4;
     if (dd_core_new(NULL, 0, &err) != NULL || err != DD_ERR_NULL) return 4;
-    printf("ins %ld outs %ld\n", dd_core_ins(core), dd_core_outs(core));
+    printf("ins %" PRId64 " outs %" PRId64 "\n", dd_core_ins(core), dd_core_outs(core));
     FILE *s = fopen(argv[2], "r");
     if (!s) return 2;
     char op;
@@ -47,10 +48,10 @@ int main(int argc, char **argv) {
                 if (fscanf(s, " %llu %u", &w, &r) != 2) return 5;
                 words[k] = (uint64_t)w; resets[k] = (uint8_t)r;
             }
-            int rc = dd_core_receive(core, e, words, resets, n);
+            int32_t rc = dd_core_receive(core, e, words, resets, n);
             if (rc != DD_OK) { fprintf(stderr, "receive: %s\n", dd_strerror(rc)); return 6; }
         } else {
-            int rc = dd_core_send(core, e, words, resets, n);
+            int32_t rc = dd_core_send(core, e, words, resets, n);
             if (rc != DD_OK) { fprintf(stderr, "send: %s\n", dd_strerror(rc)); return 6; }
             printf("send %lu", e);
             for (unsigned long k = 0; k < n; k++) printf(" %llu:%u", (unsigned long long)words[k], resets[k]);
