@@ -9,23 +9,22 @@ use dyndiag_graph::generate::SplitMix64;
 use dyndiag_parallel::chain::WordDims;
 use dyndiag_parallel::synth::{SynthOptions, synthesize};
 
-/// The static library, built for this test's profile if `cargo test` has not built it (it builds only
-/// what the tests link, the `rlib`).
+/// The static library, brought up to date for this test's profile: `cargo test` builds only what the
+/// tests link, the `rlib`, so a `.a` left by an earlier build may predate the source. Cargo makes this
+/// a no-op when it is fresh.
 fn static_lib() -> PathBuf {
     let exe = std::env::current_exe().unwrap();
     let profile_dir = exe.parent().and_then(|p| p.parent()).unwrap().to_path_buf();
     let lib = profile_dir.join("libdyndiag_embed_c.a");
-    if !lib.exists() {
-        let target = profile_dir.parent().unwrap();
-        let mut cmd = Command::new(env!("CARGO"));
-        cmd.args(["build", "-p", "dyndiag-embed-c", "--lib"])
-            .env("CARGO_TARGET_DIR", target);
-        if profile_dir.file_name().is_some_and(|n| n == "release") {
-            cmd.arg("--release");
-        }
-        let status = cmd.status().expect("cargo runs");
-        assert!(status.success(), "building the static library");
+    let target = profile_dir.parent().unwrap();
+    let mut cmd = Command::new(env!("CARGO"));
+    cmd.args(["build", "-p", "dyndiag-embed-c", "--lib"])
+        .env("CARGO_TARGET_DIR", target);
+    if profile_dir.file_name().is_some_and(|n| n == "release") {
+        cmd.arg("--release");
     }
+    let status = cmd.status().expect("cargo runs");
+    assert!(status.success(), "building the static library");
     lib
 }
 
