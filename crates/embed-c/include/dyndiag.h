@@ -65,6 +65,11 @@
 #define DD_ERR_LENGTH -7
 
 /**
+ * The output buffers of `dd_core_send` overlap.
+ */
+#define DD_ERR_OVERLAP -8
+
+/**
  * The most slots one exchange may carry through this API (its buffers live on the stack).
  */
 #define DD_MAX_SLOTS 256
@@ -150,9 +155,13 @@ int32_t dd_core_receive(struct dd_core *core,
 
 /**
  * Stores in `words` and `resets` the `n` test words (one per slot) and reset markers (0 or 1) to
- * attach to a message on out-edge `out_edge`. `n` must be the edge's number of slots, at most
- * `DD_MAX_SLOTS`. Returns `DD_OK` or a negative error code, in which case neither the core nor the
- * buffers are changed.
+ * attach to a message on out-edge `out_edge`, and clears the markers it passes on. `n` must be the
+ * edge's number of slots, at most `DD_MAX_SLOTS`. Returns `DD_OK` or a negative error code, in which
+ * case neither the core nor the buffers are changed.
+ *
+ * Both buffers are outputs only: their previous contents are never read, so they may be the buffers
+ * last given to `dd_core_receive`. They must not overlap each other (each holds its own result):
+ * overlapping buffers are refused with `DD_ERR_OVERLAP`.
  *
  * # Safety
  * `core` must be NULL or a live core; unless `n` is 0, `words` and `resets` must point to `n`

@@ -39,6 +39,8 @@ pub const DD_ERR_LINK: i32 = -5;
 pub const DD_ERR_EXCHANGE: i32 = -6;
 /// Wrong number of words (not the edge's number of slots, or more than `DD_MAX_SLOTS`).
 pub const DD_ERR_LENGTH: i32 = -7;
+/// The output buffers of `dd_core_send` overlap.
+pub const DD_ERR_OVERLAP: i32 = -8;
 
 /// The most slots one exchange may carry through this API (its buffers live on the stack).
 pub const DD_MAX_SLOTS: usize = 256;
@@ -220,9 +222,13 @@ pub unsafe extern "C" fn dd_core_receive(
 }
 
 /// Stores in `words` and `resets` the `n` test words (one per slot) and reset markers (0 or 1) to
-/// attach to a message on out-edge `out_edge`. `n` must be the edge's number of slots, at most
-/// `DD_MAX_SLOTS`. Returns `DD_OK` or a negative error code, in which case neither the core nor the
-/// buffers are changed.
+/// attach to a message on out-edge `out_edge`, and clears the markers it passes on. `n` must be the
+/// edge's number of slots, at most `DD_MAX_SLOTS`. Returns `DD_OK` or a negative error code, in which
+/// case neither the core nor the buffers are changed.
+///
+/// Both buffers are outputs only: their previous contents are never read, so they may be the buffers
+/// last given to `dd_core_receive`. They must not overlap each other (each holds its own result):
+/// overlapping buffers are refused with `DD_ERR_OVERLAP`.
 ///
 /// # Safety
 /// `core` must be NULL or a live core; unless `n` is 0, `words` and `resets` must point to `n`
@@ -244,6 +250,10 @@ pub unsafe extern "C" fn dd_core_send(
     }
     if n > DD_MAX_SLOTS {
         return code(Error::BadLength);
+    }
+    // Checked before the core passes on (and so clears) any marker; `n * 8` cannot overflow.
+    if n > 0 && overlap(words.addr(), n * size_of::<u64>(), resets.addr(), n) {
+        return DD_ERR_OVERLAP;
     }
     let mut w = [0u64; DD_MAX_SLOTS];
     let mut flags = [false; DD_MAX_SLOTS];
@@ -267,6 +277,11 @@ pub unsafe extern "C" fn dd_core_send(
     DD_OK
 }
 
+/// Whether the `a_len` bytes at address `a` and the `b_len` bytes at address `b` share a byte.
+fn overlap(a: usize, a_len: usize, b: usize, b_len: usize) -> bool {
+    a < b.saturating_add(b_len) && b < a.saturating_add(a_len)
+}
+
 /// Zeroes every link state (the state of a core just created). Returns `DD_OK` or `DD_ERR_NULL`.
 ///
 /// # Safety
@@ -286,14 +301,15 @@ pub unsafe extern "C" fn dd_core_clear(core: *mut DdCore) -> i32 {
 #[unsafe(no_mangle)]
 pub extern "C" fn dd_strerror(code: i32) -> *const c_char {
     let s: &'static [u8] = match code {
-        0 => b"ok\0",
-        -1 => b"null pointer\0",
-        -2 => b"not a module image\0",
-        -3 => b"image truncated or too long\0",
-        -4 => b"dimensions out of range\0",
-        -5 => b"slot names a link that does not exist\0",
-        -6 => b"exchange index out of range\0",
-        -7 => b"wrong number of words\0",
+        DD_OK => b"ok\0",
+        DD_ERR_NULL => b"null pointer\0",
+        DD_ERR_IMAGE => b"not a module image\0",
+        DD_ERR_TRUNCATED => b"image truncated or too long\0",
+        DD_ERR_DIMENSIONS => b"dimensions out of range\0",
+        DD_ERR_LINK => b"slot names a link that does not exist\0",
+        DD_ERR_EXCHANGE => b"exchange index out of range\0",
+        DD_ERR_LENGTH => b"wrong number of words\0",
+        DD_ERR_OVERLAP => b"output buffers overlap\0",
         _ => b"unknown error\0",
     };
     s.as_ptr().cast()

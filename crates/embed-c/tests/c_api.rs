@@ -6,8 +6,8 @@ use std::process::Command;
 
 use dyndiag_embed::{Core, Image};
 use dyndiag_graph::generate::SplitMix64;
-use dyndiag_parallel::chain::WordDims;
-use dyndiag_parallel::synth::{SynthOptions, synthesize};
+
+mod common;
 
 /// The static library, brought up to date for this test's profile: `cargo test` builds only what the
 /// tests link, the `rlib`, so a `.a` left by an earlier build may predate the source. Cargo makes this
@@ -32,16 +32,7 @@ fn static_lib() -> PathBuf {
 fn c_program_agrees_with_the_rust_core() {
     let lib = static_lib();
     assert!(lib.exists(), "static library not built at {}", lib.display());
-    let g = dyndiag_examples::auv_software();
-    let cover = dyndiag_graph::min_path_cover(&g);
-    let opts = SynthOptions {
-        dims: WordDims { state: 4, word: 2 },
-        ..SynthOptions::default()
-    };
-    let model = synthesize(&g, &cover.paths, &opts).unwrap();
-    let plan = dyndiag_live::plan::Plan::new(&model);
-    let kf = model.modules.iter().position(|m| m == "KF").unwrap();
-    let image_words = &plan.nodes[kf].image;
+    let image_words = &common::kf_image();
     let dir = std::env::temp_dir().join(format!("dyndiag-c-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let image_file = dir.join("kf.img");

@@ -30,7 +30,7 @@ CHECK(sizeof(size_t) == sizeof(void *), size_t_is_usize);
 /* The error codes and the slot limit fit the types that carry them. */
 CHECK(DD_OK == 0, ok_is_zero);
 CHECK(DD_ERR_NULL < 0 && DD_ERR_IMAGE < 0 && DD_ERR_TRUNCATED < 0 && DD_ERR_DIMENSIONS < 0, errors_negative);
-CHECK(DD_ERR_LINK < 0 && DD_ERR_EXCHANGE < 0 && DD_ERR_LENGTH < 0, more_errors_negative);
+CHECK(DD_ERR_LINK < 0 && DD_ERR_EXCHANGE < 0 && DD_ERR_LENGTH < 0 && DD_ERR_OVERLAP < 0, more_errors_negative);
 CHECK(DD_MAX_SLOTS > 0 && DD_MAX_SLOTS <= 65535, max_slots_fits);
 
 /* Every prototype, as a pointer of the exact type the Rust signature implies: a mismatch is an

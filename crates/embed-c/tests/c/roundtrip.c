@@ -33,15 +33,18 @@ int main(int argc, char **argv) {
     uint64_t junk[2] = {1, 2};
     if (dd_core_new(junk, 2, &err) != NULL || err != DD_ERR_IMAGE) return 4;
     if (dd_core_new(NULL, 0, &err) != NULL || err != DD_ERR_NULL) return 4;
+    uint64_t words[DD_MAX_SLOTS];
+    uint8_t resets[DD_MAX_SLOTS];
+    /* Overlapping output buffers are refused (tests/send_buffers.rs checks that nothing changes). */
+    int64_t n0 = dd_core_outs(core) > 0 ? dd_core_out_slots(core, 0) : 0;
+    if (n0 > 0 && dd_core_send(core, 0, words, (uint8_t *)words, (size_t)n0) != DD_ERR_OVERLAP) return 4;
     printf("ins %" PRId64 " outs %" PRId64 "\n", dd_core_ins(core), dd_core_outs(core));
     FILE *s = fopen(argv[2], "r");
     if (!s) return 2;
     char op;
     unsigned long e, n;
-    uint64_t words[256];
-    uint8_t resets[256];
     while (fscanf(s, " %c %lu %lu", &op, &e, &n) == 3) {
-        if (n > 256) return 5;
+        if (n > DD_MAX_SLOTS) return 5;
         if (op == 'r') {
             for (unsigned long k = 0; k < n; k++) {
                 unsigned long long w; unsigned r;
