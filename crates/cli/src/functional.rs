@@ -447,6 +447,10 @@ pub fn design_cmd(path: &Path, faults: Option<&[f64]>, levels: &[f64]) -> Result
             hy.name,
             eig.join(", "),
             match hy.fault.and_then(|i| plant.faults[i].additive) {
+                Some(dyndiag_plant::Additive::SensorFreeze { channel }) => format!(
+                    "; frozen sensor: output {} holds its last reading",
+                    plant.output_names[channel]
+                ),
                 Some(a) if plant.is_siso() => format!(
                     "; additive {} {} (input + {}, measurement + {})",
                     a.kind(),
@@ -541,6 +545,13 @@ fn print_outlook(
         out,
         "outlook: can each bank tell the hypotheses apart? (signature against what hides it; docs/functional-diagnosis.md)"
     )?;
+    for hy in hyps.iter().filter(|h| h.frozen.is_some()) {
+        writeln!(
+            out,
+            "  (not in the outlook: {}, a frozen sensor: any change of its held output's reading rejects it)",
+            hy.name
+        )?;
+    }
     // distinguishability does not depend on the bank: say it once, per pair, at the first size
     if let Some(cell) = banks
         .iter()

@@ -41,6 +41,11 @@ fn a_simulated_log_replays_to_the_same_decisions() {
             "examples/auv/gravimeter-variant.toml",
             &["--seed", "5", "--disturbance-scale", "0.1", "--duration", "20"],
         ),
+        // a frozen tachometer: the held readings read back bit for bit and are held again
+        (
+            "examples/dc-motor/motor.toml",
+            &["--seed", "6", "--fault", "tacho-stuck", "--duration", "20"],
+        ),
     ];
     for (i, (plant, extra)) in cases.iter().enumerate() {
         let what = format!("{plant} {}", extra.join(" "));

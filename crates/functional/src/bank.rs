@@ -47,6 +47,16 @@ pub enum BankError {
         /// Cause.
         source: dyndiag_observers::KalmanError,
     },
+    /// A hypothesis the bank's kind cannot model (a frozen sensor).
+    #[error("bank {bank:?}, hypothesis {hypothesis:?}: {why}")]
+    Hypothesis {
+        /// Bank.
+        bank: String,
+        /// Hypothesis.
+        hypothesis: String,
+        /// What is not supported.
+        why: String,
+    },
     /// The observer design failed (poles it cannot handle, ill-conditioned transform, …).
     #[error("bank {bank:?}, hypothesis {hypothesis:?}: observer design: {source}")]
     Design {
@@ -67,6 +77,7 @@ impl BankError {
             | BankError::Unsupported { bank }
             | BankError::SeveralChannels { bank, .. }
             | BankError::Kalman { bank, .. }
+            | BankError::Hypothesis { bank, .. }
             | BankError::Design { bank, .. } => bank,
         }
     }
@@ -270,7 +281,7 @@ pub const POLE_SALT: u64 = 0x9013_5EA2_C400_0003;
 /// For candidate poles, the bank designed by [`design`] (at full disturbance for
 /// [`PoleObjective::Width`], at the cell's level for [`PoleObjective::Decisions`]) and either the
 /// largest over its hypotheses of the predicted steady-state width of the output envelope
-/// ([`IntervalObserver::steady_state`], twice [`TangObserver::steady_state`]'s half-width) or its
+/// ([`dyndiag_observers::IntervalObserver::steady_state`], twice [`dyndiag_observers::TangObserver::steady_state`]'s half-width) or its
 /// wrong decisions over the runs (simulated once, before the search: every candidate sees the
 /// same runs). The objective is minimised by [`dyndiag_observers::optimise_poles`] over real,
 /// distinct, negative poles in `range` (`LO < HI < 0`; widened only if the bank's own poles, the
@@ -520,6 +531,18 @@ pub fn design_with(
                 hy.name
             )));
         }
+    }
+    if let Some(hy) = hyps.iter().find(|h| h.frozen.is_some())
+        && !kind.models_frozen_sensors()
+    {
+        return Err(BankError::Hypothesis {
+            bank: bank.name.clone(),
+            hypothesis: hy.name.clone(),
+            why: format!(
+                "a frozen sensor, which a {} bank cannot model; use a luenberger or interval bank",
+                kind.name()
+            ),
+        });
     }
     let mut models = Vec::new();
     for hy in hyps {

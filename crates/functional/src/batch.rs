@@ -129,7 +129,13 @@ pub(crate) fn simulate_block(
     }
     // States kept, additive faults (the lanes do not add offsets yet), or several inputs or outputs
     // (the lanes take one of each): one run at a time.
-    if s.keep_states || sim.hypotheses().iter().any(|h| !h.offsets.is_zero()) || !plant.is_siso() {
+    if s.keep_states
+        || sim
+            .hypotheses()
+            .iter()
+            .any(|h| !h.offsets.is_zero() || h.frozen.is_some())
+        || !plant.is_siso()
+    {
         for (o, r) in out.iter_mut().zip(rngs) {
             *o = sim.run(plant, s, r);
         }

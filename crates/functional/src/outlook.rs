@@ -333,7 +333,9 @@ fn gain_of(d: &BankDesign, j: usize) -> Option<Vec<DVector<f64>>> {
 /// Per cell: the hypotheses at that fault size, each bank designed at that level (as the campaign
 /// does; a bank that cannot be designed there is reported in [`CellOutlook::error`]), the signatures
 /// from the file's inputs over one run, and for Luenberger banks the nuisance from one simulated
-/// fault-free run at that level (seed 0 of a stream of its own). Deterministic.
+/// fault-free run at that level (seed 0 of a stream of its own). Deterministic. A frozen sensor's
+/// hypothesis is in no pair: it has no model response to compare, its signature being the plant's
+/// motion itself (any change of the held output's reading rejects it).
 ///
 /// # Errors
 /// [`OutlookError::Unsupported`] for a plant whose input signals or noise settings do not match its
@@ -511,7 +513,9 @@ fn pairs(
             (w, windowed_rms(&squares(&r, bounds), w, guard, every))
         });
         for (i, y_i) in outputs.iter().enumerate() {
-            if i == j {
+            // a frozen sensor's hypothesis has no model response to compare (its signature is
+            // the plant's motion itself): not in the outlook, as truth or as observer
+            if i == j || hyps[i].frozen.is_some() {
                 continue;
             }
             let (oi, oj) = (off(i), off(j));

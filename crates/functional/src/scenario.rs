@@ -27,6 +27,9 @@ pub struct Hypothesis {
     pub lti: Lti,
     /// The additive effects of this hypothesis (0 for nominal and parametric faults).
     pub offsets: Offsets,
+    /// The output that holds its last reading under this hypothesis (a frozen sensor,
+    /// `"sensor-freeze"`); `None` for every other hypothesis.
+    pub frozen: Option<usize>,
 }
 
 /// The additive effects of a hypothesis: what it adds to the plant's input and to the measurement.
@@ -58,11 +61,13 @@ impl Offsets {
 /// A size at which a negative relative deviation would make its parameter zero or reverse its sign is
 /// refused ([`Plant::check_fault_size`], [`dyndiag_plant::EvalError::FaultSize`]). So are, as
 /// [`dyndiag_plant::EvalError::Unsupported`], a plant whose input signals or noise settings do not
-/// match its inputs and outputs ([`Plant::require_channels`]), a frozen sensor (which the banks
-/// cannot model yet), and a loss of an actuator's effect that the size makes more than total or
+/// match its inputs and outputs ([`Plant::require_channels`]), a frozen sensor on an output that
+/// the inputs feed directly (a non-zero row of D: its held reading would mix the held feed-through
+/// with the live one), and a loss of an actuator's effect that the size makes more than total or
 /// whose input feeds the output directly. A loss of effect `s` on input `c` is the hypothesis
-/// whose `B` has column `c` times `1 − s` (a parametric fault of `B`). Every simulation and bank
-/// starts here.
+/// whose `B` has column `c` times `1 − s` (a parametric fault of `B`); a frozen sensor on output
+/// `c` the hypothesis whose output `c` repeats its last reading ([`Hypothesis::frozen`]; its size
+/// does not apply). Every simulation and bank starts here.
 pub fn hypotheses(plant: &Plant, size: Option<f64>) -> Result<Vec<Hypothesis>, dyndiag_plant::EvalError> {
     plant
         .require_channels()
@@ -77,11 +82,6 @@ pub fn hypotheses(plant: &Plant, size: Option<f64>) -> Result<Vec<Hypothesis>, d
             ))
         };
         match f.additive {
-            Some(Additive::SensorFreeze { .. }) => {
-                return refuse(
-                    "a frozen sensor (\"sensor-freeze\") cannot be diagnosed by the banks yet".to_string(),
-                );
-            }
             Some(Additive::ActuatorLoss { size: loss, .. })
                 if loss * scale > 1.0 || (loss * scale).is_nan() =>
             {
@@ -103,6 +103,7 @@ pub fn hypotheses(plant: &Plant, size: Option<f64>) -> Result<Vec<Hypothesis>, d
         fault: None,
         lti: plant.matrices(plant.parameters())?,
         offsets: Offsets::default(),
+        frozen: None,
     }];
     for (i, f) in plant.faults.iter().enumerate() {
         // an additive fault's size scales its written value (size 1: as written)
@@ -119,10 +120,18 @@ pub fn hypotheses(plant: &Plant, size: Option<f64>) -> Result<Vec<Hypothesis>, d
                 ramp,
                 ..Offsets::default()
             },
-            // a loss of effect is a change of B (below); a freeze is refused above
+            // a loss of effect is a change of B (below), a freeze a held output (`frozen`)
             Some(Additive::SensorFreeze { .. } | Additive::ActuatorLoss { .. }) | None => Offsets::default(),
         };
         let mut lti = plant.matrices(&plant.parameters_with(Some(f), size))?;
+        if let Some(Additive::SensorFreeze { channel }) = f.additive
+            && lti.d.row(channel).iter().any(|&v| v != 0.0)
+        {
+            return Err(dyndiag_plant::EvalError::Unsupported(plant.fault_at(i).error(format!(
+                "fault hypothesis \"{}\": a frozen sensor on output \"{}\", which the inputs feed directly (a non-zero row of D), cannot be diagnosed yet",
+                f.name, plant.output_names[channel]
+            ))));
+        }
         if let Some(Additive::ActuatorLoss { size: loss, channel }) = f.additive {
             if lti.d.column(channel).iter().any(|&v| v != 0.0) {
                 return Err(dyndiag_plant::EvalError::Unsupported(plant.fault_at(i).error(format!(
@@ -138,6 +147,10 @@ pub fn hypotheses(plant: &Plant, size: Option<f64>) -> Result<Vec<Hypothesis>, d
             fault: Some(i),
             lti,
             offsets,
+            frozen: match f.additive {
+                Some(Additive::SensorFreeze { channel }) => Some(channel),
+                _ => None,
+            },
         });
     }
     Ok(out)
@@ -496,6 +509,8 @@ impl Simulator {
         let (mut u, mut u_plant, mut y) = (vec![0.0; p], vec![0.0; p], vec![0.0; q]);
         // the hypothesis of the previous sample and the instant the current one took effect
         let (mut previous, mut onset) = (usize::MAX, 0.0f64);
+        // a frozen sensor: the reading it holds (its last one before the fault came on)
+        let mut held: Option<f64> = None;
         for k in 0..samples {
             let t = k as f64 * self.h;
             let active = switching.as_ref().is_some_and(|sw| sw.active(t));
@@ -544,6 +559,15 @@ impl Simulator {
                     value += off.output;
                 }
                 *yc = value + v[c];
+            }
+            // A frozen sensor repeats the last reading before the fault came on (the live one at
+            // the first sample of a run that starts frozen) for as long as the fault is in force.
+            match self.hyps[truth].frozen {
+                Some(c) => {
+                    let last = out.y.len().checked_sub(q).map_or(y[c], |k| out.y[k + c]);
+                    y[c] = *held.get_or_insert(last);
+                }
+                None => held = None,
             }
             let output_name = |c: usize| {
                 if q == 1 {

@@ -21,7 +21,11 @@ fn settings(fault: Option<usize>) -> RunSettings {
 
 /// The motor with its tacho-bias fault at `b` and an actuator bias `c` (the third hypothesis).
 fn motor(b: f64, c: f64, switching: &str) -> Plant {
-    let text = MOTOR
+    // the example without its frozen tachometer (tests/frozen.rs), the drive offset fault 2
+    let cut = MOTOR
+        .find("\n[[faults]]\nname = \"tacho-stuck\"")
+        .unwrap_or(MOTOR.len());
+    let text = MOTOR[..cut]
         .replacen("size = 0.05 }", &format!("size = {b:?} }}"), 1)
         .replacen(
             "switching = { kind = \"periodic\", period = 4.0, duty = 0.5, offset = \"random\" }",

@@ -658,7 +658,11 @@ fn logged_runs_of_generated_plants_replay_to_the_same_decisions() {
 /// with every hypothesis true in turn.
 #[test]
 fn banks_of_additive_faults_in_lanes_are_bit_identical_to_single_runs() {
+    // the example without its frozen tachometer (a freeze runs one run at a time: tests/frozen.rs)
     let motor = include_str!("../../../examples/dc-motor/motor.toml");
+    let motor = &motor[..motor
+        .find("\n[[faults]]\nname = \"tacho-stuck\"")
+        .unwrap_or(motor.len())];
     let with_actuator = format!(
         "{}\n[[faults]]\nname = \"driver\"\nadditive = {{ kind = \"actuator-bias\", size = 0.4 }}\nswitching = {{ kind = \"abrupt\", at = \"random\" }}\n",
         motor.replacen("H = [0, 1]", "H = [0, 1]\nD = 0.01", 1)

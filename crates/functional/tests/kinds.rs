@@ -141,11 +141,9 @@ fn every_kind_keeps_its_contract_on_examples_and_a_family() {
                 assert_eq!(tr.decision.len(), samples, "{what}");
                 let mut fields = Vec::new();
                 for (i, hy) in hyps.iter().enumerate() {
-                    let columns = d.observers.csv_columns(
-                        &format!("{}.{}", bank.name, hy.name),
-                        plant.n(),
-                        &outputs,
-                    );
+                    let columns =
+                        d.observers
+                            .csv_columns(&format!("{}.{}", bank.name, hy.name), plant.n(), &outputs);
                     for k in (0..samples).step_by(37) {
                         fields.clear();
                         d.observers.csv_fields(tr, k, i, plant.q(), &mut fields);
@@ -277,7 +275,10 @@ mod open_loop {
 
 #[test]
 fn a_kind_of_ones_own_designs_and_runs_through_the_crates_functions() {
-    let plant = example("dc-motor/motor.toml");
+    // the motor without its frozen tachometer, which this kind does not model
+    let text = include_str!("../../../examples/dc-motor/motor.toml");
+    let text = &text[..text.find("\n[[faults]]\nname = \"tacho-stuck\"").unwrap()];
+    let plant = Plant::from_toml("motor.toml", text).unwrap();
     let hyps = hypotheses(&plant, None).unwrap();
     let bank = &plant.banks[0];
     let d = design_with(&open_loop::OpenLoop, &plant, bank, &hyps, 1.0).unwrap();

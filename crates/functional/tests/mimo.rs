@@ -147,7 +147,7 @@ fn banks_that_take_one_channel_are_refused_on_the_two_sensor_motor() {
 }
 
 #[test]
-fn a_lost_actuator_is_the_plant_with_that_column_of_b_scaled_and_a_frozen_sensor_is_refused() {
+fn a_lost_actuator_is_the_plant_with_that_column_of_b_scaled_and_a_frozen_sensor_holds_its_output() {
     let text = MOTOR.replacen(
         "additive = { kind = \"sensor-bias\", size = 0.05 }",
         "additive = { kind = \"actuator-loss\", size = 0.5 }",
@@ -172,16 +172,11 @@ fn a_lost_actuator_is_the_plant_with_that_column_of_b_scaled_and_a_frozen_sensor
         1,
     );
     let p = Plant::from_toml("motor.toml", &text).unwrap();
-    match hypotheses(&p, None) {
-        Err(EvalError::Unsupported(m)) => {
-            assert!(m.starts_with("motor.toml:"), "{m}");
-            assert!(
-                m.contains("fault hypothesis \"tacho-bias\": a frozen sensor"),
-                "{m}"
-            );
-        }
-        other => panic!("{other:?}"),
-    }
+    // a frozen sensor: the nominal model, no offsets, its output held (tests/frozen.rs)
+    let hyps = hypotheses(&p, None).unwrap();
+    let frozen = hyps.iter().find(|h| h.name == "tacho-bias").unwrap();
+    assert_eq!((frozen.frozen, frozen.offsets.is_zero()), (Some(0), true));
+    assert_eq!(frozen.lti.g, nominal.g);
 }
 
 #[test]

@@ -9,7 +9,10 @@ use dyndiag_observers::{BoundingObserver, IntervalObserver, IntervalOptions, Tan
 use dyndiag_plant::{Bank, Decision, IntervalDecision, IntervalDisturbance, IntervalRule, Plant, Reinit};
 use nalgebra::DVector;
 
-use super::{BankObservers, CsvField, DesignInput, Kind, fmt_gain, fmt_vec, per_output, settings_of};
+use super::{
+    BankObservers, CsvField, DesignInput, Held, Kind, fmt_gain, fmt_vec, held_of, per_output, settings_of,
+    with_channel, without_channel,
+};
 use crate::bank::{
     BankDesign, BankError, BankRun, DecisionRecord, Trace, decision_instants, seen, seen_channels,
 };
@@ -51,43 +54,51 @@ impl Kind for Interval {
         let dec = interval_settings(input)?;
         let bound = input.disturbance_bound();
         let zero = DVector::zeros(input.plant.m());
-        let vs = input.noise_bounds();
         let poles = &input.bank.poles;
         let observers = input
             .hyps
             .iter()
             .zip(input.models)
-            .map(|(hy, m)| match dec.disturbance {
-                IntervalDisturbance::AmplitudeSum => IntervalObserver::with_noise_bounds(
-                    m,
-                    &hy.lti.h,
-                    poles,
-                    &(-&bound),
-                    &bound,
-                    &vs,
-                    &IntervalOptions::default(),
-                )
-                .map_err(input.design_error(hy)),
-                IntervalDisturbance::Harmonics => {
-                    let f = input.forcing(hy)?;
-                    IntervalObserver::with_noise_bounds(
+            .map(|(hy, m)| {
+                // a frozen sensor's observer measures the other outputs only
+                let (h, vs) = input.observed(hy);
+                match dec.disturbance {
+                    IntervalDisturbance::AmplitudeSum => IntervalObserver::with_noise_bounds(
                         m,
-                        &hy.lti.h,
+                        &h,
                         poles,
-                        &zero,
-                        &zero,
+                        &(-&bound),
+                        &bound,
                         &vs,
                         &IntervalOptions::default(),
                     )
-                    .and_then(|o| o.with_harmonics(&f))
-                    .map_err(input.design_error(hy))
+                    .map_err(input.design_error(hy)),
+                    IntervalDisturbance::Harmonics => {
+                        let f = input.forcing(hy)?;
+                        IntervalObserver::with_noise_bounds(
+                            m,
+                            &h,
+                            poles,
+                            &zero,
+                            &zero,
+                            &vs,
+                            &IntervalOptions::default(),
+                        )
+                        .and_then(|o| o.with_harmonics(&f))
+                        .map_err(input.design_error(hy))
+                    }
                 }
             })
             .collect::<Result<_, _>>()?;
         Ok(Arc::new(IntervalObservers {
             observers,
             decision: dec.clone(),
+            held: held_of(input.hyps),
         }))
+    }
+
+    fn models_frozen_sensors(&self) -> bool {
+        true
     }
 }
 
@@ -165,10 +176,12 @@ impl Kind for TangInterval {
 /// The observers of an `interval` bank and its decision settings.
 #[derive(Clone, Debug)]
 pub struct IntervalObservers {
-    /// One observer per hypothesis.
+    /// One observer per hypothesis (of the other outputs for a frozen sensor's hypothesis).
     pub observers: Vec<IntervalObserver>,
     /// The bank's decision rule.
     pub decision: IntervalDecision,
+    /// Per hypothesis, the held reading of a frozen sensor (`None` for every other hypothesis).
+    pub held: Vec<Option<Held>>,
 }
 
 /// The observers of a `tang-interval` bank and its decision settings.
@@ -209,12 +222,22 @@ impl BankObservers for IntervalObservers {
 
     /// See [`run_interval`].
     fn run(&self, plant: &Plant, design: &BankDesign, traj: &Trajectory, trace: bool) -> BankRun {
-        run_interval(plant, design, &self.observers, &self.decision, traj, trace)
+        run_interval(
+            plant,
+            design,
+            (&self.observers, &self.held),
+            &self.decision,
+            traj,
+            trace,
+        )
     }
 
-    /// In lanes ([`dyndiag_observers::IntervalLanes`]) for one input and one output and
-    /// trajectories of one length with finite samples.
+    /// In lanes ([`dyndiag_observers::IntervalLanes`]) for one input and one output, no frozen
+    /// sensor, and trajectories of one length with finite samples.
     fn run_block(&self, plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) -> Option<Vec<BankRun>> {
+        if self.held.iter().any(Option::is_some) {
+            return None;
+        }
         crate::batch_interval::interval_block(plant, design, (&self.observers, &self.decision), trajs)
     }
 
@@ -228,6 +251,24 @@ impl BankObservers for IntervalObservers {
         out: &mut dyn io::Write,
     ) -> io::Result<()> {
         for (hy, o) in hyps.iter().zip(&self.observers) {
+            let mut names: Vec<&String> = plant.output_names.iter().collect();
+            if let Some(c) = hy.frozen {
+                let name = &plant.output_names[c];
+                if plant.q() == 1 {
+                    writeln!(
+                        out,
+                        "  {:<10} output {name} held at its last reading (no state bounds)",
+                        hy.name
+                    )?;
+                    continue;
+                }
+                writeln!(
+                    out,
+                    "  {:<10} output {name} held at its last reading; the others observed:",
+                    hy.name
+                )?;
+                names.remove(c);
+            }
             let ss = o.steady_state();
             writeln!(out, "  {:<10} L = {}", hy.name, fmt_gain(o.gain()))?;
             writeln!(out, "  {:<10} cond(T) = {:.3e}", "", o.cond_t())?;
@@ -238,8 +279,7 @@ impl BankObservers for IntervalObservers {
             let widths = if plant.q() == 1 {
                 format!("y {:.3e}", ss.y)
             } else {
-                let each: Vec<String> = plant
-                    .output_names
+                let each: Vec<String> = names
                     .iter()
                     .zip(ss.outputs.iter())
                     .map(|(n, w)| format!("{n} {w:.3e}"))
@@ -264,14 +304,30 @@ impl BankObservers for IntervalObservers {
         interval_fields(trace, k, i, q, out);
     }
 
+    /// None for a frozen sensor's hypothesis (its observer has one output fewer).
     fn point_gain(&self, j: usize) -> Option<Vec<DVector<f64>>> {
+        if self.held.get(j)?.is_some() {
+            return None;
+        }
         let g = self.observers.get(j)?.gain();
         Some(g.column_iter().map(|c| c.into_owned()).collect())
     }
 
+    /// A frozen sensor's held output has an envelope of width 0 (the previous reading).
     fn steady_half_widths(&self, j: usize) -> Option<(Vec<f64>, f64)> {
         let ss = self.observers.get(j)?.steady_state();
-        Some((ss.outputs.iter().map(|w| 0.5 * w).collect(), 0.5 * ss.y))
+        let each: Vec<f64> = ss.outputs.iter().map(|w| 0.5 * w).collect();
+        match self.held.get(j)? {
+            // one output, held: nothing else is observed
+            Some(hd) if hd.outputs == 1 => Some((vec![0.0], 0.0)),
+            Some(hd) => {
+                let mut full = Vec::new();
+                with_channel(&each, hd.channel, 0.0, &mut full);
+                let widest = full.iter().copied().fold(0.0, f64::max);
+                Some((full, widest))
+            }
+            None => Some((each, 0.5 * ss.y)),
+        }
     }
 }
 
@@ -282,7 +338,7 @@ impl BankObservers for TangObservers {
 
     /// See [`run_interval`].
     fn run(&self, plant: &Plant, design: &BankDesign, traj: &Trajectory, trace: bool) -> BankRun {
-        run_interval(plant, design, &self.observers, &self.decision, traj, trace)
+        run_interval(plant, design, (&self.observers, &[]), &self.decision, traj, trace)
     }
 
     /// In lanes ([`dyndiag_observers::TangLanes`]) for trajectories of one length with finite
@@ -338,7 +394,7 @@ impl BankObservers for TangObservers {
 /// with a non-finite end left out; the initial box where none is finite), widened on each side by
 /// half the initial box `(x_lo, x_hi)`. A heuristic: the guarantee holds between
 /// re-initialisations. `O(observers · n)`.
-pub(crate) fn restart_box<'a>(
+pub fn restart_box<'a>(
     (x_lo, x_hi): (&DVector<f64>, &DVector<f64>),
     bounds: impl Iterator<Item = (&'a [f64], &'a [f64])>,
 ) -> (DVector<f64>, DVector<f64>) {
@@ -368,10 +424,7 @@ pub(crate) fn restart_box<'a>(
 /// An interval bank's decision from its candidates (hypotheses neither rejected since the previous
 /// instant nor in their guard, in order): `unique-consistent` decides the only one; none or several
 /// is undetermined. `O(1)`.
-pub(crate) fn interval_decision(
-    rule: &IntervalRule,
-    mut candidates: impl Iterator<Item = usize>,
-) -> Option<usize> {
+pub fn interval_decision(rule: &IntervalRule, mut candidates: impl Iterator<Item = usize>) -> Option<usize> {
     match rule {
         IntervalRule::UniqueConsistent => match (candidates.next(), candidates.next()) {
             (Some(i), None) => Some(i),
@@ -392,11 +445,18 @@ pub(crate) fn interval_decision(
 /// instant after the guard the decided state is the unique hypothesis neither rejected since the
 /// previous instant nor in its guard; none or several is undetermined.
 ///
+/// A frozen sensor's hypothesis (`held`, empty when there is none) is consistent while its held
+/// output repeats the previous reading exactly ([`Held`]: the envelope is that reading) and its
+/// observer of the other outputs, if any, is consistent with them; that observer restarts only when
+/// it is itself inconsistent (its box holds whether the sensor is frozen or not); with one output
+/// the hypothesis has no box (NaN in the trace; it takes no part in the hull of the restart boxes
+/// and gives none).
+///
 /// `O(samples · hypotheses · n²)`.
-pub(crate) fn run_interval<O: BoundingObserver + Clone>(
+pub fn run_interval<O: BoundingObserver + Clone>(
     plant: &Plant,
     design: &BankDesign,
-    obs: &[O],
+    (obs, held): (&[O], &[Option<Held>]),
     dec: &IntervalDecision,
     traj: &Trajectory,
     trace: bool,
@@ -413,11 +473,21 @@ pub(crate) fn run_interval<O: BoundingObserver + Clone>(
     for o in &mut obs {
         let _ = o.reset(x_lo, x_hi);
     }
+    let mut held: Vec<Option<Held>> = (0..obs.len()).map(|i| held.get(i).copied().flatten()).collect();
     let guard_len = (dec.reinit_guard / h).round() as usize;
     let (p, q) = (traj.inputs, traj.outputs);
     let siso = p == 1 && q == 1;
+    // an observer with a box of the state: all but a frozen sensor's hypothesis of one output
+    let boxed: Vec<bool> = held.iter().map(|hd| hd.is_none() || q > 1).collect();
     let (mut ub, mut yb) = (vec![0.0; p], vec![0.0; q]);
     let (mut ylo, mut yhi) = (vec![0.0; q], vec![0.0; q]);
+    let (mut yr, mut rlo, mut rhi) = (
+        Vec::new(),
+        vec![0.0; q.saturating_sub(1)],
+        vec![0.0; q.saturating_sub(1)],
+    );
+    let mut full = Vec::new();
+    let nan = DVector::from_element(plant.n(), f64::NAN);
     let mut rejected = vec![false; obs.len()];
     let mut guarded_until = vec![0usize; obs.len()];
     let mut current = None;
@@ -426,20 +496,31 @@ pub(crate) fn run_interval<O: BoundingObserver + Clone>(
             // The bounds of x_k and the envelope y_k is tested against: before the step.
             t.bounds.push(
                 obs.iter()
-                    .map(|o| (o.bounds().0.clone(), o.bounds().1.clone()))
+                    .zip(&boxed)
+                    .map(|(o, &b)| match b {
+                        true => (o.bounds().0.clone(), o.bounds().1.clone()),
+                        false => (nan.clone(), nan.clone()),
+                    })
                     .collect(),
             );
-            let mut env = if siso {
-                obs.iter().map(|o| o.output_bounds()).collect::<Vec<_>>()
-            } else {
-                // hypothesis after hypothesis, output after output
-                let mut env = Vec::with_capacity(obs.len() * q);
-                for o in &obs {
-                    o.output_bounds_vec(&mut ylo, &mut yhi);
-                    env.extend(ylo.iter().copied().zip(yhi.iter().copied()));
+            let mut env = Vec::with_capacity(obs.len() * q);
+            for (o, hd) in obs.iter().zip(&held) {
+                match hd {
+                    Some(hd) if q == 1 => env.push(hd.envelope()),
+                    Some(hd) => {
+                        o.output_bounds_vec(&mut rlo, &mut rhi);
+                        let pairs: Vec<(f64, f64)> = rlo.iter().copied().zip(rhi.iter().copied()).collect();
+                        with_channel(&pairs, hd.channel, hd.envelope(), &mut full);
+                        env.extend_from_slice(&full);
+                    }
+                    None if siso => env.push(o.output_bounds()),
+                    // hypothesis after hypothesis, output after output
+                    None => {
+                        o.output_bounds_vec(&mut ylo, &mut yhi);
+                        env.extend(ylo.iter().copied().zip(yhi.iter().copied()));
+                    }
                 }
-                env
-            };
+            }
             // In the measurement's terms: an observer of a sensor bias b tests y − b.
             for (i, o) in offsets.iter().enumerate().filter(|(_, o)| o.output != 0.0) {
                 if let Some((lo, hi)) = env.get_mut(i * q + o.output_channel) {
@@ -450,39 +531,60 @@ pub(crate) fn run_interval<O: BoundingObserver + Clone>(
             t.envelopes.push(env);
         }
         let mut cons = Vec::with_capacity(obs.len());
+        // whose observer restarts: an inconsistent one, but for a frozen sensor's hypothesis only
+        // when its observer of the other outputs is (a changed reading of the held output says
+        // nothing against that observer's box, which holds whether the sensor is frozen or not)
+        let mut restart = Vec::with_capacity(obs.len());
         for (i, o) in obs.iter_mut().enumerate() {
-            let ok = if siso {
+            let (ok, own) = if let Some(hd) = held[i].as_mut() {
+                let (_, same) = hd.step(traj.y_at(k));
+                let others = q == 1 || {
+                    seen_channels(offsets, i, (traj.u_at(k), traj.y_at(k)), &mut ub, &mut yb);
+                    without_channel(&yb, hd.channel, &mut yr);
+                    o.step_vec(&ub, &yr, &mut rlo, &mut rhi).unwrap_or(false)
+                };
+                (same && others, others)
+            } else if siso {
                 let (u_i, y_i) = seen(offsets, i, traj.u[k], traj.y[k]);
-                o.step(u_i, y_i).map(|c| c.consistent).unwrap_or(false)
+                let ok = o.step(u_i, y_i).map(|c| c.consistent).unwrap_or(false);
+                (ok, ok)
             } else {
                 seen_channels(offsets, i, (traj.u_at(k), traj.y_at(k)), &mut ub, &mut yb);
-                o.step_vec(&ub, &yb, &mut ylo, &mut yhi).unwrap_or(false)
+                let ok = o.step_vec(&ub, &yb, &mut ylo, &mut yhi).unwrap_or(false);
+                (ok, ok)
             };
             cons.push(ok);
+            restart.push(!own);
             if !ok {
                 rejected[i] = true;
             }
         }
         let consistent: Vec<usize> = (0..obs.len()).filter(|&i| cons[i]).collect();
-        if dec.reinit == Reinit::FromConsistent && consistent.len() == 1 && consistent.len() < obs.len() {
+        if dec.reinit == Reinit::FromConsistent
+            && consistent.len() == 1
+            && consistent.len() < obs.len()
+            && boxed[consistent[0]]
+        {
             // Interaction: the rejected hypotheses restart from the one consistent hypothesis's box,
             // which contains the state if that hypothesis is true; no guard (the box is as tight).
             let (l, u) = obs[consistent[0]].bounds();
             let (l, u) = (l.clone(), u.clone());
             for (i, o) in obs.iter_mut().enumerate() {
-                if !cons[i] {
+                if restart[i] {
                     let _ = o.reset(&l, &u);
                     guarded_until[i] = k + guard_len;
                 }
             }
-        } else if dec.reinit != Reinit::Never && cons.iter().any(|c| !c) {
+        } else if dec.reinit != Reinit::Never && restart.iter().any(|&r| r) {
             let (lo, hi) = restart_box(
                 (x_lo, x_hi),
                 obs.iter()
-                    .map(|o| (o.bounds().0.as_slice(), o.bounds().1.as_slice())),
+                    .zip(&boxed)
+                    .filter(|(_, b)| **b)
+                    .map(|(o, _)| (o.bounds().0.as_slice(), o.bounds().1.as_slice())),
             );
             for (i, o) in obs.iter_mut().enumerate() {
-                if !cons[i] {
+                if restart[i] {
                     let _ = o.reset(&lo, &hi);
                     guarded_until[i] = k + guard_len;
                 }

@@ -8,7 +8,10 @@ use dyndiag_observers::{LuenbergerObserver, PointObserver};
 use dyndiag_plant::{Decision, LuenbergerDecision, LuenbergerRule, Plant, PointDisturbance, Undetermined};
 use nalgebra::DVector;
 
-use super::{BankObservers, CsvField, DesignInput, Kind, fmt_gain, per_output, settings_of};
+use super::{
+    BankObservers, CsvField, DesignInput, Held, Kind, fmt_gain, held_of, per_output, settings_of,
+    with_channel, without_channel,
+};
 use crate::bank::{
     BankDesign, BankError, BankRun, DecisionRecord, Trace, decision_instants, seen, seen_channels,
 };
@@ -53,7 +56,12 @@ impl Kind for Luenberger {
         Ok(Arc::new(LuenbergerObservers {
             observers,
             decision: dec.clone(),
+            held: held_of(input.hyps),
         }))
+    }
+
+    fn models_frozen_sensors(&self) -> bool {
+        true
     }
 }
 
@@ -64,6 +72,8 @@ pub struct LuenbergerObservers {
     pub observers: Vec<LuenbergerObserver>,
     /// The bank's decision rule.
     pub decision: LuenbergerDecision,
+    /// Per hypothesis, the held reading of a frozen sensor (`None` for every other hypothesis).
+    pub held: Vec<Option<Held>>,
 }
 
 impl BankObservers for LuenbergerObservers {
@@ -90,6 +100,7 @@ impl BankObservers for LuenbergerObservers {
         let mut decisions = Vec::new();
         let mut tr = trace.then(Trace::default);
         let mut obs = self.observers.clone();
+        let mut held = self.held.clone();
         let centre = plant.initial.centre();
         for o in &mut obs {
             let _ = o.reset(&centre);
@@ -97,37 +108,76 @@ impl BankObservers for LuenbergerObservers {
         let w = ((dec.window / h).round() as usize).max(1);
         let mut ring = vec![vec![0.0f64; w]; obs.len()];
         let mut sum = vec![0.0f64; obs.len()];
+        // A frozen-sensor hypothesis whose reading changed within the window is out (an infinite
+        // RMS): its changes are counted apart, so that the sums stay exact.
+        let mut changed = vec![vec![false; w]; obs.len()];
+        let mut changes = vec![0usize; obs.len()];
+        let (mut yr, mut rr, mut full) = (Vec::new(), vec![0.0; q.saturating_sub(1)], Vec::new());
+        let nan = DVector::from_element(plant.n(), f64::NAN);
         let mut current = None;
         for k in 0..samples {
             if let Some(t) = tr.as_mut() {
-                // x̂_k: the estimate before the step that takes in y_k.
-                t.estimates
-                    .push(obs.iter().map(|o| o.estimate().clone()).collect());
+                // x̂_k: the estimate before the step that takes in y_k (none for a frozen sensor's
+                // hypothesis of one output).
+                t.estimates.push(
+                    obs.iter()
+                        .zip(&held)
+                        .map(|(o, hd)| match hd {
+                            Some(_) if q == 1 => nan.clone(),
+                            _ => o.estimate().clone(),
+                        })
+                        .collect(),
+                );
             }
             let mut res = Vec::with_capacity(obs.len() * q);
             for (i, o) in obs.iter_mut().enumerate() {
                 let slot = k % w;
-                let squared = if siso {
+                let (squared, change) = if let Some(hd) = held[i].as_mut() {
+                    // a frozen sensor: the held reading's residual, the other outputs observed
+                    let (r_c, same) = hd.step(traj.y_at(k));
+                    let c = hd.channel;
+                    if q == 1 {
+                        res.push(r_c);
+                        (0.0, !same)
+                    } else {
+                        seen_channels(&design.offsets, i, (traj.u_at(k), traj.y_at(k)), &mut ub, &mut yb);
+                        without_channel(&yb, c, &mut yr);
+                        if o.step_vec(&ub, &yr, &mut rr).is_err() {
+                            rr.fill(f64::INFINITY);
+                        }
+                        with_channel(&rr, c, 0.0, &mut full);
+                        let squared = normalised_square(&full, &vs);
+                        full[c] = r_c;
+                        res.extend_from_slice(&full);
+                        (squared, !same)
+                    }
+                } else if siso {
                     let (u, y) = seen(&design.offsets, i, traj.u[k], traj.y[k]);
                     let r = o.step(u, y).unwrap_or(f64::INFINITY);
                     res.push(r);
-                    r * r
+                    (r * r, false)
                 } else {
                     seen_channels(&design.offsets, i, (traj.u_at(k), traj.y_at(k)), &mut ub, &mut yb);
                     if o.step_vec(&ub, &yb, &mut rb).is_err() {
                         rb.fill(f64::INFINITY);
                     }
                     res.extend_from_slice(&rb);
-                    normalised_square(&rb, &vs)
+                    (normalised_square(&rb, &vs), false)
                 };
                 sum[i] += squared - ring[i][slot];
                 ring[i][slot] = squared;
+                changes[i] = changes[i] + usize::from(change) - usize::from(changed[i][slot]);
+                changed[i][slot] = change;
             }
             if k >= guard && (k - guard) % every == 0 {
                 let n = (k + 1).min(w) as f64;
                 // one output: in its own units against V; several: in units of their bounds
                 let v = if siso { v } else { 1.0 };
-                let decided = luenberger_decision(&dec.rule, sum.iter().copied(), n, v);
+                let sums = sum
+                    .iter()
+                    .zip(&changes)
+                    .map(|(&s, &c)| if c > 0 { f64::INFINITY } else { s });
+                let decided = luenberger_decision(&dec.rule, sums, n, v);
                 current = decided;
                 decisions.push(DecisionRecord {
                     k,
@@ -150,19 +200,43 @@ impl BankObservers for LuenbergerObservers {
     /// In lanes ([`crate::batch`]) for one input and one output, the `smallest-residual` and
     /// `threshold` rules, and trajectories of one length with finite samples.
     fn run_block(&self, plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) -> Option<Vec<BankRun>> {
+        if self.held.iter().any(Option::is_some) {
+            // a frozen sensor's hypothesis: one run at a time
+            return None;
+        }
         crate::batch::luenberger_block(plant, design, (&self.observers, &self.decision), trajs)
     }
 
     /// Per hypothesis its gain L and the eigenvalues of A − L H (which are the discrete poles).
     fn describe(
         &self,
-        _plant: &Plant,
+        plant: &Plant,
         design: &BankDesign,
         hyps: &[Hypothesis],
         out: &mut dyn io::Write,
     ) -> io::Result<()> {
         for (hy, (o, m)) in hyps.iter().zip(self.observers.iter().zip(&design.models)) {
-            let closed = &m.a - o.gain() * &hy.lti.h;
+            if let Some(c) = hy.frozen {
+                let name = &plant.output_names[c];
+                if plant.q() == 1 {
+                    writeln!(
+                        out,
+                        "  {:<10} output {name} held at its last reading (no state estimate)",
+                        hy.name
+                    )?;
+                    continue;
+                }
+                writeln!(
+                    out,
+                    "  {:<10} output {name} held at its last reading; the others observed:",
+                    hy.name
+                )?;
+            }
+            let h = match hy.frozen {
+                Some(c) => hy.lti.h.clone().remove_row(c),
+                None => hy.lti.h.clone(),
+            };
+            let closed = &m.a - o.gain() * &h;
             let eig: Vec<String> = closed
                 .complex_eigenvalues()
                 .iter()
@@ -196,7 +270,11 @@ impl BankObservers for LuenbergerObservers {
         );
     }
 
+    /// None for a frozen sensor's hypothesis (its observer has one output fewer).
     fn point_gain(&self, j: usize) -> Option<Vec<DVector<f64>>> {
+        if self.held.get(j)?.is_some() {
+            return None;
+        }
         let g = self.observers.get(j)?.gain();
         Some(g.column_iter().map(|c| c.into_owned()).collect())
     }

@@ -86,6 +86,13 @@ pub trait Kind: Sync {
         0
     }
 
+    /// Whether its observers model a frozen sensor (a hypothesis whose output repeats its last
+    /// reading, [`Hypothesis::frozen`]); a bank of a kind that does not is refused when the plant
+    /// has one.
+    fn models_frozen_sensors(&self) -> bool {
+        false
+    }
+
     /// The candidates of the bank's setting written `"tune"` and the value used when it has not
     /// been tuned (`None`: nothing to tune).
     fn tuning_grid(&self, _bank: &Bank) -> Option<(&'static [f64], f64)> {
@@ -157,6 +164,18 @@ impl DesignInput<'_> {
     /// The noise bound V of every output.
     pub fn noise_bounds(&self) -> DVector<f64> {
         DVector::from_iterator(self.plant.q(), self.plant.noise.iter().map(|n| n.bound()))
+    }
+
+    /// What the observer of hypothesis `hy` measures: the rows of H and the noise bounds of every
+    /// output but a frozen one (a frozen sensor's reading says nothing of the state). With one
+    /// output, frozen, the full H and bound (the kinds then do not step the observer: see
+    /// [`Held`]).
+    pub fn observed(&self, hy: &Hypothesis) -> (DMatrix<f64>, DVector<f64>) {
+        let vs = self.noise_bounds();
+        match hy.frozen {
+            Some(c) if hy.lti.h.nrows() > 1 => (hy.lti.h.clone().remove_row(c), vs.remove_row(c)),
+            _ => (hy.lti.h.clone(), vs),
+        }
     }
 
     /// [`BankError::Unsupported`] for this bank: settings of another kind than the one asked to
@@ -246,6 +265,74 @@ impl dyn BankObservers {
     pub fn downcast_ref<T: BankObservers>(&self) -> Option<&T> {
         (self as &dyn Any).downcast_ref::<T>()
     }
+}
+
+/// The held reading of a frozen-sensor hypothesis: what its observer checks of output `channel`.
+///
+/// A frozen sensor repeats its last reading exactly (a stuck sensor sends the same word; a log
+/// written by `simulate` or read back from CSV keeps every bit), so the hypothesis predicts the
+/// reading of each sample to be the previous sample's: its residual is their difference and it
+/// is consistent with the data only while that difference is exactly 0. The other outputs, if any,
+/// are observed as usual by an observer of the plant without the frozen row of H
+/// ([`DesignInput::observed`]); with one output there is nothing else to observe and the
+/// hypothesis has no state estimate. A plant whose readings repeat while it is at rest (a coarse
+/// quantisation) cannot be told from a frozen one then, which the decisions show.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Held {
+    /// The frozen output.
+    pub channel: usize,
+    /// The plant's number of outputs (1: the hypothesis observes nothing else).
+    pub outputs: usize,
+    /// The previous sample's reading of it (`None` before the first sample).
+    pub last: Option<f64>,
+}
+
+impl Held {
+    /// A held reading of output `channel` of `outputs`, before the first sample.
+    pub fn new(channel: usize, outputs: usize) -> Self {
+        Held {
+            channel,
+            outputs,
+            last: None,
+        }
+    }
+
+    /// Take in sample `y` (every output): the residual `y_c − y_c,previous` (0 at the first sample)
+    /// and whether it is exactly 0. `O(1)`.
+    pub fn step(&mut self, y: &[f64]) -> (f64, bool) {
+        let now = y[self.channel];
+        let r = self.last.map_or(0.0, |last| now - last);
+        let held = self.last.is_none_or(|last| now == last);
+        self.last = Some(now);
+        (r, held)
+    }
+
+    /// The envelope the next reading is tested against: the previous reading (a point), or the
+    /// whole line before the first sample.
+    pub fn envelope(&self) -> (f64, f64) {
+        self.last.map_or((f64::NEG_INFINITY, f64::INFINITY), |l| (l, l))
+    }
+}
+
+/// Per hypothesis its [`Held`] reading, for the frozen-sensor hypotheses (`None` for the others).
+pub(crate) fn held_of(hyps: &[Hypothesis]) -> Vec<Option<Held>> {
+    hyps.iter()
+        .map(|h| h.frozen.map(|c| Held::new(c, h.lti.h.nrows())))
+        .collect()
+}
+
+/// `full` (q values) from the `q − 1` values of an observer without output `c` and the value `at_c`.
+pub(crate) fn with_channel<T: Copy>(reduced: &[T], c: usize, at_c: T, full: &mut Vec<T>) {
+    full.clear();
+    full.extend_from_slice(&reduced[..c]);
+    full.push(at_c);
+    full.extend_from_slice(&reduced[c..]);
+}
+
+/// `y` without output `c`, into `out`.
+pub(crate) fn without_channel(y: &[f64], c: usize, out: &mut Vec<f64>) {
+    out.clear();
+    out.extend(y.iter().enumerate().filter(|&(k, _)| k != c).map(|(_, &v)| v));
 }
 
 /// The widest steady-state output envelope of a bank over its hypotheses, full width (`None` for
