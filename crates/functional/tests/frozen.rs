@@ -141,6 +141,16 @@ fn bank_runs(plant: &Plant) -> Vec<BankRuns> {
         .map(|b| {
             let d = design(plant, b, &hyps, 1.0).unwrap();
             let runs: Vec<_> = trajs.iter().map(|t| run_bank(plant, &d, t, true)).collect();
+            // no observer step fails on a simulated run (a frozen sensor's observer takes the
+            // other outputs only)
+            for r in &runs {
+                let tr = r.trace.as_ref().unwrap();
+                assert!(
+                    tr.residuals.iter().flatten().all(|x| x.is_finite()),
+                    "bank {}: a residual not finite",
+                    b.name
+                );
+            }
             // blocks give the same decisions (they run one at a time with a freeze)
             let block = run_bank_block(plant, &d, &trajs);
             for (x, y) in runs.iter().zip(&block) {
@@ -269,4 +279,46 @@ fn kinds_that_cannot_model_a_freeze_and_a_freeze_with_feed_through_are_refused_b
         e.contains("motor.toml:") && e.contains("tacho-stuck") && e.contains("feed"),
         "{e}"
     );
+}
+
+/// A sample the observers cannot take (not finite) rules every hypothesis out for the window that
+/// holds it: the residual bank decides nothing there, and decides again once it has left the window.
+#[test]
+fn a_sample_the_observers_refuse_rules_every_hypothesis_out_for_its_window() {
+    let plant = motor();
+    let hyps = hypotheses(&plant, None).unwrap();
+    let sim = Simulator::new(&plant, hyps.clone());
+    let mut t = sim.run(
+        &plant,
+        &RunSettings {
+            fault: None,
+            disturbance_scale: 1.0,
+            keep_states: false,
+        },
+        &mut Rng::new(5),
+    );
+    let bad = 600;
+    t.y[bad] = f64::NAN;
+    let bank = plant
+        .banks
+        .iter()
+        .find(|b| matches!(b.decision, Decision::Luenberger(_)))
+        .unwrap();
+    let Decision::Luenberger(dec) = &bank.decision else {
+        unreachable!()
+    };
+    let w = (dec.window / plant.simulation.sample_time).round() as usize;
+    let d = design(&plant, bank, &hyps, 1.0).unwrap();
+    let run = run_bank(&plant, &d, &t, false);
+    let (mut inside, mut after) = (0, 0);
+    for rec in &run.decisions {
+        if (bad..bad + w).contains(&rec.k) {
+            inside += 1;
+            assert_eq!(rec.decided, None, "sample {}", rec.k);
+        } else if rec.k >= bad + w {
+            after += 1;
+            assert!(rec.decided.is_some(), "sample {}", rec.k);
+        }
+    }
+    assert!(inside >= 1 && after > 10, "{inside} {after}");
 }

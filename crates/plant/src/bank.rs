@@ -156,7 +156,7 @@ pub struct LuenbergerDecision {
 }
 
 /// The known Luenberger rules, as written in the file.
-pub const LUENBERGER_RULES: &[&str] = &["smallest-residual", "threshold"];
+pub const LUENBERGER_RULES: &[&str] = &["smallest-residual", "threshold", "threshold-each"];
 
 /// A Luenberger bank's rule.
 #[derive(Clone, Debug, PartialEq)]
@@ -168,6 +168,15 @@ pub enum LuenbergerRule {
     /// (V = k·σ, the noise bound); none or several → undetermined, counted as `undetermined` says.
     Threshold {
         /// The threshold in units of V (> 0).
+        threshold: f64,
+        /// How an undetermined decision counts.
+        undetermined: Undetermined,
+    },
+    /// `"threshold-each"`: the unique hypothesis whose windowed residual RMS of *every* output c
+    /// is at most `threshold`·V_c (each output against its own noise bound: the per-output rule of
+    /// structured residuals); none or several → undetermined. With one output, `"threshold"`.
+    ThresholdEach {
+        /// The threshold in units of each output's V (> 0).
         threshold: f64,
         /// How an undetermined decision counts.
         undetermined: Undetermined,

@@ -43,8 +43,9 @@ impl Kind for Luenberger {
             .iter()
             .zip(input.models)
             .map(|(hy, m)| {
-                let o = LuenbergerObserver::new(m, &hy.lti.h, &input.bank.poles)
-                    .map_err(input.design_error(hy))?;
+                // a frozen sensor's observer measures the other outputs only
+                let (h, _) = input.observed(hy);
+                let o = LuenbergerObserver::new(m, &h, &input.bank.poles).map_err(input.design_error(hy))?;
                 match dec.disturbance {
                     PointDisturbance::None => Ok(o),
                     PointDisturbance::FeedForward => o
@@ -86,7 +87,8 @@ impl BankObservers for LuenbergerObservers {
     /// each output in units of its noise bound). At each decision instant after the guard:
     /// `smallest-residual` decides the hypothesis with the smallest RMS; `threshold` the unique
     /// hypothesis whose RMS is at most threshold·V (threshold itself with several outputs; none or
-    /// several: undetermined). `O(samples · hypotheses · n (n + p + q))`.
+    /// several: undetermined); `threshold-each` the unique hypothesis whose every output's windowed
+    /// RMS, apart, is at most threshold·V_c. `O(samples · hypotheses · n (n + p + q))`.
     fn run(&self, plant: &Plant, design: &BankDesign, traj: &Trajectory, trace: bool) -> BankRun {
         let dec = &self.decision;
         let h = plant.simulation.sample_time;
@@ -108,10 +110,21 @@ impl BankObservers for LuenbergerObservers {
         let w = ((dec.window / h).round() as usize).max(1);
         let mut ring = vec![vec![0.0f64; w]; obs.len()];
         let mut sum = vec![0.0f64; obs.len()];
-        // A frozen-sensor hypothesis whose reading changed within the window is out (an infinite
-        // RMS): its changes are counted apart, so that the sums stay exact.
+        // A hypothesis with a sample in the window that rules it out — a frozen sensor's reading
+        // that changed, an observer step that failed (a non-finite sample) — has an infinite RMS:
+        // such samples are counted apart, so that the windowed sums stay finite and exact.
         let mut changed = vec![vec![false; w]; obs.len()];
         let mut changes = vec![0usize; obs.len()];
+        // `threshold-each`: the windowed sum of every output's squared residual, apart
+        let each = matches!(dec.rule, LuenbergerRule::ThresholdEach { .. });
+        let (mut ring_each, mut sum_each) = if each {
+            (
+                vec![vec![0.0f64; w * q]; obs.len()],
+                vec![vec![0.0f64; q]; obs.len()],
+            )
+        } else {
+            (Vec::new(), Vec::new())
+        };
         let (mut yr, mut rr, mut full) = (Vec::new(), vec![0.0; q.saturating_sub(1)], Vec::new());
         let nan = DVector::from_element(plant.n(), f64::NAN);
         let mut current = None;
@@ -142,30 +155,54 @@ impl BankObservers for LuenbergerObservers {
                     } else {
                         seen_channels(&design.offsets, i, (traj.u_at(k), traj.y_at(k)), &mut ub, &mut yb);
                         without_channel(&yb, c, &mut yr);
-                        if o.step_vec(&ub, &yr, &mut rr).is_err() {
+                        let ok = o.step_vec(&ub, &yr, &mut rr).is_ok();
+                        if !ok {
                             rr.fill(f64::INFINITY);
                         }
                         with_channel(&rr, c, 0.0, &mut full);
-                        let squared = normalised_square(&full, &vs);
+                        let squared = if ok { normalised_square(&full, &vs) } else { 0.0 };
                         full[c] = r_c;
                         res.extend_from_slice(&full);
-                        (squared, !same)
+                        (squared, !same || !ok)
                     }
                 } else if siso {
                     let (u, y) = seen(&design.offsets, i, traj.u[k], traj.y[k]);
-                    let r = o.step(u, y).unwrap_or(f64::INFINITY);
-                    res.push(r);
-                    (r * r, false)
+                    match o.step(u, y) {
+                        Ok(r) => {
+                            res.push(r);
+                            (r * r, false)
+                        }
+                        Err(_) => {
+                            res.push(f64::INFINITY);
+                            (0.0, true)
+                        }
+                    }
                 } else {
                     seen_channels(&design.offsets, i, (traj.u_at(k), traj.y_at(k)), &mut ub, &mut yb);
-                    if o.step_vec(&ub, &yb, &mut rb).is_err() {
+                    let ok = o.step_vec(&ub, &yb, &mut rb).is_ok();
+                    if !ok {
                         rb.fill(f64::INFINITY);
                     }
                     res.extend_from_slice(&rb);
-                    (normalised_square(&rb, &vs), false)
+                    (if ok { normalised_square(&rb, &vs) } else { 0.0 }, !ok)
                 };
                 sum[i] += squared - ring[i][slot];
                 ring[i][slot] = squared;
+                if each {
+                    // this hypothesis's q residuals, just pushed (a held output's change and a failed
+                    // step count through `changes`, not here)
+                    let r = &res[res.len() - q..];
+                    for c in 0..q {
+                        let x = if change || held[i].is_some_and(|hd| hd.channel == c) {
+                            0.0
+                        } else {
+                            r[c] * r[c]
+                        };
+                        let cell = &mut ring_each[i][slot * q + c];
+                        sum_each[i][c] += x - *cell;
+                        *cell = x;
+                    }
+                }
                 changes[i] = changes[i] + usize::from(change) - usize::from(changed[i][slot]);
                 changed[i][slot] = change;
             }
@@ -177,7 +214,12 @@ impl BankObservers for LuenbergerObservers {
                     .iter()
                     .zip(&changes)
                     .map(|(&s, &c)| if c > 0 { f64::INFINITY } else { s });
-                let decided = luenberger_decision(&dec.rule, sums, n, v);
+                let decided = match &dec.rule {
+                    LuenbergerRule::ThresholdEach { threshold, .. } => {
+                        each_decision(*threshold, &sum_each, &changes, n, &vs)
+                    }
+                    rule => luenberger_decision(rule, sums, n, v),
+                };
                 current = decided;
                 decisions.push(DecisionRecord {
                     k,
@@ -299,18 +341,38 @@ fn normalised_square(r: &[f64], v: &[f64]) -> f64 {
     sum / r.len().max(1) as f64
 }
 
+/// The `threshold-each` decision: the unique hypothesis neither with a changed held reading in the
+/// window nor with any output's windowed RMS `√(max(sum_c, 0) / n)` above `threshold`·V_c (a zero
+/// bound counts as 1). `O(hypotheses · q)`.
+fn each_decision(threshold: f64, sums: &[Vec<f64>], changes: &[usize], n: f64, v: &[f64]) -> Option<usize> {
+    let quiet = |i: usize| {
+        changes[i] == 0
+            && sums[i].iter().zip(v).all(|(&s, &vc)| {
+                let bound = if vc > 0.0 { vc } else { 1.0 };
+                (s.max(0.0) / n).sqrt() <= threshold * bound
+            })
+    };
+    let mut quiet = (0..sums.len()).filter(|&i| quiet(i));
+    match (quiet.next(), quiet.next()) {
+        (Some(i), None) => Some(i),
+        _ => None,
+    }
+}
+
 /// How a Luenberger bank's undetermined decisions count.
 pub(crate) fn luenberger_undetermined(dec: &LuenbergerDecision) -> Undetermined {
     match &dec.rule {
-        LuenbergerRule::Threshold { undetermined, .. } => *undetermined,
+        LuenbergerRule::Threshold { undetermined, .. }
+        | LuenbergerRule::ThresholdEach { undetermined, .. } => *undetermined,
         _ => Undetermined::Error,
     }
 }
 
 /// A Luenberger bank's decision from the windowed sums of squared residuals of its hypotheses
 /// (`n` samples in the window, noise bound `v`): the RMS of each is `√(max(sum, 0) / n)`;
-/// `smallest-residual` decides the first hypothesis with the smallest RMS (by `total_cmp`),
-/// `threshold` the unique one with RMS ≤ threshold·V. O(hypotheses), no allocation.
+/// `smallest-residual` decides the first hypothesis with the smallest RMS (by `total_cmp`; none when
+/// no RMS is finite), `threshold` the unique one with RMS ≤ threshold·V. O(hypotheses), no
+/// allocation.
 pub(crate) fn luenberger_decision(
     rule: &LuenbergerRule,
     sums: impl Iterator<Item = f64>,
@@ -319,9 +381,12 @@ pub(crate) fn luenberger_decision(
 ) -> Option<usize> {
     let rms = sums.map(|s| (s.max(0.0) / n).sqrt());
     match rule {
-        LuenbergerRule::SmallestResidual => {
-            rms.enumerate().min_by(|a, b| a.1.total_cmp(&b.1)).map(|(i, _)| i)
-        }
+        // none finite (every hypothesis ruled out in the window): undetermined
+        LuenbergerRule::SmallestResidual => rms
+            .enumerate()
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .filter(|(_, r)| r.is_finite())
+            .map(|(i, _)| i),
         LuenbergerRule::Threshold { threshold, .. } => {
             let mut quiet = rms.enumerate().filter(|&(_, r)| r <= threshold * v);
             match (quiet.next(), quiet.next()) {

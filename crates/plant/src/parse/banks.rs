@@ -243,12 +243,20 @@ fn read_luenberger(cx: &mut Cx<'_>, r: &Rules<'_, '_>) -> Option<Decision> {
     let decide_every = r.every(cx);
     let rule = match rule? {
         0 => LuenbergerRule::SmallestResidual,
-        _ => {
+        i => {
             let threshold = number_where(cx, t, "threshold", |x| x > 0.0, "the threshold must be positive");
             let undetermined = r.undetermined(cx);
-            LuenbergerRule::Threshold {
-                threshold: threshold?,
-                undetermined: undetermined?,
+            let (threshold, undetermined) = (threshold?, undetermined?);
+            if i == 1 {
+                LuenbergerRule::Threshold {
+                    threshold,
+                    undetermined,
+                }
+            } else {
+                LuenbergerRule::ThresholdEach {
+                    threshold,
+                    undetermined,
+                }
             }
         }
     };
