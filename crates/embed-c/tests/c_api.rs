@@ -5,9 +5,9 @@ use std::path::PathBuf;
 use std::process::Command;
 
 use dyndiag_embed::{Core, Image};
-use dyndiag_graph::generate::SplitMix64;
 use dyndiag_parallel::chain::WordDims;
 use dyndiag_parallel::synth::{SynthOptions, synthesize};
+use dyndiag_rng::SplitMix64;
 
 /// The static library, built for this test's profile if `cargo test` has not built it (it builds only
 /// what the tests link, the `rlib`).

@@ -1,6 +1,7 @@
-//! The named random source of every simulated run: SplitMix64 (Steele, Lea, Flood, OOPSLA 2014), with
-//! uniform doubles from the top 53 bits and normal deviates by the Box–Muller transform. Fixed here, so
-//! that a seed gives the same run on every platform and version.
+//! The named random source of every simulated run: the workspace's SplitMix64
+//! ([`dyndiag_rng::SplitMix64`], uniform doubles from the top 53 bits), the streams of a campaign's
+//! runs ([`Rng::for_run`]) and normal deviates by the Box–Muller transform. Fixed here, so that a seed
+//! gives the same run on every platform and version.
 //!
 //! The logarithm, sine and cosine of the Box–Muller transform are computed here with the basic IEEE
 //! operations only (no platform maths library, whose last bits differ between platforms and which
@@ -15,10 +16,12 @@
 
 use std::ops::{Add, Div, Mul, Sub};
 
+use dyndiag_rng::SplitMix64;
+
 /// SplitMix64 with uniform and normal deviates.
 #[derive(Clone, Debug)]
 pub struct Rng {
-    state: u64,
+    bits: SplitMix64,
     spare: Option<f64>,
 }
 
@@ -26,7 +29,7 @@ impl Rng {
     /// A source seeded with `seed`.
     pub fn new(seed: u64) -> Self {
         Rng {
-            state: seed,
+            bits: SplitMix64(seed),
             spare: None,
         }
     }
@@ -41,18 +44,16 @@ impl Rng {
         Rng::new(b)
     }
 
-    /// The next 64 random bits.
+    /// The next 64 random bits ([`SplitMix64::next_u64`]).
+    #[inline]
     pub fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        self.bits.next_u64()
     }
 
-    /// Uniform on [0, 1).
+    /// Uniform on [0, 1) ([`SplitMix64::uniform`]).
+    #[inline]
     pub fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+        self.bits.uniform()
     }
 
     /// Standard normal (Box–Muller, both deviates used): from `u₁ = 1 − uniform()` and

@@ -1,32 +1,11 @@
 //! Reproducible synthetic information graphs, for tests and benchmarks.
 //!
-//! The random source is SplitMix64 (Steele, Lea, Flood, "Fast splittable pseudorandom number
-//! generators", OOPSLA 2014): named and fixed, so a seed gives the same graph on every platform and version.
+//! The random source is [`SplitMix64`] (`dyndiag_rng`), seeded with the parameters' `seed`: named
+//! and fixed, so a seed gives the same graph on every platform and version.
+
+use dyndiag_rng::SplitMix64;
 
 use crate::graph::{InformationGraph, ModuleId};
-
-/// The SplitMix64 generator.
-#[derive(Clone, Debug)]
-pub struct SplitMix64(pub u64);
-
-impl SplitMix64 {
-    /// The next 64 random bits.
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// A uniform integer in `0..n` (`n > 0`), by Lemire's multiply-shift (bias below 2⁻³²·n).
-    pub fn below(&mut self, n: usize) -> usize {
-        ((u128::from(self.next_u64()) * n as u128) >> 64) as usize
-    }
-    /// `true` with probability `p`.
-    pub fn chance(&mut self, p: f64) -> bool {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64 <= p && p > 0.0
-    }
-}
 
 /// Parameters of [`layered`].
 #[derive(Clone, Debug)]

@@ -4,10 +4,11 @@
 
 use std::collections::HashSet;
 
-use dyndiag_graph::generate::{Layered, SplitMix64, Tangled, complete, layered, tangled};
+use dyndiag_graph::generate::{Layered, Tangled, complete, layered, tangled};
 use dyndiag_graph::{
     BoundedCover, CoverError, InformationGraph, WalkDistances, min_path_cover, min_path_cover_bounded,
 };
+use dyndiag_rng::SplitMix64;
 use proptest::prelude::*;
 
 /// A random graph on `n` modules with up to `m` edges (cycles allowed), or `None` if it is not a valid

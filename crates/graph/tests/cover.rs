@@ -3,8 +3,9 @@
 
 use std::collections::HashSet;
 
-use dyndiag_graph::generate::{Layered, SplitMix64, layered};
+use dyndiag_graph::generate::{Layered, layered};
 use dyndiag_graph::{InformationGraph, min_path_cover};
+use dyndiag_rng::SplitMix64;
 use proptest::prelude::*;
 
 /// Every set of edges that a single input→output walk can traverse, by exhaustive search over

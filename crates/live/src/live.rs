@@ -6,8 +6,8 @@ use std::collections::{BTreeMap, VecDeque};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use dyndiag_graph::generate::SplitMix64;
 use dyndiag_parallel::synth::ParallelModel;
+use dyndiag_rng::SplitMix64;
 
 use crate::dt::Dt;
 use crate::faults::FaultSpec;

@@ -69,6 +69,7 @@ use std::time::{Duration, Instant};
 // truncation to 128 bits is established practice (RFC 4868), pure Rust without a build script or
 // assembly, and hardware-accelerated SHA-256 where the CPU has it. The frames here are small, so the
 // MAC costs less than the system calls around it; BLAKE3's speed on large inputs buys little.
+use dyndiag_rng::SplitMix64;
 use hmac::{Hmac, KeyInit, Mac};
 use sha2::Sha256;
 
@@ -346,18 +347,13 @@ struct Faults {
     drop: u32,
     duplicate: u32,
     reorder: u32,
-    rng: u64,
+    rng: SplitMix64,
     held: Vec<(Instant, SocketAddr, Vec<u8>)>,
 }
 
 impl Faults {
     fn next(&mut self) -> u64 {
-        // splitmix64
-        self.rng = self.rng.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.rng;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
+        self.rng.next_u64()
     }
 
     fn roll(&mut self, per_mille: u32) -> bool {
@@ -716,7 +712,7 @@ impl Endpoint {
             drop,
             duplicate,
             reorder,
-            rng: seed,
+            rng: SplitMix64(seed),
             held: Vec::new(),
         });
     }

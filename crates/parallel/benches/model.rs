@@ -6,13 +6,14 @@
 use std::time::{Duration, Instant};
 
 use dyndiag_gf2::BitVec;
-use dyndiag_graph::generate::{Layered, SplitMix64, layered};
+use dyndiag_graph::generate::{Layered, layered};
 use dyndiag_graph::{InformationGraph, min_path_cover};
 use dyndiag_parallel::bitsim::{BitChain, detect_plain};
 use dyndiag_parallel::chain::{Program, WordDims, simulate};
 use dyndiag_parallel::fault::enumerate;
 use dyndiag_parallel::synth::{SynthOptions, draw_chain, synthesize};
 use dyndiag_parallel::verify::verify;
+use dyndiag_rng::SplitMix64;
 
 #[global_allocator]
 static ALLOC: dyndiag_benchutil::CountingAlloc = dyndiag_benchutil::CountingAlloc;

@@ -14,7 +14,7 @@ use std::collections::BTreeMap;
 use std::io::Write;
 use std::time::{Duration, Instant};
 
-use dyndiag_graph::generate::{Layered, SplitMix64, layered};
+use dyndiag_graph::generate::{Layered, layered};
 use dyndiag_graph::{InformationGraph, min_path_cover};
 use dyndiag_parallel::bitsim::BitChain;
 use dyndiag_parallel::chain::{Chain, Program, WordDims, simulate};
@@ -26,6 +26,7 @@ use dyndiag_parallel::synth::{
     synthesize_tests_direct, undetectable,
 };
 use dyndiag_parallel::verify::{Counts, VerifyReport, verify, verify_chain_direct};
+use dyndiag_rng::SplitMix64;
 
 #[global_allocator]
 static ALLOC: dyndiag_benchutil::CountingAlloc = dyndiag_benchutil::CountingAlloc;

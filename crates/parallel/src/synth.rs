@@ -3,7 +3,7 @@
 
 use dyndiag_gf2::{BitMatrix, BitVec};
 use dyndiag_graph::InformationGraph;
-use dyndiag_graph::generate::SplitMix64;
+use dyndiag_rng::SplitMix64;
 
 use crate::bitsim::BitChain;
 use crate::chain::{Chain, Link, Program, WordDims, lift, simulate};

@@ -3,10 +3,10 @@
 mod common;
 use common::random_chain;
 use dyndiag_gf2::BitVec;
-use dyndiag_graph::generate::SplitMix64;
 use dyndiag_parallel::bitsim::{BitChain, detect_plain};
 use dyndiag_parallel::chain::{Program, simulate};
 use dyndiag_parallel::fault::enumerate;
+use dyndiag_rng::SplitMix64;
 use proptest::prelude::*;
 
 proptest! {

@@ -5,13 +5,13 @@
 //! polynomials of earlier and of later links.
 
 use dyndiag_gf2::{BitMatrix, Poly};
-use dyndiag_graph::generate::SplitMix64;
 use dyndiag_parallel::chain::{Chain, Link, Program, WordDims, lift};
 use dyndiag_parallel::minimal::{
     TooLargeForKalman, controllable_and_observable_kalman, lift_shift0, link_polynomials,
     max_kalman_state_dim, try_controllable_and_observable,
 };
 use dyndiag_parallel::synth::{MAX_CHAIN_STATE_DIM, controllable_and_observable, draw_chain};
+use dyndiag_rng::SplitMix64;
 
 /// Coefficients `c_0 … c_{len−1}` of a polynomial, lowest degree first.
 fn coeffs(p: &Poly, len: usize) -> Vec<bool> {

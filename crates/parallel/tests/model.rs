@@ -1,7 +1,7 @@
 //! The parallel model's semantics, exact detectability, completeness of the tests, export round trip.
 
 use dyndiag_gf2::{BitMatrix, BitVec};
-use dyndiag_graph::generate::{Layered, SplitMix64, layered};
+use dyndiag_graph::generate::{Layered, layered};
 use dyndiag_parallel::chain::{Chain, Link, Program, WordDims, lift, simulate};
 use dyndiag_parallel::export::{from_json, to_doc};
 use dyndiag_parallel::fault::{FaultKind, enumerate};
@@ -11,6 +11,7 @@ use dyndiag_parallel::synth::{
     undetectable,
 };
 use dyndiag_parallel::verify::verify;
+use dyndiag_rng::SplitMix64;
 use proptest::prelude::*;
 
 fn random_chain(seed: u64, n: usize, d: usize, q: usize) -> Chain {

@@ -3,12 +3,12 @@
 mod common;
 use common::random_chain;
 use dyndiag_gf2::BitVec;
-use dyndiag_graph::generate::SplitMix64;
 use dyndiag_parallel::bitsim::detect_plain;
 use dyndiag_parallel::chain::{Chain, Program, WordDims, simulate};
 use dyndiag_parallel::fault::enumerate;
 use dyndiag_parallel::propagate::Propagator;
 use dyndiag_parallel::synth::draw_chain;
+use dyndiag_rng::SplitMix64;
 use proptest::prelude::*;
 
 /// Inputs of several shapes: random, an impulse on one channel, sparse, all zero.

@@ -1,8 +1,8 @@
 //! Generators shared by the parallel-model tests.
 
 use dyndiag_gf2::BitMatrix;
-use dyndiag_graph::generate::SplitMix64;
 use dyndiag_parallel::chain::{Chain, Link};
+use dyndiag_rng::SplitMix64;
 
 /// A chain of `n` links with uniformly random `f`, `g`, `h` (singular, zero, uncontrollable and
 /// unobservable links included).
