@@ -6,16 +6,12 @@
 use std::time::Instant;
 
 use dyndiag_embed::{Core, Image, MAGIC, VERSION};
+use dyndiag_rng::SplitMix64;
 
 /// An image with `links` links of dimension d × q, one in-edge and one out-edge over all of them.
 fn image(links: usize, d: usize, q: usize, seed: u64) -> Vec<u64> {
-    let mut s = seed;
-    let mut next = move || {
-        s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = s;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z ^ (z >> 27)
-    };
+    let mut rng = SplitMix64(seed);
+    let mut next = move || rng.next_u64();
     let dmask = if d == 64 { !0 } else { (1u64 << d) - 1 };
     let qmask = if q == 64 { !0 } else { (1u64 << q) - 1 };
     let mut w = vec![MAGIC, VERSION, d as u64, q as u64, links as u64, 1, 1, 0, 0];

@@ -9,18 +9,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use dyndiag_gf2::{BitMatrix, BitVec};
-
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-}
+use dyndiag_rng::SplitMix64;
 
 /// A named operation to time.
 type Case<'a> = Box<dyn FnMut() + 'a>;
@@ -36,7 +25,7 @@ fn measure(f: impl FnMut()) -> (f64, f64) {
 fn main() {
     let bench_mode = std::env::args().any(|a| a == "--bench");
     let filter: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with("--"));
-    let mut g = SplitMix(0x5eed);
+    let mut g = SplitMix64(0x5eed);
 
     println!(
         "{:<22} {:>6} {:>14} {:>14}",

@@ -239,7 +239,7 @@ impl BitVec {
     /// `next` is called exactly `len.div_ceil(64)` times; the words fill the
     /// vector in order and the unused high bits of the last word are
     /// discarded. The crate has no random-number dependency: pass any
-    /// generator, e.g. `|| rng.next_u64()`.
+    /// generator, e.g. `|| rng.next_u64()` with dyndiag's `dyndiag_rng::SplitMix64`.
     ///
     /// # Example
     ///

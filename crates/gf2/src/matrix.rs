@@ -195,16 +195,9 @@ impl BitMatrix {
     ///
     /// ```
     /// use dyndiag_gf2::BitMatrix;
-    /// let mut state = 1u64;
-    /// let mut next = || {
-    ///     // SplitMix64
-    ///     state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    ///     let mut z = state;
-    ///     z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    ///     z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    ///     z ^ (z >> 31)
-    /// };
-    /// let a = BitMatrix::random(5, 70, &mut next);
+    /// // The workspace's generator (any source of words will do).
+    /// let mut rng = dyndiag_rng::SplitMix64(1);
+    /// let a = BitMatrix::random(5, 70, || rng.next_u64());
     /// assert_eq!((a.rows(), a.cols()), (5, 70));
     /// ```
     #[must_use]

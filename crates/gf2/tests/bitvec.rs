@@ -1,6 +1,6 @@
 mod common;
 
-use common::{SplitMix, assert_clean_vec, bools};
+use common::{SplitMix64, assert_clean_vec, bools};
 use dyndiag_gf2::{BitVec, ParseError};
 use proptest::prelude::*;
 
@@ -64,8 +64,8 @@ proptest! {
 
     #[test]
     fn xor_and_dot_match_model(len in len_strategy(), s1: u64, s2: u64) {
-        let mut g1 = SplitMix(s1);
-        let mut g2 = SplitMix(s2);
+        let mut g1 = SplitMix64(s1);
+        let mut g2 = SplitMix64(s2);
         let a = BitVec::random(len, || g1.next_u64());
         let b = BitVec::random(len, || g2.next_u64());
         assert_clean_vec(&a);

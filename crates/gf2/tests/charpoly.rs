@@ -84,7 +84,7 @@ proptest! {
 
     #[test]
     fn companion_matrix_recovers_its_polynomial(n in 1usize..=140, seed: u64) {
-        let mut g = common::SplitMix(seed);
+        let mut g = common::SplitMix64(seed);
         let mut p = Poly::from_coeffs(&BitVec::random(n, || g.next_u64()));
         p += &Poly::monomial(n);
         prop_assert_eq!(companion(&p).charpoly(), p);
@@ -114,7 +114,7 @@ proptest! {
 
     #[test]
     fn poly_multiplication_across_words(sa: u64, sb: u64, sc: u64, da in 0usize..200, db in 0usize..200) {
-        let mut g = common::SplitMix(sa ^ sb);
+        let mut g = common::SplitMix64(sa ^ sb);
         let p = Poly::from_coeffs(&BitVec::random(da, || g.next_u64()));
         let q = Poly::from_coeffs(&BitVec::random(db, || g.next_u64()));
         let r = Poly::from_coeffs(&BitVec::random(db, || g.next_u64() ^ sc));

@@ -1,7 +1,7 @@
 mod common;
 
 use common::{
-    RefMat, SplitMix, assert_clean, assert_clean_vec, bools, dim, gen_matrix, matrix, square, square_with,
+    RefMat, SplitMix64, assert_clean, assert_clean_vec, bools, dim, gen_matrix, matrix, square, square_with,
     vec_of_len,
 };
 use dyndiag_gf2::{BitMatrix, BitVec, ParseError};
@@ -323,8 +323,8 @@ fn random_is_deterministic_and_consumes_documented_words() {
     assert_clean(&m);
     assert_eq!(m.to_row_strings(), vec!["1".repeat(65); 3]);
 
-    let mut g1 = SplitMix(7);
-    let mut g2 = SplitMix(7);
+    let mut g1 = SplitMix64(7);
+    let mut g2 = SplitMix64(7);
     assert_eq!(
         BitMatrix::random(10, 100, || g1.next_u64()),
         BitMatrix::random(10, 100, || g2.next_u64())

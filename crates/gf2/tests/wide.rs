@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{RefMat, SplitMix, assert_clean, gen_matrix};
+use common::{RefMat, SplitMix64, assert_clean, gen_matrix};
 use dyndiag_gf2::{BitMatrix, BitVec, Poly};
 use proptest::prelude::*;
 
@@ -44,7 +44,7 @@ proptest! {
             }
             None => prop_assert!(singular),
         }
-        let mut g = SplitMix(s ^ 0xabc);
+        let mut g = SplitMix64(s ^ 0xabc);
         let x0 = BitVec::random(n, || g.next_u64());
         let b = a.mul_vec(&x0);
         let x = a.solve(&b).expect("consistent by construction");
@@ -58,7 +58,7 @@ proptest! {
         prop_assert_eq!(p.degree(), Some(n));
         prop_assert!(p.eval(&a).is_zero());
         // Companion matrix of a random monic polynomial of degree n.
-        let mut g = SplitMix(s);
+        let mut g = SplitMix64(s);
         let mut q = Poly::from_coeffs(&BitVec::random(n, || g.next_u64()));
         q += &Poly::monomial(n);
         let mut comp = BitMatrix::zeros(n, n);

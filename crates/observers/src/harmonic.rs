@@ -554,14 +554,9 @@ mod tests {
         let f = dmatrix![0.0, 1.0, 0.0; -3.0, -1.0, 0.5; 0.0, 0.0, -4.0];
         let e = dmatrix![0.0, 1.0; 1.0, 0.0; 0.0, 1.0];
         let h = 0.02;
-        let mut seed = 0x1234_5678_9abc_def0_u64;
-        let mut uni = move || {
-            seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = seed;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            (z ^ (z >> 31)) as f64 / u64::MAX as f64
-        };
+        let mut rng = dyndiag_rng::SplitMix64(0x1234_5678_9abc_def0);
+        // Uniform on [0, 1], both ends included.
+        let mut uni = move || rng.next_u64() as f64 / u64::MAX as f64;
         for phase in [None, Some((0.3, 0.3)), Some((-0.2, 0.6)), Some((1.0, 4.0))] {
             let hbs = vec![
                 HarmonicBound {

@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{Harmonics, SplitMix64, abs_integral, random_stable};
+use common::{Harmonics, TestRng, abs_integral, random_stable};
 use dyndiag_observers::{DiscretiseError, DiscretiseOptions, Majorant, discretise, discretise_with};
 use nalgebra::{DMatrix, DVector, dmatrix, dvector};
 use proptest::prelude::*;
@@ -13,7 +13,7 @@ fn rel_close(a: &DMatrix<f64>, b: &DMatrix<f64>, tol: f64) -> bool {
 }
 
 fn random_system(seed: u64, n: usize, p: usize) -> (DMatrix<f64>, DVector<f64>, DMatrix<f64>, f64) {
-    let mut rng = SplitMix64(seed);
+    let mut rng = TestRng::new(seed);
     let f = random_stable(&mut rng, n, 0.1, 5.0);
     let g = rng.vector(n, -1.0, 1.0);
     let e = rng.matrix(n, p, -1.0, 1.0);
@@ -71,7 +71,7 @@ proptest! {
     fn box_contains_one_step_disturbance(seed in any::<u64>(), n in 1usize..=4, p in 1usize..=2) {
         let (f, g, e, h) = random_system(seed, n, p);
         let model = discretise(&f, &g, &e, h).unwrap();
-        let mut rng = SplitMix64(seed.wrapping_add(1));
+        let mut rng = TestRng::new(seed.wrapping_add(1));
         let mut d_lo = DVector::zeros(p);
         let mut d_hi = DVector::zeros(p);
         let mut sig = Vec::new();
@@ -107,7 +107,7 @@ proptest! {
 #[test]
 fn bound_converges_with_subintervals_for_unit_columns() {
     // With E made of unit columns, ∫|e^{Fs}||E| = ∫|e^{Fs} E|, and the subdivided bound converges.
-    let mut rng = SplitMix64(3);
+    let mut rng = TestRng::new(3);
     for n in 2..=5 {
         let f = random_stable(&mut rng, n, 0.5, 5.0);
         let e = DMatrix::from_fn(n, 1, |i, _| if i == 0 { 1.0 } else { 0.0 });

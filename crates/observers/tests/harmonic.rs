@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{Scenario, SplitMix64, run_scenario};
+use common::{Scenario, TestRng, run_scenario};
 use dyndiag_observers::{
     BoundingObserver, DesignError, HarmonicBound, HarmonicForcing, IntervalObserver, IntervalOptions,
     LuenbergerObserver, PointObserver, TangObserver, TangOptions,
@@ -16,7 +16,7 @@ use proptest::test_runner::RngSeed;
 /// What an observer is told about the scenario's harmonics: each amplitude within a random
 /// relative interval around the truth, each phase known, known to within a random interval, or
 /// unknown (`knowledge` 0, 1, 2 or random per component when 3).
-fn bounds_for(sc: &Scenario<f64>, rng: &mut SplitMix64, knowledge: usize) -> Vec<HarmonicBound> {
+fn bounds_for(sc: &Scenario<f64>, rng: &mut TestRng, knowledge: usize) -> Vec<HarmonicBound> {
     let mut out = Vec::new();
     for (j, d) in sc.d.iter().enumerate() {
         for &(a, w, phi) in &d.terms {
@@ -51,7 +51,7 @@ fn offsets(sc: &Scenario<f64>) -> DVector<f64> {
 fn run(seed: u64, n: usize, p: usize, knowledge: usize, tang: bool) -> Result<bool, TestCaseError> {
     let sc = Scenario::random(seed, n, p, |_, real| real);
     let model = sc.model();
-    let mut rng = SplitMix64(seed ^ 0x4a2d);
+    let mut rng = TestRng::new(seed ^ 0x4a2d);
     let hb = bounds_for(&sc, &mut rng, knowledge);
     let forcing = HarmonicForcing::new(&sc.f, &sc.e, sc.step, &hb).unwrap();
     let c = offsets(&sc);

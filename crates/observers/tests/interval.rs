@@ -4,7 +4,7 @@
 mod common;
 
 use common::{
-    Harmonics, Scenario, SplitMix64, TruePlant, check_contained, check_tight_scalar, first_inconsistent,
+    Harmonics, Scenario, TestRng, TruePlant, check_contained, check_tight_scalar, first_inconsistent,
     run_scenario, simulate,
 };
 use dyndiag_observers::{
@@ -139,7 +139,7 @@ fn gravimeter_containment_and_widths() {
     let x_lo0 = dvector![-0.01, -0.05, -0.01, -0.05];
     let x_hi0 = -&x_lo0;
     obs.reset(&x_lo0, &x_hi0).unwrap();
-    let mut rng = SplitMix64(7);
+    let mut rng = TestRng::new(7);
     let d = vec![
         Harmonics {
             offset: 0.0,

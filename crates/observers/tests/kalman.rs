@@ -5,6 +5,7 @@
 use dyndiag_observers::{
     KalmanError, KalmanFilter, PointObserver, filter_riccati, riccati_residual, van_loan,
 };
+use dyndiag_rng::SplitMix64;
 use nalgebra::{DMatrix, DVector, RowDVector};
 use serde::Deserialize;
 
@@ -115,18 +116,11 @@ fn the_gain_schedule_is_the_riccati_recursion_and_reaches_the_steady_state() {
     );
 }
 
-/// A simple normal generator for the test (SplitMix64 + Box–Muller).
-struct Normal(u64);
+/// A simple normal generator for the test (the workspace's SplitMix64 + Box–Muller).
+struct Normal(SplitMix64);
 impl Normal {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
     fn next(&mut self) -> f64 {
-        let (u1, u2) = (self.uniform().max(1e-300), self.uniform());
+        let (u1, u2) = (self.0.uniform().max(1e-300), self.0.uniform());
         (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
     }
 }
@@ -144,7 +138,7 @@ fn innovations_are_white_with_the_predicted_variance() {
         let mut f = KalmanFilter::new(&a, &b, &row, &q, c.r).unwrap();
         let chol = nalgebra::Cholesky::new(&q + DMatrix::identity(n, n) * (1e-18 * q.amax())).unwrap();
         let l = chol.l();
-        let mut g = Normal(7);
+        let mut g = Normal(SplitMix64(7));
         let mut x = DVector::zeros(n);
         let (mut ms, mut lag, mut prev, mut count) = (0.0, 0.0, 0.0, 0);
         for k in 0..40_000 {

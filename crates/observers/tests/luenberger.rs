@@ -2,14 +2,14 @@
 
 mod common;
 
-use common::{SplitMix64, random_stable};
+use common::{TestRng, random_stable};
 use dyndiag_observers::{Complex, DesignError, LuenbergerObserver, PointObserver, discretise};
 use nalgebra::{DVector, RowDVector, dmatrix, dvector};
 
 #[test]
 fn error_follows_closed_loop_dynamics() {
     // Noise- and disturbance-free sampled plant: e_{k+1} = (A − L H) e_k exactly.
-    let mut rng = SplitMix64(11);
+    let mut rng = TestRng::new(11);
     for n in 1..=5 {
         let f = random_stable(&mut rng, n, 0.2, 3.0);
         let g = rng.vector(n, -1.0, 1.0);

@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{SplitMix64, cond, random_stable};
+use common::{TestRng, cond, random_stable};
 use dyndiag_observers::{
     BoundingObserver, Complex, IntervalObserver, IntervalOptions, KalmanFilter, KalmanPredictor,
     LuenbergerObserver, PlacementError, PlacementOptions, PointObserver, Route, discretise, filter_riccati,
@@ -125,7 +125,7 @@ fn the_filter_riccati_equation_of_several_outputs_matches_python_control_dlqe() 
 
 #[test]
 fn one_output_riccati_is_the_single_output_solver_bit_for_bit() {
-    let mut rng = SplitMix64(5);
+    let mut rng = TestRng::new(5);
     for n in 1..=6 {
         let a = (random_stable(&mut rng, n, 0.5, 3.0) * 0.05).exp();
         let c = rng.row(n, -1.0, 1.0);
@@ -232,7 +232,7 @@ struct Family {
     h: f64,
 }
 
-fn family(rng: &mut SplitMix64, n: usize, r: usize, q: usize, p: usize) -> Family {
+fn family(rng: &mut TestRng, n: usize, r: usize, q: usize, p: usize) -> Family {
     Family {
         f: random_stable(rng, n, 0.3, 4.0),
         g: rng.matrix(n, r, -1.0, 1.0),
@@ -243,7 +243,7 @@ fn family(rng: &mut SplitMix64, n: usize, r: usize, q: usize, p: usize) -> Famil
 }
 
 /// Distinct real poles, faster than the plant's slowest mode.
-fn poles(rng: &mut SplitMix64, n: usize) -> Vec<f64> {
+fn poles(rng: &mut TestRng, n: usize) -> Vec<f64> {
     let mut p: Vec<f64> = (0..n)
         .map(|i| -(2.0 + 1.5 * i as f64 + rng.uniform(0.0, 1.0)))
         .collect();
@@ -253,7 +253,7 @@ fn poles(rng: &mut SplitMix64, n: usize) -> Vec<f64> {
 
 #[test]
 fn vector_output_interval_observers_contain_the_state_and_accept_every_measurement_under_bounded_noise() {
-    let mut rng = SplitMix64(20261224);
+    let mut rng = TestRng::new(20261224);
     let mut designed = 0;
     for case in 0..60 {
         let (n, r, q, p) = (rng.int(2, 5), rng.int(1, 3), rng.int(2, 3), rng.int(0, 2));
@@ -360,7 +360,7 @@ fn a_vector_output_interval_observer_rejects_a_plant_that_left_its_model() {
 
 #[test]
 fn several_output_luenberger_residuals_vanish_on_the_noise_free_plant_and_grow_under_a_fault() {
-    let mut rng = SplitMix64(77);
+    let mut rng = TestRng::new(77);
     let mut designed = 0;
     for case in 0..40 {
         let (n, r, q) = (rng.int(2, 6), rng.int(1, 3), rng.int(2, 3));
@@ -401,7 +401,7 @@ fn several_output_luenberger_residuals_vanish_on_the_noise_free_plant_and_grow_u
 
 #[test]
 fn one_output_observers_built_from_a_matrix_are_the_single_output_observers_bit_for_bit() {
-    let mut rng = SplitMix64(3);
+    let mut rng = TestRng::new(3);
     for _ in 0..20 {
         let n = rng.int(1, 5);
         let fam = family(&mut rng, n, 1, 1, 1);
@@ -443,13 +443,13 @@ fn one_output_observers_built_from_a_matrix_are_the_single_output_observers_bit_
 }
 
 /// A standard normal number (Box–Muller).
-fn gauss(rng: &mut SplitMix64) -> f64 {
+fn gauss(rng: &mut TestRng) -> f64 {
     let (u1, u2) = (1.0 - rng.unit(), rng.unit());
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
 
 /// A sample of N(0, Σ) through Σ's Cholesky factor.
-fn normal(rng: &mut SplitMix64, l: &DMatrix<f64>) -> DVector<f64> {
+fn normal(rng: &mut TestRng, l: &DMatrix<f64>) -> DVector<f64> {
     let z = DVector::from_fn(l.nrows(), |_, _| gauss(rng));
     l * z
 }
@@ -467,7 +467,7 @@ fn the_several_output_kalman_predictor_has_python_controls_gain() {
 
 #[test]
 fn with_one_output_the_kalman_predictor_is_the_single_output_filter() {
-    let mut rng = SplitMix64(11);
+    let mut rng = TestRng::new(11);
     for n in 1..=5 {
         let a = (random_stable(&mut rng, n, 0.5, 3.0) * 0.05).exp();
         let b = rng.vector(n, -1.0, 1.0);
@@ -503,7 +503,7 @@ fn with_one_output_the_kalman_predictor_is_the_single_output_filter() {
 
 #[test]
 fn several_output_innovations_have_the_covariance_and_likelihood_the_predictor_states() {
-    let mut rng = SplitMix64(2026);
+    let mut rng = TestRng::new(2026);
     for case in 0..4 {
         let (n, r_in, q_out) = (rng.int(2, 4), rng.int(1, 2), rng.int(2, 3));
         let fam = family(&mut rng, n, r_in, q_out, 0);

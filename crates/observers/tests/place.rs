@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{SplitMix64, random_stable};
+use common::{TestRng, random_stable};
 use dyndiag_observers::{
     Complex, PlacementError, PlacementOptions, RankError, Route, controllability_rank, is_controllable,
     is_observable, observability_matrix, observability_rank, place_observer, place_observer_with,
@@ -12,7 +12,7 @@ use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 
 /// Random poles: real ones spread over [-8, -0.5], or with one complex pair.
-fn random_poles(rng: &mut SplitMix64, n: usize, complex: bool, discrete: bool) -> Vec<Complex<f64>> {
+fn random_poles(rng: &mut TestRng, n: usize, complex: bool, discrete: bool) -> Vec<Complex<f64>> {
     let mut poles: Vec<Complex<f64>> = Vec::new();
     let mut lam = -rng.uniform(0.5, 1.0);
     for _ in 0..n {
@@ -64,7 +64,7 @@ proptest! {
     /// `A − L H − λ I` numerically singular, and both routes (when applicable) give the same gain.
     #[test]
     fn places_random_poles(seed in any::<u64>(), n in 1usize..=5, complex in any::<bool>(), discrete in any::<bool>()) {
-        let mut rng = SplitMix64(seed);
+        let mut rng = TestRng::new(seed);
         let a = random_stable(&mut rng, n, 0.2, 4.0);
         let a = if discrete { (a * 0.1).exp() } else { a };
         let h = rng.row(n, -1.0, 1.0) + RowDVector::from_fn(n, |_, j| if j == 0 { 0.5 } else { 0.0 });

@@ -4,7 +4,7 @@
 mod common;
 
 use common::{
-    Harmonics, Scenario, SplitMix64, TruePlant, check_contained, check_tight_scalar, first_inconsistent,
+    Harmonics, Scenario, TestRng, TruePlant, check_contained, check_tight_scalar, first_inconsistent,
     run_scenario, simulate,
 };
 use dyndiag_observers::{
@@ -175,7 +175,7 @@ fn gravimeter_containment_and_comparison() {
     let x_lo0 = dvector![-0.005, -0.005, -0.05, -0.05];
     let x_hi0 = -&x_lo0;
     obs.reset(&x_lo0, &x_hi0).unwrap();
-    let mut rng = SplitMix64(17);
+    let mut rng = TestRng::new(17);
     let x0 = dvector![0.004, -0.003, 0.03, -0.04];
     let mut plant = TruePlant::new(&f, &g, &e, heave(), &x0);
     let mut max_ratio = 0.0_f64;
@@ -226,7 +226,7 @@ fn first_inconsistency(ke_factor: f64) -> Option<usize> {
     )
     .unwrap();
     let mut plant = TruePlant::new(&f_plant, &g, &e, heave(), &dvector![0.0, 0.0, 0.0, 0.0]);
-    let mut rng = SplitMix64(3);
+    let mut rng = TestRng::new(3);
     let first = first_inconsistent(&mut obs, &mut plant, GRAV_STEP, 50, 6000, |k, x| {
         let y = x[0] + rng.uniform(-GRAV_V, GRAV_V);
         let u = 0.5 * (std::f64::consts::TAU * 0.1 * k as f64 * GRAV_STEP).sin();

@@ -428,29 +428,22 @@ fn cascade(links: &[Link]) -> (bool, bool) {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use dyndiag_rng::SplitMix64;
 
-    /// Deterministic bits for the tests (SplitMix64).
-    fn bits(seed: &mut u64) -> u64 {
-        *seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = *seed;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
+    use super::*;
 
     /// The incremental rank test agrees with the full Kalman matrix, on random, sparse, low-rank and
     /// duplicated-row pairs, across the word boundary.
     #[test]
     fn incremental_observability_equals_the_kalman_rank() {
-        let mut seed = 17;
+        let mut rng = SplitMix64(17);
         let (mut yes, mut no) = (0, 0);
         for case in 0..3000 {
             let n = [0, 1, 2, 3, 5, 8, 13, 63, 64, 65, 70][case % 11];
-            let p = 1 + (bits(&mut seed) % 4) as usize;
-            let mut a = BitMatrix::random(n, n, || bits(&mut seed));
-            let mut c = BitMatrix::random(p, n, || bits(&mut seed));
-            match bits(&mut seed) % 4 {
+            let p = 1 + (rng.next_u64() % 4) as usize;
+            let mut a = BitMatrix::random(n, n, || rng.next_u64());
+            let mut c = BitMatrix::random(p, n, || rng.next_u64());
+            match rng.next_u64() % 4 {
                 // Sparse: a shift register with a few taps, read at a few places.
                 0 => {
                     a = BitMatrix::zeros(n, n);
@@ -459,21 +452,21 @@ mod tests {
                     }
                     for _ in 0..2 {
                         if n > 0 {
-                            let k = (bits(&mut seed) % n as u64) as usize;
+                            let k = (rng.next_u64() % n as u64) as usize;
                             a.set(0, k, true);
                         }
                     }
                     c = BitMatrix::zeros(p, n);
                     if n > 0 {
-                        let k = (bits(&mut seed) % n as u64) as usize;
+                        let k = (rng.next_u64() % n as u64) as usize;
                         c.set(0, k, true);
                     }
                 }
                 // Low rank A.
                 1 if n > 1 => {
-                    let k = 1 + (bits(&mut seed) % (n as u64 / 2)) as usize;
-                    a = BitMatrix::random(n, k, || bits(&mut seed))
-                        .mul(&BitMatrix::random(k, n, || bits(&mut seed)));
+                    let k = 1 + (rng.next_u64() % (n as u64 / 2)) as usize;
+                    a = BitMatrix::random(n, k, || rng.next_u64())
+                        .mul(&BitMatrix::random(k, n, || rng.next_u64()));
                 }
                 // Duplicated output rows.
                 2 => {

@@ -15,25 +15,24 @@
 
 use std::fmt::Write as _;
 
-/// SplitMix64, so that the family does not depend on the crates under test.
-pub struct Gen(u64);
+use dyndiag_rng::SplitMix64;
+
+/// The workspace's SplitMix64 (`dyndiag_rng`, not the crates under test) with the draws the
+/// family needs.
+pub struct Gen(SplitMix64);
 
 impl Gen {
     pub fn new(seed: u64) -> Self {
-        Gen(seed)
+        Gen(SplitMix64(seed))
     }
 
     pub fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        self.0.next_u64()
     }
 
     /// Uniform in [0, 1).
     pub fn uniform(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+        self.0.uniform()
     }
 
     /// Uniform in [lo, hi).

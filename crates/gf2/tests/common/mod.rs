@@ -12,18 +12,8 @@ use proptest::prelude::*;
 // Deterministic word source
 // ---------------------------------------------------------------------------
 
-/// SplitMix64 generator.
-pub struct SplitMix(pub u64);
-
-impl SplitMix {
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-}
+/// The workspace's SplitMix64.
+pub use dyndiag_rng::SplitMix64;
 
 // ---------------------------------------------------------------------------
 // Reference matrices
@@ -276,7 +266,7 @@ pub fn small_dim() -> impl Strategy<Value = usize> {
 /// Generates an `r × c` matrix of one of several structures from a seed:
 /// dense, sparse, low rank (a thin product) or with repeated rows.
 pub fn gen_matrix(r: usize, c: usize, seed: u64, kind: u8) -> BitMatrix {
-    let mut g = SplitMix(seed);
+    let mut g = SplitMix64(seed);
     match kind % 4 {
         0 => BitMatrix::random(r, c, || g.next_u64()),
         1 => BitMatrix::random(r, c, || g.next_u64() & g.next_u64() & g.next_u64()),
@@ -320,6 +310,6 @@ pub fn square() -> impl Strategy<Value = BitMatrix> {
 }
 
 pub fn vec_of_len(len: usize, seed: u64) -> BitVec {
-    let mut g = SplitMix(seed);
+    let mut g = SplitMix64(seed);
     BitVec::random(len, || g.next_u64())
 }

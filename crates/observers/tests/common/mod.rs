@@ -5,25 +5,26 @@
 #![allow(dead_code)]
 
 use dyndiag_observers::{BoundingObserver, Consistency, Discrete, discretise};
+use dyndiag_rng::SplitMix64;
 use nalgebra::{DMatrix, DVector, RowDVector, dmatrix, dvector};
 use proptest::prelude::*;
 
-/// SplitMix64 (Steele, Lea, Flood 2014): a small, fully specified generator, so that every scenario
-/// is reproducible from its seed on any platform.
-pub struct SplitMix64(pub u64);
+/// The scenarios' random draws: the workspace's SplitMix64 ([`SplitMix64`]), so that every scenario
+/// is reproducible from its seed on any platform, with the ranges, integers and matrices they need.
+pub struct TestRng(SplitMix64);
 
-impl SplitMix64 {
+impl TestRng {
+    pub fn new(seed: u64) -> Self {
+        TestRng(SplitMix64(seed))
+    }
+
     pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
+        self.0.next_u64()
     }
 
     /// Uniform in [0, 1).
     pub fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+        self.0.uniform()
     }
 
     /// Uniform in [lo, hi).
@@ -57,7 +58,7 @@ pub fn cond(m: &DMatrix<f64>) -> f64 {
 
 /// A random stable n × n matrix `S D S⁻¹` with `cond(S) ≤ 30`, eigenvalues with real parts in
 /// `[-re_max, -re_min]`, some in complex pairs (imaginary parts in [0.3, 2]).
-pub fn random_stable(rng: &mut SplitMix64, n: usize, re_min: f64, re_max: f64) -> DMatrix<f64> {
+pub fn random_stable(rng: &mut TestRng, n: usize, re_min: f64, re_max: f64) -> DMatrix<f64> {
     let s = loop {
         let s = rng.matrix(n, n, -1.0, 1.0) + DMatrix::identity(n, n) * 0.5;
         if cond(&s) < 30.0 {
@@ -92,7 +93,7 @@ pub struct Harmonics {
 }
 
 impl Harmonics {
-    pub fn random(rng: &mut SplitMix64, offset: f64, amplitude: f64, w_lo: f64, w_hi: f64) -> Self {
+    pub fn random(rng: &mut TestRng, offset: f64, amplitude: f64, w_lo: f64, w_hi: f64) -> Self {
         let k = rng.int(1, 3);
         let weights: Vec<f64> = (0..k).map(|_| rng.uniform(0.2, 1.0)).collect();
         let total: f64 = weights.iter().sum();
@@ -256,9 +257,9 @@ impl<P> Scenario<P> {
         seed: u64,
         n: usize,
         p: usize,
-        poles: impl FnOnce(&mut SplitMix64, Vec<f64>) -> Vec<P>,
+        poles: impl FnOnce(&mut TestRng, Vec<f64>) -> Vec<P>,
     ) -> Self {
-        let mut rng = SplitMix64(seed);
+        let mut rng = TestRng::new(seed);
         let f = random_stable(&mut rng, n, 0.2, 3.0);
         let g = rng.vector(n, -1.0, 1.0);
         let e = rng.matrix(n, p, -1.0, 1.0);
@@ -404,7 +405,7 @@ pub fn run_scenario<P, O: BoundingObserver>(
     mut extra: impl FnMut(usize, &O, &DVector<f64>) -> Result<(), TestCaseError>,
 ) -> Result<(), TestCaseError> {
     let (n, p) = (sc.f.nrows(), sc.e.ncols());
-    let mut rng = SplitMix64(seed ^ 0x5eed);
+    let mut rng = TestRng::new(seed ^ 0x5eed);
     let x0 = DVector::from_fn(n, |i, _| rng.uniform(sc.x_lo0[i], sc.x_hi0[i]));
     let mut plant = TruePlant::new(&sc.f, &sc.g, &sc.e, sc.d.clone(), &x0);
     simulate(
