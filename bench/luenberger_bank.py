@@ -37,7 +37,8 @@ def main():
     doc = tomllib.load(open("examples/auv/gravimeter.toml", "rb"))
     params = dict(doc["parameters"])
     h = doc["simulation"]["sample_time"]
-    samples = int(round(doc["simulation"]["duration"] / h)) + 1
+    # dyndiag_plant::Simulation::samples: a quotient within 1e-12 below an integer counts as it.
+    samples = int(math.floor(doc["simulation"]["duration"] / h * (1 + 1e-12))) + 1
     poles = doc["observers"]["poles"]
     fault = doc["faults"][0]
     faulty = dict(params)

@@ -108,7 +108,8 @@ class Setup:
         self.doc = doc
         params = {k: float(v) for k, v in doc.get("parameters", {}).items()}
         self.h = h = float(doc["simulation"]["sample_time"])
-        self.samples = int(math.floor(float(doc["simulation"]["duration"]) / h + 1e-9)) + 1
+        # dyndiag_plant::Simulation::samples: a quotient within 1e-12 below an integer counts as it.
+        self.samples = int(math.floor(float(doc["simulation"]["duration"]) / h * (1 + 1e-12))) + 1
         # Hypotheses: nominal, then every fault as written.
         self.faults = doc.get("faults", [])
         self.hyps = [matrices(doc, params)]
