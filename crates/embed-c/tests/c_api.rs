@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::Command;
 
 use dyndiag_embed::{Core, Image};
-use dyndiag_graph::generate::SplitMix64;
+use dyndiag_rng::SplitMix64;
 
 mod common;
 
