@@ -46,7 +46,7 @@
 
 use dyndiag_observers::{HarmonicForcing, LuenbergerObserver, PointObserver};
 use dyndiag_plant::{LuenbergerDecision, LuenbergerRule, Plant, Undetermined};
-use wide::{CmpGe, CmpGt, CmpLe, CmpLt, f64x4};
+use wide::{CmpGe, CmpGt, CmpLe, CmpLt, CmpNe, f64x4};
 
 use crate::bank::{BankDesign, BankRun, DecisionRecord, run_bank_d0};
 use crate::kinds::luenberger::{luenberger_decision, luenberger_undetermined};
@@ -621,7 +621,7 @@ pub(crate) fn lanes_fit(plant: &Plant, trajs: &[Trajectory]) -> bool {
 pub(crate) fn luenberger_block(
     plant: &Plant,
     design: &BankDesign,
-    (obs, dec): (&[LuenbergerObserver], &LuenbergerDecision),
+    (obs, dec, held): (&[LuenbergerObserver], &LuenbergerDecision, &[bool]),
     trajs: &[Trajectory],
 ) -> Option<Vec<BankRun>> {
     if !lanes_fit(plant, trajs)
@@ -642,7 +642,14 @@ pub(crate) fn luenberger_block(
             std::array::from_fn(|l| &chunk[if l < chunk.len() { l } else { 0 }]);
         match by_dim!(
             plant.n(),
-            luenberger_lanes(plant, (obs, &design.offsets), dec, &lanes, instants, undetermined)
+            luenberger_lanes(
+                plant,
+                (obs, &design.offsets, held),
+                dec,
+                &lanes,
+                instants,
+                undetermined
+            )
         ) {
             Some(runs) => out.extend(runs.into_iter().take(chunk.len())),
             None => out.extend(chunk.iter().map(|t| run_bank_d0(plant, design, t, false))),
@@ -654,13 +661,13 @@ pub(crate) fn luenberger_block(
 /// The Luenberger bank in lanes for state dimension `N` (0: runtime).
 fn luenberger_lanes<const N: usize>(
     plant: &Plant,
-    (obs, offsets): (&[LuenbergerObserver], &[Offsets]),
+    (obs, offsets, held): (&[LuenbergerObserver], &[Offsets], &[bool]),
     dec: &LuenbergerDecision,
     trajs: &[&Trajectory; LANES],
     instants: (usize, usize),
     undetermined: Undetermined,
 ) -> Option<Vec<BankRun>> {
-    let mut bank = LuenbergerLanes::<N>::new(plant, obs, dec, offsets);
+    let mut bank = LuenbergerLanes::<N>::new(plant, obs, dec, offsets, held);
     run_lanes(&mut bank, trajs, instants, undetermined)
 }
 
@@ -831,6 +838,15 @@ struct LuenbergerLanes<const N: usize> {
     /// Per observer, what it adds to the input and takes from the measurement (its hypothesis's
     /// additive fault), `None` when nothing.
     offsets: Vec<Option<(V, V)>>,
+    /// Per observer: a frozen sensor's hypothesis (its observer not stepped; the held reading's
+    /// changes counted instead, as [`crate::kinds::Held`] in the scalar path).
+    held: Vec<bool>,
+    /// The previous sample's measurement of every lane (`None` before the first).
+    last: Option<V>,
+    /// Per observer and slot, 1 where the held reading changed at that sample, and their sums
+    /// (exact small integers).
+    changed: Vec<V>,
+    changes: Vec<V>,
 }
 
 /// Per observer, its additive offsets splatted to every lane (`None` where they are zero, so that
@@ -848,7 +864,13 @@ pub(crate) fn lane_offsets(offsets: &[Offsets], observers: usize) -> Vec<Option<
 
 impl<const N: usize> LuenbergerLanes<N> {
     /// Every observer of the bank starts from the centre of the initial box, as in [`run_bank`].
-    fn new(plant: &Plant, obs: &[LuenbergerObserver], dec: &LuenbergerDecision, offsets: &[Offsets]) -> Self {
+    fn new(
+        plant: &Plant,
+        obs: &[LuenbergerObserver],
+        dec: &LuenbergerDecision,
+        offsets: &[Offsets],
+        held: &[bool],
+    ) -> Self {
         let h = plant.simulation.sample_time;
         let centre: Vec<f64> = plant.initial.centre().iter().copied().collect();
         let w = ((dec.window / h).round() as usize).max(1);
@@ -863,6 +885,12 @@ impl<const N: usize> LuenbergerLanes<N> {
             rule: dec.rule.clone(),
             v: plant.noise[0].bound(),
             offsets: lane_offsets(offsets, obs.len()),
+            held: (0..obs.len())
+                .map(|i| held.get(i).copied().unwrap_or(false))
+                .collect(),
+            last: None,
+            changed: vec![V::ZERO; obs.len() * w],
+            changes: vec![V::ZERO; obs.len()],
         }
     }
 }
@@ -874,7 +902,20 @@ impl<const N: usize> BankLanes for LuenbergerLanes<N> {
         let slot = self.slot;
         self.slot = if slot + 1 == self.w { 0 } else { slot + 1 };
         let (u, y) = (V::new(*u), V::new(*y));
+        // 1 in the lanes whose reading differs from the previous sample's (none at the first)
+        let change = self.last.map_or(V::ZERO, |last| V::ONE & y.cmp_ne(last));
         for (i, o) in self.obs.iter_mut().enumerate() {
+            if self.held[i] {
+                // a frozen sensor's hypothesis of one output: no observer step, a squared residual
+                // of 0, the change counted
+                let ring = &mut self.ring[i * self.w + slot];
+                self.sum[i] += V::ZERO - *ring;
+                *ring = V::ZERO;
+                let cell = &mut self.changed[i * self.w + slot];
+                self.changes[i] = self.changes[i] + change - *cell;
+                *cell = change;
+                continue;
+            }
             let (u, y) = match self.offsets[i] {
                 Some((c, b)) => (u + c, y - b),
                 None => (u, y),
@@ -885,10 +926,18 @@ impl<const N: usize> BankLanes for LuenbergerLanes<N> {
             self.sum[i] += rr - *ring;
             *ring = rr;
         }
+        self.last = Some(y);
     }
 
     fn decide(&mut self, k: usize, lane_: usize) -> Option<usize> {
         let count = (k + 1).min(self.w) as f64;
-        luenberger_decision(&self.rule, self.sum.iter().map(|s| lane(s, lane_)), count, self.v)
+        let sums = self.sum.iter().zip(&self.changes).map(|(s, c)| {
+            if lane(c, lane_) > 0.0 {
+                f64::INFINITY
+            } else {
+                lane(s, lane_)
+            }
+        });
+        luenberger_decision(&self.rule, sums, count, self.v)
     }
 }

@@ -20,7 +20,7 @@ use dyndiag_observers::{
 };
 use dyndiag_plant::{IntervalDecision, Plant, Reinit};
 use nalgebra::DVector;
-use wide::f64x4;
+use wide::{CmpEq, f64x4};
 
 use crate::bank::{BankDesign, BankRun, decision_instants, run_bank_d0};
 use crate::batch::{BankLanes, LANES, run_lanes};
@@ -48,6 +48,11 @@ struct IntervalBankLanes<L> {
     /// Per observer: one lane's bounds.
     lo: Vec<Vec<f64>>,
     hi: Vec<Vec<f64>>,
+    /// Per observer: a frozen sensor's hypothesis of one output (not stepped, no box: consistent
+    /// in the lanes whose reading repeats the previous one, as [`crate::kinds::Held`]).
+    held: Vec<bool>,
+    /// The previous sample's measurement of every lane (`None` before the first).
+    last: Option<f64x4>,
 }
 
 impl<L: BoundingLanes> IntervalBankLanes<L> {
@@ -55,7 +60,7 @@ impl<L: BoundingLanes> IntervalBankLanes<L> {
     /// `None` when some observer cannot be (several inputs or outputs).
     fn new<O: BoundingObserver + Clone>(
         plant: &Plant,
-        (obs, offsets): (&[O], &[Offsets]),
+        (obs, offsets, held): (&[O], &[Offsets], &[bool]),
         dec: &IntervalDecision,
         lanes: impl Fn(&O) -> Option<L>,
     ) -> Option<Self> {
@@ -84,6 +89,8 @@ impl<L: BoundingLanes> IntervalBankLanes<L> {
             offsets: lane_offsets(offsets, m),
             lo: vec![vec![0.0; n]; m],
             hi: vec![vec![0.0; n]; m],
+            held: (0..m).map(|i| held.get(i).copied().unwrap_or(false)).collect(),
+            last: None,
         })
     }
 
@@ -94,15 +101,18 @@ impl<L: BoundingLanes> IntervalBankLanes<L> {
         let mut consistent = (0..m).filter(|&i| self.cons[i] & bit != 0);
         let (first, second) = (consistent.next(), consistent.next());
         let all = (0..m).all(|i| self.cons[i] & bit != 0);
+        // the observers to restart: the inconsistent ones but a frozen sensor's (which has no box)
+        let restart = (0..m).any(|i| !self.held[i] && self.cons[i] & bit == 0);
         if self.reinit == Reinit::FromConsistent
             && let (Some(c), None) = (first, second)
             && !all
+            && !self.held[c]
         {
             self.obs[c].lane_bounds(l, &mut self.lo[c], &mut self.hi[c]);
             let lo = DVector::from_column_slice(&self.lo[c]);
             let hi = DVector::from_column_slice(&self.hi[c]);
             self.reset_rejected(k, l, &lo, &hi);
-        } else if self.reinit != Reinit::Never && !all {
+        } else if self.reinit != Reinit::Never && restart {
             for (i, o) in self.obs.iter().enumerate() {
                 o.lane_bounds(l, &mut self.lo[i], &mut self.hi[i]);
             }
@@ -111,16 +121,19 @@ impl<L: BoundingLanes> IntervalBankLanes<L> {
                 self.lo
                     .iter()
                     .zip(&self.hi)
-                    .map(|(l, h)| (l.as_slice(), h.as_slice())),
+                    .zip(&self.held)
+                    .filter(|(_, held)| !**held)
+                    .map(|((l, h), _)| (l.as_slice(), h.as_slice())),
             );
             self.reset_rejected(k, l, &lo, &hi);
         }
     }
 
-    /// Restart lane `l` of every observer inconsistent at sample `k` from `[lo, hi]`, guarded.
+    /// Restart lane `l` of every observer inconsistent at sample `k` (but a frozen sensor's) from
+    /// `[lo, hi]`, guarded.
     fn reset_rejected(&mut self, k: usize, l: usize, lo: &DVector<f64>, hi: &DVector<f64>) {
         for (i, o) in self.obs.iter_mut().enumerate() {
-            if self.cons[i] & (1 << l) == 0 {
+            if self.cons[i] & (1 << l) == 0 && !self.held[i] {
                 let _ = o.reset_lane(l, lo, hi);
                 self.guarded_until[i][l] = k + self.guard_len;
             }
@@ -133,12 +146,18 @@ impl<L: BoundingLanes> BankLanes for IntervalBankLanes<L> {
         let (u, y) = (f64x4::new(*u), f64x4::new(*y));
         let every = (1u32 << LANES) - 1;
         let mut any_inconsistent = 0;
+        // the lanes whose reading repeats the previous one (every lane at the first sample)
+        let repeats = self.last.map_or(every, |last| y.cmp_eq(last).move_mask() as u32);
         for (i, o) in self.obs.iter_mut().enumerate() {
-            let (u, y) = match self.offsets[i] {
-                Some((c, b)) => (u + c, y - b),
-                None => (u, y),
+            let c = if self.held[i] {
+                repeats
+            } else {
+                let (u, y) = match self.offsets[i] {
+                    Some((c, b)) => (u + c, y - b),
+                    None => (u, y),
+                };
+                o.step(u, y).consistent
             };
-            let c = o.step(u, y).consistent;
             self.cons[i] = c;
             for (l, r) in self.rejected[i].iter_mut().enumerate() {
                 *r |= c & (1 << l) == 0;
@@ -148,6 +167,7 @@ impl<L: BoundingLanes> BankLanes for IntervalBankLanes<L> {
         for l in (0..LANES).filter(|l| any_inconsistent & (1 << l) != 0) {
             self.reinit_lane(k, l);
         }
+        self.last = Some(y);
     }
 
     fn decide(&mut self, k: usize, lane: usize) -> Option<usize> {
@@ -176,11 +196,11 @@ impl<L: BoundingLanes> BankLanes for IntervalBankLanes<L> {
 pub(crate) fn interval_block(
     plant: &Plant,
     design: &BankDesign,
-    (obs, dec): (&[IntervalObserver], &IntervalDecision),
+    (obs, dec, held): (&[IntervalObserver], &IntervalDecision, &[bool]),
     trajs: &[Trajectory],
 ) -> Option<Vec<BankRun>> {
     block(plant, design, trajs, |lanes, instants| {
-        IntervalBankLanes::new(plant, (obs, &design.offsets), dec, IntervalLanes::new)
+        IntervalBankLanes::new(plant, (obs, &design.offsets, held), dec, IntervalLanes::new)
             .and_then(|mut bank| run_lanes(&mut bank, lanes, instants, dec.undetermined))
     })
 }
@@ -193,8 +213,10 @@ pub(crate) fn tang_block(
     trajs: &[Trajectory],
 ) -> Option<Vec<BankRun>> {
     block(plant, design, trajs, |lanes, instants| {
-        IntervalBankLanes::new(plant, (obs, &design.offsets), dec, |o| Some(TangLanes::new(o)))
-            .and_then(|mut bank| run_lanes(&mut bank, lanes, instants, dec.undetermined))
+        IntervalBankLanes::new(plant, (obs, &design.offsets, &[]), dec, |o| {
+            Some(TangLanes::new(o))
+        })
+        .and_then(|mut bank| run_lanes(&mut bank, lanes, instants, dec.undetermined))
     })
 }
 

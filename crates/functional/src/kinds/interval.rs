@@ -232,13 +232,11 @@ impl BankObservers for IntervalObservers {
         )
     }
 
-    /// In lanes ([`dyndiag_observers::IntervalLanes`]) for one input and one output, no frozen
-    /// sensor, and trajectories of one length with finite samples.
+    /// In lanes ([`dyndiag_observers::IntervalLanes`]) for one input and one output (a frozen
+    /// sensor's hypothesis included) and trajectories of one length with finite samples.
     fn run_block(&self, plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) -> Option<Vec<BankRun>> {
-        if self.held.iter().any(Option::is_some) {
-            return None;
-        }
-        crate::batch_interval::interval_block(plant, design, (&self.observers, &self.decision), trajs)
+        let held: Vec<bool> = self.held.iter().map(Option::is_some).collect();
+        crate::batch_interval::interval_block(plant, design, (&self.observers, &self.decision, &held), trajs)
     }
 
     /// Per hypothesis its gain, the condition number of its change of coordinates T and T's rows,

@@ -239,14 +239,12 @@ impl BankObservers for LuenbergerObservers {
         }
     }
 
-    /// In lanes ([`crate::batch`]) for one input and one output, the `smallest-residual` and
-    /// `threshold` rules, and trajectories of one length with finite samples.
+    /// In lanes ([`crate::batch`]) for one input and one output (a frozen sensor's hypothesis
+    /// included), the `smallest-residual` and `threshold` rules, and trajectories of one length
+    /// with finite samples.
     fn run_block(&self, plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) -> Option<Vec<BankRun>> {
-        if self.held.iter().any(Option::is_some) {
-            // a frozen sensor's hypothesis: one run at a time
-            return None;
-        }
-        crate::batch::luenberger_block(plant, design, (&self.observers, &self.decision), trajs)
+        let held: Vec<bool> = self.held.iter().map(Option::is_some).collect();
+        crate::batch::luenberger_block(plant, design, (&self.observers, &self.decision, &held), trajs)
     }
 
     /// Per hypothesis its gain L and the eigenvalues of A − L H (which are the discrete poles).
