@@ -385,9 +385,68 @@ pub fn run_glr(
     y: &[f64],
     s: &GlrSettings,
 ) -> (Vec<(usize, usize)>, Vec<Option<usize>>) {
-    let nh = bank.filters.len();
-    let samples = y.len();
-    let mut main = bank.filters.clone();
+    glr_core(
+        bank.filters.clone(),
+        y.len(),
+        s,
+        |f, _, k| {
+            let r = f.step(u[k], y[k]).unwrap_or(f64::INFINITY);
+            f.log_likelihood(r)
+        },
+        KalmanFilter::copy_estimate_from,
+    )
+}
+
+/// [`run_glr`] of a bank of a plant of several inputs or outputs (its [`KalmanBank::predictors`])
+/// over a multi-channel trajectory (`u`, `y` sample after sample, `p` and `q` values a sample,
+/// `D u` taken out): each hypothesis's predictor takes the sample with its additive offsets (as in
+/// [`run_posterior_channels`]) and scores its innovation by the exact likelihood; the rule as in
+/// [`run_glr`]. Complexity: as [`run_glr`], `N² + q³` a filter step.
+pub fn run_glr_channels(
+    bank: &KalmanBank,
+    (u, y): (&[f64], &[f64]),
+    (p, q): (usize, usize),
+    s: &GlrSettings,
+) -> (Vec<(usize, usize)>, Vec<Option<usize>>) {
+    let samples = y.len().checked_div(q).unwrap_or(0);
+    glr_core(
+        bank.predictors.clone(),
+        samples,
+        s,
+        channel_score(bank, (u, y), (p, q)),
+        KalmanPredictor::copy_estimate_from,
+    )
+}
+
+/// The score of one step of a predictor of hypothesis `i` at sample `k` of a multi-channel run:
+/// the log-likelihood of its innovation, `−∞` if it refuses the sample.
+fn channel_score<'a>(
+    bank: &'a KalmanBank,
+    (u, y): (&'a [f64], &'a [f64]),
+    (p, q): (usize, usize),
+) -> impl FnMut(&mut KalmanPredictor, usize, usize) -> f64 + 'a {
+    let (mut ub, mut yb, mut r) = (vec![0.0; p], vec![0.0; q], vec![0.0; q]);
+    move |f, i, k| {
+        let sample = (&u[k * p..(k + 1) * p], &y[k * q..(k + 1) * q]);
+        crate::bank::seen_channels(&bank.offsets, i, sample, &mut ub, &mut yb);
+        match f.step_vec(&ub, &yb, &mut r) {
+            Ok(()) => f.log_likelihood_vec(&r),
+            Err(_) => f64::NEG_INFINITY,
+        }
+    }
+}
+
+/// The GLR rule of [`run_glr`] over any filters: `score(f, i, k)` steps filter `f` of hypothesis
+/// `i` with sample `k` and returns its innovation's log-likelihood; `copy(f, g)` restarts `f` from
+/// `g`'s estimate.
+fn glr_core<F: Clone>(
+    mut main: Vec<F>,
+    samples: usize,
+    s: &GlrSettings,
+    mut score: impl FnMut(&mut F, usize, usize) -> f64,
+    copy: impl Fn(&mut F, &F),
+) -> (Vec<(usize, usize)>, Vec<Option<usize>>) {
+    let nh = main.len();
     let mut ll = vec![0.0f64; nh];
     let guard = s.guard.min(samples);
     let restart = s.restart_every.max(1);
@@ -397,9 +456,9 @@ pub fn run_glr(
     let mut per_sample = vec![None; samples];
     for k in 0..guard {
         for (i, f) in main.iter_mut().enumerate() {
-            let r = f.step(u[k], y[k]).unwrap_or(f64::INFINITY);
+            let l = score(f, i, k);
             if 2 * k >= guard {
-                ll[i] += f.log_likelihood(r);
+                ll[i] += l;
             }
         }
     }
@@ -408,31 +467,29 @@ pub fn run_glr(
     }
     let mut a = (0..nh).max_by(|&i, &j| ll[i].total_cmp(&ll[j])).unwrap_or(0);
     // Challengers: (hypothesis, phase, filter, score).
-    let spawn = |a: usize, main: &[KalmanFilter]| {
+    let spawn = |a: usize, main: &[F]| {
         let mut v = Vec::new();
         for j in (0..nh).filter(|&j| j != a) {
             for c in 0..copies {
                 let mut f = main[j].clone();
-                f.copy_estimate_from(&main[a]);
+                copy(&mut f, &main[a]);
                 v.push((j, c * restart, f, 0.0));
             }
         }
         v
     };
-    let mut ch: Vec<(usize, usize, KalmanFilter, f64)> = spawn(a, &main);
-    for k in guard..samples {
+    let mut ch: Vec<(usize, usize, F, f64)> = spawn(a, &main);
+    for (k, in_force) in per_sample.iter_mut().enumerate().skip(guard) {
         let since = k - guard;
         for c in ch.iter_mut() {
             if since % period == c.1 {
-                c.2.copy_estimate_from(&main[a]);
+                copy(&mut c.2, &main[a]);
                 c.3 = 0.0;
             }
         }
-        let ra = main[a].step(u[k], y[k]).unwrap_or(f64::INFINITY);
-        let la = main[a].log_likelihood(ra);
+        let la = score(&mut main[a], a, k);
         for c in ch.iter_mut() {
-            let r = c.2.step(u[k], y[k]).unwrap_or(f64::INFINITY);
-            c.3 += c.2.log_likelihood(r) - la;
+            c.3 += score(&mut c.2, c.0, k) - la;
         }
         let best = (0..ch.len())
             .filter(|&i| ch[i].3 > s.threshold)
@@ -440,7 +497,7 @@ pub fn run_glr(
         if let Some(b) = best {
             let j = ch[b].0;
             let est = ch[b].2.clone();
-            main[j].copy_estimate_from(&est);
+            copy(&mut main[j], &est);
             a = j;
             ch = spawn(a, &main);
             for c in ch.iter_mut() {
@@ -451,7 +508,7 @@ pub fn run_glr(
         if since.is_multiple_of(s.every.max(1)) {
             decisions.push((k, a));
         }
-        per_sample[k] = Some(a);
+        *in_force = Some(a);
     }
     (decisions, per_sample)
 }
@@ -691,13 +748,6 @@ fn record_best(
     per_sample[k] = Some(best);
 }
 
-struct Track {
-    filter: KalmanFilter,
-    mode: usize,
-    score: f64,
-    last_switch: usize,
-}
-
 /// Multiple-hypothesis tracking of the technical state's history (a pruned Bayesian search over
 /// switching sequences). Each *track* is one history of states with its own filter (the filter of
 /// its current state) and its log-likelihood `Σ log p(r_k)` minus `penalty` per switch. At every
@@ -916,12 +966,61 @@ pub fn run_tracks_one_by_one(
     y: &[f64],
     s: &TrackSettings,
 ) -> (Vec<(usize, usize)>, Vec<Option<usize>>) {
-    let nh = bank.filters.len();
-    let samples = y.len();
+    tracks_core(
+        &bank.filters,
+        y.len(),
+        s,
+        |f, _, k| {
+            let r = f.step(u[k], y[k]).unwrap_or(f64::INFINITY);
+            f.log_likelihood(r)
+        },
+        KalmanFilter::copy_estimate_from,
+    )
+}
+
+/// [`run_tracks`] of a bank of a plant of several inputs or outputs (its
+/// [`KalmanBank::predictors`], one per track, stepped one at a time) over a multi-channel
+/// trajectory (`u`, `y` sample after sample, `p` and `q` values a sample, `D u` taken out), each
+/// predictor taking the sample with its hypothesis's additive offsets (as in
+/// [`run_posterior_channels`]). Complexity: as [`run_tracks_one_by_one`], `N² + q³` a filter step.
+pub fn run_tracks_channels(
+    bank: &KalmanBank,
+    (u, y): (&[f64], &[f64]),
+    (p, q): (usize, usize),
+    s: &TrackSettings,
+) -> (Vec<(usize, usize)>, Vec<Option<usize>>) {
+    let samples = y.len().checked_div(q).unwrap_or(0);
+    tracks_core(
+        &bank.predictors,
+        samples,
+        s,
+        channel_score(bank, (u, y), (p, q)),
+        KalmanPredictor::copy_estimate_from,
+    )
+}
+
+/// One track of [`tracks_core`]: its filter, state, score and last switch.
+struct Track<F> {
+    filter: F,
+    mode: usize,
+    score: f64,
+    last_switch: usize,
+}
+
+/// The tracking rule of [`run_tracks`] with one filter per track, over any filters (`score` and
+/// `copy` as in [`glr_core`]).
+fn tracks_core<F: Clone>(
+    filters: &[F],
+    samples: usize,
+    s: &TrackSettings,
+    mut score: impl FnMut(&mut F, usize, usize) -> f64,
+    copy: impl Fn(&mut F, &F),
+) -> (Vec<(usize, usize)>, Vec<Option<usize>>) {
+    let nh = filters.len();
     let grid = s.grid.max(1);
-    let mut tracks: Vec<Track> = (0..nh)
+    let mut tracks: Vec<Track<F>> = (0..nh)
         .map(|i| Track {
-            filter: bank.filters[i].clone(),
+            filter: filters[i].clone(),
             mode: i,
             score: 0.0,
             last_switch: 0,
@@ -934,8 +1033,8 @@ pub fn run_tracks_one_by_one(
             let mut children = Vec::new();
             for t in &tracks {
                 for j in (0..nh).filter(|&j| j != t.mode) {
-                    let mut f = bank.filters[j].clone();
-                    f.copy_estimate_from(&t.filter);
+                    let mut f = filters[j].clone();
+                    copy(&mut f, &t.filter);
                     children.push(Track {
                         filter: f,
                         mode: j,
@@ -946,7 +1045,7 @@ pub fn run_tracks_one_by_one(
             }
             tracks.extend(children);
             tracks.sort_by(|a, b| b.score.total_cmp(&a.score));
-            let mut kept: Vec<Track> = Vec::with_capacity(s.tracks);
+            let mut kept: Vec<Track<F>> = Vec::with_capacity(s.tracks);
             for t in tracks.drain(..) {
                 if kept.len() >= s.tracks.max(1) {
                     break;
@@ -963,8 +1062,7 @@ pub fn run_tracks_one_by_one(
             tracks = kept;
         }
         for t in tracks.iter_mut() {
-            let r = t.filter.step(u[k], y[k]).unwrap_or(f64::INFINITY);
-            t.score += t.filter.log_likelihood(r);
+            t.score += score(&mut t.filter, t.mode, k);
         }
         record_best(
             k,

@@ -119,31 +119,15 @@ fn banks_that_take_one_channel_are_refused_on_the_two_sensor_motor() {
         "/../../examples/dc-motor/motor2.toml"
     ))
     .unwrap();
-    for (from, to, bank, want) in [
-        (
-            "kind = \"interval\"",
-            "kind = \"tang-interval\"",
-            "two-sensor-envelope",
-            "takes one input and one output",
-        ),
-        (
-            "rule = \"posterior\"",
-            "rule = \"glr\"",
-            "two-sensor-kalman",
-            "glr and tracks rules take one input and one output",
-        ),
-    ] {
-        let changed = text.replacen(from, to, 1).replacen(
-            "switch_probability = 1e-3",
-            "threshold = 8.0\nwindow = 1.0\nrestart_every = 0.5",
-            usize::from(to.contains("glr")),
-        );
-        let p = Plant::from_toml("motor2.toml", &changed).unwrap();
-        let hyps = hypotheses(&p, None).unwrap();
-        let bank = p.banks.iter().find(|b| b.name == bank).unwrap();
-        let e = design(&p, bank, &hyps, 1.0).unwrap_err().to_string();
-        assert!(e.contains(want) && e.contains("2 inputs and 2 outputs"), "{e}");
-    }
+    let changed = text.replacen("kind = \"interval\"", "kind = \"tang-interval\"", 1);
+    let p = Plant::from_toml("motor2.toml", &changed).unwrap();
+    let hyps = hypotheses(&p, None).unwrap();
+    let bank = p.banks.iter().find(|b| b.name == "two-sensor-envelope").unwrap();
+    let e = design(&p, bank, &hyps, 1.0).unwrap_err().to_string();
+    assert!(
+        e.contains("takes one input and one output") && e.contains("2 inputs and 2 outputs"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -271,4 +255,85 @@ fn the_envelopes_of_a_sensor_bias_hypothesis_are_in_the_measurements_terms() {
             );
         }
     }
+}
+
+/// The interacting Kalman rules of several outputs: on the two-sensor motor, `glr` and `tracks`
+/// decide each hypothesis in runs where it is true about as well as the `posterior` rule on the
+/// same runs, and a `glr` that can never switch keeps its first decision.
+#[test]
+fn glr_and_tracks_decide_on_the_two_sensor_motor() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/dc-motor/motor2.toml"
+    ))
+    .unwrap();
+    let variants = [
+        ("posterior", text.clone()),
+        (
+            "glr",
+            text.replacen("rule = \"posterior\"", "rule = \"glr\"", 1)
+                .replacen(
+                    "switch_probability = 1e-3",
+                    "threshold = 8.0\nwindow = 1.0\nrestart_every = 0.5",
+                    1,
+                ),
+        ),
+        (
+            "tracks",
+            text.replacen("rule = \"posterior\"", "rule = \"tracks\"", 1)
+                .replacen(
+                    "switch_probability = 1e-3",
+                    "penalty = 7.0\ngrid = 0.1\ntracks = 8\nmerge_after = 2.0",
+                    1,
+                ),
+        ),
+        (
+            "glr-never",
+            text.replacen("rule = \"posterior\"", "rule = \"glr\"", 1)
+                .replacen(
+                    "switch_probability = 1e-3",
+                    "threshold = 1e300\nwindow = 1.0\nrestart_every = 0.5",
+                    1,
+                ),
+        ),
+    ];
+    let mut wrong = Vec::new();
+    for (name, text) in &variants {
+        let mut p = Plant::from_toml("motor2.toml", text).unwrap_or_else(|d| panic!("{name}: {d}"));
+        p.simulation.duration = 8.0;
+        p.banks.retain(|b| b.name == "two-sensor-kalman");
+        let hyps = hypotheses(&p, None).unwrap();
+        let d = design(&p, &p.banks[0], &hyps, 1.0).unwrap();
+        let sim = Simulator::new(&p, hyps.clone());
+        let (mut bad, mut all) = (0usize, 0usize);
+        for fault in 0..p.faults.len() {
+            for r in 0..3 {
+                let s = RunSettings {
+                    fault: Some(fault),
+                    disturbance_scale: 1.0,
+                    keep_states: false,
+                };
+                let traj = sim.run(&p, &s, &mut Rng::for_run(8, fault as u64, r));
+                let run = run_bank(&p, &d, &traj, false);
+                assert!(!run.decisions.is_empty());
+                if *name == "glr-never" {
+                    let first = run.decisions[0].decided;
+                    assert!(run.decisions.iter().all(|x| x.decided == first), "{name}");
+                }
+                let (n, w, _) = run.tally();
+                bad += w;
+                all += n;
+            }
+        }
+        wrong.push((name.to_string(), bad as f64 / all as f64));
+    }
+    let posterior = wrong[0].1;
+    for (name, w) in &wrong[1..3] {
+        assert!(
+            *w <= (2.0 * posterior).max(0.2),
+            "{name}: {w} wrong against the posterior's {posterior}"
+        );
+    }
+    // a rule that never switches is wrong whenever the fault is in force
+    assert!(wrong[3].1 > 2.0 * wrong[1].1, "{wrong:?}");
 }

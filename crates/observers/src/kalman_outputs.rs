@@ -212,6 +212,14 @@ impl KalmanPredictor {
         &l * l.transpose()
     }
 
+    /// Copy the estimate and the position in the gain schedule of another predictor of the same
+    /// dimension (interaction between the predictors of a bank: a hypothesis restarts from the
+    /// estimate of another).
+    pub fn copy_estimate_from(&mut self, other: &KalmanPredictor) {
+        self.x.copy_from(&other.x);
+        self.step = other.step;
+    }
+
     /// The steady-state innovation covariance `S = C P Cᵀ + R` (q × q), the one every step after
     /// the schedule has.
     pub fn innovation_covariance_steady(&self) -> DMatrix<f64> {

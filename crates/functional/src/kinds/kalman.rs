@@ -13,8 +13,8 @@ use super::{BankObservers, CsvField, DesignInput, Kind, settings_of};
 use crate::bank::{BankDesign, BankError, BankRun, DecisionRecord, Trace, decision_instants};
 use crate::scenario::{Hypothesis, Trajectory};
 use crate::stochastic::{
-    DisturbanceModel, GlrSettings, KalmanBank, TrackSettings, run_glr, run_posterior, run_posterior_channels,
-    run_posterior_runs, run_tracks,
+    DisturbanceModel, GlrSettings, KalmanBank, TrackSettings, run_glr, run_glr_channels, run_posterior,
+    run_posterior_channels, run_posterior_runs, run_tracks, run_tracks_channels,
 };
 
 /// The `kalman` kind.
@@ -50,16 +50,6 @@ impl Kind for Kalman {
     /// time.
     fn in_outlook(&self) -> bool {
         false
-    }
-
-    /// With several inputs or outputs only the `posterior` rule.
-    fn refuse_channels(&self, _plant: &Plant, bank: &Bank) -> Option<String> {
-        kalman_settings(bank)
-            .filter(|k| !matches!(k.rule, KalmanRule::Posterior { .. }))
-            .map(|_| {
-                "a kalman bank's glr and tracks rules take one input and one output; with several, use rule = \"posterior\""
-                    .to_string()
-            })
     }
 
     /// Ten dense matrices of the augmented dimension N ([`crate::stochastic::augmented_dim`])
@@ -144,7 +134,8 @@ impl BankObservers for KalmanObservers {
     }
 
     /// The rule's decisions ([`run_posterior`], [`run_glr`], [`run_tracks`]; several inputs or
-    /// outputs: [`run_posterior_channels`]); a trace holds the decision at every sample only.
+    /// outputs: [`run_posterior_channels`], [`run_glr_channels`], [`run_tracks_channels`]); a trace
+    /// holds the decision at every sample only.
     fn run(&self, plant: &Plant, design: &BankDesign, traj: &Trajectory, trace: bool) -> BankRun {
         let kb = &self.kalman;
         let h = plant.simulation.sample_time;
@@ -153,7 +144,7 @@ impl BankObservers for KalmanObservers {
         let (p, q) = (traj.inputs, traj.outputs);
         let steps = |secs: f64| ((secs / h).round() as usize).max(1);
         let (list, per_sample) = match self.decision.rule {
-            // several inputs or outputs: the predictors (the design allows only this rule)
+            // several inputs or outputs: the predictors
             KalmanRule::Posterior { switch_probability } if !kb.predictors.is_empty() => {
                 run_posterior_channels(
                     kb,
@@ -168,35 +159,39 @@ impl BankObservers for KalmanObservers {
                 grid,
                 tracks,
                 merge_after,
-            } => run_tracks(
-                kb,
-                &traj.u,
-                &traj.y,
-                &TrackSettings {
+            } => {
+                let settings = TrackSettings {
                     penalty: design.tunable(penalty),
                     grid: steps(grid),
                     tracks,
                     merge_after: steps(merge_after),
                     guard,
                     every,
-                },
-            ),
+                };
+                if kb.predictors.is_empty() {
+                    run_tracks(kb, &traj.u, &traj.y, &settings)
+                } else {
+                    run_tracks_channels(kb, (&traj.u, &traj.y), (p, q), &settings)
+                }
+            }
             KalmanRule::Glr {
                 threshold,
                 window,
                 restart_every,
-            } => run_glr(
-                kb,
-                &traj.u,
-                &traj.y,
-                &GlrSettings {
+            } => {
+                let settings = GlrSettings {
                     threshold: design.tunable(threshold),
                     window: steps(window),
                     restart_every: steps(restart_every),
                     guard,
                     every,
-                },
-            ),
+                };
+                if kb.predictors.is_empty() {
+                    run_glr(kb, &traj.u, &traj.y, &settings)
+                } else {
+                    run_glr_channels(kb, (&traj.u, &traj.y), (p, q), &settings)
+                }
+            }
             KalmanRule::Posterior { switch_probability } => run_posterior(
                 kb,
                 &traj.u,
