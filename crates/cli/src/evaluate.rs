@@ -54,9 +54,10 @@ pub fn run(plant_path: &Path, opts: &CampaignOptions, out: &Path) -> Result<()> 
             writeln!(e, "{w}")?;
         }
     }
-    let bar = crate::output::RunProgress::new();
-    let progress = |done: usize, total: usize| bar.update(done, total);
-    let results = evaluate(&plant, opts, &progress).map_err(|e| campaign_error(&plant, e))?;
+    let progress = crate::output::Progress::new("evaluate");
+    let results = evaluate(&plant, opts, &|done, total| progress.runs(done, total))
+        .map_err(|e| campaign_error(&plant, e))?;
+    progress.finish();
     // Everything is written at the end, into a staging folder swapped in whole: an interrupted
     // campaign, a failed run or a failed write leaves DIR as it was.
     let mut staged = dir.stage()?;

@@ -765,16 +765,28 @@ pub fn optimise_cmd(a: &OptimiseArgs) -> Result<()> {
     let mut done = Vec::new();
     writeln!(out)?;
     writeln!(out, "optimising: {what}")?;
+    // The pole search says nothing while it runs: a line as each bank starts and ends, and the
+    // progress's ticker (or spinner) in between.
+    let progress = crate::output::Progress::new("design");
     for bank in &plant.banks {
         if !kind_of(bank).is_some_and(|k| k.has_envelopes()) {
             continue;
         }
-        eprintln!("dyndiag: optimising the poles of bank {} …", bank.name);
+        progress.note(&format!("dyndiag: optimising the poles of bank {} …", bank.name));
+        progress.stage(&format!("optimising the poles of bank {}", bank.name));
+        let t0 = std::time::Instant::now();
         let r =
             optimise_bank_poles(&plant, bank, &hyps, &objective, (lo, hi), &opts).map_err(|e| match e {
                 dyndiag_functional::bank::OptimiseError::Bank(b) => bank_error(&plant, &b),
                 other => anyhow!("{}", plant.bank_named_at(&bank.name).error(other)),
             })?;
+        progress.finish();
+        progress.note(&format!(
+            "dyndiag: bank {}: poles optimised in {:.1} s ({} designs)",
+            bank.name,
+            t0.elapsed().as_secs_f64(),
+            r.evaluations
+        ));
         writeln!(out)?;
         writeln!(
             out,
@@ -824,6 +836,7 @@ pub fn optimise_cmd(a: &OptimiseArgs) -> Result<()> {
             "\nno interval bank to optimise (only interval and tang-interval banks have envelopes)"
         )?;
     }
+    drop(progress);
     drop(out);
     if let Some(j) = &a.json {
         crate::output::write_json(j, &done)?;

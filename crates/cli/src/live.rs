@@ -9,7 +9,7 @@ use dyndiag_live::live::{LiveConfig, run_inproc, run_lockstep};
 use dyndiag_live::report::Report;
 use dyndiag_parallel::chain::WordDims;
 
-use crate::output::{files, refuse_same_files, write_atomic, write_json};
+use crate::output::{Progress, files, refuse_same_files, write_atomic, write_json};
 
 /// Options of `dyndiag live`.
 pub struct LiveArgs {
@@ -34,6 +34,7 @@ fn model_of(
     dims: WordDims,
     seed: u64,
     max_len: Option<usize>,
+    progress: &Progress,
 ) -> Result<dyndiag_parallel::synth::ParallelModel> {
     if input.extension().and_then(|e| e.to_str()) == Some("json") {
         if let Some(n) = max_len {
@@ -49,9 +50,8 @@ fn model_of(
     Ok(crate::model::build(
         input,
         &dyndiag_graph::load(input).map_err(|d| anyhow!("{d}"))?,
-        dims,
-        seed,
-        max_len,
+        (dims, seed, max_len),
+        progress,
     )?
     .model)
 }
@@ -74,7 +74,8 @@ pub fn live(a: &LiveArgs) -> Result<()> {
             a.jitter_us
         );
     }
-    let model = model_of(&a.input, a.dims, a.seed, a.max_len)?;
+    let progress = Progress::new("live");
+    let model = model_of(&a.input, a.dims, a.seed, a.max_len, &progress)?;
     let specs = a
         .inject
         .iter()
@@ -95,6 +96,7 @@ pub fn live(a: &LiveArgs) -> Result<()> {
         model: !a.no_model,
         ..LiveConfig::default()
     };
+    progress.stage(&format!("running {} periods over {}", a.periods, a.transport));
     let report = match a.transport.as_str() {
         "inproc" => run_inproc(&model, &specs, &cfg),
         "lockstep" => run_lockstep(&model, &specs, &cfg),
@@ -111,6 +113,8 @@ pub fn live(a: &LiveArgs) -> Result<()> {
         }
         other => bail!("--transport {other:?}: expected udp, inproc or lockstep"),
     };
+    progress.finish();
+    drop(progress);
     if a.json.as_deref() != Some(Path::new("-")) {
         print_report(&mut io::stdout().lock(), &report)?;
     }

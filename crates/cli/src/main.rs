@@ -21,6 +21,20 @@ mod system;
 #[derive(Parser, Debug)]
 #[command(name = "dyndiag", version, about, long_about = None, propagate_version = true)]
 struct Cli {
+    /// No progress on standard error (bars, progress lines, stage lines); warnings and errors are
+    /// still written.
+    #[arg(long, short, global = true)]
+    quiet: bool,
+    /// Seconds between progress lines when standard error is not a terminal (0: a line at every
+    /// report; for tests).
+    #[arg(
+        long,
+        value_name = "SECONDS",
+        global = true,
+        hide = true,
+        default_value_t = 10.0
+    )]
+    progress_every: f64,
     #[command(subcommand)]
     command: Command,
 }
@@ -376,6 +390,18 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if !(cli.progress_every.is_finite() && cli.progress_every >= 0.0) {
+        let _ = writeln!(
+            io::stderr(),
+            "--progress-every {}: give seconds >= 0",
+            cli.progress_every
+        );
+        return ExitCode::FAILURE;
+    }
+    output::configure_progress(output::Settings {
+        quiet: cli.quiet,
+        every: std::time::Duration::from_secs_f64(cli.progress_every),
+    });
     let result = match cli.command {
         Command::Check { graph } => commands::check(&graph),
         Command::Paths {

@@ -12,17 +12,16 @@ use dyndiag_parallel::pipeline::{self, BuildError, BuildOptions, Built, Cover};
 use dyndiag_parallel::synth::{ParallelModel, SynthError, SynthOptions};
 use dyndiag_parallel::verify::{VerifyReport, verify};
 
-use crate::output::{files, refuse_same_files, write_atomic, write_json};
+use crate::output::{Progress, files, refuse_same_files, write_atomic, write_json};
 
 /// The parallel model of the graph read from `graph` over its minimum path cover (or, with `max_len`,
 /// a cover by paths of at most that many modules), verified and exported; errors name the flags
-/// (`--link-dim`, `--word-bits`, `--max-length`) or the file.
+/// (`--link-dim`, `--word-bits`, `--max-length`) or the file. Each stage is a stage of `progress`.
 pub fn build(
     graph: &Path,
     g: &dyndiag_graph::InformationGraph,
-    dims: WordDims,
-    seed: u64,
-    max_len: Option<usize>,
+    (dims, seed, max_len): (WordDims, u64, Option<usize>),
+    progress: &Progress,
 ) -> Result<Built<Cover>> {
     let opts = BuildOptions {
         synth: SynthOptions {
@@ -32,7 +31,10 @@ pub fn build(
         },
         max_len,
     };
-    pipeline::build_with_options(g, &opts, &|_| {}).map_err(|e| match e {
+    let stage = |s: pipeline::Stage| progress.stage(stage_name(s));
+    let built = pipeline::build_with_options(g, &opts, &stage);
+    progress.finish();
+    built.map_err(|e| match e {
         BuildError::Cover(e) => crate::commands::cover_error(graph, max_len.unwrap_or(0), &e),
         BuildError::Synth(SynthError::Dims { state, word }) => anyhow!(
             "--link-dim {state} --word-bits {word}: need 1 <= word bits <= link dimension <= 64, the word bits dividing the link dimension"
@@ -49,6 +51,15 @@ pub fn build(
     })
 }
 
+/// A stage of the model's construction, as progress names it.
+pub fn stage_name(s: pipeline::Stage) -> &'static str {
+    match s {
+        pipeline::Stage::Cover => "computing the paths",
+        pipeline::Stage::Synthesis => "synthesising the chains' links, tests and references",
+        pipeline::Stage::Verification => "fault-simulating the whole fault class",
+    }
+}
+
 pub fn synth(
     graph: &Path,
     dims: WordDims,
@@ -58,7 +69,7 @@ pub fn synth(
 ) -> Result<()> {
     refuse_same_files(&[graph], &files(&[json]))?;
     let g = dyndiag_graph::load(graph).map_err(|d| anyhow!("{d}"))?;
-    let s = build(graph, &g, dims, seed, max_len)?;
+    let s = build(graph, &g, (dims, seed, max_len), &Progress::new("synth"))?;
     if json != Some(Path::new("-")) {
         let mut out = io::stdout().lock();
         print_chains(&mut out, &s)?;
@@ -204,7 +215,11 @@ fn load_model(path: &Path) -> Result<(ModelDoc, ParallelModel)> {
 pub fn verify_cmd(path: &Path, json: Option<&Path>) -> Result<()> {
     refuse_same_files(&[path], &files(&[json]))?;
     let (doc, model) = load_model(path)?;
+    let progress = Progress::new("verify");
+    progress.stage("fault-simulating the whole fault class");
     let report = verify(&model);
+    progress.finish();
+    drop(progress);
     let summary = dyndiag_parallel::export::summary(&model, &report);
     if json != Some(Path::new("-")) {
         let mut out = io::stdout().lock();

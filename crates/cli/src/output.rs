@@ -27,4 +27,4 @@ mod progress;
 pub use dir::{OutDir, Staged};
 pub use file::{write_atomic, write_json, write_with};
 pub use guard::{Out, files, refuse_same_files};
-pub use progress::RunProgress;
+pub use progress::{Progress, Settings, configure as configure_progress};

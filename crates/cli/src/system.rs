@@ -8,7 +8,7 @@ use dyndiag_report::html::{report_html, report_md};
 use dyndiag_report::run::{Outcome, run_system};
 use dyndiag_report::system::SystemSpec;
 
-use crate::output::{Out, OutDir, refuse_same_files};
+use crate::output::{Out, OutDir, Progress, refuse_same_files};
 
 fn udp_runner(
     model: &dyndiag_parallel::synth::ParallelModel,
@@ -19,8 +19,15 @@ fn udp_runner(
     dyndiag_live::process::run_udp(model, specs, cfg, &exe, &std::env::temp_dir())
 }
 
-fn progress(stage: &str) {
-    let _ = writeln!(std::io::stderr(), "dyndiag: {stage} …");
+/// A stage of `run_system` (`observer banks of P: Monte Carlo campaign`, or a warning): a line for
+/// the record, then a stage of the progress.
+fn stage(progress: &Progress, line: &str) {
+    if line.starts_with("warning: ") {
+        progress.warn(&format!("dyndiag: {line}"));
+    } else {
+        progress.note(&format!("dyndiag: {line} …"));
+        progress.stage(line);
+    }
 }
 
 /// A unit's suffix in the names of its files: none for a single unit, `-I` for unit I of several.
@@ -147,15 +154,17 @@ pub fn run(system: &Path, out: &Path) -> Result<()> {
             .map(|t| (path.display().to_string(), t))
             .map_err(|e| format!("cannot read {}: {e}", path.display()))
     };
-    let bar = crate::output::RunProgress::new();
+    let progress = Progress::new("run");
     let o = run_system(
         &system.display().to_string(),
         &text,
         &resolve,
         Some(&udp_runner),
-        &progress,
-        &|done, total| bar.update(done, total),
+        &|line| stage(&progress, line),
+        &|done, total| progress.runs(done, total),
     )?;
+    progress.finish();
+    drop(progress);
     let report = write_all(&o, &out)?;
     summary(&o, &report)
 }
@@ -170,15 +179,17 @@ pub fn demo(out: &Path) -> Result<()> {
             .map(|f| (f.path.to_string(), f.text.to_string()))
             .ok_or_else(|| format!("{name}: not a built-in example file"))
     };
-    let bar = crate::output::RunProgress::new();
+    let progress = Progress::new("demo");
     let o = run_system(
         sys.path,
         sys.text,
         &resolve,
         Some(&udp_runner),
-        &progress,
-        &|done, total| bar.update(done, total),
+        &|line| stage(&progress, line),
+        &|done, total| progress.runs(done, total),
     )?;
+    progress.finish();
+    drop(progress);
     let report = write_all(&o, &out)?;
     summary(&o, &report)
 }
