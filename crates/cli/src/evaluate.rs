@@ -31,13 +31,22 @@ pub fn campaign_error(plant: &dyndiag_plant::Plant, e: CampaignError) -> anyhow:
             option,
             value,
             message,
-        } => anyhow!("--{} {value}: {message}", option.replace('_', "-")),
+        } => anyhow!("--{} {value}: {message}", flag_of(option)),
         CampaignError::Bank(b) => crate::functional::bank_error(plant, &b),
         CampaignError::TooLarge(m) => anyhow!(
-            "{}: {m} (--faults, --disturbances, --runs; the banks and faults of the file; simulation.duration)",
+            "{}: {m} (--fault-sizes, --disturbance-scales, --runs; the banks and faults of the file; simulation.duration)",
             plant.file()
         ),
         other => anyhow!("{}: {other}", plant.file()),
+    }
+}
+
+/// The flag of a field of [`CampaignOptions`].
+fn flag_of(option: &str) -> String {
+    match option {
+        "faults" => "fault-sizes".to_string(),
+        "disturbances" => "disturbance-scales".to_string(),
+        other => other.replace('_', "-"),
     }
 }
 

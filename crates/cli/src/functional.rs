@@ -390,7 +390,7 @@ pub fn design_cmd(path: &Path, faults: Option<&[f64]>, levels: &[f64]) -> Result
     };
     if !refused.is_empty() && faults.is_empty() {
         bail!(
-            "{}: no fault size of the default outlook grid is allowed: {}; give --faults",
+            "{}: no fault size of the default outlook grid is allowed: {}; give --fault-sizes",
             plant.file(),
             refused.join("; ")
         );
@@ -517,10 +517,10 @@ pub fn design_cmd(path: &Path, faults: Option<&[f64]>, levels: &[f64]) -> Result
 /// The grid of the outlook: non-empty lists of finite, positive fault sizes and non-negative levels.
 fn check_grid(faults: &[f64], levels: &[f64]) -> Result<()> {
     if faults.is_empty() || !faults.iter().all(|s| s.is_finite() && *s > 0.0) {
-        bail!("--faults {faults:?}: give finite sizes > 0, e.g. 0.1,0.5,1.0");
+        bail!("--fault-sizes {faults:?}: give finite sizes > 0, e.g. 0.1,0.5,1.0");
     }
     if levels.is_empty() || !levels.iter().all(|s| s.is_finite() && *s >= 0.0) {
-        bail!("--disturbances {levels:?}: give finite levels >= 0, e.g. 0.1,0.5,1.0");
+        bail!("--disturbance-scales {levels:?}: give finite levels >= 0, e.g. 0.1,0.5,1.0");
     }
     Ok(())
 }
@@ -537,7 +537,7 @@ fn print_outlook(
         return Ok(());
     }
     let banks = dyndiag_functional::outlook::outlook(plant, faults, levels).map_err(|e| match e {
-        dyndiag_functional::outlook::OutlookError::Size(s, m) => anyhow!("--faults {s}: {m}"),
+        dyndiag_functional::outlook::OutlookError::Size(s, m) => anyhow!("--fault-sizes {s}: {m}"),
         dyndiag_functional::outlook::OutlookError::Unsupported(m) => anyhow!(m),
     })?;
     writeln!(out)?;
@@ -660,8 +660,8 @@ pub struct OptimiseArgs {
     pub objective: Objective,
     /// The cell of `decisions`: fault size …
     pub fault_size: f64,
-    /// … and disturbance level.
-    pub disturbance: f64,
+    /// … and disturbance scale.
+    pub disturbance_scale: f64,
     /// Simulated runs of `decisions`.
     pub runs: usize,
     /// Their seed.
@@ -711,8 +711,11 @@ pub fn optimise_cmd(a: &OptimiseArgs) -> Result<()> {
             if !(a.fault_size.is_finite() && a.fault_size > 0.0) {
                 bail!("--fault-size {}: must be finite and > 0", a.fault_size);
             }
-            if !(a.disturbance.is_finite() && a.disturbance >= 0.0) {
-                bail!("--disturbance {}: must be finite and >= 0", a.disturbance);
+            if !(a.disturbance_scale.is_finite() && a.disturbance_scale >= 0.0) {
+                bail!(
+                    "--disturbance-scale {}: must be finite and >= 0",
+                    a.disturbance_scale
+                );
             }
             if a.runs == 0 {
                 bail!("--runs 0: at least one run");
@@ -720,13 +723,13 @@ pub fn optimise_cmd(a: &OptimiseArgs) -> Result<()> {
             (
                 PoleObjective::Decisions {
                     fault_size: a.fault_size,
-                    disturbance_scale: a.disturbance,
+                    disturbance_scale: a.disturbance_scale,
                     runs: a.runs,
                     seed: a.seed,
                 },
                 format!(
                     "wrong decisions at fault {} and disturbance {} on {} runs of their own (seed {})",
-                    a.fault_size, a.disturbance, a.runs, a.seed
+                    a.fault_size, a.disturbance_scale, a.runs, a.seed
                 ),
                 // Each evaluation simulates the bank on every run: a smaller budget.
                 dyndiag_observers::PoleSearchOptions::default()

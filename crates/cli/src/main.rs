@@ -153,7 +153,7 @@ enum Command {
         #[arg(long, value_name = "SIZE")]
         fault_size: Option<f64>,
         /// Scale of every disturbance amplitude (and of the interval observers' bounds).
-        #[arg(long, default_value_t = 1.0)]
+        #[arg(long, value_name = "SCALE", default_value_t = 1.0)]
         disturbance_scale: f64,
         /// Seed of the run (SplitMix64).
         #[arg(long, default_value_t = 1)]
@@ -192,7 +192,7 @@ enum Command {
         #[arg(long, value_name = "SIZE")]
         fault_size: Option<f64>,
         /// Scale of the disturbance bounds the interval banks assume.
-        #[arg(long, default_value_t = 1.0)]
+        #[arg(long, value_name = "SCALE", default_value_t = 1.0)]
         disturbance_scale: f64,
         /// Only this bank.
         #[arg(long)]
@@ -235,15 +235,16 @@ enum Command {
     Evaluate {
         /// The plant file (TOML).
         plant: PathBuf,
-        /// Runs per cell and fault hypothesis.
-        #[arg(long, default_value_t = 200)]
+        /// Runs per cell and fault hypothesis (a system file's `runs` for `dyndiag run` defaults to
+        /// 100 instead: a whole-system run does every other level too).
+        #[arg(long, value_name = "N", default_value_t = 200)]
         runs: usize,
         /// Fault-free runs per cell (false-alarm rate).
-        #[arg(long, default_value_t = 50)]
+        #[arg(long, value_name = "N", default_value_t = 50)]
         fault_free_runs: usize,
         /// Runs per cell and fault hypothesis on which settings written "tune" are chosen (never
         /// evaluated); 0: no tuning, the grid's default is used.
-        #[arg(long, default_value_t = 20)]
+        #[arg(long, value_name = "N", default_value_t = 20)]
         tuning_runs: usize,
         /// Master seed (run r of fault hypothesis i in cell c draws from SplitMix64 seeded from
         /// (seed, i, c, r); docs/evaluation.md).
@@ -252,12 +253,14 @@ enum Command {
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
-        /// Fault sizes (relative changes of the diagnosed parameter).
-        #[arg(long, default_value = "0.1,0.5,1.0", value_parser = evaluate::parse_list)]
-        faults: evaluate::List,
-        /// Disturbance levels (scales of the harmonic amplitudes).
-        #[arg(long, default_value = "0.1,0.5,1.0", value_parser = evaluate::parse_list)]
-        disturbances: evaluate::List,
+        /// The grid's fault sizes (relative sizes of the faults' relative deviations, as
+        /// `simulate --fault-size`), comma-separated.
+        #[arg(long, value_name = "LIST", default_value = "0.1,0.5,1.0", value_parser = evaluate::parse_list, alias = "faults")]
+        fault_sizes: evaluate::List,
+        /// The grid's disturbance scales (of every disturbance amplitude and of the interval
+        /// observers' bounds, as `simulate --disturbance-scale`), comma-separated.
+        #[arg(long, value_name = "LIST", default_value = "0.1,0.5,1.0", value_parser = evaluate::parse_list, alias = "disturbances")]
+        disturbance_scales: evaluate::List,
         /// Output folder, replaced as a whole once every file is written; files of yours in it are
         /// kept (docs/outputs.md).
         #[arg(long, value_name = "DIR")]
@@ -275,13 +278,13 @@ enum Command {
     Design {
         /// The plant file (TOML).
         plant: PathBuf,
-        /// Fault sizes of the outlook (what each bank can tell at each size and level; default
-        /// 0.1,0.5,1.0 — those the file's deviations allow).
-        #[arg(long, value_parser = evaluate::parse_list)]
-        faults: Option<evaluate::List>,
-        /// Disturbance levels of the outlook.
-        #[arg(long, default_value = "0.1,0.5,1.0", value_parser = evaluate::parse_list)]
-        disturbances: evaluate::List,
+        /// The outlook's fault sizes (what each bank can tell at each size and scale; default
+        /// 0.1,0.5,1.0 — those the file's deviations allow), as `evaluate --fault-sizes`.
+        #[arg(long, value_name = "LIST", value_parser = evaluate::parse_list, alias = "faults")]
+        fault_sizes: Option<evaluate::List>,
+        /// The outlook's disturbance scales, as `evaluate --disturbance-scales`.
+        #[arg(long, value_name = "LIST", default_value = "0.1,0.5,1.0", value_parser = evaluate::parse_list, alias = "disturbances")]
+        disturbance_scales: evaluate::List,
         /// Optimise the poles of the interval banks (Nelder–Mead over real, distinct poles).
         #[arg(long)]
         optimise: bool,
@@ -289,17 +292,26 @@ enum Command {
         #[arg(long, value_name = "LO,HI", default_value = "-400,-0.1", value_parser = evaluate::parse_list, allow_hyphen_values = true, requires = "optimise")]
         pole_range: evaluate::List,
         /// What to minimise: `width` (the widest predicted envelope) or `decisions` (wrong decisions
-        /// on simulated runs of their own at one cell: --fault-size, --disturbance, --runs, --seed).
+        /// on simulated runs of their own at one cell: --fault-size, --disturbance-scale, --runs,
+        /// --seed).
         #[arg(long, value_enum, default_value = "width", requires = "optimise")]
         objective: functional::Objective,
-        /// Fault size of the cell for `--objective decisions`.
-        #[arg(long, default_value_t = 0.5, requires = "optimise")]
+        /// Fault size of the cell for `--objective decisions` (as `simulate --fault-size`).
+        #[arg(long, value_name = "SIZE", default_value_t = 0.5, requires = "optimise")]
         fault_size: f64,
-        /// Disturbance level of the cell for `--objective decisions`.
-        #[arg(long, default_value_t = 1.0, requires = "optimise")]
-        disturbance: f64,
-        /// Simulated runs for `--objective decisions`.
-        #[arg(long, default_value_t = 8, requires = "optimise")]
+        /// Disturbance scale of the cell for `--objective decisions` (as `simulate
+        /// --disturbance-scale`).
+        #[arg(
+            long,
+            value_name = "SCALE",
+            default_value_t = 1.0,
+            requires = "optimise",
+            alias = "disturbance"
+        )]
+        disturbance_scale: f64,
+        /// Simulated runs for `--objective decisions` (fewer than `evaluate --runs`: the search
+        /// simulates every design it tries on all of them).
+        #[arg(long, value_name = "N", default_value_t = 8, requires = "optimise")]
         runs: usize,
         /// Seed of those runs (a stream of their own, never a campaign's evaluated runs).
         #[arg(long, default_value_t = 1, requires = "optimise")]
@@ -317,11 +329,15 @@ enum Command {
     Live {
         /// An information graph (its model is synthesised) or a model file (.json).
         graph: PathBuf,
-        /// udp (one OS process per module, on 127.0.0.1), inproc (threads) or lockstep (deterministic).
-        #[arg(long, default_value = "udp")]
+        /// udp (one OS process per module, on 127.0.0.1), inproc (threads) or lockstep
+        /// (deterministic). udp by default: this command runs the system as deployed, real
+        /// processes and datagrams; a system file's live run (`dyndiag run`) defaults to inproc,
+        /// which needs no processes or ports.
+        #[arg(long, value_name = "TRANSPORT", default_value = "udp")]
         transport: String,
-        /// Periods to run.
-        #[arg(long, default_value_t = 200)]
+        /// Periods to run (a system file's live run defaults to 60, kept short beside its other
+        /// levels).
+        #[arg(long, value_name = "N", default_value_t = 200)]
         periods: u64,
         /// Seed of the links and of the random delays.
         #[arg(long, default_value_t = 1)]
@@ -342,12 +358,18 @@ enum Command {
         /// --max-length N`).
         #[arg(long, value_name = "N")]
         max_length: Option<usize>,
-        /// Largest random delay before each send, in microseconds.
-        #[arg(long, default_value_t = 200)]
+        /// Largest random delay before each send, in microseconds (a system file's live run
+        /// defaults to 0: no delays).
+        #[arg(long, value_name = "US", default_value_t = 200)]
         jitter_us: u64,
         /// A module that holds a period up although all its inputs were sent to it is declared down
         /// after this many milliseconds (the protocol's only timeout: it voids tests, never alarms).
-        #[arg(long, default_value_t = 1000, alias = "response-timeout-ms")]
+        #[arg(
+            long,
+            value_name = "MS",
+            default_value_t = 1000,
+            alias = "response-timeout-ms"
+        )]
         stall_timeout_ms: u64,
         /// Read the run's authentication key (64 hex digits) from FILE, which only its owner may
         /// read; default: a fresh random key per run, handed to the processes on their standard input.
@@ -512,13 +534,13 @@ fn main() -> ExitCode {
         }),
         Command::Design {
             plant,
-            faults,
-            disturbances,
+            fault_sizes,
+            disturbance_scales,
             optimise,
             pole_range,
             objective,
             fault_size,
-            disturbance,
+            disturbance_scale,
             runs,
             seed,
             json,
@@ -530,7 +552,11 @@ fn main() -> ExitCode {
                 guarded
             } else {
                 guarded.and_then(|()| {
-                    functional::design_cmd(&plant, faults.as_ref().map(|f| &f.0[..]), &disturbances.0)
+                    functional::design_cmd(
+                        &plant,
+                        fault_sizes.as_ref().map(|f| &f.0[..]),
+                        &disturbance_scales.0,
+                    )
                 })
             };
             printed.and_then(|()| {
@@ -540,7 +566,7 @@ fn main() -> ExitCode {
                         range: pole_range.0,
                         objective,
                         fault_size,
-                        disturbance,
+                        disturbance_scale,
                         runs,
                         seed,
                         json,
@@ -557,8 +583,8 @@ fn main() -> ExitCode {
             tuning_runs,
             seed,
             threads,
-            faults,
-            disturbances,
+            fault_sizes,
+            disturbance_scales,
             out,
         } => {
             let defaults = dyndiag_campaign::CampaignOptions::default();
@@ -566,8 +592,8 @@ fn main() -> ExitCode {
                 runs,
                 seed,
                 threads: threads.unwrap_or(defaults.threads),
-                faults: faults.0,
-                disturbances: disturbances.0,
+                faults: fault_sizes.0,
+                disturbances: disturbance_scales.0,
                 fault_free_runs,
                 tuning_runs,
             };
@@ -610,4 +636,150 @@ fn with_causes(e: &anyhow::Error) -> String {
         }
     }
     text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    fn parsed(args: &[&str]) -> String {
+        let cli = Cli::try_parse_from(std::iter::once("dyndiag").chain(args.iter().copied()))
+            .unwrap_or_else(|e| panic!("{args:?}: {e}"));
+        format!("{:?}", cli.command)
+    }
+
+    /// Every spelling a release accepted still parses, to the values of today's.
+    #[test]
+    fn old_spellings_parse_to_the_same_values_as_the_new_ones() {
+        let p = "examples/auv/gravimeter.toml";
+        let pairs: &[(&[&str], &[&str])] = &[
+            (
+                &[
+                    "evaluate",
+                    p,
+                    "--faults",
+                    "0.2,0.7",
+                    "--disturbances",
+                    "0.3",
+                    "--out",
+                    "o",
+                ],
+                &[
+                    "evaluate",
+                    p,
+                    "--fault-sizes",
+                    "0.2,0.7",
+                    "--disturbance-scales",
+                    "0.3",
+                    "--out",
+                    "o",
+                ],
+            ),
+            (
+                &["evaluate", p, "--faults=0.4", "--disturbances=0,2", "--out", "o"],
+                &[
+                    "evaluate",
+                    p,
+                    "--fault-sizes=0.4",
+                    "--disturbance-scales=0,2",
+                    "--out",
+                    "o",
+                ],
+            ),
+            (
+                &["design", p, "--faults", "0.25", "--disturbances", "0.75,2"],
+                &[
+                    "design",
+                    p,
+                    "--fault-sizes",
+                    "0.25",
+                    "--disturbance-scales",
+                    "0.75,2",
+                ],
+            ),
+            (
+                &[
+                    "design",
+                    p,
+                    "--optimise",
+                    "--objective",
+                    "decisions",
+                    "--disturbance",
+                    "0.3",
+                ],
+                &[
+                    "design",
+                    p,
+                    "--optimise",
+                    "--objective",
+                    "decisions",
+                    "--disturbance-scale",
+                    "0.3",
+                ],
+            ),
+            (
+                &["live", "g.toml", "--response-timeout-ms", "5"],
+                &["live", "g.toml", "--stall-timeout-ms", "5"],
+            ),
+        ];
+        for (old, new) in pairs {
+            let (o, n) = (parsed(old), parsed(new));
+            assert_eq!(o, n, "{old:?} and {new:?}");
+            // And not the defaults: the values given are the ones parsed.
+            let mut defaults: Vec<&str> = new[..2].to_vec();
+            if new[0] == "evaluate" {
+                defaults.extend(["--out", "o"]);
+            }
+            if new.contains(&"--optimise") {
+                defaults.extend(["--optimise", "--objective", "decisions"]);
+            }
+            assert_ne!(n, parsed(&defaults), "{new:?}");
+        }
+        // `--disturbance` still needs `--optimise`, as `--disturbance-scale` does.
+        for flag in ["--disturbance", "--disturbance-scale"] {
+            assert!(
+                Cli::try_parse_from(["dyndiag", "design", p, flag, "1"]).is_err(),
+                "{flag}"
+            );
+        }
+    }
+
+    /// The old spellings are hidden: help shows one vocabulary.
+    #[test]
+    fn help_shows_only_the_new_spellings() {
+        let mut cmd = Cli::command();
+        for (sub, new, old) in [
+            ("evaluate", "--fault-sizes", "--faults"),
+            ("evaluate", "--disturbance-scales", "--disturbances"),
+            ("design", "--fault-sizes", "--faults"),
+            ("design", "--disturbance-scales", "--disturbances"),
+            ("design", "--disturbance-scale ", "--disturbance "),
+        ] {
+            let help = cmd
+                .find_subcommand_mut(sub)
+                .unwrap()
+                .render_long_help()
+                .to_string();
+            assert!(help.contains(new), "{sub}: {new}");
+            let mentions_old = help
+                .split(|c: char| c.is_whitespace() || c == ',' || c == '(' || c == ')')
+                .any(|w| w == old.trim());
+            assert!(!mentions_old, "{sub} --help shows {old}:\n{help}");
+        }
+        let top = cmd.render_long_help().to_string();
+        assert!(
+            top.contains("--quiet") && !top.contains("--progress-every"),
+            "{top}"
+        );
+    }
+
+    #[test]
+    fn the_progress_interval_is_seconds_and_hidden() {
+        let cli = Cli::try_parse_from(["dyndiag", "check", "g.toml", "--progress-every", "0"]).unwrap();
+        assert_eq!(cli.progress_every, 0.0);
+        let cli = Cli::try_parse_from(["dyndiag", "-q", "check", "g.toml"]).unwrap();
+        assert!(cli.quiet);
+        assert_eq!(cli.progress_every, 10.0);
+    }
 }

@@ -533,11 +533,11 @@ fn a_fault_size_that_removes_a_parameter_is_blamed_on_the_flag() {
             "--fault-size 1.5:",
         ),
         (
-            vec!["evaluate", "neg.toml", "--faults", "0.1,1", "--out", "new"],
-            "--faults 1:",
+            vec!["evaluate", "neg.toml", "--fault-sizes", "0.1,1", "--out", "new"],
+            "--fault-sizes 1:",
         ),
         // The default grid holds 1.0.
-        (vec!["evaluate", "neg.toml", "--out", "old"], "--faults 1:"),
+        (vec!["evaluate", "neg.toml", "--out", "old"], "--fault-sizes 1:"),
         (
             vec![
                 "design",
@@ -577,18 +577,18 @@ fn evaluate_refuses_empty_grids_and_zero_runs() {
     for (args, needle) in [
         (vec!["--runs", "0"], "--runs 0: at least one run per cell"),
         (
-            vec!["--faults", ""],
-            "--faults (none): the grid needs at least one fault size",
+            vec!["--fault-sizes", ""],
+            "--fault-sizes (none): the grid needs at least one fault size",
         ),
         (
-            vec!["--disturbances", ","],
-            "--disturbances (none): the grid needs at least one",
+            vec!["--disturbance-scales", ","],
+            "--disturbance-scales (none): the grid needs at least one",
         ),
         (
-            vec!["--faults", "0.5,-1"],
-            "--faults -1: a fault size must be finite and > 0",
+            vec!["--fault-sizes", "0.5,-1"],
+            "--fault-sizes -1: a fault size must be finite and > 0",
         ),
-        (vec!["--disturbances", "nan"], "--disturbances NaN"),
+        (vec!["--disturbance-scales", "nan"], "--disturbance-scales NaN"),
     ] {
         for out in ["new", "old"] {
             let mut a = vec!["evaluate", "gravimeter.toml", "--out", out];

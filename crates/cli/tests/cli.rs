@@ -644,13 +644,23 @@ fn simulate_writes_the_documented_columns_and_design_prints_the_observers() {
     let o = dyndiag(&[
         "design",
         "examples/auv/gravimeter.toml",
+        "--fault-sizes",
+        "0.2",
+        "--disturbance-scales",
+        "0,1",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    // The spellings of earlier releases, hidden, give the same outlook.
+    let old = dyndiag(&[
+        "design",
+        "examples/auv/gravimeter.toml",
         "--faults",
         "0.2",
         "--disturbances",
         "0,1",
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let out = stdout(&o);
+    assert_eq!(stdout(&old), out, "{}", stderr(&old));
     let rows = out.lines().filter(|l| l.trim_start().starts_with("0.2 ")).count();
     assert_eq!(
         rows,
@@ -658,9 +668,9 @@ fn simulate_writes_the_documented_columns_and_design_prints_the_observers() {
         "two cells for each of the four interval and Luenberger banks:\n{out}"
     );
     for (bad, flag) in [
-        ("--faults=0,1", "--faults"),
-        ("--disturbances=-1", "--disturbances"),
-        ("--faults=x", "--faults"),
+        ("--fault-sizes=0,1", "--fault-sizes"),
+        ("--disturbance-scales=-1", "--disturbance-scales"),
+        ("--fault-sizes=x", "--fault-sizes"),
     ] {
         let o = dyndiag(&["design", "examples/auv/gravimeter.toml", bad]);
         assert!(!o.status.success(), "{bad}");
@@ -695,9 +705,9 @@ fn evaluate_writes_results_csv_and_figure_identically_on_any_thread_count() {
             "7",
             "--threads",
             threads,
-            "--faults",
+            "--fault-sizes",
             "0.1,1.0",
-            "--disturbances",
+            "--disturbance-scales",
             "0.5",
             "--out",
             out.to_str().unwrap(),
@@ -745,7 +755,7 @@ fn evaluate_writes_results_csv_and_figure_identically_on_any_thread_count() {
     let o = dyndiag(&[
         "evaluate",
         "examples/auv/gravimeter.toml",
-        "--faults",
+        "--fault-sizes",
         "0",
         "--out",
         c.to_str().unwrap(),
@@ -780,9 +790,9 @@ fn evaluate_runs_every_fault_hypothesis_and_warns_of_a_parameter_reversed() {
         "2",
         "--fault-free-runs",
         "1",
-        "--faults",
+        "--fault-sizes",
         "0.5",
-        "--disturbances",
+        "--disturbance-scales",
         "0.5",
         "--out",
         out.to_str().unwrap(),

@@ -295,9 +295,9 @@ fn design_prints_gains_of_every_output_and_the_outlook_and_optimises_the_envelop
     let out = ok(&dyndiag(&[
         "design",
         MOTOR2,
-        "--faults",
+        "--fault-sizes",
         "0.5,1",
-        "--disturbances",
+        "--disturbance-scales",
         "1",
     ]));
     assert!(
@@ -445,7 +445,14 @@ fn a_generated_family_of_plants_simulates_designs_and_replays() {
         let titles = panel_titles(&std::fs::read_to_string(&svg).unwrap());
         assert_eq!(titles.len(), 2 * s.q + 1, "{what}: {titles:?}");
         // n rows of q entries in every gain
-        let out = ok(&dyndiag(&["design", p, "--faults", "1", "--disturbances", "0.5"]));
+        let out = ok(&dyndiag(&[
+            "design",
+            p,
+            "--fault-sizes",
+            "1",
+            "--disturbance-scales",
+            "0.5",
+        ]));
         let gains: Vec<&str> = out.lines().filter(|l| l.contains(" L = [[")).collect();
         assert_eq!(gains.len(), 2 * 5, "{what}: {out}");
         for gl in gains {
