@@ -31,13 +31,22 @@ pub fn campaign_error(plant: &dyndiag_plant::Plant, e: CampaignError) -> anyhow:
             option,
             value,
             message,
-        } => anyhow!("--{} {value}: {message}", option.replace('_', "-")),
+        } => anyhow!("--{} {value}: {message}", flag_of(option)),
         CampaignError::Bank(b) => crate::functional::bank_error(plant, &b),
         CampaignError::TooLarge(m) => anyhow!(
-            "{}: {m} (--faults, --disturbances, --runs; the banks and faults of the file; simulation.duration)",
+            "{}: {m} (--fault-sizes, --disturbance-scales, --runs; the banks and faults of the file; simulation.duration)",
             plant.file()
         ),
         other => anyhow!("{}: {other}", plant.file()),
+    }
+}
+
+/// The flag of a field of [`CampaignOptions`].
+fn flag_of(option: &str) -> String {
+    match option {
+        "faults" => "fault-sizes".to_string(),
+        "disturbances" => "disturbance-scales".to_string(),
+        other => other.replace('_', "-"),
     }
 }
 
@@ -54,9 +63,10 @@ pub fn run(plant_path: &Path, opts: &CampaignOptions, out: &Path) -> Result<()> 
             writeln!(e, "{w}")?;
         }
     }
-    let bar = crate::output::RunProgress::new();
-    let progress = |done: usize, total: usize| bar.update(done, total);
-    let results = evaluate(&plant, opts, &progress).map_err(|e| campaign_error(&plant, e))?;
+    let progress = crate::output::Progress::new("evaluate");
+    let results = evaluate(&plant, opts, &|done, total| progress.runs(done, total))
+        .map_err(|e| campaign_error(&plant, e))?;
+    progress.finish();
     // Everything is written at the end, into a staging folder swapped in whole: an interrupted
     // campaign, a failed run or a failed write leaves DIR as it was.
     let mut staged = dir.stage()?;
