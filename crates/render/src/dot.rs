@@ -2,10 +2,8 @@
 
 use std::fmt::Write;
 
+use dyndiag_draw::path_colors;
 use dyndiag_graph::{InformationGraph, ModuleId};
-
-use crate::palette::path_colors;
-use crate::text::dot_id;
 
 /// `g` with `paths` as Graphviz DOT text, each path in its own colour.
 ///
@@ -120,4 +118,87 @@ pub fn graph_dot(g: &InformationGraph, paths: &[Vec<ModuleId>]) -> String {
 /// Text safe inside a `//` comment: no line breaks or other control characters.
 fn comment(s: &str) -> String {
     s.chars().map(|c| if c.is_control() { ' ' } else { c }).collect()
+}
+
+/// A DOT identifier for arbitrary text, read back as the same text by `dyndiag_graph::dot`.
+///
+/// Plain identifiers that are not keywords stay bare; everything else is double-quoted with `"` as `\"`
+/// (backslashes are kept verbatim, as the reader keeps them). The one thing a quoted string cannot carry
+/// is an odd run of backslashes right before a `"`, a line break or the end; such text is written as an
+/// HTML string `<...>` when its angle brackets balance (otherwise it is quoted, and reads back altered).
+pub(crate) fn dot_id(s: &str) -> String {
+    let bare = !s.is_empty()
+        && s.chars()
+            .next()
+            .is_some_and(|c| c.is_ascii_alphabetic() || c == '_')
+        && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+        && !["strict", "digraph", "graph", "subgraph", "node", "edge"]
+            .iter()
+            .any(|k| k.eq_ignore_ascii_case(s));
+    if bare {
+        return s.to_string();
+    }
+    if !quotable(s) && angles_balance(s) {
+        return format!("<{s}>");
+    }
+    let mut out = String::with_capacity(s.len() + 2);
+    out.push('"');
+    for c in s.chars() {
+        if c == '"' {
+            out.push_str("\\\"");
+        } else {
+            out.push(c);
+        }
+    }
+    out.push('"');
+    out
+}
+
+/// Whether a quoted DOT string can carry `s` exactly: no odd run of backslashes before `"`, a line
+/// break or the end of the text.
+fn quotable(s: &str) -> bool {
+    let chars: Vec<char> = s.chars().collect();
+    let mut run = 0usize;
+    for (i, &c) in chars.iter().enumerate() {
+        if c == '\\' {
+            run += 1;
+            continue;
+        }
+        let breaks = c == '"' || c == '\n' || (c == '\r' && chars.get(i + 1) == Some(&'\n'));
+        if run % 2 == 1 && breaks {
+            return false;
+        }
+        run = 0;
+    }
+    run.is_multiple_of(2)
+}
+
+fn angles_balance(s: &str) -> bool {
+    let mut depth = 0i64;
+    for c in s.chars() {
+        match c {
+            '<' => depth += 1,
+            '>' => {
+                depth -= 1;
+                if depth < 0 {
+                    return false;
+                }
+            }
+            _ => {}
+        }
+    }
+    depth == 0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn identifiers() {
+        assert_eq!(dot_id("KF"), "KF");
+        assert_eq!(dot_id("node"), "\"node\"");
+        assert_eq!(dot_id("a\"b"), "\"a\\\"b\"");
+        assert_eq!(dot_id("a\\"), "<a\\>");
+    }
 }

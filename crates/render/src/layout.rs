@@ -27,10 +27,10 @@
 //! system structures", IEEE Trans. SMC 11 (1981); E. R. Gansner, E. Koutsofios, S. C. North,
 //! K.-P. Vo, "A technique for drawing directed graphs", IEEE Trans. Software Eng. 19 (1993).
 
+use dyndiag_draw::text::mono_width;
 use dyndiag_graph::{EdgeId, InformationGraph, ModuleId};
 
 use crate::geom::{Cubic, Point, Rect, line, offset_curve, reverse};
-use crate::text::mono_width;
 use crate::{Direction, RenderOptions};
 
 /// Where a module is drawn.

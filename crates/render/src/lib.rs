@@ -8,7 +8,8 @@
 //!   `dyndiag_graph::parse_dot_graph` reads back as the same graph.
 //! - [`layout()`]: the layered layout behind the SVG, with every box and curve, for callers that draw
 //!   in some other way (and for checking geometry).
-//! - [`path_colors`]: the palette.
+//! - [`path_colors`]: the palette (from `dyndiag-draw`, which holds the SVG primitives every
+//!   drawing of dyndiag shares: escaping, numbers, text widths, colours).
 //!
 //! ```
 //! use dyndiag_graph::{InformationGraph, min_path_cover};
@@ -29,16 +30,15 @@
 mod dot;
 pub mod geom;
 pub mod layout;
-mod palette;
 mod svg;
-mod text;
 
 pub use dot::graph_dot;
+/// The palette and the escaping of the drawings, from `dyndiag-draw` (kept here for the callers
+/// that name them through this crate).
+pub use dyndiag_draw::{path_color, path_colors, xml_escape};
 pub use geom::{Cubic, Point, Rect};
 pub use layout::{EdgeRoute, Layout, NodeBox, layout};
-pub use palette::{path_color, path_colors};
 pub use svg::graph_svg;
-pub use text::xml_escape;
 
 /// The direction of the flow from inputs to outputs.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]

@@ -2,17 +2,14 @@
 
 use std::fmt::Write;
 
+use dyndiag_draw::path_colors;
+use dyndiag_draw::svg::{Element, Escape, MONO, Root, SANS, title as title_element};
+use dyndiag_draw::text::{num, sans_width_uniform as sans_width, xml_escape};
 use dyndiag_graph::{InformationGraph, ModuleId};
 
 use crate::RenderOptions;
 use crate::geom::{Cubic, Point};
 use crate::layout::{Layout, layout};
-use crate::palette::path_colors;
-use crate::text::{num, sans_width, xml_escape};
-
-const MONO: &str =
-    "ui-monospace,SFMono-Regular,Menlo,Consolas,'DejaVu Sans Mono','Liberation Mono',monospace";
-const SANS: &str = "system-ui,-apple-system,'Segoe UI',Helvetica,Arial,'DejaVu Sans',sans-serif";
 
 /// Colours of the module kinds: (fill, border).
 const INTERNAL: (&str, &str) = ("#ffffff", "#5f5f5f");
@@ -118,21 +115,18 @@ pub fn graph_svg(g: &InformationGraph, paths: &[Vec<ModuleId>], opts: &RenderOpt
     };
 
     let mut s = String::with_capacity(4096 + 600 * lay.edges.len());
-    let _ = write!(
-        s,
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"{}\" height=\"{}\" \
-         viewBox=\"0 0 {} {}\" font-family=\"{SANS}\" role=\"img\"",
-        num(shown_w),
-        num(shown_h),
-        num(width),
-        num(height)
-    );
-    if let Some(t) = title {
-        let _ = write!(s, " aria-label=\"{}\"", xml_escape(t));
+    Root {
+        view: (width, height),
+        size: Some((shown_w, shown_h)),
+        version: true,
+        font_family: SANS,
+        aria_label: title,
     }
-    s.push_str(">\n");
+    .write(&mut s);
+    s.push('\n');
     if let Some(t) = title {
-        let _ = writeln!(s, "<title>{}</title>", xml_escape(t));
+        title_element(&mut s, t, Escape::Exact);
+        s.push('\n');
     }
     let stroke_w = lay.stroke_spacing * 0.8;
     let _ = writeln!(
@@ -171,21 +165,22 @@ pub fn graph_svg(g: &InformationGraph, paths: &[Vec<ModuleId>], opts: &RenderOpt
         );
     }
     s.push_str("</defs>\n");
-    let _ = writeln!(
-        s,
-        "<rect width=\"{}\" height=\"{}\" fill=\"#ffffff\"/>",
-        num(width),
-        num(height)
-    );
+    Element::new(&mut s, "rect")
+        .num("width", width)
+        .num("height", height)
+        .attr("fill", "#ffffff")
+        .close();
+    s.push('\n');
     if let Some(t) = title {
-        let _ = writeln!(
-            s,
-            "<text class=\"title\" x=\"{}\" y=\"{}\" font-size=\"{}\" font-weight=\"bold\" fill=\"#222\">{}</text>",
-            num(margin),
-            num(margin + fs * 1.0),
-            num(fs * 1.3),
-            xml_escape(t)
-        );
+        Element::new(&mut s, "text")
+            .attr("class", "title")
+            .num("x", margin)
+            .num("y", margin + fs * 1.0)
+            .num("font-size", fs * 1.3)
+            .attr("font-weight", "bold")
+            .attr("fill", "#222")
+            .text(t);
+        s.push('\n');
     }
     let dx = (width - lay.width) / 2.0;
     let _ = writeln!(s, "<g transform=\"translate({} {})\">", num(dx), num(title_h));
@@ -267,21 +262,17 @@ pub fn graph_svg(g: &InformationGraph, paths: &[Vec<ModuleId>], opts: &RenderOpt
             (true, Some(l)) => format!("{} ({}): {l}", g.name(m), k.role()),
             _ => format!("{} ({})", g.name(m), k.role()),
         };
-        let _ = write!(
-            s,
-            "<g class=\"{}\"><title>{}</title>",
-            k.class(),
-            xml_escape(&tip)
-        );
+        Element::new(&mut s, "g").attr("class", k.class()).open();
+        title_element(&mut s, &tip, Escape::Exact);
         s.push_str(&node_shape(k, r.x, r.y, r.width, r.height, fill, stroke, fs));
         let c = r.center();
-        let _ = writeln!(
-            s,
-            "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\" fill=\"#1a1a1a\">{}</text></g>",
-            num(c.x),
-            num(c.y + fs * 0.35),
-            xml_escape(g.name(m))
-        );
+        Element::new(&mut s, "text")
+            .num("x", c.x)
+            .num("y", c.y + fs * 0.35)
+            .attr("text-anchor", "middle")
+            .attr("fill", "#1a1a1a")
+            .text(g.name(m));
+        s.push_str("</g>\n");
     }
     s.push_str("</g>\n</g>\n");
 
@@ -464,14 +455,14 @@ impl Legend {
         let _ = writeln!(s, "<g class=\"legend\" font-size=\"{}\" fill=\"#222\">", num(f));
         let usable = (width - 2.0 * self.margin).max(self.column_w);
         let mut y = top + f * 0.4;
-        let _ = writeln!(
-            s,
-            "<line x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"#d8d8d8\"/>",
-            num(self.margin),
-            num(y),
-            num(width - self.margin),
-            num(y)
-        );
+        Element::new(s, "line")
+            .num("x1", self.margin)
+            .num("y1", y)
+            .num("x2", width - self.margin)
+            .num("y2", y)
+            .attr("stroke", "#d8d8d8")
+            .close();
+        s.push('\n');
         y += f * 0.6;
         for row in Self::kind_rows(&self.kinds, usable, f) {
             let mut x = self.margin;
@@ -514,13 +505,11 @@ impl Legend {
                         );
                     }
                 }
-                let _ = writeln!(
-                    s,
-                    "<text x=\"{}\" y=\"{}\">{}</text>",
-                    num(x + sw + f * 0.6),
-                    num(y + sh / 2.0 + f * 0.35),
-                    xml_escape(text)
-                );
+                Element::new(s, "text")
+                    .num("x", x + sw + f * 0.6)
+                    .num("y", y + sh / 2.0 + f * 0.35)
+                    .text(text);
+                s.push('\n');
                 x += Self::kind_item_w(text, f);
             }
             y += f * 1.6;

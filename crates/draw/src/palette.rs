@@ -1,4 +1,5 @@
-//! Colours of computational paths.
+//! Colours: the qualitative palette of computational paths (drawings of information graphs), the
+//! colour-blind-safe palette of the charts, and hues generated beyond them.
 
 /// Twelve qualitative colours, strong enough for thin lines on white and mutually distinct (hues spread
 /// round the wheel, alternating dark and light; no grey, which marks exchanges on no path).
@@ -30,10 +31,10 @@ const BASE: [&str; 12] = [
 /// Complexity: O(n · C) with C = 171 candidates.
 ///
 /// ```
-/// let c = dyndiag_render::path_colors(20);
+/// let c = dyndiag_draw::path_colors(20);
 /// assert_eq!(c.len(), 20);
 /// assert!(c.iter().all(|s| s.len() == 7 && s.starts_with('#')));
-/// assert_eq!(c[..5], dyndiag_render::path_colors(5)[..]);
+/// assert_eq!(c[..5], dyndiag_draw::path_colors(5)[..]);
 /// ```
 pub fn path_colors(n: usize) -> Vec<String> {
     let mut out: Vec<String> = BASE.iter().take(n).map(|c| (*c).to_string()).collect();
@@ -72,7 +73,7 @@ pub fn path_colors(n: usize) -> Vec<String> {
         for (d, (_, c)) in nearest.iter_mut().zip(&candidates) {
             *d = d.min(delta_e(&lab, c));
         }
-        let hex = format!("#{:02x}{:02x}{:02x}", rgb.0, rgb.1, rgb.2);
+        let hex = hex(rgb);
         sequence.push(hex.clone());
         out.push(hex);
     }
@@ -139,7 +140,11 @@ fn delta_e(a: &[f64; 3], b: &[f64; 3]) -> f64 {
 }
 
 /// HSL (hue in degrees, saturation and lightness in 0..=1) to 8-bit RGB.
-fn hsl_to_rgb(h: f64, s: f64, l: f64) -> (u8, u8, u8) {
+///
+/// ```
+/// assert_eq!(dyndiag_draw::palette::hsl_to_rgb(240.0, 1.0, 0.5), (0, 0, 255));
+/// ```
+pub fn hsl_to_rgb(h: f64, s: f64, l: f64) -> (u8, u8, u8) {
     let c = (1.0 - (2.0 * l - 1.0).abs()) * s;
     let hp = h / 60.0;
     let x = c * (1.0 - (hp.rem_euclid(2.0) - 1.0).abs());
@@ -154,6 +159,47 @@ fn hsl_to_rgb(h: f64, s: f64, l: f64) -> (u8, u8, u8) {
     let m = l - c / 2.0;
     let to = |v: f64| ((v + m) * 255.0).round().clamp(0.0, 255.0) as u8;
     (to(r), to(g), to(b))
+}
+
+/// An 8-bit RGB colour as `#rrggbb`.
+pub fn hex((r, g, b): (u8, u8, u8)) -> String {
+    format!("#{r:02x}{g:02x}{b:02x}")
+}
+
+/// Seven colour-blind-safe colours for the lines of charts (the Okabe–Ito palette with indigo for
+/// its yellow and black): blue, bluish green, vermillion, reddish purple, orange, sky blue, indigo.
+pub const CATEGORICAL: [&str; 7] = [
+    "#0072b2", // blue
+    "#009e73", // bluish green
+    "#d55e00", // vermillion
+    "#cc79a7", // reddish purple
+    "#e69f00", // orange
+    "#56b4e9", // sky blue
+    "#332288", // indigo
+];
+
+/// The `i`-th colour of a chart's lines: [`CATEGORICAL`], then [`generated_colour`] from 0 on.
+///
+/// ```
+/// use dyndiag_draw::palette::{CATEGORICAL, categorical, generated_colour};
+/// assert_eq!(categorical(2), CATEGORICAL[2]);
+/// assert_eq!(categorical(9), generated_colour(2));
+/// ```
+pub fn categorical(i: usize) -> String {
+    CATEGORICAL
+        .get(i)
+        .map_or_else(|| generated_colour(i - CATEGORICAL.len()), |c| (*c).to_string())
+}
+
+/// A colour beyond the palettes: the `k`-th of hues spaced by the golden angle, dark enough for
+/// white paper (lightness alternating between two levels).
+pub fn generated_colour(k: usize) -> String {
+    let hue = (k as f64 * 137.507_764 + 20.0) % 360.0;
+    hex(hsl_to_rgb(
+        hue,
+        0.70,
+        if k.is_multiple_of(2) { 0.38 } else { 0.50 },
+    ))
 }
 
 #[cfg(test)]
@@ -193,5 +239,16 @@ mod tests {
         assert_eq!(hsl_to_rgb(0.0, 1.0, 0.5), (255, 0, 0));
         assert_eq!(hsl_to_rgb(120.0, 1.0, 0.5), (0, 255, 0));
         assert_eq!(hsl_to_rgb(240.0, 1.0, 0.5), (0, 0, 255));
+    }
+
+    #[test]
+    fn generated_colours_are_distinct() {
+        let c: Vec<String> = (0..40).map(generated_colour).collect();
+        let mut sorted = c.clone();
+        sorted.sort();
+        sorted.dedup();
+        assert_eq!(sorted.len(), c.len());
+        // the first ones, as the charts have always drawn them
+        assert_eq!(generated_colour(0), "#a54a1d");
     }
 }
