@@ -1,16 +1,13 @@
-//! Monte Carlo evaluation campaigns of observer banks (the paper's Figure 3).
+//! Monte Carlo evaluation campaigns of observer banks: the probability of a wrong decision, with
+//! its Wilson intervals, over fault sizes and disturbance levels (the numbers of the paper's
+//! Figure 3; the figure itself, drawn from [`Results::cells`], is `dyndiag_draw::figure3_svg`).
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod campaign;
-pub mod compare;
-pub mod figure;
-pub mod run_plot;
-mod svg;
 
 pub use campaign::{
     CampaignError, CampaignOptions, Cell, FAULT_SALT, MAX_RUNS, MAX_WORKERS, MemoryEstimate, PerFault, Plan,
     RUN_BLOCK, Results, check_designs, evaluate, evaluate_in_blocks, fault_stream, plan, to_csv, wilson,
 };
-pub use run_plot::{PlotBank, RunPlot, run_svg};

@@ -253,17 +253,4 @@ fn csv_rows_match_the_cells_and_the_pivot_helpers_find_them() {
         }
     }
     assert!(r.cell("no such bank", 0.5, 0.1).is_none());
-    // The paper's figure holds the paper's kinds of bank; without any of them, every bank.
-    use dyndiag_campaign::figure::paper_points;
-    let paper = paper_points(&r);
-    assert_eq!(paper.len(), 2 * r.grid().len());
-    assert!(
-        paper
-            .iter()
-            .all(|p| p.kind == "luenberger" || p.kind == "interval")
-    );
-    let mut only = r.clone();
-    only.cells.retain(|c| c.kind == "kalman");
-    assert!(!only.cells.is_empty());
-    assert_eq!(paper_points(&only).len(), only.cells.len());
 }

@@ -4,9 +4,9 @@ use std::io::Write;
 use std::path::Path;
 
 use anyhow::{Result, anyhow};
-use dyndiag_campaign::compare::{CompareOptions, banks_svg};
-use dyndiag_campaign::figure::{FigureOptions, figure3_svg, paper_points, points};
 use dyndiag_campaign::{CampaignError, CampaignOptions, Results, evaluate, to_csv};
+use dyndiag_draw::{CompareOptions, FigureOptions, banks_svg, figure3_svg};
+use dyndiag_report::figures::{paper_points, points};
 
 use crate::output::{Out, OutDir, Staged, refuse_same_files};
 

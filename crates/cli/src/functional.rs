@@ -285,7 +285,7 @@ struct Outputs<'a> {
     traj: &'a Trajectory,
 }
 
-/// The SVG plot of the run (see [`dyndiag_campaign::run_svg`]).
+/// The SVG plot of the run (see [`dyndiag_draw::run_svg`]).
 fn run_svg(o: &Outputs<'_>, a: &SimulateArgs, fault: Option<usize>) -> String {
     let names: Vec<String> = o.hyps.iter().map(|h| h.name.clone()).collect();
     let title = format!(
@@ -296,7 +296,7 @@ fn run_svg(o: &Outputs<'_>, a: &SimulateArgs, fault: Option<usize>) -> String {
         a.seed
     );
     let bounds: Vec<f64> = o.plant.noise.iter().map(|n| n.bound()).collect();
-    dyndiag_campaign::run_svg(&dyndiag_campaign::RunPlot {
+    dyndiag_draw::run_svg(&dyndiag_draw::RunPlot {
         title,
         t: &o.traj.t,
         y: &o.traj.y,
@@ -308,10 +308,16 @@ fn run_svg(o: &Outputs<'_>, a: &SimulateArgs, fault: Option<usize>) -> String {
             .designs
             .iter()
             .zip(o.runs)
-            .map(|(d, run)| dyndiag_campaign::PlotBank {
-                name: &d.bank.name,
-                kind: d.bank.kind().as_str(),
-                run,
+            .map(|(d, run)| {
+                let trace = run.trace.as_ref();
+                dyndiag_draw::PlotBank {
+                    name: &d.bank.name,
+                    kind: d.bank.kind().as_str(),
+                    first_decision: run.decisions.first().map(|d| d.k),
+                    envelopes: trace.map_or(&[], |t| &t.envelopes),
+                    residuals: trace.map_or(&[], |t| &t.residuals),
+                    decision: trace.map_or(&[], |t| &t.decision),
+                }
             })
             .collect(),
     })

@@ -7,8 +7,20 @@
 //! - [`svg`]: font stacks, the document's root element and an element writer;
 //! - [`palette`]: the colours of computational paths ([`path_colors`]) and of charts.
 //!
-//! The drawing of information graphs with their computational paths (the paper's Figure 2) is
-//! `dyndiag-render`, built on these.
+//! The charts, built on them (plain SVG 1.1, presentation attributes, system fonts; a pure function
+//! of their input):
+//!
+//! - [`figure`]: the paper's Figure 3, the probability of a wrong decision versus the fault size,
+//!   one line per bank and disturbance level ([`figure3_svg`]);
+//! - [`compare`]: every bank side by side, one panel per disturbance level on a log scale
+//!   ([`banks_svg`]);
+//! - [`run_plot`]: one simulated run, the measured outputs with the banks' envelopes and residuals
+//!   and every bank's decisions over time ([`run_svg`], `dyndiag simulate --svg`).
+//!
+//! Their inputs are plain data (this crate depends on no other part of dyndiag): the cells of a
+//! campaign become [`figure::Point`]s, a bank's traced run a [`run_plot::PlotBank`]. The drawing
+//! of information graphs with their computational paths (the paper's Figure 2) is
+//! `dyndiag-render`, built on the same primitives.
 //!
 //! ```
 //! use dyndiag_draw::svg::{Element, Root, SANS};
@@ -22,9 +34,16 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+mod chart;
+pub mod compare;
+pub mod figure;
 pub mod palette;
+pub mod run_plot;
 pub mod svg;
 pub mod text;
 
+pub use compare::{CompareOptions, banks_svg};
+pub use figure::{FigureOptions, Point, figure3_svg, paper_points};
 pub use palette::{path_color, path_colors};
+pub use run_plot::{PlotBank, RunPlot, run_svg};
 pub use text::{num, xml_escape, xml_escape_line};

@@ -3,13 +3,13 @@
 
 use std::fmt::Write as _;
 
-use dyndiag_campaign::compare::{CompareOptions, banks_svg};
-use dyndiag_campaign::figure::{FigureOptions, figure3_svg, paper_points, points};
+use dyndiag_draw::{CompareOptions, FigureOptions, banks_svg, figure3_svg};
 use dyndiag_parallel::fault::FaultKind;
 use dyndiag_render::{Direction, RenderOptions, graph_svg, xml_escape as esc};
 
 use dyndiag_campaign::Cell;
 
+use crate::figures::{paper_points, points};
 use crate::run::{Outcome, UnitOutcome};
 use crate::tables::{self, Pivot};
 

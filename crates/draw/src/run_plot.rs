@@ -5,24 +5,34 @@
 
 use std::fmt::Write as _;
 
-use dyndiag_functional::bank::BankRun;
-
-use crate::figure::{PALETTE, esc, num, text_width, trim_zeros, truncate};
-use crate::svg::{
+use crate::chart::{
     AXIS_FONT, LineStyle, TICK_FONT, begin_axes, begin_legend, begin_legend_entry, begin_tick_labels,
-    below_title, generated_colour, head, hline, legend_label, no_data_note, polyline, text, vlines,
+    below_title, head, hline, legend_label, no_data_note, polyline, text, vlines,
 };
+use crate::palette::categorical as colour;
+use crate::text::{num, sans_width, trim_zeros, truncate, xml_escape_line as esc};
 
-/// One bank of the plot: its name, kind and run (with its [`BankRun::trace`]).
+/// One bank of the plot: its name, kind and what its run over the plotted trajectory recorded, per
+/// sample (as `dyndiag_functional::bank::Trace` holds it). A bank without envelopes gets no envelope
+/// panel, one without residuals no residual panel, and one without the decisions of every sample
+/// an empty decision lane.
 #[derive(Clone, Copy, Debug)]
 pub struct PlotBank<'a> {
     /// The bank's name.
     pub name: &'a str,
     /// Its kind (`interval`, `luenberger`, …), shown in the panel titles.
     pub kind: &'a str,
-    /// Its run over the plotted trajectory, traced; a bank without a trace only gets a decision
-    /// lane, left empty.
-    pub run: &'a BankRun,
+    /// The sample of its first decision (the end of its guard); `None` when it never decides.
+    pub first_decision: Option<usize>,
+    /// The output envelopes `(y_lo, y_hi)` of every hypothesis at each sample, hypothesis after
+    /// hypothesis, output after output (`[i · q + c]`); empty when the bank has none.
+    pub envelopes: &'a [Vec<(f64, f64)>],
+    /// The residual `y − H x̂` of every hypothesis at each sample, in the same order; empty when the
+    /// bank has none.
+    pub residuals: &'a [Vec<f64>],
+    /// The bank's decision in force at each sample (`None` before the first, or undetermined);
+    /// empty when not recorded.
+    pub decision: &'a [Option<usize>],
 }
 
 /// What [`run_svg`] draws.
@@ -61,13 +71,6 @@ const LABEL_CHARS: usize = 26;
 const OUTPUT_COLOUR: &str = "#1a1a1a";
 const UNDETERMINED: &str = "#9a9a9a";
 const WRONG: &str = "#b2182b";
-
-/// Colour of hypothesis `i`.
-fn colour(i: usize) -> String {
-    PALETTE
-        .get(i)
-        .map_or_else(|| generated_colour(i - PALETTE.len()), |c| (*c).to_string())
-}
 
 /// A step of 1, 2 or 5 times a power of ten giving about `target` intervals over `span`.
 fn nice_step(span: f64, target: f64) -> f64 {
@@ -292,9 +295,9 @@ fn thinned_band(
 
 /// The samples from the bank's first decision on (its guard over), or every sample if it never
 /// decides: what sets a panel's value range, the observers' start-up transients left to be clipped.
-fn after_guard(run: &BankRun, samples: usize) -> std::ops::Range<usize> {
-    match run.decisions.first() {
-        Some(d) if d.k < samples => d.k..samples,
+fn after_guard(first_decision: Option<usize>, samples: usize) -> std::ops::Range<usize> {
+    match first_decision {
+        Some(k) if k < samples => k..samples,
         _ => 0..samples,
     }
 }
@@ -460,7 +463,7 @@ fn panel(o: &mut String, frame: &Frame, ax: &VAxis, id: usize, title: &str, y_ti
 ///
 /// Panels from top to bottom, sharing the time axis (labelled under the last): for each interval
 /// bank, the measured output `y` and each hypothesis' output envelope `[y_lo, y_hi]` (the interval
-/// `y_k` must lie in to be consistent with it, noise bound included; [`dyndiag_functional::bank::Trace::envelopes`]);
+/// `y_k` must lie in to be consistent with it, noise bound included; [`PlotBank::envelopes`]);
 /// for each Luenberger bank, each hypothesis' residual `y − H x̂` with the noise bound ±V — with
 /// several outputs, one such panel per bank and output, named by the output; then one
 /// lane for the true hypothesis and one per bank with the decision in force (coloured by the
@@ -491,27 +494,17 @@ pub fn run_svg(p: &RunPlot<'_>) -> String {
         .collect();
     let left = lane_names
         .iter()
-        .map(|n| text_width(&truncate(n, LABEL_CHARS), TICK_FONT) + 18.0)
+        .map(|n| sans_width(&truncate(n, LABEL_CHARS), TICK_FONT) + 18.0)
         .fold(86.0, f64::max);
     let envelope_banks: Vec<&PlotBank<'_>> = p
         .banks
         .iter()
-        .filter(|b| {
-            b.run
-                .trace
-                .as_ref()
-                .is_some_and(|t| t.envelopes.len() >= samples && samples > 0)
-        })
+        .filter(|b| b.envelopes.len() >= samples && samples > 0)
         .collect();
     let residual_banks: Vec<&PlotBank<'_>> = p
         .banks
         .iter()
-        .filter(|b| {
-            b.run
-                .trace
-                .as_ref()
-                .is_some_and(|t| t.residuals.len() >= samples && samples > 0)
-        })
+        .filter(|b| b.residuals.len() >= samples && samples > 0)
         .collect();
     let panels = (envelope_banks.len() + residual_banks.len()) * q;
     let lanes_h = lane_names.len() as f64 * (LANE_H + LANE_GAP) - LANE_GAP;
@@ -559,13 +552,12 @@ pub fn run_svg(p: &RunPlot<'_>) -> String {
 
     // Envelope panels: one per bank and output.
     for (b, ch) in envelope_banks.iter().flat_map(|b| (0..q).map(move |ch| (b, ch))) {
-        let tr = b.run.trace.as_ref().expect("filtered on its trace");
-        let guard = after_guard(b.run, samples);
+        let guard = after_guard(b.first_decision, samples);
         let y = |k: usize| p.y[k * q + ch];
         let y_range = padded((0..samples).map(y), 0.0).unwrap_or((-1.0, 1.0));
         let span = (y_range.1 - y_range.0).max(y_range.0.abs().max(y_range.1.abs()) * 0.1);
         let env = padded(
-            tr.envelopes[guard]
+            b.envelopes[guard]
                 .iter()
                 .flat_map(|e| e.iter().skip(ch).step_by(q))
                 .flat_map(|&(l, h)| [l, h])
@@ -618,8 +610,8 @@ pub fn run_svg(p: &RunPlot<'_>) -> String {
             let band = thinned_band(
                 &frame,
                 t,
-                |k| tr.envelopes[k].get(slot).map_or(f64::NAN, |e| e.0),
-                |k| tr.envelopes[k].get(slot).map_or(f64::NAN, |e| e.1),
+                |k| b.envelopes[k].get(slot).map_or(f64::NAN, |e| e.0),
+                |k| b.envelopes[k].get(slot).map_or(f64::NAN, |e| e.1),
             );
             for run in band {
                 let mut d = String::new();
@@ -673,10 +665,9 @@ pub fn run_svg(p: &RunPlot<'_>) -> String {
 
     // Residual panels: one per bank and output.
     for (b, ch) in residual_banks.iter().flat_map(|b| (0..q).map(move |ch| (b, ch))) {
-        let tr = b.run.trace.as_ref().expect("filtered on its trace");
-        let guard = after_guard(b.run, samples);
+        let guard = after_guard(b.first_decision, samples);
         let v = p.noise_bounds.get(ch).copied().unwrap_or(f64::NAN);
-        let m = tr.residuals[guard]
+        let m = b.residuals[guard]
             .iter()
             .flat_map(|r| r.iter().skip(ch).step_by(q))
             .map(|r| r.abs())
@@ -741,7 +732,7 @@ pub fn run_svg(p: &RunPlot<'_>) -> String {
             };
             let slot = i * q + ch;
             for run in thinned(&frame, t, |k| {
-                tr.residuals[k].get(slot).copied().unwrap_or(f64::NAN)
+                b.residuals[k].get(slot).copied().unwrap_or(f64::NAN)
             }) {
                 let pts: Vec<(f64, f64)> = run.iter().map(|&(tt, r)| (frame.x(tt), ax.y(r))).collect();
                 polyline(o, "residual", &pts, &line, &tip);
@@ -826,12 +817,11 @@ pub fn run_svg(p: &RunPlot<'_>) -> String {
             segments(&|k| Some(Some(p.truth[k])))
         } else {
             let b = &p.banks[li - 1];
-            let first = b.run.decisions.first().map_or(usize::MAX, |d| d.k);
-            match &b.run.trace {
-                Some(tr) if tr.decision.len() >= samples => {
-                    segments(&|k| (k >= first || tr.decision[k].is_some()).then_some(tr.decision[k]))
-                }
-                _ => Vec::new(),
+            let first = b.first_decision.unwrap_or(usize::MAX);
+            if b.decision.len() >= samples {
+                segments(&|k| (k >= first || b.decision[k].is_some()).then_some(b.decision[k]))
+            } else {
+                Vec::new()
             }
         };
         for &(a, z, v) in &segs {
@@ -986,8 +976,6 @@ mod tests {
 
     #[test]
     fn the_document_is_well_formed_and_names_every_panel_and_lane() {
-        use dyndiag_functional::bank::{DecisionRecord, Trace};
-        use dyndiag_plant::Undetermined;
         let samples = 500;
         let t: Vec<f64> = (0..samples).map(|k| k as f64 * 0.01).collect();
         let y: Vec<f64> = t.iter().map(|t| 0.02 * t.sin()).collect();
@@ -998,41 +986,18 @@ mod tests {
             100..300 => Some(0),
             _ => Some(1),
         };
-        let decisions: Vec<DecisionRecord> = (100..samples)
-            .step_by(10)
-            .map(|k| DecisionRecord {
-                k,
-                decided: if k == 400 { None } else { decided(k) },
-                truth: truth[k],
+        let envelopes: Vec<Vec<(f64, f64)>> = y
+            .iter()
+            .enumerate()
+            .map(|(k, &v)| {
+                let w = if k == 7 { f64::INFINITY } else { 1e-3 };
+                vec![(v - w, v + w), (v - 2e-3, v + 1e-3)]
             })
             .collect();
-        let interval = BankRun {
-            decisions: decisions.clone(),
-            undetermined: Undetermined::Error,
-            trace: Some(Trace {
-                envelopes: y
-                    .iter()
-                    .enumerate()
-                    .map(|(k, &v)| {
-                        let w = if k == 7 { f64::INFINITY } else { 1e-3 };
-                        vec![(v - w, v + w), (v - 2e-3, v + 1e-3)]
-                    })
-                    .collect(),
-                decision: (0..samples).map(decided).collect(),
-                ..Trace::default()
-            }),
-        };
-        let luenberger = BankRun {
-            decisions,
-            undetermined: Undetermined::Error,
-            trace: Some(Trace {
-                residuals: (0..samples)
-                    .map(|k| vec![1e-4 * (k as f64).cos(), 3e-4])
-                    .collect(),
-                decision: (0..samples).map(decided).collect(),
-                ..Trace::default()
-            }),
-        };
+        let residuals: Vec<Vec<f64>> = (0..samples)
+            .map(|k| vec![1e-4 * (k as f64).cos(), 3e-4])
+            .collect();
+        let decision: Vec<Option<usize>> = (0..samples).map(decided).collect();
         let svg = run_svg(&RunPlot {
             title: "plant <x> & \"y\"".to_string(),
             t: &t,
@@ -1045,12 +1010,18 @@ mod tests {
                 PlotBank {
                     name: "int, \"erval\"",
                     kind: "interval",
-                    run: &interval,
+                    first_decision: Some(100),
+                    envelopes: &envelopes,
+                    residuals: &[],
+                    decision: &decision,
                 },
                 PlotBank {
                     name: "luenberger",
                     kind: "luenberger",
-                    run: &luenberger,
+                    first_decision: Some(100),
+                    envelopes: &[],
+                    residuals: &residuals,
+                    decision: &decision,
                 },
             ],
         });
@@ -1079,8 +1050,6 @@ mod tests {
 
     #[test]
     fn several_outputs_get_a_panel_each_in_every_bank() {
-        use dyndiag_functional::bank::{DecisionRecord, Trace};
-        use dyndiag_plant::Undetermined;
         let samples = 300;
         let t: Vec<f64> = (0..samples).map(|k| k as f64 * 0.01).collect();
         // two outputs of very different sizes, sample after sample
@@ -1088,44 +1057,20 @@ mod tests {
         let truth = vec![0; samples];
         let hyps = vec!["nominal".to_string(), "f".to_string()];
         let outputs = vec!["current".to_string(), "speed".to_string()];
-        let decisions: Vec<DecisionRecord> = (50..samples)
-            .step_by(10)
-            .map(|k| DecisionRecord {
-                k,
-                decided: Some(0),
-                truth: 0,
+        let decision: Vec<Option<usize>> = (0..samples).map(|k| (k >= 50).then_some(0)).collect();
+        // hypothesis after hypothesis, output after output
+        let envelopes: Vec<Vec<(f64, f64)>> = (0..samples)
+            .map(|k| {
+                let (a, b) = (y[2 * k], y[2 * k + 1]);
+                vec![
+                    (a - 0.1, a + 0.1),
+                    (b - 1e-4, b + 1e-4),
+                    (a - 0.3, a),
+                    (b, b + 3e-4),
+                ]
             })
             .collect();
-        let decision: Vec<Option<usize>> = (0..samples).map(|k| (k >= 50).then_some(0)).collect();
-        let interval = BankRun {
-            decisions: decisions.clone(),
-            undetermined: Undetermined::Error,
-            trace: Some(Trace {
-                // hypothesis after hypothesis, output after output
-                envelopes: (0..samples)
-                    .map(|k| {
-                        let (a, b) = (y[2 * k], y[2 * k + 1]);
-                        vec![
-                            (a - 0.1, a + 0.1),
-                            (b - 1e-4, b + 1e-4),
-                            (a - 0.3, a),
-                            (b, b + 3e-4),
-                        ]
-                    })
-                    .collect(),
-                decision: decision.clone(),
-                ..Trace::default()
-            }),
-        };
-        let luenberger = BankRun {
-            decisions,
-            undetermined: Undetermined::Error,
-            trace: Some(Trace {
-                residuals: (0..samples).map(|_| vec![0.01, 1e-5, 0.2, 4e-4]).collect(),
-                decision,
-                ..Trace::default()
-            }),
-        };
+        let residuals: Vec<Vec<f64>> = (0..samples).map(|_| vec![0.01, 1e-5, 0.2, 4e-4]).collect();
         let svg = run_svg(&RunPlot {
             title: "two sensors".to_string(),
             t: &t,
@@ -1138,12 +1083,18 @@ mod tests {
                 PlotBank {
                     name: "env",
                     kind: "interval",
-                    run: &interval,
+                    first_decision: Some(50),
+                    envelopes: &envelopes,
+                    residuals: &[],
+                    decision: &decision,
                 },
                 PlotBank {
                     name: "res",
                     kind: "luenberger",
-                    run: &luenberger,
+                    first_decision: Some(50),
+                    envelopes: &[],
+                    residuals: &residuals,
+                    decision: &decision,
                 },
             ],
         });

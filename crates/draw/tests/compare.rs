@@ -1,7 +1,7 @@
 //! Tests of the small-multiples comparison of every bank.
 
-use dyndiag_campaign::compare::{CompareOptions, banks_svg};
-use dyndiag_campaign::figure::Point;
+use dyndiag_draw::compare::{CompareOptions, banks_svg};
+use dyndiag_draw::figure::Point;
 
 /// The kind of the example's banks (a bank of another name is of a kind of its own name).
 fn kind_of(bank: &str) -> &str {

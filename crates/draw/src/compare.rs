@@ -16,13 +16,15 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-use crate::figure::{PALETTE, Point, esc, num, pct, qkey, text_width, trim_zeros, truncate, wrap_bold};
-use crate::svg::{
+use crate::chart::{
     AXIS_FONT, CAP_HALF, FaultAxis, LEGEND_FONT, LineStyle, Obs, TICK_FONT, TITLE_FONT, axis_titles,
     begin_axes, begin_ci_bars, begin_legend, begin_legend_entry, begin_tick_labels, below_title,
-    close_marker, distinct, drawable, fault_labels, generated_colour, head, hline, legend_ci_sample,
-    legend_label, marker_attrs, no_data_note, polyline, positive_or, text, vlines, widest_tick_label,
+    close_marker, distinct, drawable, fault_labels, head, hline, legend_ci_sample, legend_label,
+    marker_attrs, no_data_note, polyline, positive_or, qkey, text, vlines, widest_tick_label,
 };
+use crate::figure::Point;
+use crate::palette::{CATEGORICAL, generated_colour};
+use crate::text::{num, pct, sans_width, trim_zeros, truncate, wrap_bold, xml_escape_line as esc};
 
 /// Appearance of the comparison.
 #[derive(Clone, Debug, PartialEq)]
@@ -224,7 +226,7 @@ fn style(i: usize, kind: KindStyle) -> Style {
     let n = SHAPES.len();
     let (pos, round) = (i % n, i / n);
     let colour = if round < n {
-        PALETTE[pos % PALETTE.len()].to_string()
+        CATEGORICAL[pos % CATEGORICAL.len()].to_string()
     } else {
         generated_colour(i)
     };
@@ -446,11 +448,11 @@ impl Layout {
         let entry_w: Vec<f64> = data
             .banks
             .iter()
-            .map(|b| LEGEND_SAMPLE + 8.0 + text_width(&truncate(b, LEGEND_LABEL_CHARS), LEGEND_FONT))
+            .map(|b| LEGEND_SAMPLE + 8.0 + sans_width(&truncate(b, LEGEND_LABEL_CHARS), LEGEND_FONT))
             .collect();
         let note_w: Vec<f64> = notes(data)
             .iter()
-            .map(|s| LEGEND_SAMPLE + 8.0 + text_width(s.text(), LEGEND_FONT))
+            .map(|s| LEGEND_SAMPLE + 8.0 + sans_width(s.text(), LEGEND_FONT))
             .collect();
         let widest_note = note_w.iter().copied().fold(0.0, f64::max);
         let avail = w - 2.0 * MARGIN - 2.0 * LEGEND_PAD;
@@ -607,7 +609,8 @@ fn no_data(opts: &CompareOptions) -> String {
 /// fault value (linearly spaced when the labels fit, otherwise as evenly spaced categories).
 ///
 /// Every bank is one line per panel through its points in order of fault size, drawn with its own
-/// colour (the colour-blind-safe palette of [`crate::figure`]) and marker shape (circle, square,
+/// colour (the colour-blind-safe palette [`crate::palette::CATEGORICAL`], as in [`crate::figure`])
+/// and marker shape (circle, square,
 /// triangle, diamond, inverted triangle, cross, star; beyond seven banks the shapes shift against
 /// the colours, beyond 49 the colours are generated), so no two banks look alike. The line style is
 /// the bank's kind's, as in Figure 3: solid for interval observers (kinds `interval` and
@@ -639,8 +642,8 @@ fn no_data(opts: &CompareOptions) -> String {
 /// of the legend's columns).
 ///
 /// ```
-/// use dyndiag_campaign::compare::{banks_svg, CompareOptions};
-/// use dyndiag_campaign::figure::Point;
+/// use dyndiag_draw::compare::{banks_svg, CompareOptions};
+/// use dyndiag_draw::figure::Point;
 /// let p = Point {
 ///     bank: "kalman".into(),
 ///     kind: "kalman".into(),

@@ -10,12 +10,14 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
-use crate::svg::{
+use crate::chart::{
     AXIS_FONT, FaultAxis, LEGEND_FONT, LineStyle, Obs, TICK_FONT, TITLE_FONT, axis_titles, begin_axes,
     begin_ci_bars, begin_legend, begin_legend_entry, begin_tick_labels, below_title, capped_bar,
-    close_marker, distinct, drawable, fault_labels, generated_colour, head, hline, legend_ci_sample,
-    legend_label, marker_attrs, no_data_note, polyline, positive_or, text, vlines, widest_tick_label,
+    close_marker, distinct, drawable, fault_labels, head, hline, legend_ci_sample, legend_label,
+    marker_attrs, no_data_note, polyline, positive_or, qkey, text, vlines, widest_tick_label,
 };
+use crate::palette::categorical as level_colour;
+use crate::text::{num, pct, sans_width, trim_zeros, truncate, wrap_bold, xml_escape_line as esc};
 
 /// One evaluated cell of a campaign: the error probability of one observer bank at one fault size and
 /// one disturbance level.
@@ -58,21 +60,8 @@ impl Default for FigureOptions {
     }
 }
 
-pub(crate) const SANS: &str = "system-ui,-apple-system,'Segoe UI',Helvetica,Arial,'DejaVu Sans',sans-serif";
-
 /// Caption of the y axis.
 const Y_TITLE: &str = "probability of a wrong decision";
-
-/// Colour-blind-safe colours of the disturbance levels, in increasing order of the level.
-pub(crate) const PALETTE: [&str; 7] = [
-    "#0072b2", // blue
-    "#009e73", // bluish green
-    "#d55e00", // vermillion
-    "#cc79a7", // reddish purple
-    "#e69f00", // orange
-    "#56b4e9", // sky blue
-    "#332288", // indigo
-];
 
 const LEGEND_ROW: f64 = 19.0;
 const LEGEND_PAD: f64 = 10.0;
@@ -158,11 +147,6 @@ struct Data {
     ymax: f64,
 }
 
-/// A key identifying values equal up to 1e-9 (to merge values that differ by rounding noise).
-pub(crate) fn qkey(v: f64) -> i64 {
-    (v * 1e9).round() as i64
-}
-
 impl Data {
     fn collect(points: &[Point]) -> Data {
         let valid = drawable(points);
@@ -210,135 +194,6 @@ impl Data {
     }
 }
 
-/// Colour of disturbance level `i` of `n`.
-fn level_colour(i: usize) -> String {
-    if let Some(c) = PALETTE.get(i) {
-        return (*c).to_string();
-    }
-    // Beyond the palette: hues spaced by the golden angle, dark enough for white paper.
-    generated_colour(i - PALETTE.len())
-}
-
-pub(crate) fn hsl_hex(h: f64, s: f64, l: f64) -> String {
-    let c = (1.0 - (2.0 * l - 1.0).abs()) * s;
-    let hp = h / 60.0;
-    let x = c * (1.0 - (hp % 2.0 - 1.0).abs());
-    let (r, g, b) = match hp as u32 {
-        0 => (c, x, 0.0),
-        1 => (x, c, 0.0),
-        2 => (0.0, c, x),
-        3 => (0.0, x, c),
-        4 => (x, 0.0, c),
-        _ => (c, 0.0, x),
-    };
-    let m = l - c / 2.0;
-    let byte = |v: f64| ((v + m).clamp(0.0, 1.0) * 255.0).round() as u8;
-    format!("#{:02x}{:02x}{:02x}", byte(r), byte(g), byte(b))
-}
-
-/// Escape text for XML character data and attribute values: `& < > " '` become entities, characters
-/// XML 1.0 forbids become U+FFFD.
-pub(crate) fn esc(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&apos;"),
-            '\t' | '\n' | '\r' => out.push(' '),
-            c if (c as u32) < 0x20 || c == '\u{FFFE}' || c == '\u{FFFF}' => out.push('\u{FFFD}'),
-            c => out.push(c),
-        }
-    }
-    out
-}
-
-/// A number for attributes: at most two decimals, no trailing zeros, never `-0`.
-pub(crate) fn num(x: f64) -> String {
-    let r = (x * 100.0).round() / 100.0;
-    let r = if r == 0.0 || !r.is_finite() { 0.0 } else { r };
-    trim_zeros(format!("{r:.2}"))
-}
-
-pub(crate) fn trim_zeros(mut s: String) -> String {
-    if s.contains('.') {
-        while s.ends_with('0') {
-            s.pop();
-        }
-        if s.ends_with('.') {
-            s.pop();
-        }
-    }
-    if s == "-0" { "0".to_string() } else { s }
-}
-
-/// A fraction as a percentage label, e.g. `0.1` → `"10 %"`, `0.125` → `"12.5 %"`.
-pub(crate) fn pct(frac: f64) -> String {
-    let v = (frac * 100.0 * 100.0).round() / 100.0;
-    let v = if v == 0.0 { 0.0 } else { v };
-    format!("{} %", trim_zeros(format!("{v:.2}")))
-}
-
-/// Rough width of `s` in a proportional sans-serif font of size `size`.
-pub(crate) fn text_width(s: &str, size: f64) -> f64 {
-    s.chars()
-        .map(|c| match c {
-            'i' | 'j' | 'l' | '.' | ',' | ':' | ';' | '\'' | '|' | '!' | 'I' => 0.28,
-            ' ' | 'f' | 't' | 'r' | '(' | ')' | '[' | ']' | '-' | '/' => 0.35,
-            'm' | 'w' | 'M' | 'W' | '%' | '@' => 0.88,
-            'A'..='Z' => 0.68,
-            '0'..='9' => 0.57,
-            c if c.is_ascii() => 0.55,
-            c if is_wide(c) => 1.05,
-            _ => 0.62,
-        })
-        .sum::<f64>()
-        * size
-        * 1.08
-}
-
-fn is_wide(c: char) -> bool {
-    matches!(c as u32,
-        0x1100..=0x115F | 0x2E80..=0xA4CF | 0xAC00..=0xD7A3 | 0xF900..=0xFAFF | 0xFE30..=0xFE4F
-        | 0xFF00..=0xFF60 | 0xFFE0..=0xFFE6 | 0x1F300..=0x1FAFF | 0x20000..=0x3FFFD)
-}
-
-/// `s` cut to at most `n` characters, with an ellipsis when cut.
-pub(crate) fn truncate(s: &str, n: usize) -> String {
-    if s.chars().count() <= n {
-        s.to_string()
-    } else {
-        let mut t: String = s.chars().take(n.saturating_sub(1)).collect();
-        t.push('\u{2026}');
-        t
-    }
-}
-
-/// Greedy word wrap of `s` in bold type into lines no wider than `max` pixels (a single long word
-/// overflows).
-pub(crate) fn wrap_bold(s: &str, size: f64, max: f64) -> Vec<String> {
-    let mut lines: Vec<String> = Vec::new();
-    let mut cur = String::new();
-    for word in s.split_whitespace() {
-        let cand = if cur.is_empty() {
-            word.to_string()
-        } else {
-            format!("{cur} {word}")
-        };
-        if !cur.is_empty() && text_width(&cand, size) * 1.12 > max {
-            lines.push(std::mem::replace(&mut cur, word.to_string()));
-        } else {
-            cur = cand;
-        }
-    }
-    if !cur.is_empty() {
-        lines.push(cur);
-    }
-    lines
-}
-
 /// Legend label of a series.
 fn label(s: &Series) -> String {
     format!("{}, disturbance {}", s.bank.trim(), pct(s.disturbance))
@@ -383,8 +238,8 @@ impl Layout {
             let text = data
                 .series
                 .iter()
-                .map(|s| text_width(&truncate(&label(s), LEGEND_LABEL_CHARS), LEGEND_FONT))
-                .fold(text_width("95 % confidence interval", LEGEND_FONT), f64::max);
+                .map(|s| sans_width(&truncate(&label(s), LEGEND_LABEL_CHARS), LEGEND_FONT))
+                .fold(sans_width("95 % confidence interval", LEGEND_FONT), f64::max);
             let rows = data.series.len() as f64 + 1.0;
             (
                 LEGEND_PAD * 2.0 + LEGEND_SAMPLE + 8.0 + text,
@@ -499,7 +354,7 @@ fn marker(out: &mut String, kind: Kind, x: f64, y: f64, class: &str, attrs: &str
 /// Complexity: O(n log n) in the number of points.
 ///
 /// ```
-/// use dyndiag_campaign::figure::{figure3_svg, FigureOptions, Point};
+/// use dyndiag_draw::figure::{figure3_svg, FigureOptions, Point};
 /// let p = Point {
 ///     bank: "interval".into(),
 ///     kind: "interval".into(),
@@ -672,30 +527,31 @@ pub fn figure3_svg(points: &[Point], opts: &FigureOptions) -> String {
     out
 }
 
-/// The figure's points of a campaign's results (one per bank and cell).
-pub fn points(r: &crate::campaign::Results) -> Vec<Point> {
-    r.cells
-        .iter()
-        .map(|c| Point {
-            bank: c.bank.clone(),
-            kind: c.kind.clone(),
-            fault: c.fault,
-            disturbance: c.disturbance,
-            p_error: c.p_error,
-            ci95: (c.ci95[0], c.ci95[1]),
-        })
-        .collect()
-}
-
-/// The points of the paper's Figure 3: the cells of the banks of the paper's kinds (`luenberger`
-/// and `interval`), or of every bank when there is none of those kinds. With more banks, the
-/// comparison of [`crate::compare::banks_svg`] stays readable where this figure would not.
-pub fn paper_points(r: &crate::campaign::Results) -> Vec<Point> {
-    let all = points(r);
-    let paper: Vec<Point> = all
+/// The points of the paper's Figure 3 among `points`: those of the banks of the paper's kinds
+/// (`luenberger` and `interval`), or every point when there is none of those kinds. With more
+/// banks, the comparison of [`crate::compare::banks_svg`] stays readable where this figure would
+/// not.
+///
+/// ```
+/// use dyndiag_draw::figure::{Point, paper_points};
+/// let p = |bank: &str, kind: &str| Point {
+///     bank: bank.into(),
+///     kind: kind.into(),
+///     fault: 0.1,
+///     disturbance: 0.5,
+///     p_error: 0.2,
+///     ci95: (0.15, 0.25),
+/// };
+/// let all = [p("interval", "interval"), p("kalman", "kalman-tracks"), p("luenberger", "Luenberger")];
+/// let banks: Vec<String> = paper_points(&all).into_iter().map(|p| p.bank).collect();
+/// assert_eq!(banks, ["interval", "luenberger"]);
+/// assert_eq!(paper_points(&all[1..2]), [all[1].clone()]);
+/// ```
+pub fn paper_points(points: &[Point]) -> Vec<Point> {
+    let paper: Vec<Point> = points
         .iter()
         .filter(|p| Kind::parse(&p.kind) != Kind::Other)
         .cloned()
         .collect();
-    if paper.is_empty() { all } else { paper }
+    if paper.is_empty() { points.to_vec() } else { paper }
 }

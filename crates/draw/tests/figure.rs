@@ -1,6 +1,6 @@
 //! Tests of the Figure 3 SVG drawing.
 
-use dyndiag_campaign::figure::{FigureOptions, Point, figure3_svg};
+use dyndiag_draw::figure::{FigureOptions, Point, figure3_svg};
 
 fn point(bank: &str, kind: &str, fault: f64, disturbance: f64, p: f64) -> Point {
     let half = 1.96 * (p * (1.0 - p) / 400.0).sqrt();

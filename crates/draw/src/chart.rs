@@ -1,11 +1,15 @@
-//! Drawing pieces shared by Figure 3 ([`crate::figure`]) and the comparison of every bank
-//! ([`crate::compare`]): the valid part of the input, the fault axis, the document's opening, axis
-//! decorations, lines, confidence bars, markers and legend entries. Both documents follow the same
-//! conventions; what differs between them (paddings, positions, extra attributes) is passed in.
+//! Drawing pieces shared by the charts — Figure 3 ([`crate::figure`]), the comparison of every
+//! bank ([`crate::compare`]) and the plot of a simulated run ([`crate::run_plot`]): the valid part
+//! of the input, the fault axis, the document's opening, axis decorations, lines, confidence bars,
+//! markers and legend entries. The charts follow the same conventions; what differs between them
+//! (paddings, positions, extra attributes) is passed in. Their text is of one line: it is escaped
+//! by [`crate::xml_escape_line`].
 
 use std::fmt::Write as _;
 
-use crate::figure::{Point, SANS, esc, hsl_hex, num, pct, qkey, text_width};
+use crate::figure::Point;
+use crate::svg::{Element, Escape, Root, SANS, title};
+use crate::text::{num, pct, sans_width, xml_escape_line as esc};
 
 pub(crate) const TITLE_FONT: f64 = 15.0;
 pub(crate) const AXIS_FONT: f64 = 12.5;
@@ -46,6 +50,11 @@ pub(crate) fn drawable(points: &[Point]) -> Vec<&Point> {
     points.iter().filter(|p| ok(p)).collect()
 }
 
+/// A key identifying values equal up to 1e-9 (to merge values that differ by rounding noise).
+pub(crate) fn qkey(v: f64) -> i64 {
+    (v * 1e9).round() as i64
+}
+
 /// Distinct values, ascending: (key, value), values of one [`qkey`] merged into the smallest.
 pub(crate) fn distinct(vals: impl IntoIterator<Item = f64>) -> Vec<(i64, f64)> {
     let mut v: Vec<(i64, f64)> = vals.into_iter().map(|x| (qkey(x), x)).collect();
@@ -72,7 +81,7 @@ pub(crate) fn below_title(lines: usize, none: f64, gap: f64) -> f64 {
 /// Width of the widest tick label of the percentages `vals`.
 pub(crate) fn widest_tick_label(vals: impl IntoIterator<Item = f64>) -> f64 {
     vals.into_iter()
-        .map(|v| text_width(&pct(v), TICK_FONT))
+        .map(|v| sans_width(&pct(v), TICK_FONT))
         .fold(0.0, f64::max)
 }
 
@@ -137,28 +146,24 @@ impl FaultAxis {
     }
 }
 
-/// The document's opening: root element of `w` × `h` pixels, accessible title (`title` with its
+/// The document's opening: root element of `w` × `h` pixels, accessible title (`heading` with its
 /// blanks folded, or `untitled` when it is blank), white background and the title lines.
-pub(crate) fn head(o: &mut String, w: f64, h: f64, lines: &[String], title: &str, untitled: &str) {
-    let _ = write!(
-        o,
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" \
-         viewBox=\"0 0 {w} {h}\" font-family=\"{SANS}\" role=\"img\">",
-        w = num(w),
-        h = num(h)
-    );
-    let heading = if title.trim().is_empty() {
+pub(crate) fn head(o: &mut String, w: f64, h: f64, lines: &[String], heading: &str, untitled: &str) {
+    Root::new(w, h, SANS).write(o);
+    let heading = if heading.trim().is_empty() {
         untitled.to_string()
     } else {
-        title.split_whitespace().collect::<Vec<_>>().join(" ")
+        heading.split_whitespace().collect::<Vec<_>>().join(" ")
     };
-    let _ = write!(o, "<title>{}</title>", esc(&heading));
-    let _ = write!(
-        o,
-        "<rect class=\"background\" x=\"0\" y=\"0\" width=\"{}\" height=\"{}\" fill=\"#ffffff\"/>",
-        num(w),
-        num(h)
-    );
+    title(o, &heading, Escape::OneLine);
+    Element::new(o, "rect")
+        .attr("class", "background")
+        .num("x", 0.0)
+        .num("y", 0.0)
+        .num("width", w)
+        .num("height", h)
+        .attr("fill", "#ffffff")
+        .close();
     if !lines.is_empty() {
         let _ = write!(
             o,
@@ -182,14 +187,13 @@ pub(crate) fn head(o: &mut String, w: f64, h: f64, lines: &[String], title: &str
 
 /// A line from (`x1`, `y1`) to (`x2`, `y2`) with extra attributes `attrs`.
 fn line(o: &mut String, (x1, y1): (f64, f64), (x2, y2): (f64, f64), attrs: &str) {
-    let _ = write!(
-        o,
-        "<line x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\"{attrs}/>",
-        num(x1),
-        num(y1),
-        num(x2),
-        num(y2)
-    );
+    Element::new(o, "line")
+        .num("x1", x1)
+        .num("y1", y1)
+        .num("x2", x2)
+        .num("y2", y2)
+        .raw(attrs)
+        .close();
 }
 
 /// A horizontal line from `x1` to `x2` at height `y`, with extra attributes `attrs`.
@@ -229,13 +233,12 @@ pub(crate) fn begin_tick_labels(o: &mut String, class: &str, attrs: &str) {
 
 /// Text `s` at (`x`, `y`) with extra attributes `attrs`.
 pub(crate) fn text(o: &mut String, x: f64, y: f64, attrs: &str, s: &str) {
-    let _ = write!(
-        o,
-        "<text x=\"{}\" y=\"{}\"{attrs}>{}</text>",
-        num(x),
-        num(y),
-        esc(s)
-    );
+    Element::new(o, "text")
+        .one_line()
+        .num("x", x)
+        .num("y", y)
+        .raw(attrs)
+        .text(s);
 }
 
 /// The labels of the fault ticks below a plot area whose bottom edge is at `bottom`, `x` giving the
@@ -251,7 +254,7 @@ pub(crate) fn fault_labels(
     for f in faults {
         let x = x(f.1);
         let label = pct(f.1);
-        let half = text_width(&label, TICK_FONT) / 2.0;
+        let half = sans_width(&label, TICK_FONT) / 2.0;
         if x - half < last_end + 6.0 {
             continue;
         }
@@ -401,11 +404,4 @@ pub(crate) fn legend_ci_sample(o: &mut String, x: f64, y: f64) {
 pub(crate) fn legend_label(o: &mut String, x: f64, y: f64, s: &str) {
     text(o, x, y + LEGEND_FONT * 0.35, "", s);
     o.push_str("</g>");
-}
-
-/// A colour beyond the palette: the `k`-th of hues spaced by the golden angle, dark enough for
-/// white paper.
-pub(crate) fn generated_colour(k: usize) -> String {
-    let hue = (k as f64 * 137.507_764 + 20.0) % 360.0;
-    hsl_hex(hue, 0.70, if k.is_multiple_of(2) { 0.38 } else { 0.50 })
 }
