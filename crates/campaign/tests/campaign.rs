@@ -221,12 +221,13 @@ fn csv_rows_match_the_cells_and_the_pivot_helpers_find_them() {
         tuning_runs: 0,
     };
     let r = evaluate(&p, &opts, &|_, _| {}).unwrap();
-    let csv = dyndiag_campaign::to_csv(&r);
-    let rows: Vec<Vec<&str>> = csv.lines().map(|l| l.split(',').collect()).collect();
-    let header = &rows[0];
-    assert_eq!(rows.len(), r.cells.len() + 1);
-    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
-    for (row, c) in rows[1..].iter().zip(&r.cells) {
+    let text = dyndiag_campaign::to_csv(&r);
+    let mut rd = csv::Reader::from_reader(text.as_bytes());
+    let header = rd.headers().unwrap().clone();
+    let rows: Vec<csv::StringRecord> = rd.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), r.cells.len());
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    for (row, c) in rows.iter().zip(&r.cells) {
         assert_eq!(row.len(), header.len(), "{row:?}");
         assert_eq!(row[col("bank")], c.bank);
         let num = |name: &str| row[col(name)].parse::<f64>().ok();
