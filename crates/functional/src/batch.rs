@@ -843,8 +843,8 @@ struct LuenbergerLanes<const N: usize> {
     held: Vec<bool>,
     /// The previous sample's measurement of every lane (`None` before the first).
     last: Option<V>,
-    /// Per observer and slot, 1 where the held reading changed at that sample, and their sums
-    /// (exact small integers).
+    /// Per observer and slot, 1 where the sample rules the hypothesis out (a frozen sensor's held
+    /// reading changed, a squared residual not finite), and their sums (exact small integers).
     changed: Vec<V>,
     changes: Vec<V>,
 }
@@ -904,6 +904,7 @@ impl<const N: usize> BankLanes for LuenbergerLanes<N> {
         let (u, y) = (V::new(*u), V::new(*y));
         // 1 in the lanes whose reading differs from the previous sample's (none at the first)
         let change = self.last.map_or(V::ZERO, |last| V::ONE & y.cmp_ne(last));
+        let inf = V::splat(f64::INFINITY);
         for (i, o) in self.obs.iter_mut().enumerate() {
             if self.held[i] {
                 // a frozen sensor's hypothesis of one output: no observer step, a squared residual
@@ -922,9 +923,17 @@ impl<const N: usize> BankLanes for LuenbergerLanes<N> {
             };
             let r = o.step::<N>(n, u, y);
             let rr = r * r;
+            // a square that is not finite (a huge reading) rules the hypothesis out for the window
+            // instead of entering the sum, as in the scalar path: 0 there, the lane counted
+            let finite = rr.cmp_lt(inf);
+            let rr = rr & finite;
+            let out = V::ONE - (V::ONE & finite);
             let ring = &mut self.ring[i * self.w + slot];
             self.sum[i] += rr - *ring;
             *ring = rr;
+            let cell = &mut self.changed[i * self.w + slot];
+            self.changes[i] = self.changes[i] + out - *cell;
+            *cell = out;
         }
         self.last = Some(y);
     }

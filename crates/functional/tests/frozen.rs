@@ -322,3 +322,41 @@ fn a_sample_the_observers_refuse_rules_every_hypothesis_out_for_its_window() {
     }
     assert!(inside >= 1 && after > 10, "{inside} {after}");
 }
+
+/// A finite reading whose squared residual overflows (1e200 in a log) rules every hypothesis out
+/// as a refused sample does, instead of turning the windowed sums into NaN (∞ − ∞ once the sample
+/// leaves the window), which read as an RMS of 0 and decided the first hypothesis; the lanes
+/// decide the same.
+#[test]
+fn a_reading_whose_square_overflows_rules_the_hypotheses_out() {
+    let plant = motor();
+    let hyps = hypotheses(&plant, None).unwrap();
+    let sim = Simulator::new(&plant, hyps.clone());
+    let clean = RunSettings {
+        fault: None,
+        disturbance_scale: 1.0,
+        keep_states: false,
+    };
+    let mut trajs: Vec<Trajectory> = (0..4)
+        .map(|r| sim.run(&plant, &clean, &mut Rng::for_run(5, 0, r)))
+        .collect();
+    let bad = 300;
+    trajs[1].y[bad] = 1e200;
+    for bank in &plant.banks {
+        let Decision::Luenberger(_) = &bank.decision else {
+            continue;
+        };
+        let d = design(&plant, bank, &hyps, 1.0).unwrap();
+        let runs: Vec<_> = trajs.iter().map(|t| run_bank(&plant, &d, t, false)).collect();
+        // the observers take the reading: their residuals stay too large to square for the rest of
+        // this short run, so nothing is decided from it on
+        let after: Vec<_> = runs[1].decisions.iter().filter(|r| r.k >= bad).collect();
+        assert!(after.len() > 10, "{}", after.len());
+        assert!(after.iter().all(|r| r.decided.is_none()), "bank {}", bank.name);
+        assert!(runs[0].decisions.iter().any(|r| r.decided.is_some()));
+        let block = run_bank_block(&plant, &d, &trajs);
+        for (x, y) in runs.iter().zip(&block) {
+            assert_eq!(x.decisions, y.decisions, "bank {}", bank.name);
+        }
+    }
+}

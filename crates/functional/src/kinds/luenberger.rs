@@ -111,7 +111,8 @@ impl BankObservers for LuenbergerObservers {
         let mut ring = vec![vec![0.0f64; w]; obs.len()];
         let mut sum = vec![0.0f64; obs.len()];
         // A hypothesis with a sample in the window that rules it out — a frozen sensor's reading
-        // that changed, an observer step that failed (a non-finite sample) — has an infinite RMS:
+        // that changed, an observer step that failed (a non-finite sample), a squared residual that
+        // is not finite (a huge reading) — has an infinite RMS:
         // such samples are counted apart, so that the windowed sums stay finite and exact.
         let mut changed = vec![vec![false; w]; obs.len()];
         let mut changes = vec![0usize; obs.len()];
@@ -145,7 +146,7 @@ impl BankObservers for LuenbergerObservers {
             let mut res = Vec::with_capacity(obs.len() * q);
             for (i, o) in obs.iter_mut().enumerate() {
                 let slot = k % w;
-                let (squared, change) = if let Some(hd) = held[i].as_mut() {
+                let (squared, mut change) = if let Some(hd) = held[i].as_mut() {
                     // a frozen sensor: the held reading's residual, the other outputs observed
                     let (r_c, same) = hd.step(traj.y_at(k));
                     let c = hd.channel;
@@ -160,17 +161,17 @@ impl BankObservers for LuenbergerObservers {
                             rr.fill(f64::INFINITY);
                         }
                         with_channel(&rr, c, 0.0, &mut full);
-                        let squared = if ok { normalised_square(&full, &vs) } else { 0.0 };
+                        let (squared, out) = ruled_out(ok.then(|| normalised_square(&full, &vs)));
                         full[c] = r_c;
                         res.extend_from_slice(&full);
-                        (squared, !same || !ok)
+                        (squared, !same || out)
                     }
                 } else if siso {
                     let (u, y) = seen(&design.offsets, i, traj.u[k], traj.y[k]);
                     match o.step(u, y) {
                         Ok(r) => {
                             res.push(r);
-                            (r * r, false)
+                            ruled_out(Some(r * r))
                         }
                         Err(_) => {
                             res.push(f64::INFINITY);
@@ -184,7 +185,7 @@ impl BankObservers for LuenbergerObservers {
                         rb.fill(f64::INFINITY);
                     }
                     res.extend_from_slice(&rb);
-                    (if ok { normalised_square(&rb, &vs) } else { 0.0 }, !ok)
+                    ruled_out(ok.then(|| normalised_square(&rb, &vs)))
                 };
                 sum[i] += squared - ring[i][slot];
                 ring[i][slot] = squared;
@@ -196,7 +197,9 @@ impl BankObservers for LuenbergerObservers {
                         let x = if change || held[i].is_some_and(|hd| hd.channel == c) {
                             0.0
                         } else {
-                            r[c] * r[c]
+                            let (x, out) = ruled_out(Some(r[c] * r[c]));
+                            change |= out;
+                            x
                         };
                         let cell = &mut ring_each[i][slot * q + c];
                         sum_each[i][c] += x - *cell;
@@ -321,6 +324,18 @@ impl BankObservers for LuenbergerObservers {
 
     fn residual_window(&self, step: f64) -> Option<usize> {
         Some(((self.decision.window / step).round() as usize).max(1))
+    }
+}
+
+/// A sample's squared residual for the windowed sum, and whether it rules its hypothesis out
+/// for the window instead: a failed step (`None`) or a square that is not finite (a reading so
+/// large that its square overflows, or an estimate gone non-finite), whose infinite RMS must not
+/// enter the sum (∞ − ∞ there is NaN, which reads as an RMS of 0). O(1).
+#[inline]
+fn ruled_out(squared: Option<f64>) -> (f64, bool) {
+    match squared {
+        Some(s) if s.is_finite() => (s, false),
+        _ => (0.0, true),
     }
 }
 
