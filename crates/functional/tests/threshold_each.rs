@@ -35,9 +35,19 @@ fn runs(plant: &Plant, count: u64) -> Vec<dyndiag_functional::scenario::Trajecto
         .collect()
 }
 
+/// Also without noise (V = 0), where `threshold` compares the RMS with threshold·0.
 #[test]
 fn with_one_output_it_is_the_threshold_rule() {
-    let text = example("dc-motor/motor.toml") + "\n" + THRESHOLD_EACH;
+    // without noise only an RMS of exactly 0 passes: the freeze's, in windows inside a freeze
+    for (sigma, least) in [("0.005", 100), ("0.0", 20)] {
+        with_one_output_it_is_the_threshold_rule_at(sigma, least);
+    }
+}
+
+fn with_one_output_it_is_the_threshold_rule_at(sigma: &str, least: usize) {
+    let text = example("dc-motor/motor.toml").replace("sigma = 0.005", &format!("sigma = {sigma}"))
+        + "\n"
+        + THRESHOLD_EACH;
     let plant = Plant::from_toml("motor.toml", &text).unwrap();
     let mut threshold = plant.banks.iter().find(|b| b.name == "each").unwrap().clone();
     let Decision::Luenberger(d) = &mut threshold.decision else {
@@ -59,7 +69,7 @@ fn with_one_output_it_is_the_threshold_rule() {
         assert_eq!(x.decisions, y.decisions);
         decided += x.decisions.iter().filter(|r| r.decided.is_some()).count();
     }
-    assert!(decided > 100, "{decided}");
+    assert!(decided > least, "sigma {sigma}: {decided}");
 }
 
 #[test]

@@ -355,13 +355,15 @@ fn normalised_square(r: &[f64], v: &[f64]) -> f64 {
 }
 
 /// The `threshold-each` decision: the unique hypothesis neither with a changed held reading in the
-/// window nor with any output's windowed RMS `√(max(sum_c, 0) / n)` above `threshold`·V_c (a zero
-/// bound counts as 1). `O(hypotheses · q)`.
+/// window nor with any output's windowed RMS `√(max(sum_c, 0) / n)` above `threshold`·V_c (with
+/// several outputs a zero bound counts as 1, as in [`normalised_square`]; with one, V itself, as
+/// `threshold` compares it). `O(hypotheses · q)`.
 fn each_decision(threshold: f64, sums: &[Vec<f64>], changes: &[usize], n: f64, v: &[f64]) -> Option<usize> {
+    let one = v.len() == 1;
     let quiet = |i: usize| {
         changes[i] == 0
             && sums[i].iter().zip(v).all(|(&s, &vc)| {
-                let bound = if vc > 0.0 { vc } else { 1.0 };
+                let bound = if vc > 0.0 || one { vc } else { 1.0 };
                 (s.max(0.0) / n).sqrt() <= threshold * bound
             })
     };
