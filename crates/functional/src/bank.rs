@@ -478,7 +478,9 @@ pub fn harmonic_bounds(plant: &Plant, scale: f64) -> Vec<HarmonicBound> {
 ///
 /// # Errors
 /// [`BankError`]: a kind no module implements, a kind or an additive fault this version runs only
-/// on one input and one output, a discretisation or an observer design that fails.
+/// on one input and one output, a frozen sensor's hypothesis on a kind that does not model it
+/// ([`crate::kinds::Kind::models_frozen_sensors`]), a discretisation or an observer design that
+/// fails (with a freeze, that of the observer of the other outputs too).
 ///
 /// Complexity: `O(hypotheses · n³)` for the discretisation, plus the kind's design.
 pub fn design(
@@ -769,9 +771,10 @@ pub(crate) fn run_bank_d0(plant: &Plant, design: &BankDesign, traj: &Trajectory,
 /// kinds every reinit policy, guard and harmonic setting) when the block's trajectories have one
 /// length and finite inputs and outputs (as every complete simulated run has). Kalman banks with
 /// the `posterior` rule advance the block's runs together, one column per run
-/// ([`crate::stochastic::run_posterior_runs`]), on the same condition; the `tracks` rule advances
-/// the histories of one run together within [`crate::stochastic::run_tracks`] in any case. Other
-/// blocks and the `glr` rule run one trajectory at a time.
+/// ([`crate::stochastic::run_posterior_runs`]), on the same condition; with one input and one
+/// output the `tracks` rule advances the histories of one run together within
+/// [`crate::stochastic::run_tracks`] (with several, [`crate::stochastic::run_tracks_channels`] steps
+/// them one at a time). Other blocks and the `glr` rule run one trajectory at a time.
 ///
 /// Complexity: O(trajectories · samples · hypotheses · n²), as many calls of [`run_bank`].
 pub fn run_bank_block(plant: &Plant, design: &BankDesign, trajs: &[Trajectory]) -> Vec<BankRun> {
