@@ -582,6 +582,13 @@ fn print_outlook(
                     "  bank {} ({}): not assessed (Kalman filters follow histories)",
                     b.bank, b.kind
                 )?;
+            } else if b.cells.iter().any(|c| c.error.is_none()) {
+                // designed, but no pair to compare: every fault hypothesis is a frozen sensor
+                writeln!(
+                    out,
+                    "  bank {} ({}): no pair of hypotheses to assess (frozen sensors are left out)",
+                    b.bank, b.kind
+                )?;
             } else {
                 writeln!(
                     out,

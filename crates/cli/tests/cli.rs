@@ -975,3 +975,36 @@ fn design_optimise_narrows_the_envelopes_and_its_poles_reproduce_the_width() {
         assert_eq!(b["range"], serde_json::json!([-400.0, -0.1]), "{b}");
     }
 }
+
+/// A plant whose only fault hypothesis is a frozen sensor: its banks are designed, and the outlook,
+/// which leaves the freeze out, has no pair to assess — which it says, instead of calling the banks
+/// impossible to design.
+#[test]
+fn design_of_a_plant_whose_only_fault_is_a_freeze_says_there_is_no_pair_to_assess() {
+    let text = std::fs::read_to_string(repo_root().join("examples/dc-motor/motor.toml")).unwrap();
+    // the motor without its resistance and bias faults: each [[faults]] table but the freeze dropped
+    let mut kept = String::new();
+    let mut drop = false;
+    for block in text.split_inclusive('\n') {
+        if block.starts_with('[') {
+            drop = block.starts_with("[[faults]]");
+        }
+        if drop && block.starts_with("name = \"tacho-stuck\"") {
+            drop = false;
+            kept.push_str("[[faults]]\n");
+        }
+        if !drop {
+            kept.push_str(block);
+        }
+    }
+    assert_eq!(kept.matches("[[faults]]").count(), 1, "{kept}");
+    let dir = tempfile::tempdir().unwrap();
+    let plant = dir.path().join("stuck.toml");
+    std::fs::write(&plant, &kept).unwrap();
+    let o = dyndiag(&["design", plant.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("(not in the outlook: tacho-stuck"), "{out}");
+    assert!(!out.contains("cannot be designed"), "{out}");
+    assert_eq!(out.matches("no pair of hypotheses to assess").count(), 2, "{out}");
+}
