@@ -151,7 +151,7 @@ fn bank_runs(plant: &Plant) -> Vec<BankRuns> {
                     b.name
                 );
             }
-            // blocks give the same decisions (they run one at a time with a freeze)
+            // blocks give the same decisions (in lanes with one output, one at a time with several)
             let block = run_bank_block(plant, &d, &trajs);
             for (x, y) in runs.iter().zip(&block) {
                 assert_eq!(x.decisions, y.decisions, "bank {}", b.name);
