@@ -522,7 +522,8 @@ impl Simulator {
                 let bound = steps[c].bound;
                 if plant.noise[c].clip {
                     *vc = vc.clamp(-bound, bound);
-                } else if vc.abs() > bound {
+                } else if vc.abs() > bound && self.hyps[truth].frozen != Some(c) {
+                    // (a frozen sensor's reading holds no new noise sample)
                     out.noise_outside += 1;
                 }
             }

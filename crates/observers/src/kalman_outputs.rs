@@ -83,18 +83,28 @@ impl Gain {
 /// # Reference
 /// B. D. O. Anderson and J. B. Moore, *Optimal Filtering* (1979), ch. 3–4 (the predictor form and
 /// the innovations' likelihood).
+///
+/// A clone shares the model, the gains and the schedule (one allocation per design, whatever the
+/// number of copies: the tracks and challengers of a bank's interacting rules), and copies only the
+/// estimate and its buffers: `O(n + q)`.
 #[derive(Debug, Clone)]
 pub struct KalmanPredictor {
-    a: DMatrix<f64>,
-    b: DMatrix<f64>,
-    c: DMatrix<f64>,
-    p: DMatrix<f64>,
-    steady: Gain,
+    model: std::sync::Arc<Model>,
     schedule: std::sync::Arc<Vec<Gain>>,
     step: usize,
     x: DVector<f64>,
     scratch: DVector<f64>,
     r: DVector<f64>,
+}
+
+/// What the copies of a [`KalmanPredictor`] share: the model and the steady-state solution.
+#[derive(Debug)]
+struct Model {
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    c: DMatrix<f64>,
+    p: DMatrix<f64>,
+    steady: Gain,
 }
 
 impl KalmanPredictor {
@@ -128,11 +138,13 @@ impl KalmanPredictor {
         let p = filter_riccati_outputs(a, c, q, r)?;
         let steady = Gain::of(a, c, r, &p)?;
         Ok(KalmanPredictor {
-            a: a.clone(),
-            b: b.clone(),
-            c: c.clone(),
-            p,
-            steady,
+            model: std::sync::Arc::new(Model {
+                a: a.clone(),
+                b: b.clone(),
+                c: c.clone(),
+                p,
+                steady,
+            }),
             schedule: std::sync::Arc::new(Vec::new()),
             step: 0,
             x: DVector::zeros(n),
@@ -167,11 +179,11 @@ impl KalmanPredictor {
         let outputs = c.nrows();
         let per_step = 8 * (n * outputs + outputs * outputs) + 64;
         let steps = max_steps.min(MAX_SCHEDULE_BYTES / per_step);
-        let scale = f.p.amax().max(f64::MIN_POSITIVE);
+        let scale = f.model.p.amax().max(f64::MIN_POSITIVE);
         let mut p = (p0 + p0.transpose()) * 0.5;
         let mut schedule = Vec::new();
         for _ in 0..steps {
-            if (&p - &f.p).amax() <= 1e-6 * scale {
+            if (&p - &f.model.p).amax() <= 1e-6 * scale {
                 break;
             }
             let g = Gain::of(a, c, r, &p)?;
@@ -197,12 +209,12 @@ impl KalmanPredictor {
 
     /// The steady-state gain `K` (n × q).
     pub fn gain(&self) -> &DMatrix<f64> {
-        &self.steady.k
+        &self.model.steady.k
     }
 
     /// The steady-state prediction-error covariance `P`.
     pub fn covariance(&self) -> &DMatrix<f64> {
-        &self.p
+        &self.model.p
     }
 
     /// The innovation covariance `S` of the step just taken (steady-state after the schedule).
@@ -223,19 +235,19 @@ impl KalmanPredictor {
     /// The steady-state innovation covariance `S = C P Cᵀ + R` (q × q), the one every step after
     /// the schedule has.
     pub fn innovation_covariance_steady(&self) -> DMatrix<f64> {
-        let l = self.steady.s.l();
+        let l = self.model.steady.s.l();
         &l * l.transpose()
     }
 
     fn gain_at(&self, k: usize) -> &Gain {
-        self.schedule.get(k).unwrap_or(&self.steady)
+        self.schedule.get(k).unwrap_or(&self.model.steady)
     }
 
     /// `log N(r; 0, S)` for the innovation `r` (q entries) of the step just taken:
     /// `−½ (ln det 2πS + rᵀ S⁻¹ r)`. `O(q²)`; `−∞` for a vector of the wrong length.
     pub fn log_likelihood_vec(&self, r: &[f64]) -> f64 {
         let g = self.gain_at(self.step.saturating_sub(1));
-        if r.len() != self.c.nrows() {
+        if r.len() != self.model.c.nrows() {
             return f64::NEG_INFINITY;
         }
         // rᵀ S⁻¹ r = |L⁻¹ r|² with S = L Lᵀ.
@@ -253,11 +265,11 @@ impl PointObserver for KalmanPredictor {
     }
 
     fn inputs(&self) -> usize {
-        self.b.ncols()
+        self.model.b.ncols()
     }
 
     fn outputs(&self) -> usize {
-        self.c.nrows()
+        self.model.c.nrows()
     }
 
     fn reset(&mut self, x0: &DVector<f64>) -> Result<(), InputError> {
@@ -276,9 +288,9 @@ impl PointObserver for KalmanPredictor {
     /// `r = y − C x̂`, then `x̂ ← A x̂ + B u + K_k r`. `O(n² + n (r + q))`, no allocation.
     fn step_vec(&mut self, u: &[f64], y: &[f64], r: &mut [f64]) -> Result<(), InputError> {
         check_step_lengths((self.inputs(), self.outputs()), u, y, &[r])?;
-        let k = &self.schedule.get(self.step).unwrap_or(&self.steady).k;
+        let k = &self.schedule.get(self.step).unwrap_or(&self.model.steady).k;
         predictor_step(
-            (&self.a, &self.b, &self.c, k),
+            (&self.model.a, &self.model.b, &self.model.c, k),
             &self.x,
             (u, y),
             &mut self.r,
