@@ -1,8 +1,9 @@
 //! The campaign: every cell of the grid (fault size × disturbance level) for every bank, many runs each,
 //! in parallel, reproducibly.
 
+use std::ops::Range;
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::time::Instant;
 
 use dyndiag_functional::bank::{BankDesign, BankError, BankRun, design, run_bank_block, tuning_grid};
@@ -10,6 +11,10 @@ use dyndiag_functional::rng::Rng;
 use dyndiag_functional::scenario::{RunSettings, Simulator, Trajectory, hypotheses};
 use dyndiag_plant::Plant;
 use serde::{Deserialize, Serialize};
+
+use crate::shard::{
+    BankSums, Items, PARTIAL_FORMAT, Partial, PartialCell, PlantFile, RunCount, Shard, Tally,
+};
 
 /// The format tag of [`Results`].
 pub const RESULTS_FORMAT: &str = "dyndiag.evaluation.v2";
@@ -683,6 +688,68 @@ impl Blocks {
         let first = b * self.block;
         (g, first, self.block.min(self.per - first))
     }
+
+    /// The blocks that hold items `lo..hi` (item `g · per + r`: run `r` of group `g`), a range of
+    /// block numbers: the blocks are in item order, each a run of consecutive items.
+    fn jobs_in(&self, lo: usize, hi: usize) -> Range<usize> {
+        if lo >= hi {
+            return 0..0;
+        }
+        let job = |item: usize| (item / self.per) * self.per_group + (item % self.per) / self.block;
+        job(lo)..job(hi - 1) + 1
+    }
+
+    /// (group, first run, runs) of the part of block `j` within items `lo..hi` (a block of
+    /// [`Blocks::jobs_in`]: never empty). The blocks inside the range are the whole campaign's.
+    fn get_in(&self, j: usize, lo: usize, hi: usize) -> (usize, usize, usize) {
+        let (g, first, count) = self.get(j);
+        let start = (g * self.per + first).max(lo);
+        let end = (g * self.per + first + count).min(hi);
+        (g, start - g * self.per, end.saturating_sub(start))
+    }
+}
+
+/// The counts of every evaluated run of a slice of a campaign, per run and bank, as the runs finish:
+/// `errors << 32 | decisions` of the fault items `first..end` (fault-free runs are summed only).
+struct PerRun {
+    first: usize,
+    end: usize,
+    banks: usize,
+    counts: Vec<AtomicU64>,
+}
+
+impl PerRun {
+    fn new(items: Range<usize>, banks: usize) -> Self {
+        PerRun {
+            first: items.start,
+            end: items.end,
+            banks,
+            counts: (0..items.len() * banks).map(|_| AtomicU64::new(0)).collect(),
+        }
+    }
+
+    /// Keep bank `b`'s counts of run `item`; counts per run fit in 32 bits: a run has at most
+    /// `MAX_SAMPLES` decisions.
+    fn store(&self, item: usize, b: usize, wrong: usize, counted: usize) {
+        self.counts[(item - self.first) * self.banks + b].store(
+            ((wrong as u64) << 32) | (counted as u64 & 0xFFFF_FFFF),
+            Ordering::Relaxed,
+        );
+    }
+
+    /// Bank `b`'s counts of the runs of cell `c` (`per_cell` runs each) in the slice, in run order.
+    fn cell(&self, c: usize, per_cell: usize, b: usize) -> impl Iterator<Item = RunCount> + '_ {
+        let lo = (c * per_cell).max(self.first);
+        let hi = ((c + 1) * per_cell).min(self.end).max(lo);
+        (lo..hi).map(move |item| {
+            let x = self.counts[(item - self.first) * self.banks + b].load(Ordering::Relaxed);
+            RunCount {
+                run: (item - c * per_cell) as u32,
+                errors: (x >> 32) as u32,
+                decisions: (x & 0xFFFF_FFFF) as u32,
+            }
+        })
+    }
 }
 
 /// Simulate runs `first..first + count` of cell `c` (drawn from `Rng::for_run(seed, c, run)`) into
@@ -731,28 +798,6 @@ pub fn wilson(k: u64, n: u64) -> [f64; 2] {
     [(centre - half).max(0.0), (centre + half).min(1.0)]
 }
 
-/// Per-run tallies of one bank in one cell.
-#[derive(Clone, Copy, Debug, Default)]
-struct Tally {
-    decisions: u64,
-    errors: u64,
-    undetermined: u64,
-    switches: u64,
-    /// Switches detected before the next one.
-    detected: u64,
-}
-
-impl Tally {
-    /// Add a run's counts.
-    fn add(&mut self, t: &Tally) {
-        self.decisions += t.decisions;
-        self.errors += t.errors;
-        self.undetermined += t.undetermined;
-        self.switches += t.switches;
-        self.detected += t.detected;
-    }
-}
-
 /// `k / n`, `NaN` when `n` is 0.
 fn ratio(k: u64, n: u64) -> f64 {
     if n > 0 { k as f64 / n as f64 } else { f64::NAN }
@@ -760,29 +805,6 @@ fn ratio(k: u64, n: u64) -> f64 {
 
 /// Per tuned setting, per candidate: (wrong, counted) decisions of a cell's tuning runs, summed.
 type TuneSums = Vec<Vec<(u64, u64)>>;
-
-/// The sums of one bank in one cell, as the runs finish (integers: the order does not matter).
-struct Sums {
-    /// Evaluated runs, every fault hypothesis.
-    fault: Tally,
-    /// Evaluated runs of each fault hypothesis.
-    per_fault: Vec<Tally>,
-    /// Fault-free runs (errors: decisions of a fault).
-    free: Tally,
-    /// Latencies of the detected switches, in samples → how many.
-    latencies: std::collections::BTreeMap<usize, u64>,
-}
-
-impl Sums {
-    fn new(faults: usize) -> Self {
-        Sums {
-            fault: Tally::default(),
-            per_fault: vec![Tally::default(); faults],
-            free: Tally::default(),
-            latencies: std::collections::BTreeMap::new(),
-        }
-    }
-}
 
 /// The latencies (in samples) of the switches of one run that were detected, and the number of
 /// switches.
@@ -890,7 +912,9 @@ impl FirstDivergence {
 /// compared on the same runs). The results are sums of integers in a fixed order, so they are
 /// identical for any number of threads. Workers take blocks of up to [`RUN_BLOCK`] runs of one cell
 /// and hypothesis, simulated side by side and run through the banks together (Luenberger banks in
-/// lanes, bit for bit what one run at a time gives: [`evaluate_in_blocks`]).
+/// lanes, bit for bit what one run at a time gives: [`evaluate_in_blocks`]). The same campaign cut
+/// into shards run apart ([`evaluate_shard`]) and merged ([`merge`](crate::merge)) gives the same
+/// results.
 ///
 /// The options are checked and the memory planned first ([`plan`]; its warnings are kept in
 /// [`Results::warnings`]); a run that diverges (its state leaves the finite range) ends the campaign
@@ -920,7 +944,84 @@ pub fn evaluate_in_blocks(
     block: usize,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Results, CampaignError> {
+    let (partial, per_run) = run_slice(plant, opts, block, Shard::WHOLE, progress)?;
+    let per_cell = plant.faults.len() * opts.runs;
+    Ok(results_of(&partial, &|c, b| {
+        per_run.cell(c, per_cell, b).collect()
+    }))
+}
+
+/// Run shard `shard` of a campaign: every tuning run (the same tuned values as [`evaluate`]
+/// chooses), then the evaluated and fault-free runs of the shard's slice ([`Shard`] gives the rule:
+/// consecutive work items, as many in every shard to one), each drawing from the random stream it
+/// draws in [`evaluate`]. `file` is recorded as the plant's identity ([`PlantFile::of`] the file's
+/// bytes), for [`merge`](crate::merge) to check; `progress(done, total)` counts the tuning runs and
+/// the shard's runs.
+///
+/// Guarantee: [`merge`](crate::merge) of the partials of shards `0/N … (N−1)/N` of one plant and
+/// options gives the [`Results`] of [`evaluate`], bit for bit, the timing apart, for every N ≥ 1
+/// (shards with no run when N exceeds the runs). The options are checked as [`evaluate`] checks
+/// them, and a shard that is not `I/N` with `I < N` is refused as [`CampaignError::BadOption`]
+/// `shard`; a diverging run ends the shard with [`CampaignError::Diverged`] (the first of the
+/// shard's).
+///
+/// Complexity: every cell's designs and tuning runs, then the shard's share of [`evaluate`]'s
+/// runs; memory: [`evaluate`]'s, and 12 bytes more per evaluated run of the slice and bank.
+pub fn evaluate_shard(
+    plant: &Plant,
+    file: &PlantFile,
+    opts: &CampaignOptions,
+    shard: Shard,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Partial, CampaignError> {
+    let (mut partial, per_run) = run_slice(plant, opts, RUN_BLOCK, shard, progress)?;
+    partial.plant_file = file.clone();
+    let per_cell = plant.faults.len() * opts.runs;
+    for (c, cell) in partial.cells.iter_mut().enumerate() {
+        for (b, s) in cell.banks.iter_mut().enumerate() {
+            s.runs = per_run.cell(c, per_cell, b).collect();
+        }
+    }
+    Ok(partial)
+}
+
+/// The campaign's protocol, for [`Results::protocol`].
+fn protocol(plant: &Plant) -> Protocol {
+    Protocol {
+        plant: plant.name.clone(),
+        duration: plant.simulation.duration,
+        sample_time: plant.simulation.sample_time,
+        fault: plant.faults[0].name.clone(),
+        faults: plant.faults.iter().map(|f| f.name.clone()).collect(),
+        noise_bound: plant.noise[0].bound(),
+        noise_bounds: if plant.q() > 1 {
+            plant.noise.iter().map(|n| n.bound()).collect()
+        } else {
+            Vec::new()
+        },
+        rng: "SplitMix64, Rng::for_run(fault_stream(seed, hypothesis), cell, run); normals by Box-Muller"
+            .into(),
+    }
+}
+
+/// The work of a slice of a campaign: the plan, every cell's designs, every tuning run, then the
+/// evaluated and fault-free runs of `shard`'s items, in blocks of at most `block` runs. The partial's
+/// runs are left empty: the per-run counts are returned beside it.
+fn run_slice(
+    plant: &Plant,
+    opts: &CampaignOptions,
+    block: usize,
+    shard: Shard,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<(Partial, PerRun), CampaignError> {
     let plan = plan(plant, opts)?;
+    if !shard.is_valid() {
+        return Err(option_error(
+            "shard",
+            shard,
+            "give I/N with 0 <= I < N (shards 0/N to N-1/N)",
+        ));
+    }
     let block = block.clamp(1, plan.block);
     let t0 = Instant::now();
     // Per cell: the simulator (hypotheses at the cell's fault size) and every bank's design.
@@ -970,7 +1071,9 @@ pub fn evaluate_in_blocks(
     let tune_total = cells.len() * k * tune_runs;
     let fault_total = cells.len() * k * opts.runs;
     let free_total = cells.len() * opts.fault_free_runs;
-    let total = tune_total + fault_total + free_total;
+    // The shard's work items: fault items first, then fault-free items.
+    let items = shard.items(fault_total + free_total);
+    let total = tune_total + items.len();
     let done = AtomicUsize::new(0);
     let threads = plan.workers;
     // (cell, tunable index, candidate) → (errors, decisions), summed as the runs finish.
@@ -1054,116 +1157,132 @@ pub fn evaluate_in_blocks(
             cell.3[b] = cell.3[b].clone().with_tuned(best.1);
         }
     }
-    // The evaluated runs: fault runs, then fault-free runs. Per evaluated run and bank the counts
-    // (errors << 32 | decisions, for the run-level interval); everything else summed per cell.
-    let per_run: Vec<std::sync::atomic::AtomicU64> = (0..fault_total * nb)
-        .map(|_| std::sync::atomic::AtomicU64::new(0))
-        .collect();
-    let sums: Vec<Mutex<Vec<Sums>>> = (0..cells.len())
-        .map(|_| Mutex::new((0..nb).map(|_| Sums::new(k)).collect()))
+    // The evaluated runs of the slice: fault runs, then fault-free runs. Per evaluated run and bank
+    // the counts (for the run-level interval); everything else summed per cell.
+    let (fault_lo, fault_hi) = (items.start.min(fault_total), items.end.min(fault_total));
+    let (free_lo, free_hi) = (
+        items.start.max(fault_total) - fault_total,
+        items.end.max(fault_total) - fault_total,
+    );
+    let per_run = PerRun::new(fault_lo..fault_hi, nb);
+    let sums: Vec<Mutex<Vec<BankSums>>> = cells
+        .iter()
+        .map(|(_, _, _, designs)| {
+            Mutex::new(
+                plant
+                    .banks
+                    .iter()
+                    .zip(designs)
+                    .map(|(bank, des)| {
+                        BankSums::new(bank.name.clone(), bank.kind().as_str().to_string(), des.tuned, k)
+                    })
+                    .collect(),
+            )
+        })
         .collect();
     let first = FirstDivergence::new();
     let fault_blocks = Blocks::new(opts.runs, block);
     let free_blocks = Blocks::new(opts.fault_free_runs, block);
-    let fault_jobs = fault_blocks.count(cells.len() * k);
-    let free_jobs = free_blocks.count(cells.len());
-    parallel(fault_jobs + free_jobs, threads, &|w: &mut Worker, j| {
-        // (cell, fault hypothesis, first item, first run, runs, seed)
-        let (c, fault, item, r0, count, seed) = if j >= fault_jobs {
-            let (c, r0, count) = free_blocks.get(j - fault_jobs);
-            let item = fault_total + c * opts.fault_free_runs + r0;
-            (c, None, item, r0, count, opts.seed ^ FAULT_FREE_SALT)
-        } else {
-            let (g, r0, count) = fault_blocks.get(j);
-            let i = g % k;
-            (
-                g / k,
-                Some(i),
-                g * opts.runs + r0,
-                r0,
-                count,
-                fault_stream(opts.seed, i),
-            )
-        };
-        if first.skip(item) {
-            return;
-        }
-        let settings = RunSettings {
-            fault,
-            disturbance_scale: cells[c].1,
-            keep_states: false,
-        };
-        if !simulate(
-            plant,
-            &cells[c].2,
-            w,
-            &first,
-            (c, &settings, seed),
-            (item, r0, count),
-        ) {
-            return;
-        }
-        let designs = &cells[c].3;
-        let mut out = vec![Tally::default(); nb];
-        let mut lat: Vec<Vec<usize>> = vec![Vec::new(); nb];
-        for (b, des) in designs.iter().enumerate() {
-            let runs = run_bank_block(plant, des, &w.trajs);
-            for (lane, (run, traj)) in runs.iter().zip(&w.trajs).enumerate() {
-                let t = if fault.is_none() {
-                    // Errors here are decisions of a fault (undetermined ones are counted apart).
-                    let wrong = run
-                        .decisions
-                        .iter()
-                        .filter(|x| x.decided.is_some_and(|i| i != x.truth))
-                        .count();
-                    let und = run.decisions.iter().filter(|x| x.decided.is_none()).count();
-                    Tally {
-                        decisions: run.decisions.len() as u64,
-                        errors: wrong as u64,
-                        undetermined: und as u64,
-                        switches: 0,
-                        detected: 0,
-                    }
-                } else {
-                    let (counted, wrong, und) = run.tally();
-                    let (switches, l) = latencies(run, traj);
-                    // Counts per run fit in 32 bits: a run has at most MAX_SAMPLES decisions.
-                    per_run[(item + lane) * nb + b].store(
-                        ((wrong as u64) << 32) | (counted as u64 & 0xFFFF_FFFF),
-                        Ordering::Relaxed,
-                    );
-                    let detected = l.len() as u64;
-                    lat[b].extend(l);
-                    Tally {
-                        decisions: counted as u64,
-                        errors: wrong as u64,
-                        undetermined: und as u64,
-                        switches,
-                        detected,
-                    }
-                };
-                out[b].add(&t);
+    let fault_jobs = fault_blocks.jobs_in(fault_lo, fault_hi);
+    let free_jobs = free_blocks.jobs_in(free_lo, free_hi);
+    parallel(
+        fault_jobs.len() + free_jobs.len(),
+        threads,
+        &|w: &mut Worker, j| {
+            // (cell, fault hypothesis, first item, first run, runs, seed)
+            let (c, fault, item, r0, count, seed) = if j >= fault_jobs.len() {
+                let (c, r0, count) =
+                    free_blocks.get_in(free_jobs.start + j - fault_jobs.len(), free_lo, free_hi);
+                let item = fault_total + c * opts.fault_free_runs + r0;
+                (c, None, item, r0, count, opts.seed ^ FAULT_FREE_SALT)
+            } else {
+                let (g, r0, count) = fault_blocks.get_in(fault_jobs.start + j, fault_lo, fault_hi);
+                let i = g % k;
+                (
+                    g / k,
+                    Some(i),
+                    g * opts.runs + r0,
+                    r0,
+                    count,
+                    fault_stream(opts.seed, i),
+                )
+            };
+            if first.skip(item) {
+                return;
             }
-        }
-        if let Ok(mut cell) = sums[c].lock() {
-            for (b, t) in out.iter().enumerate() {
-                let s = &mut cell[b];
-                match fault {
-                    None => s.free.add(t),
-                    Some(i) => {
-                        s.fault.add(t);
-                        if let Some(p) = s.per_fault.get_mut(i) {
-                            p.add(t);
+            let settings = RunSettings {
+                fault,
+                disturbance_scale: cells[c].1,
+                keep_states: false,
+            };
+            if !simulate(
+                plant,
+                &cells[c].2,
+                w,
+                &first,
+                (c, &settings, seed),
+                (item, r0, count),
+            ) {
+                return;
+            }
+            let designs = &cells[c].3;
+            let mut out = vec![Tally::default(); nb];
+            let mut lat: Vec<Vec<usize>> = vec![Vec::new(); nb];
+            for (b, des) in designs.iter().enumerate() {
+                let runs = run_bank_block(plant, des, &w.trajs);
+                for (lane, (run, traj)) in runs.iter().zip(&w.trajs).enumerate() {
+                    let t = if fault.is_none() {
+                        // Errors here are decisions of a fault (undetermined ones are counted apart).
+                        let wrong = run
+                            .decisions
+                            .iter()
+                            .filter(|x| x.decided.is_some_and(|i| i != x.truth))
+                            .count();
+                        let und = run.decisions.iter().filter(|x| x.decided.is_none()).count();
+                        Tally {
+                            decisions: run.decisions.len() as u64,
+                            errors: wrong as u64,
+                            undetermined: und as u64,
+                            switches: 0,
+                            detected: 0,
+                        }
+                    } else {
+                        let (counted, wrong, und) = run.tally();
+                        let (switches, l) = latencies(run, traj);
+                        per_run.store(item + lane, b, wrong, counted);
+                        let detected = l.len() as u64;
+                        lat[b].extend(l);
+                        Tally {
+                            decisions: counted as u64,
+                            errors: wrong as u64,
+                            undetermined: und as u64,
+                            switches,
+                            detected,
+                        }
+                    };
+                    out[b].add(&t);
+                }
+            }
+            if let Ok(mut cell) = sums[c].lock() {
+                for (b, t) in out.iter().enumerate() {
+                    let s = &mut cell[b];
+                    match fault {
+                        None => s.fault_free.add(t),
+                        Some(i) => {
+                            s.fault.add(t);
+                            if let Some(p) = s.per_fault.get_mut(i) {
+                                p.add(t);
+                            }
                         }
                     }
-                }
-                for &n in &lat[b] {
-                    *s.latencies.entry(n).or_default() += 1;
+                    for &n in &lat[b] {
+                        *s.latencies.entry(n).or_default() += 1;
+                    }
                 }
             }
-        }
-        progress(done.fetch_add(count, Ordering::Relaxed) + count, total);
-    });
+            progress(done.fetch_add(count, Ordering::Relaxed) + count, total);
+        },
+    );
     if let Some((item, detail)) = first.take() {
         return Err(if item >= fault_total {
             let j = item - fault_total;
@@ -1179,20 +1298,65 @@ pub fn evaluate_in_blocks(
             diverged("evaluated", c, Some(i), r, detail)
         });
     }
-    let sums: Vec<Vec<Sums>> = sums
-        .into_iter()
-        .map(|m| m.into_inner().unwrap_or_else(|p| p.into_inner()))
+    let out_cells: Vec<PartialCell> = cells
+        .iter()
+        .zip(sums)
+        .map(|((f, d, _, _), m)| PartialCell {
+            fault: *f,
+            disturbance: *d,
+            banks: m.into_inner().unwrap_or_else(|p| p.into_inner()),
+        })
         .collect();
-    let h = plant.simulation.sample_time;
+    let seconds = t0.elapsed().as_secs_f64();
+    let partial = Partial {
+        format: PARTIAL_FORMAT.to_string(),
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        shard,
+        plant_file: PlantFile {
+            path: plant.file().to_string(),
+            sha256: String::new(),
+        },
+        seed: opts.seed,
+        options: opts.into(),
+        items: Items {
+            first: items.start,
+            end: items.end,
+            total: fault_total + free_total,
+        },
+        warnings: plan.warnings,
+        protocol: protocol(plant),
+        cells: out_cells,
+        timing: Timing {
+            threads,
+            seconds,
+            runs_per_second: total as f64 / seconds.max(1e-9),
+            tuning_runs: tune_total,
+        },
+    };
+    Ok((partial, per_run))
+}
+
+/// A campaign's [`Results`] from the sums of its runs: the one computation that finishes a campaign,
+/// whether run on one machine ([`evaluate`]) or merged from shards ([`merge`](crate::merge)), so that
+/// the two give the same bits. `partial` holds every run of the campaign (its sums and header: the
+/// options, protocol, warnings and timing are copied as they are); `runs(c, b)` gives bank `b`'s
+/// counts of every evaluated run of cell `c`, in run order (the partial's own runs are not read).
+///
+/// O(cells · banks · (hypotheses + latency bins + runs)).
+pub(crate) fn results_of(partial: &Partial, runs: &dyn Fn(usize, usize) -> Vec<RunCount>) -> Results {
+    let o = &partial.options;
+    let k = partial.protocol.faults.len();
+    let h = partial.protocol.sample_time;
+    let nb = partial.cells.first().map_or(0, |c| c.banks.len());
     let mut out = Vec::new();
-    for (b, bank) in plant.banks.iter().enumerate() {
-        for (c, (f, d, _, designs)) in cells.iter().enumerate() {
-            let s = &sums[c][b];
+    for b in 0..nb {
+        for (c, cell) in partial.cells.iter().enumerate() {
+            let s = &cell.banks[b];
             // Every evaluated run of the cell, hypothesis by hypothesis.
-            let per_cell = k * opts.runs;
-            let rates: Vec<f64> = (0..per_cell)
-                .map(|r| per_run[(c * per_cell + r) * nb + b].load(Ordering::Relaxed))
-                .map(|x| ((x >> 32) as f64, (x & 0xFFFF_FFFF) as f64))
+            let per_cell = k * o.runs;
+            let rates: Vec<f64> = runs(c, b)
+                .iter()
+                .map(|r| (r.errors as f64, r.decisions as f64))
                 .filter(|&(_, n)| n > 0.0)
                 .map(|(e, n)| e / n)
                 .collect();
@@ -1213,22 +1377,23 @@ pub fn evaluate_in_blocks(
                 median: quantile(&s.latencies, detected, 0.5, h),
                 p90: quantile(&s.latencies, detected, 0.9, h),
             };
-            let (fd, fa) = (s.free.decisions, s.free.errors);
+            let (fd, fa) = (s.fault_free.decisions, s.fault_free.errors);
             let fault_free = FaultFree {
-                runs: opts.fault_free_runs,
+                runs: o.fault_free_runs,
                 decisions: fd,
                 false_alarms: fa,
-                undetermined: s.free.undetermined,
+                undetermined: s.fault_free.undetermined,
                 rate: if fd > 0 { fa as f64 / fd as f64 } else { f64::NAN },
                 ci95: wilson(fa, fd),
             };
             let (decisions, errors) = (s.fault.decisions, s.fault.errors);
-            let per_fault = plant
+            let per_fault = partial
+                .protocol
                 .faults
                 .iter()
                 .zip(&s.per_fault)
-                .map(|(f, t)| PerFault {
-                    name: f.name.clone(),
+                .map(|(name, t)| PerFault {
+                    name: name.clone(),
                     decisions: t.decisions,
                     errors: t.errors,
                     undetermined: t.undetermined,
@@ -1238,10 +1403,10 @@ pub fn evaluate_in_blocks(
                 })
                 .collect();
             out.push(Cell {
-                bank: bank.name.clone(),
-                kind: bank.kind().as_str().to_string(),
-                fault: *f,
-                disturbance: *d,
+                bank: s.bank.clone(),
+                kind: s.kind.clone(),
+                fault: cell.fault,
+                disturbance: cell.disturbance,
                 runs: per_cell,
                 decisions,
                 errors,
@@ -1251,40 +1416,20 @@ pub fn evaluate_in_blocks(
                 ci95_runs: [(mean - half).max(0.0), (mean + half).min(1.0)],
                 latency,
                 fault_free,
-                tuned: designs[b].tuned,
+                tuned: s.tuned,
                 per_fault,
             });
         }
     }
-    let seconds = t0.elapsed().as_secs_f64();
-    Ok(Results {
+    Results {
         format: RESULTS_FORMAT.to_string(),
-        seed: opts.seed,
-        runs: opts.runs,
+        seed: partial.seed,
+        runs: o.runs,
         cells: out,
-        warnings: plan.warnings,
-        protocol: Protocol {
-            plant: plant.name.clone(),
-            duration: plant.simulation.duration,
-            sample_time: plant.simulation.sample_time,
-            fault: plant.faults[0].name.clone(),
-            faults: plant.faults.iter().map(|f| f.name.clone()).collect(),
-            noise_bound: plant.noise[0].bound(),
-            noise_bounds: if plant.q() > 1 {
-                plant.noise.iter().map(|n| n.bound()).collect()
-            } else {
-                Vec::new()
-            },
-            rng: "SplitMix64, Rng::for_run(fault_stream(seed, hypothesis), cell, run); normals by Box-Muller"
-                .into(),
-        },
-        timing: Timing {
-            threads,
-            seconds,
-            runs_per_second: total as f64 / seconds.max(1e-9),
-            tuning_runs: tune_total,
-        },
-    })
+        warnings: partial.warnings.clone(),
+        protocol: partial.protocol.clone(),
+        timing: partial.timing.clone(),
+    }
 }
 
 /// The cells as CSV (same rows as the JSON): the error counts with both intervals, the decision
