@@ -1,10 +1,14 @@
-//! `dyndiag evaluate`: the Monte Carlo campaign of a plant's banks (the paper's Figure 3).
+//! `dyndiag evaluate`: the Monte Carlo campaign of a plant's banks (the paper's Figure 3), whole or
+//! one shard of it; `dyndiag merge`: the shards put together.
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use anyhow::{Result, anyhow};
-use dyndiag_campaign::{CampaignError, CampaignOptions, Results, evaluate, to_csv};
+use anyhow::{Context, Result, anyhow, bail};
+use dyndiag_campaign::{
+    CampaignError, CampaignOptions, PARTIAL_FORMAT, Partial, PlantFile, Results, Shard, evaluate,
+    evaluate_shard, merge, to_csv,
+};
 use dyndiag_draw::{CompareOptions, FigureOptions, banks_svg, figure3_svg};
 use dyndiag_report::figures::{paper_points, points};
 
@@ -50,19 +54,32 @@ fn flag_of(option: &str) -> String {
     }
 }
 
-pub fn run(plant_path: &Path, opts: &CampaignOptions, out: &Path) -> Result<()> {
-    let dir = OutDir::plan(out, &result_names(""))?;
-    refuse_same_files(&[plant_path], &[Out::Dir(&dir)])?;
-    let plant = crate::functional::load(plant_path)?;
-    // Every option checked and the memory planned before any work; what is questionable but not
-    // wrong (a deviation that zeroes or reverses a parameter) is said now and kept in results.json.
-    let planned = dyndiag_campaign::plan(&plant, opts).map_err(|e| campaign_error(&plant, e))?;
+/// The file `evaluate --shard` writes into its folder and `merge` reads from each folder.
+pub const SHARD_FILE: &str = "shard.json";
+
+/// Check the options and plan the memory before any work; say what is questionable but not wrong
+/// (a deviation that zeroes or reverses a parameter) now (it is also kept in the results).
+fn plan_and_warn(plant: &dyndiag_plant::Plant, opts: &CampaignOptions) -> Result<()> {
+    let planned = dyndiag_campaign::plan(plant, opts).map_err(|e| campaign_error(plant, e))?;
     if !planned.warnings.is_empty() {
         let mut e = std::io::stderr().lock();
         for w in &planned.warnings {
             writeln!(e, "{w}")?;
         }
     }
+    Ok(())
+}
+
+/// `dyndiag evaluate`: the whole campaign into DIR, or with `shard` one shard of it into
+/// DIR/shard.json.
+pub fn run(plant_path: &Path, opts: &CampaignOptions, out: &Path, shard: Option<Shard>) -> Result<()> {
+    if let Some(shard) = shard {
+        return run_shard(plant_path, opts, out, shard);
+    }
+    let dir = OutDir::plan(out, &result_names(""))?;
+    refuse_same_files(&[plant_path], &[Out::Dir(&dir)])?;
+    let plant = crate::functional::load(plant_path)?;
+    plan_and_warn(&plant, opts)?;
     let progress = crate::output::Progress::new("evaluate");
     let results = evaluate(&plant, opts, &|done, total| progress.runs(done, total))
         .map_err(|e| campaign_error(&plant, e))?;
@@ -74,17 +91,138 @@ pub fn run(plant_path: &Path, opts: &CampaignOptions, out: &Path) -> Result<()> 
     staged.commit()?;
     let mut o = std::io::stdout().lock();
     print_table(&mut o, &results)?;
+    writeln!(
+        o,
+        "{}, {} threads, {:.1} s ({:.0} runs/s)",
+        runs_line(&results),
+        results.timing.threads,
+        results.timing.seconds,
+        results.timing.runs_per_second
+    )?;
+    writeln!(
+        o,
+        "wrote {}/results.json, results.csv, figure3.svg, banks.svg",
+        out.display()
+    )?;
+    Ok(())
+}
+
+/// `N runs per cell [and fault hypothesis (k hypotheses)], seed S`.
+fn runs_line(results: &Results) -> String {
     let per = match results.protocol.faults.len() {
         0 | 1 => String::new(),
         k => format!(" and fault hypothesis ({k} hypotheses)"),
     };
+    format!("{} runs per cell{per}, seed {}", results.runs, results.seed)
+}
+
+/// The plant file read once: the plant and the identity of the bytes it was read from (so that the
+/// hash a shard records is that of the text it evaluated).
+fn load_identified(path: &Path) -> Result<(dyndiag_plant::Plant, PlantFile)> {
+    let shown = path.display().to_string();
+    let bytes = std::fs::read(path).ok();
+    let Some(text) = bytes.as_deref().and_then(|b| std::str::from_utf8(b).ok()) else {
+        // Unreadable or not text: the loader says why.
+        crate::functional::load(path)?;
+        bail!("{shown}: the file changed while it was read");
+    };
+    let plant = dyndiag_plant::Plant::from_toml(&shown, text).map_err(|d| anyhow!("{d}"))?;
+    plant.require_channels().map_err(|e| anyhow!(e))?;
+    Ok((plant, PlantFile::of(shown, text.as_bytes())))
+}
+
+/// `dyndiag evaluate --shard I/N`: every tuning run and the shard's slice of the evaluated and
+/// fault-free runs, into DIR/shard.json (for `dyndiag merge`).
+fn run_shard(plant_path: &Path, opts: &CampaignOptions, out: &Path, shard: Shard) -> Result<()> {
+    let dir = OutDir::plan(out, &[SHARD_FILE.to_string()])?;
+    refuse_same_files(&[plant_path], &[Out::Dir(&dir)])?;
+    let (plant, file) = load_identified(plant_path)?;
+    plan_and_warn(&plant, opts)?;
+    let progress = crate::output::Progress::new("evaluate");
+    let partial = evaluate_shard(&plant, &file, opts, shard, &|done, total| {
+        progress.runs(done, total)
+    })
+    .map_err(|e| campaign_error(&plant, e))?;
+    progress.finish();
+    let mut staged = dir.stage()?;
+    staged.write_json(SHARD_FILE, &partial)?;
+    staged.commit()?;
+    let mut o = std::io::stdout().lock();
+    let items = &partial.items;
+    let tuning = match partial.timing.tuning_runs {
+        0 => "no tuning run".to_string(),
+        n => format!("all {n} tuning runs"),
+    };
     writeln!(
         o,
-        "{} runs per cell{per}, seed {}, {} threads, {:.1} s ({:.0} runs/s)",
-        results.runs,
-        results.seed,
-        results.timing.threads,
+        "shard {shard}: runs {}..{} of the campaign's {} evaluated and fault-free runs, and {tuning}; seed {}, {} threads, {:.1} s",
+        items.first, items.end, items.total, partial.seed, partial.timing.threads, partial.timing.seconds
+    )?;
+    writeln!(
+        o,
+        "wrote {}/{SHARD_FILE} (dyndiag merge puts the {} shards together)",
+        out.display(),
+        shard.count
+    )?;
+    Ok(())
+}
+
+/// Read a shard's partial, naming the file in every error.
+fn read_partial(path: &Path) -> Result<Partial> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    #[derive(serde::Deserialize)]
+    struct Tag {
+        format: Option<String>,
+    }
+    let not_shard = |why: String| {
+        anyhow!(
+            "{}: not a campaign shard ({why}; `dyndiag evaluate --shard I/N` writes them)",
+            path.display()
+        )
+    };
+    let tag: Tag = serde_json::from_str(&text).map_err(|e| not_shard(e.to_string()))?;
+    match tag.format.as_deref() {
+        Some(PARTIAL_FORMAT) => {}
+        Some(other) => {
+            return Err(not_shard(format!(
+                "format {other:?}, expected {PARTIAL_FORMAT:?}"
+            )));
+        }
+        None => return Err(not_shard("no format".into())),
+    }
+    serde_json::from_str(&text).map_err(|e| not_shard(e.to_string()))
+}
+
+/// `dyndiag merge DIR... --out OUT`: the shards of a campaign (each DIR's shard.json, or a file
+/// given itself) added up into OUT's results.json, results.csv, figure3.svg and banks.svg, as
+/// `dyndiag evaluate` writes them.
+pub fn merge_cmd(inputs: &[PathBuf], out: &Path) -> Result<()> {
+    let files: Vec<PathBuf> = inputs
+        .iter()
+        .map(|p| if p.is_dir() { p.join(SHARD_FILE) } else { p.clone() })
+        .collect();
+    let dir = OutDir::plan(out, &result_names(""))?;
+    let refs: Vec<&Path> = files.iter().map(PathBuf::as_path).collect();
+    refuse_same_files(&refs, &[Out::Dir(&dir)])?;
+    let parts = files
+        .iter()
+        .map(|f| read_partial(f))
+        .collect::<Result<Vec<_>>>()?;
+    let results =
+        merge(&parts).map_err(|e| anyhow!("{}", e.describe(&|i| files[i].display().to_string())))?;
+    let mut staged = dir.stage()?;
+    write_results(&mut staged, "", &results)?;
+    staged.commit()?;
+    let mut o = std::io::stdout().lock();
+    print_table(&mut o, &results)?;
+    let longest = parts.iter().map(|p| p.timing.seconds).fold(0.0, f64::max);
+    writeln!(
+        o,
+        "{}, {} shards: {:.1} s in all, the longest {:.1} s ({:.0} runs/s)",
+        runs_line(&results),
+        parts.len(),
         results.timing.seconds,
+        longest,
         results.timing.runs_per_second
     )?;
     writeln!(

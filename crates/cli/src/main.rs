@@ -232,6 +232,10 @@ enum Command {
     /// DIR/banks.svg at the end, into a staging folder swapped in whole for DIR (an interrupted
     /// campaign or a failed write leaves DIR as it was; other files in DIR are kept).
     /// Identical results for any --threads.
+    ///
+    /// With --shard I/N, runs slice I of N of the campaign's runs (and every tuning run) and writes
+    /// DIR/shard.json only; `dyndiag merge` puts the N shards together into the same files, with the
+    /// same results (docs/evaluation.md, "Campaigns on several machines").
     Evaluate {
         /// The plant file (TOML).
         plant: PathBuf,
@@ -264,6 +268,28 @@ enum Command {
         /// Output folder, replaced as a whole once every file is written; files of yours in it are
         /// kept (docs/outputs.md).
         #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Run only shard I of N (0 <= I < N): consecutive runs, about 1/N of the evaluated and
+        /// fault-free runs, each drawing what it draws in the whole campaign, and every tuning run;
+        /// write DIR/shard.json for `dyndiag merge`.
+        #[arg(long, value_name = "I/N")]
+        shard: Option<dyndiag_campaign::Shard>,
+    },
+    /// Put the shards of a campaign (`dyndiag evaluate --shard I/N`) together: the files
+    /// `dyndiag evaluate` writes, with the same results (bit for bit but the timing).
+    ///
+    /// Reads DIR/shard.json from every DIR given (or a shard file given itself), in any order, and
+    /// checks that they make one campaign: the same plant file (its SHA-256), seed, options and
+    /// shard count, every shard 0..N once; an error names the file otherwise. Writes OUT/results.json
+    /// (its timing: the shards' seconds added up), OUT/results.csv, OUT/figure3.svg and
+    /// OUT/banks.svg, into a staging folder swapped in whole for OUT.
+    Merge {
+        /// The shards' output folders (or their shard.json files).
+        #[arg(required = true, value_name = "DIR")]
+        shards: Vec<PathBuf>,
+        /// Output folder, replaced as a whole once every file is written; files of yours in it are
+        /// kept (docs/outputs.md).
+        #[arg(long, value_name = "OUT")]
         out: PathBuf,
     },
     /// Print the observer design of every bank: gains, poles, transform and its condition number,
@@ -586,6 +612,7 @@ fn main() -> ExitCode {
             fault_sizes,
             disturbance_scales,
             out,
+            shard,
         } => {
             let defaults = dyndiag_campaign::CampaignOptions::default();
             let opts = dyndiag_campaign::CampaignOptions {
@@ -597,8 +624,9 @@ fn main() -> ExitCode {
                 fault_free_runs,
                 tuning_runs,
             };
-            evaluate::run(&plant, &opts, &out)
+            evaluate::run(&plant, &opts, &out, shard)
         }
+        Command::Merge { shards, out } => evaluate::merge_cmd(&shards, &out),
         Command::LiveNode { session, module } => {
             dyndiag_live::process::node_process(&session, module).map_err(|e| anyhow::anyhow!(e))
         }
