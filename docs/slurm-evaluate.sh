@@ -15,8 +15,13 @@
 # 0 to N-1. OUT must be on a file system every node sees. Every task runs all the tuning runs
 # (cheap beside the evaluated runs by default: 20 per cell and hypothesis against 200).
 #
-# Environment: DYNDIAG, the dyndiag binary (default: dyndiag on the PATH); SBATCH, the command
-# that submits the merge job (default: sbatch).
+# A task that failed can be run again alone, the count of shards given, e.g. task 3 of 10:
+#   SHARDS=10 sbatch --array=3 docs/slurm-evaluate.sh PLANT OUT [flags...]
+# and then the merge by hand: dyndiag merge OUT/shards/* --out OUT/results.
+#
+# Environment: DYNDIAG, the dyndiag binary (default: dyndiag on the PATH); SHARDS, the count of
+# shards (default: the array's size); SBATCH, the command that submits the merge job (default:
+# sbatch).
 
 #SBATCH --job-name=dyndiag-evaluate
 #SBATCH --array=0-9
@@ -35,10 +40,15 @@ out=$2
 shift 2
 dyndiag=${DYNDIAG:-dyndiag}
 task=${SLURM_ARRAY_TASK_ID:?not a task of a Slurm job array: submit this script with sbatch}
-count=${SLURM_ARRAY_TASK_COUNT:?not a task of a Slurm job array: submit this script with sbatch}
-if [ "${SLURM_ARRAY_TASK_MIN:-0}" != 0 ] || [ "${SLURM_ARRAY_TASK_MAX:-$((count - 1))}" != $((count - 1)) ]; then
-  echo "the array's tasks must be numbered 0 to N-1 (--array=0-9 for 10 shards), one per shard" >&2
-  exit 2
+if [ -n "${SHARDS:-}" ]; then
+  count=$SHARDS
+else
+  count=${SLURM_ARRAY_TASK_COUNT:?not a task of a Slurm job array: submit this script with sbatch}
+  if [ "${SLURM_ARRAY_TASK_MIN:-0}" != 0 ] || [ "${SLURM_ARRAY_TASK_MAX:-$((count - 1))}" != $((count - 1)) ]; then
+    echo "the array's tasks must be numbered 0 to N-1 (--array=0-9 for 10 shards), one per shard;" \
+      "to rerun some of them, give the count of shards as SHARDS=N" >&2
+    exit 2
+  fi
 fi
 
 if [ "$task" = 0 ]; then

@@ -250,7 +250,8 @@ fn the_slurm_script_of_the_docs_evaluates_every_shard_and_submits_the_merge() {
             .env("SLURM_ARRAY_TASK_COUNT", count.to_string())
             .env("SLURM_ARRAY_TASK_MIN", "0")
             .env("SLURM_ARRAY_TASK_MAX", (count - 1).to_string())
-            .env("SLURM_CPUS_PER_TASK", "1");
+            .env("SLURM_CPUS_PER_TASK", "1")
+            .env_remove("SHARDS");
         let so = ok(&cmd.output().unwrap());
         assert!(so.contains(&format!("shard {task}/{count}: runs ")), "{so}");
         assert!(out.join(format!("shards/{task}/shard.json")).is_file());
@@ -271,6 +272,36 @@ fn the_slurm_script_of_the_docs_evaluates_every_shard_and_submits_the_merge() {
     let single = d.join("single");
     ok(&evaluate(plant, &single, &[]));
     same_campaign(&single, &out.join("results"));
+    // A task run again alone, the count given: its shard again, and no second merge job.
+    let before = std::fs::read_to_string(&log).unwrap();
+    std::fs::remove_dir_all(out.join("shards/3")).unwrap();
+    let mut cmd = Command::new("bash");
+    cmd.arg(&script)
+        .args([plant, s(&out)])
+        .args(FLAGS)
+        .current_dir(repo_root())
+        .env("DYNDIAG", BIN)
+        .env("SBATCH", &sbatch)
+        .env("SHARDS", count.to_string())
+        .env("SLURM_ARRAY_JOB_ID", "4250")
+        .env("SLURM_ARRAY_TASK_ID", "3")
+        .env("SLURM_ARRAY_TASK_COUNT", "1")
+        .env("SLURM_ARRAY_TASK_MIN", "3")
+        .env("SLURM_ARRAY_TASK_MAX", "3");
+    let so = ok(&cmd.output().unwrap());
+    assert!(so.contains(&format!("shard 3/{count}: runs ")), "{so}");
+    assert_eq!(std::fs::read_to_string(&log).unwrap(), before);
+    ok(&Command::new("sh")
+        .args(["-c", wraps[0]])
+        .current_dir(repo_root())
+        .output()
+        .unwrap());
+    same_campaign(&single, &out.join("results"));
+    // Without SHARDS, an array not numbered 0..N-1 is refused.
+    cmd.env_remove("SHARDS");
+    let o = cmd.output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("SHARDS=N"));
     // Outside an array the script says so.
     let o = Command::new("bash")
         .arg(&script)
