@@ -265,13 +265,15 @@ impl Results {
 /// Timing of a campaign.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Timing {
-    /// Worker threads.
+    /// Worker threads (merged from shards, the most a shard had).
     pub threads: usize,
-    /// Wall-clock seconds.
+    /// Wall-clock seconds (for results merged from shards, the sum of the shards' seconds:
+    /// [`merge`](crate::merge)).
     pub seconds: f64,
     /// Simulated runs per second (each run evaluated by every bank; tuning runs included).
     pub runs_per_second: f64,
-    /// Runs spent on tuning (each evaluated by every candidate of every tuned setting).
+    /// Runs spent on tuning (each evaluated by every candidate of every tuned setting; merged from
+    /// shards, the sum of the shards', each of which ran all of them).
     pub tuning_runs: usize,
 }
 

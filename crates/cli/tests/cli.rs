@@ -39,7 +39,7 @@ fn help_on_every_subcommand() {
     ] {
         assert!(subs.contains(&must), "{must} not in {subs:?}");
     }
-    for must in ["design", "evaluate", "live", "run", "demo"] {
+    for must in ["design", "evaluate", "merge", "live", "run", "demo"] {
         assert!(subs.contains(&must), "{must} not in {subs:?}");
     }
     for sub in subs {
