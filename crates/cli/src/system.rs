@@ -5,8 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use dyndiag_report::html::{report_html, report_md};
-use dyndiag_report::run::{Outcome, run_system};
-use dyndiag_report::system::SystemSpec;
+use dyndiag_system::{Outcome, SystemSpec, run_system};
 
 use crate::output::{Out, OutDir, Progress, refuse_same_files};
 

@@ -10,8 +10,8 @@ use dyndiag_render::{Direction, RenderOptions, graph_svg, xml_escape as esc};
 use dyndiag_campaign::Cell;
 
 use crate::figures::{paper_points, points};
-use crate::run::{Outcome, UnitOutcome};
 use crate::tables::{self, Pivot};
+use dyndiag_system::{Outcome, UnitOutcome};
 
 /// The report's style sheet (inline: the report is a single file). Figures are shown at their own
 /// size, never scaled down (their text stays legible at 100 % zoom); a figure wider than the page

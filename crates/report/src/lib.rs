@@ -1,5 +1,5 @@
-//! One command, whole system: a hierarchical system description (the levels of the paper: the
-//! distributed computing system and its dynamic units), running every level, and the diagnosis report.
+//! The diagnosis report of a whole-system run ([`dyndiag_system::Outcome`]): one self-contained HTML
+//! file and the same report as Markdown. Reading and running a system file is `dyndiag-system`'s.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -7,6 +7,4 @@
 pub mod figures;
 pub mod html;
 pub mod paper;
-pub mod run;
-pub mod system;
 pub mod tables;

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use dyndiag_report::html::{paper_comparison, report_html, report_md};
-use dyndiag_report::run::{Outcome, run_system};
+use dyndiag_system::{Outcome, run_system};
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")

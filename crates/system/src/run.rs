@@ -11,7 +11,7 @@ use dyndiag_parallel::synth::{ParallelModel, SynthError, SynthOptions};
 use dyndiag_parallel::verify::VerifyReport;
 use dyndiag_plant::Plant;
 
-use crate::system::{SystemError, SystemErrors, SystemSpec};
+use crate::spec::{SystemError, SystemErrors, SystemSpec};
 
 /// What every level produced.
 pub struct Outcome {
@@ -90,7 +90,7 @@ fn named_file_problems(what: &str, file: &str, problems: impl std::fmt::Display)
 }
 
 /// The campaign options of a unit: its runs and seed, the rest as the campaign's defaults.
-pub fn unit_options(u: &crate::system::UnitSpec) -> CampaignOptions {
+pub fn unit_options(u: &crate::spec::UnitSpec) -> CampaignOptions {
     CampaignOptions {
         runs: u.runs,
         seed: u.seed,

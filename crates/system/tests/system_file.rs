@@ -3,8 +3,8 @@
 
 use std::sync::Mutex;
 
-use dyndiag_report::run::{check_system, run_system};
-use dyndiag_report::system::{SystemErrors, SystemSpec};
+use dyndiag_system::run::{check_system, run_system};
+use dyndiag_system::spec::{SystemErrors, SystemSpec};
 use proptest::prelude::*;
 
 const EXAMPLE: &str = dyndiag_examples::AUV_SYSTEM.text;
@@ -43,7 +43,7 @@ fn problems(text: &str) -> SystemErrors {
     problems_with(text, &resolve)
 }
 
-fn problems_with(text: &str, resolve: dyndiag_report::run::Resolver<'_>) -> SystemErrors {
+fn problems_with(text: &str, resolve: dyndiag_system::run::Resolver<'_>) -> SystemErrors {
     let stages = Mutex::new(Vec::new());
     let progress = |s: &str| stages.lock().unwrap().push(s.to_string());
     let e = match run_system("system.toml", text, resolve, None, &progress, &|_, _| {}) {
