@@ -4,7 +4,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use dyndiag_report::html::{report_html, report_md};
+use dyndiag_report::model::Drawing;
 use dyndiag_system::{Outcome, SystemSpec, run_system};
 
 use crate::output::{Out, OutDir, Progress, refuse_same_files};
@@ -92,8 +92,19 @@ fn write_all(o: &Outcome, dir: &OutDir) -> Result<PathBuf> {
     for (i, u) in o.units.iter().enumerate() {
         crate::evaluate::write_results(&mut out, &unit_suffix(i, o.units.len()), &u.results)?;
     }
-    out.write_bytes("report.md", report_md(o).as_bytes())?;
-    out.write_bytes("report.html", report_html(o).as_bytes())?;
+    // The report, built once and rendered twice; the Markdown links to the drawings written above.
+    let files = |d: Drawing| -> Option<String> {
+        let unit = |i: usize| crate::evaluate::result_names(&unit_suffix(i, o.units.len()));
+        match d {
+            Drawing::Graph => Some("figure2.svg".into()),
+            Drawing::Timeline => None,
+            Drawing::ErrorProbability(i) => Some(unit(i)[2].clone()),
+            Drawing::Banks(i) => Some(unit(i)[3].clone()),
+        }
+    };
+    let report = dyndiag_report::build(o, &files);
+    out.write_bytes("report.md", dyndiag_report::markdown::render(&report).as_bytes())?;
+    out.write_bytes("report.html", dyndiag_report::html::render(&report).as_bytes())?;
     out.commit()?;
     Ok(dir.path().join("report.html"))
 }
@@ -103,7 +114,7 @@ fn summary(o: &Outcome, report: &Path) -> Result<()> {
     writeln!(w, "dyndiag: {}", o.spec.name)?;
     writeln!(w)?;
     // The paper's numbers only beside the paper's own example (the AUV software).
-    match dyndiag_report::html::paper_comparison(o) {
+    match dyndiag_report::build::paper_comparison(o) {
         Some(rows) => {
             writeln!(w, "{:<44} {:>8} {:>22}", "", "paper", "dyndiag")?;
             for (what, paper, ours) in rows {
@@ -111,7 +122,7 @@ fn summary(o: &Outcome, report: &Path) -> Result<()> {
             }
         }
         None => {
-            for (what, ours) in dyndiag_report::html::system_numbers(o) {
+            for (what, ours) in dyndiag_report::build::system_numbers(o) {
                 writeln!(w, "{what:<44} {ours:>22}")?;
             }
         }

@@ -1,5 +1,5 @@
 //! The campaign's numbers as pivot tables: one row per bank, one column per (fault, disturbance)
-//! cell, so that banks are compared at a glance. Rendered as HTML and Markdown by [`crate::html`].
+//! cell, so that banks are compared at a glance. Made tables of the report by [`crate::build()`].
 
 use dyndiag_campaign::{Cell, Results};
 

@@ -4,7 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-use dyndiag_report::html::{paper_comparison, report_html, report_md};
+use dyndiag_report::build::paper_comparison;
 use dyndiag_system::{Outcome, run_system};
 
 fn root() -> PathBuf {
@@ -112,8 +112,9 @@ pub fn assert_figure2_legible(html: &str) {
 fn a_system_unlike_the_paper_gets_only_its_own_numbers() {
     let o = run_dc_motor();
     assert!(paper_comparison(&o).is_none());
-    let html = report_html(&o);
-    let md = report_md(&o);
+    let report = dyndiag_report::build(&o, &|_| None);
+    let html = dyndiag_report::html::render(&report);
+    let md = dyndiag_report::markdown::render(&report);
     let text = without_svg(&html);
     for (name, doc) in [("report.html", text.as_str()), ("report.md", md.as_str())] {
         // None of the paper's figures (in the parts that would state them: level 1 and the notes;
@@ -256,8 +257,9 @@ fn check_timeline(o: &Outcome, html: &str) {
 #[test]
 fn the_outlook_stands_beside_the_campaign() {
     let o = run_dc_motor();
-    let md = report_md(&o);
-    let html = report_html(&o);
+    let report = dyndiag_report::build(&o, &|_| None);
+    let md = dyndiag_report::markdown::render(&report);
+    let html = dyndiag_report::html::render(&report);
     for text in [&md, &html] {
         assert_eq!(
             text.matches("Predicted before the campaign").count(),

@@ -1,6 +1,5 @@
 //! The whole-system run and its report, on the built-in AUV system (shortened).
 
-use dyndiag_report::html::{report_html, report_md};
 use dyndiag_system::run_system;
 
 fn resolve(name: &str) -> Result<(String, String), String> {
@@ -40,7 +39,8 @@ fn the_report_has_every_section_and_valid_inline_svg() {
     assert_eq!(o.doc.summary.missed, 0);
     let live = o.live.as_ref().unwrap();
     assert!(live.detected && live.false_alarms == 0);
-    let html = report_html(&o);
+    let report = dyndiag_report::build(&o, &|_| None);
+    let html = dyndiag_report::html::render(&report);
     for part in [
         "<!DOCTYPE html>",
         "Paper versus dyndiag",
@@ -56,11 +56,12 @@ fn the_report_has_every_section_and_valid_inline_svg() {
     ] {
         assert!(html.contains(part), "{part}");
     }
-    // Text of the notes is escaped: the apostrophe too.
-    assert!(html.contains("the paper&apos;s gravimeter platform"));
+    // Text is written as the page's escaping writes it: an apostrophe needs none (every attribute
+    // is double-quoted).
+    assert!(html.contains("the paper's gravimeter platform"));
     // The AUV software is the paper's example: the comparison with the paper's figures is shown,
     // and beside the gravimeter the paper's Figure 3 remark with the numbers computed here.
-    let rows = dyndiag_report::html::paper_comparison(&o).expect("the AUV example");
+    let rows = dyndiag_report::build::paper_comparison(&o).expect("the AUV example");
     assert!(
         rows.iter()
             .any(|(w, p, _)| w == "state dimension of the parallel model" && p == "192")
@@ -69,7 +70,7 @@ fn the_report_has_every_section_and_valid_inline_svg() {
         rows.iter()
             .any(|(w, p, _)| w == "test and reference sequences" && p == "684")
     );
-    let remark = dyndiag_report::html::figure3_remark(&o.units[0]).expect("the gravimeter");
+    let remark = dyndiag_report::build::figure3_remark(&o.units[0]).expect("the gravimeter");
     assert!(
         remark.contains("interval bank ≈ 25 %, Luenberger bank ≈ 50 %"),
         "{remark}"
@@ -87,7 +88,7 @@ fn the_report_has_every_section_and_valid_inline_svg() {
         remark.contains(&format!("Luenberger bank) {holds} here")),
         "{remark}"
     );
-    let escaped = dyndiag_render::xml_escape(&remark);
+    let escaped = dyndiag_report::html::escape(&remark);
     assert!(html.contains(&escaped));
     // Every file the report cites exists.
     for p in [
@@ -125,9 +126,9 @@ fn the_report_has_every_section_and_valid_inline_svg() {
         "figure 2, the live timeline, per unit figure 3 and every bank"
     );
     // The paper-regime unit is the paper's gravimeter too: its remark is there, computed.
-    let remark2 = dyndiag_report::html::figure3_remark(&o.units[1]).expect("the paper's regime");
-    assert!(html.contains(&dyndiag_render::xml_escape(&remark2)));
-    let md = report_md(&o);
+    let remark2 = dyndiag_report::build::figure3_remark(&o.units[1]).expect("the paper's regime");
+    assert!(html.contains(&dyndiag_report::html::escape(&remark2)));
+    let md = dyndiag_report::markdown::render(&report);
     assert!(
         md.contains("| computational paths (chains) | 36 | 15 (proved minimum) |"),
         "{md}"
@@ -143,7 +144,7 @@ fn the_report_has_every_section_and_valid_inline_svg() {
         .unwrap()
         .parse()
         .unwrap();
-    assert!(width <= dyndiag_report::html::FIGURE_WIDTH, "{width}");
+    assert!(width <= dyndiag_report::build::FIGURE_WIDTH, "{width}");
     assert!(html.contains(".fig svg{max-width:none"));
     for part in [
         "Wrong decisions, %",
