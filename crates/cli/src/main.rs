@@ -335,8 +335,7 @@ enum Command {
         /// which needs no processes or ports.
         #[arg(long, value_name = "TRANSPORT", default_value = "udp")]
         transport: String,
-        /// Periods to run (a system file's live run defaults to 60, kept short beside its other
-        /// levels).
+        /// Periods to run (a system file's live run has the same default).
         #[arg(long, value_name = "N", default_value_t = 200)]
         periods: u64,
         /// Seed of the links and of the random delays.
@@ -358,8 +357,8 @@ enum Command {
         /// --max-length N`).
         #[arg(long, value_name = "N")]
         max_length: Option<usize>,
-        /// Largest random delay before each send, in microseconds (a system file's live run
-        /// defaults to 0: no delays).
+        /// Largest random delay before each send, in microseconds (a system file's live run has
+        /// the same default).
         #[arg(long, value_name = "US", default_value_t = 200)]
         jitter_us: u64,
         /// A module that holds a period up although all its inputs were sent to it is declared down
@@ -393,6 +392,13 @@ enum Command {
     /// Writes DIR/report.html (self-contained), DIR/report.md and the JSON and SVG files of every step,
     /// at the end, into a staging folder swapped in whole for DIR (a failure leaves DIR as it was;
     /// other files in DIR are kept).
+    ///
+    /// Keys the system file leaves out get the defaults of the commands that run each level alone
+    /// (link_dim, word_bits, seed 1; live periods 200 and jitter_us 200, as `live`), but two:
+    /// units[i].runs is 100 (`evaluate --runs` is 200: the campaigns are most of a system run's
+    /// time, and its report should come in seconds) and computing.live.transport is "inproc"
+    /// (`live --transport` is udp: threads need no processes or ports, so a system run works in a
+    /// sandbox). docs/system.md lists them.
     Run {
         /// The system file (TOML).
         system: PathBuf,

@@ -88,14 +88,44 @@ impl From<SystemError> for SystemErrors {
     }
 }
 
+/// The defaults of a system file's keys, where they are the command line's and where not.
+///
+/// A system file that leaves a key out gets what the command doing that level alone would use,
+/// except where a whole-system run needs otherwise: fewer campaign runs (the report comes in
+/// seconds) and the in-process transport (no processes, no ports). `docs/system.md` and
+/// `dyndiag run --help` say the same.
+pub mod defaults {
+    /// `units[i].runs`: 100 Monte Carlo runs per cell, half of `dyndiag evaluate --runs` (200,
+    /// [`dyndiag_campaign::CampaignOptions`]'s default): a system run does every other level too, and the campaigns are
+    /// most of its time, so its report comes in seconds; a unit that needs more says so.
+    pub const RUNS: usize = 100;
+
+    /// `computing.live.transport`: `inproc`, one thread per module, where `dyndiag live` runs the
+    /// system as deployed (`udp`, one process per module): a system run then needs no processes or
+    /// ports, and runs where sockets cannot be opened (a sandbox, CI).
+    pub const TRANSPORT: &str = "inproc";
+
+    /// `computing.live.periods`: those of `dyndiag live --periods` (200,
+    /// [`dyndiag_live::live::LiveConfig`]'s default).
+    pub fn periods() -> u64 {
+        dyndiag_live::live::LiveConfig::default().periods
+    }
+
+    /// `computing.live.jitter_us`: that of `dyndiag live --jitter-us` (200 µs,
+    /// [`dyndiag_live::live::LiveConfig`]'s default).
+    pub fn jitter_us() -> u64 {
+        dyndiag_live::live::LiveConfig::default().jitter_us
+    }
+}
+
 /// The live run of the computing level.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LiveSpec {
-    /// `inproc` or `udp`.
+    /// `inproc` or `udp` (default [`defaults::TRANSPORT`]).
     pub transport: String,
-    /// Periods.
+    /// Periods (default [`defaults::periods`]).
     pub periods: u64,
-    /// Largest random delay before a send, µs.
+    /// Largest random delay before a send, µs (default [`defaults::jitter_us`]).
     pub jitter_us: u64,
     /// Faults to inject (`dyndiag live --inject` syntax).
     pub inject: Vec<String>,
@@ -123,7 +153,7 @@ pub struct UnitSpec {
     pub plant: Spanned<String>,
     /// The module of the graph that hosts the unit.
     pub host: Spanned<String>,
-    /// Monte Carlo runs per cell.
+    /// Monte Carlo runs per cell (default [`defaults::RUNS`]).
     pub runs: usize,
     /// Master seed of the campaign.
     pub seed: u64,
@@ -472,7 +502,7 @@ fn read_live(cx: &mut Cx<'_>, t: &DeTable<'_>) -> Option<LiveSpec> {
             None
         }
         None if t.contains_key("transport") => None,
-        None => Some("inproc".to_string()),
+        None => Some(defaults::TRANSPORT.to_string()),
     };
     let max = dyndiag_live::live::MAX_PERIODS;
     let periods = if t.contains_key("periods") {
@@ -485,7 +515,7 @@ fn read_live(cx: &mut Cx<'_>, t: &DeTable<'_>) -> Option<LiveSpec> {
             &format!("more than the limit of {max} periods (docs/runtime.md)"),
         )
     } else {
-        Some(60)
+        Some(defaults::periods())
     };
     let jitter_us = if t.contains_key("jitter_us") {
         let max = dyndiag_live::live::MAX_JITTER_US;
@@ -498,7 +528,7 @@ fn read_live(cx: &mut Cx<'_>, t: &DeTable<'_>) -> Option<LiveSpec> {
             &format!("more than the limit of {max} µs (docs/runtime.md)"),
         )
     } else {
-        Some(0)
+        Some(defaults::jitter_us())
     };
     let inject = match t.get("inject") {
         None => Some(Vec::new()),
@@ -557,7 +587,7 @@ fn read_unit(cx: &mut Cx<'_>, t: &DeTable<'_>, path: &str, at: usize) -> Option<
             &format!("more than the limit of {max} runs per cell (docs/evaluation.md)"),
         )
     } else {
-        Some(100)
+        Some(defaults::RUNS as u64)
     };
     let seed = if t.contains_key("seed") {
         cx.integer(t, path, "seed", 0, I64_MAX, "out of range")

@@ -371,6 +371,35 @@ fn syntax_errors_are_located() {
     );
 }
 
+#[test]
+fn keys_left_out_get_the_commands_defaults_but_runs_and_transport() {
+    use dyndiag_system::spec::defaults;
+    let text = "name = \"x\"\n[computing]\ngraph = \"software.toml\"\n[computing.live]\n[[units]]\nplant = \"gravimeter.toml\"\nhost = \"GRAV_RX\"\n";
+    let spec = SystemSpec::parse("system.toml", text).unwrap();
+    let live = spec.computing.live.as_ref().unwrap();
+    let cli = dyndiag_live::live::LiveConfig::default();
+    // The same as `dyndiag live`'s.
+    assert_eq!((live.periods, live.jitter_us), (cli.periods, cli.jitter_us));
+    assert_eq!((live.periods, live.jitter_us), (200, 200));
+    // Deliberately not: threads, no processes or ports; half of `dyndiag evaluate`'s runs.
+    assert_eq!(live.transport, defaults::TRANSPORT);
+    assert_eq!(live.transport, "inproc");
+    assert_eq!(spec.units[0].runs, defaults::RUNS);
+    assert_eq!(
+        2 * defaults::RUNS,
+        dyndiag_campaign::CampaignOptions::default().runs
+    );
+    assert_eq!(
+        (
+            spec.computing.link_dim,
+            spec.computing.word_bits,
+            spec.computing.seed
+        ),
+        (1, 1, 1)
+    );
+    assert_eq!(spec.units[0].seed, 1);
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(256))]
     /// Reading never panics: arbitrary text, and random edits of the example.
