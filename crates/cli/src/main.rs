@@ -394,11 +394,11 @@ enum Command {
     /// other files in DIR are kept).
     ///
     /// Keys the system file leaves out get the defaults of the commands that run each level alone
-    /// (link_dim, word_bits, seed 1; live periods 200 and jitter_us 200, as `live`), but two:
-    /// units[i].runs is 100 (`evaluate --runs` is 200: the campaigns are most of a system run's
-    /// time, and its report should come in seconds) and computing.live.transport is "inproc"
-    /// (`live --transport` is udp: threads need no processes or ports, so a system run works in a
-    /// sandbox). docs/system.md lists them.
+    /// (`link_dim`, `word_bits`, `seed` 1; live `periods` 200 and `jitter_us` 200, as `live`), but
+    /// two: `units[i].runs` is 100 (`evaluate --runs` is 200: the campaigns are most of a system
+    /// run's time, and its report should come in seconds) and `computing.live.transport` is
+    /// "inproc" (`live --transport` is udp: threads need no processes or ports, so a system run
+    /// works in a sandbox). docs/system.md lists them.
     Run {
         /// The system file (TOML).
         system: PathBuf,

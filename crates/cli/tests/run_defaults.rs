@@ -37,19 +37,19 @@ fn run_help_states_the_system_file_defaults() {
         defaults::jitter_us().to_string()
     );
     assert!(run.contains(&format!(
-        "live periods {} and jitter_us {}, as `live`",
+        "live `periods` {} and `jitter_us` {}, as `live`",
         defaults::periods(),
         defaults::jitter_us()
     )));
     // The two that differ, each with the command's value beside it.
     assert_eq!(default_of(&live, "--transport"), "udp");
     assert!(run.contains(&format!(
-        "computing.live.transport is \"{}\" (`live --transport` is udp",
+        "`computing.live.transport` is \"{}\" (`live --transport` is udp",
         defaults::TRANSPORT
     )));
     let runs = default_of(&evaluate, "--runs");
     assert!(run.contains(&format!(
-        "units[i].runs is {} (`evaluate --runs` is {runs}",
+        "`units[i].runs` is {} (`evaluate --runs` is {runs}",
         defaults::RUNS
     )));
 }
