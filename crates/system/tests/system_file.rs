@@ -3,8 +3,8 @@
 
 use std::sync::Mutex;
 
-use dyndiag_report::run::{check_system, run_system};
-use dyndiag_report::system::{SystemErrors, SystemSpec};
+use dyndiag_system::run::{check_system, run_system};
+use dyndiag_system::spec::{SystemErrors, SystemSpec};
 use proptest::prelude::*;
 
 const EXAMPLE: &str = dyndiag_examples::AUV_SYSTEM.text;
@@ -43,7 +43,7 @@ fn problems(text: &str) -> SystemErrors {
     problems_with(text, &resolve)
 }
 
-fn problems_with(text: &str, resolve: dyndiag_report::run::Resolver<'_>) -> SystemErrors {
+fn problems_with(text: &str, resolve: dyndiag_system::run::Resolver<'_>) -> SystemErrors {
     let stages = Mutex::new(Vec::new());
     let progress = |s: &str| stages.lock().unwrap().push(s.to_string());
     let e = match run_system("system.toml", text, resolve, None, &progress, &|_, _| {}) {
@@ -369,6 +369,35 @@ fn syntax_errors_are_located() {
         e.for_key("name").is_some() && e.for_key("computing").is_some(),
         "{e}"
     );
+}
+
+#[test]
+fn keys_left_out_get_the_commands_defaults_but_runs_and_transport() {
+    use dyndiag_system::spec::defaults;
+    let text = "name = \"x\"\n[computing]\ngraph = \"software.toml\"\n[computing.live]\n[[units]]\nplant = \"gravimeter.toml\"\nhost = \"GRAV_RX\"\n";
+    let spec = SystemSpec::parse("system.toml", text).unwrap();
+    let live = spec.computing.live.as_ref().unwrap();
+    let cli = dyndiag_live::live::LiveConfig::default();
+    // The same as `dyndiag live`'s.
+    assert_eq!((live.periods, live.jitter_us), (cli.periods, cli.jitter_us));
+    assert_eq!((live.periods, live.jitter_us), (200, 200));
+    // Deliberately not: threads, no processes or ports; half of `dyndiag evaluate`'s runs.
+    assert_eq!(live.transport, defaults::TRANSPORT);
+    assert_eq!(live.transport, "inproc");
+    assert_eq!(spec.units[0].runs, defaults::RUNS);
+    assert_eq!(
+        2 * defaults::RUNS,
+        dyndiag_campaign::CampaignOptions::default().runs
+    );
+    assert_eq!(
+        (
+            spec.computing.link_dim,
+            spec.computing.word_bits,
+            spec.computing.seed
+        ),
+        (1, 1, 1)
+    );
+    assert_eq!(spec.units[0].seed, 1);
 }
 
 proptest! {
