@@ -56,7 +56,8 @@ pub fn escape(s: &str) -> String {
 /// Whether `chars[i..]` starts, at the start of a line, with what Markdown would take for a block's
 /// marker there: the index of the character to escape.
 fn marker(chars: &[char], i: usize) -> Option<usize> {
-    let blank_or_end = |j: usize| chars.get(j).is_none_or(|c| matches!(c, ' ' | '\t'));
+    // (a line feed may end the line in the output: a paragraph's lines flow on)
+    let blank_or_end = |j: usize| chars.get(j).is_none_or(|c| matches!(c, ' ' | '\t' | '\n'));
     match chars.get(i)? {
         '>' | '=' => Some(i),
         '-' if blank_or_end(i + 1) || chars.get(i + 1) == Some(&'-') => Some(i),
@@ -355,7 +356,7 @@ mod tests {
         out
     }
 
-    const HOSTILE: [&str; 17] = [
+    const HOSTILE: [&str; 18] = [
         "a|b",
         "x\\y",
         "*bold* _it_ `code`",
@@ -370,6 +371,7 @@ mod tests {
         "~~strike~~ [link](x) ![img](y) $x$",
         "> quote",
         "a\n\nb\n- c\n  2. d\n===",
+        "4.\n=\tx\r\n-\n+\ny",
         "\n",
         "",
         " ",
