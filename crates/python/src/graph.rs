@@ -223,10 +223,7 @@ impl Model {
     /// `from->to` of exchange `e`.
     fn edge(&self, e: usize) -> [String; 2] {
         let m = &self.model;
-        [
-            m.modules[m.edges[e].0].clone(),
-            m.modules[m.edges[e].1].clone(),
-        ]
+        [m.modules[m.edges[e].0].clone(), m.modules[m.edges[e].1].clone()]
     }
 }
 

@@ -62,11 +62,7 @@ fn diagnostic<'py>(
 
 /// A file error of class `E` with the diagnostics' text as its message and the list as its
 /// `diagnostics` attribute.
-fn file_error<E: pyo3::PyTypeInfo>(
-    py: Python<'_>,
-    text: String,
-    items: Vec<Bound<'_, PyDict>>,
-) -> PyErr {
+fn file_error<E: pyo3::PyTypeInfo>(py: Python<'_>, text: String, items: Vec<Bound<'_, PyDict>>) -> PyErr {
     let built = (|| -> PyResult<PyErr> {
         let value = py.get_type::<E>().call1((text.clone(),))?;
         value.setattr("diagnostics", PyList::new(py, items)?)?;
@@ -79,7 +75,13 @@ fn file_error<E: pyo3::PyTypeInfo>(
 pub(crate) fn plant_file_error(py: Python<'_>, d: &dyndiag_plant::Diagnostics) -> PyErr {
     let items = d
         .iter()
-        .map(|x| diagnostic(py, x.location.as_ref(), &[("key", &x.key), ("message", &x.message)]))
+        .map(|x| {
+            diagnostic(
+                py,
+                x.location.as_ref(),
+                &[("key", &x.key), ("message", &x.message)],
+            )
+        })
         .collect::<PyResult<Vec<_>>>();
     match items {
         Ok(items) => file_error::<PlantFileError>(py, d.to_string(), items),
@@ -87,12 +89,24 @@ pub(crate) fn plant_file_error(py: Python<'_>, d: &dyndiag_plant::Diagnostics) -
     }
 }
 
+/// `SelfLoop` as `self-loop`: a diagnostic's kind as Python sees it.
+fn kebab(camel: &str) -> String {
+    let mut out = String::new();
+    for (i, c) in camel.chars().enumerate() {
+        if c.is_uppercase() && i > 0 {
+            out.push('-');
+        }
+        out.extend(c.to_lowercase());
+    }
+    out
+}
+
 /// The problems of a graph file as a [`GraphFileError`].
 pub(crate) fn graph_file_error(py: Python<'_>, d: &dyndiag_graph::Diagnostics) -> PyErr {
     let items = d
         .iter()
         .map(|x| {
-            let kind = format!("{:?}", x.kind);
+            let kind = kebab(&format!("{:?}", x.kind));
             diagnostic(
                 py,
                 x.location.as_ref(),

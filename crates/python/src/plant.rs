@@ -12,7 +12,9 @@ use dyndiag_functional::bank::{BankDesign, BankError, BankRun, Trace, design, ru
 use dyndiag_functional::kinds::{CsvField, kind_of};
 use dyndiag_functional::replay::{input_columns, output_columns};
 use dyndiag_functional::rng::Rng;
-use dyndiag_functional::scenario::{Hypothesis, RunSettings, Simulator, Trajectory, fault_by_name, hypotheses};
+use dyndiag_functional::scenario::{
+    Hypothesis, RunSettings, Simulator, Trajectory, fault_by_name, hypotheses,
+};
 use nalgebra::DMatrix;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -60,7 +62,9 @@ fn check_scale(scale: f64) -> PyResult<()> {
     if scale.is_finite() && scale >= 0.0 {
         Ok(())
     } else {
-        Err(error(format!("disturbance_scale={scale}: must be finite and >= 0")))
+        Err(error(format!(
+            "disturbance_scale={scale}: must be finite and >= 0"
+        )))
     }
 }
 
@@ -123,7 +127,10 @@ fn csv_header(
     let mut seen = std::collections::HashSet::new();
     if let Some(dup) = header.iter().find(|c| !seen.insert(c.as_str())) {
         let (joined, rename) = if plant.is_siso() {
-            ("bank and hypothesis names joined by dots", "a bank or a fault hypothesis")
+            (
+                "bank and hypothesis names joined by dots",
+                "a bank or a fault hypothesis",
+            )
         } else {
             (
                 "input, output, bank and hypothesis names, joined by dots",
@@ -234,7 +241,10 @@ fn campaign_error(plant: &dyndiag_plant::Plant, e: CampaignError) -> PyErr {
 impl Plant {
     /// A plant as every command takes it: one input signal per input and one noise setting per
     /// output (always so as read).
-    fn checked(py: Python<'_>, read: Result<dyndiag_plant::Plant, dyndiag_plant::Diagnostics>) -> PyResult<Self> {
+    fn checked(
+        py: Python<'_>,
+        read: Result<dyndiag_plant::Plant, dyndiag_plant::Diagnostics>,
+    ) -> PyResult<Self> {
         let plant = read.map_err(|d| plant_file_error(py, &d))?;
         plant.require_channels().map_err(error)?;
         Ok(Plant { plant })
@@ -413,7 +423,10 @@ impl Plant {
             let b = PyDict::new(py);
             b.set_item("name", &d.bank.name)?;
             b.set_item("kind", d.bank.kind().as_str())?;
-            b.set_item("hypotheses", hyps.iter().map(|h| h.name.as_str()).collect::<Vec<_>>())?;
+            b.set_item(
+                "hypotheses",
+                hyps.iter().map(|h| h.name.as_str()).collect::<Vec<_>>(),
+            )?;
             b.set_item("poles", &d.poles)?;
             b.set_item(
                 "discrete_poles",
@@ -437,7 +450,10 @@ impl Plant {
             if widths.iter().any(Option::is_some) {
                 b.set_item(
                     "half_widths",
-                    widths.iter().map(|w| w.as_ref().map(|w| w.0.clone())).collect::<Vec<_>>(),
+                    widths
+                        .iter()
+                        .map(|w| w.as_ref().map(|w| w.0.clone()))
+                        .collect::<Vec<_>>(),
                 )?;
                 b.set_item(
                     "widest_half_width",
@@ -453,11 +469,12 @@ impl Plant {
             }
             b.set_item("models", models)?;
             b.set_item("tuned", d.tuned)?;
-            b.set_item("has_envelopes", kind_of(&d.bank).is_some_and(|k| k.has_envelopes()))?;
+            b.set_item(
+                "has_envelopes",
+                kind_of(&d.bank).is_some_and(|k| k.has_envelopes()),
+            )?;
             let mut text = Vec::new();
-            d.observers
-                .describe(plant, d, &hyps, &mut text)
-                .map_err(error)?;
+            d.observers.describe(plant, d, &hyps, &mut text).map_err(error)?;
             b.set_item("description", String::from_utf8_lossy(&text))?;
             out.append(b)?;
         }
@@ -583,15 +600,22 @@ impl Plant {
         }
         out.set_item("columns", table)?;
         out.set_item("t", &traj.t)?;
-        let per = |v: &[f64], w: usize| -> Vec<Vec<f64>> { v.chunks(w.max(1)).map(<[f64]>::to_vec).collect() };
+        let per =
+            |v: &[f64], w: usize| -> Vec<Vec<f64>> { v.chunks(w.max(1)).map(<[f64]>::to_vec).collect() };
         out.set_item("u", per(&traj.u, traj.inputs))?;
         out.set_item("y", per(&traj.y, traj.outputs))?;
         out.set_item(
             "x",
-            traj.x.iter().map(|x| x.iter().copied().collect::<Vec<f64>>()).collect::<Vec<_>>(),
+            traj.x
+                .iter()
+                .map(|x| x.iter().copied().collect::<Vec<f64>>())
+                .collect::<Vec<_>>(),
         )?;
         out.set_item("truth", &traj.truth)?;
-        out.set_item("hypotheses", hyps.iter().map(|h| h.name.as_str()).collect::<Vec<_>>())?;
+        out.set_item(
+            "hypotheses",
+            hyps.iter().map(|h| h.name.as_str()).collect::<Vec<_>>(),
+        )?;
         out.set_item("fault", fault.map(|i| plant.faults[i].name.as_str()))?;
         out.set_item("seed", seed)?;
         out.set_item("disturbance_scale", disturbance_scale)?;
@@ -681,7 +705,11 @@ impl Plant {
             self.plant.input_names,
             self.plant.output_names,
             self.faults(),
-            self.plant.banks.iter().map(|b| b.name.as_str()).collect::<Vec<_>>()
+            self.plant
+                .banks
+                .iter()
+                .map(|b| b.name.as_str())
+                .collect::<Vec<_>>()
         )
     }
 }
