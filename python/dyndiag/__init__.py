@@ -37,7 +37,7 @@ import os
 import re
 import warnings
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Optional, Union
 
 import numpy as np
@@ -47,7 +47,7 @@ from ._dyndiag import DyndiagError, GraphFileError, PlantFileError
 from ._toml import to_toml
 
 if TYPE_CHECKING:  # pragma: no cover
-    import pandas
+    import pandas  # type: ignore[import-untyped]
 
 __all__ = [
     "DyndiagError",
@@ -473,7 +473,7 @@ class Plant:
     def to_statespace(self, fault: Optional[str] = None, fault_size: Optional[float] = None) -> Any:
         """The model (A, B, C, D, and dt for a discrete one) as a ``control.StateSpace``, with the
         plant's state, input and output names (the disturbance input E is left out)."""
-        import control
+        import control  # type: ignore[import-untyped]
 
         m = self.matrices(fault, fault_size)
         return control.ss(
@@ -665,7 +665,8 @@ class Graph:
         cls, inputs: Sequence[str], outputs: Sequence[str], edges: Iterable[tuple[str, str]]
     ) -> "Graph":
         """A graph from its input and output modules and its exchanges ``(from, to)``."""
-        return cls(_dyndiag.Graph.from_edges(list(inputs), list(outputs), [tuple(e) for e in edges]))
+        pairs = [(str(a), str(b)) for a, b in edges]
+        return cls(_dyndiag.Graph.from_edges(list(inputs), list(outputs), pairs))
 
     @property
     def file(self) -> str:
