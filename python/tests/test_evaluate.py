@@ -17,9 +17,12 @@ CASES = [
     # plant, keyword arguments
     ("dc-motor/motor.toml", dict(runs=12, seed=5, fault_sizes=[0.5, 1.0], disturbance_scales=[0.5, 1.0],
                                  fault_free_runs=6, tuning_runs=3)),
-    # a Kalman bank whose setting is tuned, several inputs and outputs
+    # several inputs and outputs, a Kalman bank
     ("dc-motor/motor2.toml", dict(runs=4, seed=2, fault_sizes=[1.0], disturbance_scales=[1.0],
                                   fault_free_runs=2, tuning_runs=2, threads=1)),
+    # the same with its Kalman bank's setting written "tune": chosen on tuning runs
+    ("dc-motor/motor2.toml:tune", dict(runs=3, seed=4, fault_sizes=[0.5], disturbance_scales=[0.5],
+                                       fault_free_runs=2, tuning_runs=2)),
 ]
 
 
@@ -37,13 +40,22 @@ def without_timing(results: dict) -> dict:
 
 @pytest.mark.parametrize("plant,kwargs", CASES, ids=[c[0] for c in CASES])
 def test_the_results_are_results_json(cli, tmp_path, plant, kwargs) -> None:
+    plant, _, variant = plant.partition(":")
     path = EXAMPLES / plant
+    if variant == "tune":
+        text = path.read_text()
+        assert "switch_probability = 1e-3" in text
+        # a copy elsewhere: motor2.toml reads no other file
+        path = tmp_path / path.name
+        path.write_text(text.replace("switch_probability = 1e-3", 'switch_probability = "tune"'))
     cli("evaluate", path, "--out", tmp_path / "eval", *flags(kwargs))
     want = json.loads((tmp_path / "eval" / "results.json").read_text())
     got = dyndiag.Plant.load(path).evaluate_results(**kwargs)
     assert without_timing(got) == without_timing(want)
     assert set(got["timing"]) == set(want["timing"])
     assert got["timing"]["tuning_runs"] == want["timing"]["tuning_runs"]
+    if variant == "tune":
+        assert any(c["tuned"] is not None for c in got["cells"])
 
 
 def test_the_dataframe_has_a_row_per_cell_with_the_cells_fields() -> None:
