@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
-# Build the Python package `dyndiag` (crates/python with maturin) into a virtualenv and run its
-# tests (python/tests), which compare it with the `dyndiag` command line.
+# Build the Python package `dyndiag` (crates/python with maturin) into a virtualenv, check its types
+# and run its tests (python/tests), which compare it with the `dyndiag` command line.
 #
 #   python/build_and_test.sh [PYTEST ARGS...]
 #
 # The virtualenv is DYNDIAG_PYENV if given (created if missing), else target/pyenv; the packages of
-# python/requirements.txt (maturin, pytest, numpy, pandas, python-control) are installed into it
+# python/requirements.txt (maturin, pytest, numpy, pandas, python-control, mypy) are installed into it
 # from PyPI. The command line the tests compare with is built first (`cargo build --release -p
 # dyndiag`, nothing to do after the workspace's release tests); DYNDIAG_BIN names another one.
 set -euo pipefail
@@ -33,8 +33,12 @@ echo "== python: maturin develop --release (crates/python)"
 (cd crates/python && VIRTUAL_ENV=$venv PATH="$venv/bin:$PATH" "$venv/bin/maturin" develop --release --quiet)
 t3=$(date +%s)
 
-echo "== python: pytest python/tests"
+echo "== python: mypy --strict (the package's annotations against the native module's stubs)"
 cd python
-"$venv/bin/python" -m pytest tests "$@"
+"$venv/bin/python" -m mypy --strict --no-incremental dyndiag
 t4=$(date +%s)
-echo "python: $((t4 - t0)) s (virtualenv and packages $((t1 - t0)) s, command line $((t2 - t1)) s, maturin $((t3 - t2)) s, tests $((t4 - t3)) s)"
+
+echo "== python: pytest python/tests"
+"$venv/bin/python" -m pytest tests "$@"
+t5=$(date +%s)
+echo "python: $((t5 - t0)) s (virtualenv and packages $((t1 - t0)) s, command line $((t2 - t1)) s, maturin $((t3 - t2)) s, mypy $((t4 - t3)) s, tests $((t5 - t4)) s)"

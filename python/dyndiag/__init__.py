@@ -284,29 +284,33 @@ class Plant:
         params: dict[str, Any] = {k: float(v) for k, v in (parameters or {}).items()}
         matrices = {"A": a, "B": b, "C": c, "E": e}
 
+        entry_parameters: dict[tuple[str, int, int], str] = {}
+
         def entry_parameter(key: str) -> Optional[str]:
+            """The parameter of a matrix entry named by a deviation (``"A[0][0]"``), made once."""
             m = _ENTRY.match(key)
             if not m:
                 return None
             letter = _PAPER_NAME.get(m.group(1), m.group(1))
             i = int(m.group(2))
             j = int(m.group(3)) if m.group(3) is not None else 0
+            if (letter, i, j) in entry_parameters:
+                return entry_parameters[(letter, i, j)]
             mat = matrices.get(letter)
             if mat is None or i >= len(mat) or j >= len(mat[0]):
                 raise ValueError(f"faults: deviation of {key!r}: no such entry")
-            pname = f"{letter}_{i}_{j}"
-            while pname in params and not isinstance(mat[i][j], str):
-                pname += "_"
             value = mat[i][j]
             if isinstance(value, str):
-                if value == pname:
-                    return pname
                 raise ValueError(
                     f"faults: deviation of {key!r}: the entry is the expression {value!r}; "
                     "deviate its parameters instead"
                 )
+            pname = f"{letter}_{i}_{j}"
+            while pname in params:
+                pname += "_"
             params[pname] = value
             mat[i][j] = pname
+            entry_parameters[(letter, i, j)] = pname
             return pname
 
         fault_list = []

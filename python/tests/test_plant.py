@@ -280,3 +280,22 @@ def test_to_toml_writes_what_tomllib_reads() -> None:
         "arr": [{"k": "v"}],
         "weird key": 0.25,
     }
+
+
+def test_entry_deviations_make_one_parameter_per_entry() -> None:
+    parts = dict(MOTOR_PARTS)
+    sw = {"kind": "periodic", "period": 6.0, "duty": 0.5, "offset": "random"}
+    parts["faults"] = [
+        {"name": "up", "deviations": {"A[0][0]": "+10%"}, "switching": sw},
+        {"name": "down", "deviations": {"F[0][0]": "-10%", "G[0]": "+5%"}, "switching": sw},
+    ]
+    # a parameter of the caller's own takes the name first
+    p = dyndiag.Plant.from_state_space(A, B, C, parameters={"A_0_0": 1.0}, **parts)
+    assert p.parameters == {"A_0_0": 1.0, "A_0_0_": -20.0, "B_0_0": 10.0}
+    np.testing.assert_allclose(p.matrices("up")["A"][0, 0], -22.0)
+    np.testing.assert_allclose(p.matrices("down")["A"][0, 0], -18.0)
+    np.testing.assert_allclose(p.matrices("down")["B"][0, 0], 10.5)
+    with pytest.raises(ValueError, match="no such entry"):
+        dyndiag.Plant.from_state_space(
+            A, B, C, **dict(parts, faults=[{"name": "x", "deviations": {"A[5][0]": "+1%"},
+                                            "switching": sw}]))

@@ -80,14 +80,15 @@ enum Column {
 }
 
 impl Column {
-    fn push(&mut self, f: CsvField) {
+    /// Add a field; false when it is not of the column's type (a kind whose fields change type
+    /// from sample to sample).
+    fn push(&mut self, f: CsvField) -> bool {
         match (self, f) {
             (Column::Number(v), CsvField::Number(x)) => v.push(x),
             (Column::Flag(v), CsvField::Flag(b)) => v.push(b),
-            // A kind whose fields change type between samples: kept as numbers.
-            (Column::Number(v), CsvField::Flag(b)) => v.push(f64::from(u8::from(b))),
-            (Column::Flag(_), CsvField::Number(_)) | (Column::Text(_), _) => {}
+            _ => return false,
         }
+        true
     }
 }
 
@@ -191,8 +192,19 @@ fn table(
             for k in 0..samples {
                 fields.clear();
                 d.observers.csv_fields(tr, k, i, q, &mut fields);
-                for (col, f) in cols[start..].iter_mut().zip(&fields) {
-                    col.push(*f);
+                if fields.len() != cols.len() - start {
+                    return Err(error(format!(
+                        "bank {:?}: sample {k} has {} fields, sample 0 {}",
+                        d.bank.name,
+                        fields.len(),
+                        cols.len() - start
+                    )));
+                }
+                for (c, (col, f)) in cols[start..].iter_mut().zip(&fields).enumerate() {
+                    if !col.push(*f) {
+                        let name = header.get(start + c).map_or("?", String::as_str);
+                        return Err(error(format!("column {name:?}: sample {k} is of another type")));
+                    }
                 }
             }
         }
