@@ -4,9 +4,8 @@ use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
 use anyhow::{Result, anyhow, bail};
-use dyndiag_functional::bank::{BankDesign, BankRun, Trace, design, run_bank};
+use dyndiag_functional::bank::{BankDesign, BankRun, design, run_bank};
 use dyndiag_functional::kinds::{CsvField, fmt_vec, kind_of};
-use dyndiag_functional::replay::{input_columns, output_columns};
 use dyndiag_functional::rng::Rng;
 use dyndiag_functional::scenario::{
     Hypothesis, RunSettings, Simulator, Trajectory, fault_by_name, hypotheses,
@@ -56,39 +55,7 @@ pub const SIMULATE_BYTES_PER_VALUE: u64 = 64;
 /// every output at once. Names that coincide (a name with a dot can make two columns one name, a
 /// channel may be named like a column) are an error.
 fn csv_header(plant: &Plant, designs: &[BankDesign], hyps: &[Hypothesis]) -> Result<Vec<String>> {
-    let n = plant.n();
-    let mut header = vec!["t".to_string()];
-    header.extend(input_columns(plant).into_iter().map(str::to_string));
-    let outputs = output_columns(plant);
-    header.extend(outputs.iter().map(|o| o.to_string()));
-    header.extend((0..n).map(|i| format!("x{i}")));
-    header.push("truth".into());
-    for d in designs {
-        let b = &d.bank.name;
-        for hy in hyps {
-            let h = &hy.name;
-            header.extend(d.observers.csv_columns(&format!("{b}.{h}"), n, &outputs));
-        }
-        header.push(format!("{b}.decision"));
-    }
-    let mut seen = std::collections::HashSet::new();
-    if let Some(dup) = header.iter().find(|c| !seen.insert(c.as_str())) {
-        bail!(
-            "{}: two CSV columns would both be named {dup:?} ({}); rename {}",
-            plant.file(),
-            if plant.is_siso() {
-                "bank and hypothesis names joined by dots"
-            } else {
-                "input, output, bank and hypothesis names, joined by dots"
-            },
-            if plant.is_siso() {
-                "a bank or a fault hypothesis"
-            } else {
-                "an input, an output, a bank or a fault hypothesis"
-            }
-        );
-    }
-    Ok(header)
+    dyndiag_functional::replay::csv_header(plant, designs, hyps).map_err(|e| anyhow!(e))
 }
 
 /// The banks a command runs: `--bank NAME` alone, else every bank of the plant.
@@ -262,19 +229,7 @@ pub fn simulate(a: &SimulateArgs) -> Result<()> {
     Ok(())
 }
 
-fn first_decision(run: &BankRun) -> usize {
-    run.decisions.first().map_or(usize::MAX, |d| d.k)
-}
-
-/// The `BANK.decision` field of sample `k` in the CSV of `simulate` and `replay`: the decision in
-/// force at t_k (a hypothesis name or `undetermined`), empty before the bank's first decision.
-pub fn decision_field<'a>(run: &BankRun, tr: &Trace, k: usize, hyps: &'a [Hypothesis]) -> &'a str {
-    if tr.decision[k].is_none() && k < first_decision(run) {
-        ""
-    } else {
-        tr.decision[k].map_or("undetermined", |i| hyps[i].name.as_str())
-    }
-}
+pub use dyndiag_functional::replay::decision_field;
 
 /// One simulated run and what the banks made of it: what `simulate` writes.
 struct Outputs<'a> {

@@ -244,3 +244,68 @@ pub fn read_log(
         truth_known,
     })
 }
+
+/// The header of `dyndiag simulate --csv` (and of the Python package's table of a run): `t`, the
+/// inputs and outputs ([`input_columns`], [`output_columns`]), `x0…`, `truth`, then per bank each
+/// hypothesis's columns ([`crate::kinds::BankObservers::csv_columns`], prefix `BANK.HYP`) and
+/// `BANK.decision`.
+///
+/// # Errors
+/// The message naming the plant file when two columns would have one name (a name with a dot can
+/// make two columns one; a channel may be named like a column). `O(columns)`.
+pub fn csv_header(
+    plant: &Plant,
+    designs: &[crate::bank::BankDesign],
+    hyps: &[Hypothesis],
+) -> Result<Vec<String>, String> {
+    let n = plant.n();
+    let mut header = vec!["t".to_string()];
+    header.extend(input_columns(plant).into_iter().map(str::to_string));
+    let outputs = output_columns(plant);
+    header.extend(outputs.iter().map(|o| o.to_string()));
+    header.extend((0..n).map(|i| format!("x{i}")));
+    header.push("truth".into());
+    for d in designs {
+        let b = &d.bank.name;
+        for hy in hyps {
+            header.extend(d.observers.csv_columns(&format!("{b}.{}", hy.name), n, &outputs));
+        }
+        header.push(format!("{b}.decision"));
+    }
+    let mut seen = std::collections::HashSet::new();
+    if let Some(dup) = header.iter().find(|c| !seen.insert(c.as_str())) {
+        let (joined, rename) = if plant.is_siso() {
+            (
+                "bank and hypothesis names joined by dots",
+                "a bank or a fault hypothesis",
+            )
+        } else {
+            (
+                "input, output, bank and hypothesis names, joined by dots",
+                "an input, an output, a bank or a fault hypothesis",
+            )
+        };
+        return Err(format!(
+            "{}: two CSV columns would both be named {dup:?} ({joined}); rename {rename}",
+            plant.file()
+        ));
+    }
+    Ok(header)
+}
+
+/// The `BANK.decision` field of sample `k` of a traced run, as `simulate` and `replay` write it: the
+/// decision in force at t_k (a hypothesis name or `undetermined`), empty before the bank's first
+/// decision. `O(1)`.
+pub fn decision_field<'a>(
+    run: &crate::bank::BankRun,
+    tr: &crate::bank::Trace,
+    k: usize,
+    hyps: &'a [Hypothesis],
+) -> &'a str {
+    let first = run.decisions.first().map_or(usize::MAX, |d| d.k);
+    if tr.decision[k].is_none() && k < first {
+        ""
+    } else {
+        tr.decision[k].map_or("undetermined", |i| hyps[i].name.as_str())
+    }
+}

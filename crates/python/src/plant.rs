@@ -8,9 +8,8 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 
 use dyndiag_campaign::{CampaignError, CampaignOptions};
-use dyndiag_functional::bank::{BankDesign, BankError, BankRun, Trace, design, run_bank};
+use dyndiag_functional::bank::{BankDesign, BankError, BankRun, design, run_bank};
 use dyndiag_functional::kinds::{CsvField, kind_of};
-use dyndiag_functional::replay::{input_columns, output_columns};
 use dyndiag_functional::rng::Rng;
 use dyndiag_functional::scenario::{
     Hypothesis, RunSettings, Simulator, Trajectory, fault_by_name, hypotheses,
@@ -92,58 +91,13 @@ impl Column {
     }
 }
 
-/// The `BANK.decision` field of sample `k`, as `dyndiag simulate` writes it: the decision in force
-/// (a hypothesis name or `undetermined`), empty before the bank's first decision.
-fn decision_field<'a>(run: &BankRun, tr: &Trace, k: usize, hyps: &'a [Hypothesis]) -> &'a str {
-    let first = run.decisions.first().map_or(usize::MAX, |d| d.k);
-    if tr.decision[k].is_none() && k < first {
-        ""
-    } else {
-        tr.decision[k].map_or("undetermined", |i| hyps[i].name.as_str())
-    }
-}
-
-/// The header of `dyndiag simulate --csv`: `t`, the inputs, the outputs, `x0…`, `truth`, then per
-/// bank each hypothesis's columns ([`dyndiag_functional::kinds::BankObservers::csv_columns`]) and
-/// `BANK.decision`; names that coincide are refused with the command line's message.
+/// The header of `dyndiag simulate --csv` ([`dyndiag_functional::replay::csv_header`]).
 fn csv_header(
     plant: &dyndiag_plant::Plant,
     designs: &[BankDesign],
     hyps: &[Hypothesis],
 ) -> PyResult<Vec<String>> {
-    let n = plant.n();
-    let mut header = vec!["t".to_string()];
-    header.extend(input_columns(plant).into_iter().map(str::to_string));
-    let outputs = output_columns(plant);
-    header.extend(outputs.iter().map(|o| o.to_string()));
-    header.extend((0..n).map(|i| format!("x{i}")));
-    header.push("truth".into());
-    for d in designs {
-        let b = &d.bank.name;
-        for hy in hyps {
-            header.extend(d.observers.csv_columns(&format!("{b}.{}", hy.name), n, &outputs));
-        }
-        header.push(format!("{b}.decision"));
-    }
-    let mut seen = std::collections::HashSet::new();
-    if let Some(dup) = header.iter().find(|c| !seen.insert(c.as_str())) {
-        let (joined, rename) = if plant.is_siso() {
-            (
-                "bank and hypothesis names joined by dots",
-                "a bank or a fault hypothesis",
-            )
-        } else {
-            (
-                "input, output, bank and hypothesis names, joined by dots",
-                "an input, an output, a bank or a fault hypothesis",
-            )
-        };
-        return Err(error(format!(
-            "{}: two CSV columns would both be named {dup:?} ({joined}); rename {rename}",
-            plant.file()
-        )));
-    }
-    Ok(header)
+    dyndiag_functional::replay::csv_header(plant, designs, hyps).map_err(error)
 }
 
 /// The table of a run: one column per name of [`csv_header`], one value per sample, filled from the
@@ -210,7 +164,7 @@ fn table(
         }
         cols.push(Column::Text(
             (0..samples)
-                .map(|k| decision_field(run, tr, k, hyps).to_string())
+                .map(|k| dyndiag_functional::replay::decision_field(run, tr, k, hyps).to_string())
                 .collect(),
         ));
     }
