@@ -48,7 +48,7 @@ pub const SIMULATE_BYTES_PER_VALUE: u64 = 64;
 /// BANK.HYP.consistent` (interval kinds) for each hypothesis, and `BANK.decision`.
 ///
 /// A plant of several inputs or outputs has one column per input and one per output, named by the
-/// channels' names ([`input_columns`], [`output_columns`]: `t, voltage, load, current, speed,
+/// channels' names ([`dyndiag_functional::replay::input_columns`], [`dyndiag_functional::replay::output_columns`]: `t, voltage, load, current, speed,
 /// x0…`), and the columns of a bank that are per output carry the output's name after a dot:
 /// `BANK.HYP.residual.OUT` (Luenberger), `BANK.HYP.ylo.OUT…, BANK.HYP.yhi.OUT…` (interval kinds,
 /// every output's lower bound, then every output's upper bound); `BANK.HYP.consistent` is that of
