@@ -389,10 +389,7 @@ pub fn run_glr(
         bank.filters.clone(),
         y.len(),
         s,
-        |f, _, k| {
-            let r = f.step(u[k], y[k]).unwrap_or(f64::INFINITY);
-            f.log_likelihood(r)
-        },
+        filter_score(u, y),
         KalmanFilter::copy_estimate_from,
     )
 }
@@ -416,6 +413,15 @@ pub fn run_glr_channels(
         channel_score(bank, (u, y), (p, q)),
         KalmanPredictor::copy_estimate_from,
     )
+}
+
+/// The score of one step of a one-output filter at sample `k`: the log-likelihood of its
+/// innovation (that of an infinite one if it refuses the sample).
+fn filter_score<'a>(u: &'a [f64], y: &'a [f64]) -> impl Fn(&mut KalmanFilter, usize, usize) -> f64 + 'a {
+    move |f, _, k| {
+        let r = f.step(u[k], y[k]).unwrap_or(f64::INFINITY);
+        f.log_likelihood(r)
+    }
 }
 
 /// The score of one step of a predictor of hypothesis `i` at sample `k` of a multi-channel run:
@@ -597,15 +603,10 @@ pub fn run_posterior_channels(
         0.0
     };
     let mut lls = vec![0.0; nh];
-    let (mut ub, mut yb, mut r) = (vec![0.0; p], vec![0.0; q], vec![0.0; q]);
+    let mut score = channel_score(bank, (u, y), (p, q));
     for k in 0..samples {
         for (i, fi) in f.iter_mut().enumerate() {
-            let sample = (&u[k * p..(k + 1) * p], &y[k * q..(k + 1) * q]);
-            crate::bank::seen_channels(&bank.offsets, i, sample, &mut ub, &mut yb);
-            lls[i] = match fi.step_vec(&ub, &yb, &mut r) {
-                Ok(()) => fi.log_likelihood_vec(&r),
-                Err(_) => f64::NEG_INFINITY,
-            };
+            lls[i] = score(fi, i, k);
         }
         posterior_update(&mut prob, &lls, switch_prob, spread);
         record_most_probable(&prob, (k, guard, every), &mut decisions, &mut per_sample);
@@ -970,10 +971,7 @@ pub fn run_tracks_one_by_one(
         &bank.filters,
         y.len(),
         s,
-        |f, _, k| {
-            let r = f.step(u[k], y[k]).unwrap_or(f64::INFINITY);
-            f.log_likelihood(r)
-        },
+        filter_score(u, y),
         KalmanFilter::copy_estimate_from,
     )
 }

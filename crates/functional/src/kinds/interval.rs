@@ -10,8 +10,8 @@ use dyndiag_plant::{Bank, Decision, IntervalDecision, IntervalDisturbance, Inter
 use nalgebra::DVector;
 
 use super::{
-    BankObservers, CsvField, DesignInput, Held, Kind, fmt_gain, fmt_vec, held_of, per_output, settings_of,
-    with_channel, without_channel,
+    BankObservers, CsvField, DesignInput, Held, Kind, describe_held, fmt_gain, fmt_vec, held_of, per_output,
+    settings_of, with_channel, without_channel,
 };
 use crate::bank::{
     BankDesign, BankError, BankRun, DecisionRecord, Trace, decision_instants, seen, seen_channels,
@@ -249,22 +249,11 @@ impl BankObservers for IntervalObservers {
         out: &mut dyn io::Write,
     ) -> io::Result<()> {
         for (hy, o) in hyps.iter().zip(&self.observers) {
+            if describe_held(plant, hy, "no state bounds", out)? {
+                continue;
+            }
             let mut names: Vec<&String> = plant.output_names.iter().collect();
             if let Some(c) = hy.frozen {
-                let name = &plant.output_names[c];
-                if plant.q() == 1 {
-                    writeln!(
-                        out,
-                        "  {:<10} output {name} held at its last reading (no state bounds)",
-                        hy.name
-                    )?;
-                    continue;
-                }
-                writeln!(
-                    out,
-                    "  {:<10} output {name} held at its last reading; the others observed:",
-                    hy.name
-                )?;
                 names.remove(c);
             }
             let ss = o.steady_state();

@@ -9,8 +9,8 @@ use dyndiag_plant::{Decision, LuenbergerDecision, LuenbergerRule, Plant, PointDi
 use nalgebra::DVector;
 
 use super::{
-    BankObservers, CsvField, DesignInput, Held, Kind, fmt_gain, held_of, per_output, settings_of,
-    with_channel, without_channel,
+    BankObservers, CsvField, DesignInput, Held, Kind, describe_held, fmt_gain, held_of, observed_rows,
+    per_output, settings_of, with_channel, without_channel,
 };
 use crate::bank::{
     BankDesign, BankError, BankRun, DecisionRecord, Trace, decision_instants, seen, seen_channels,
@@ -44,7 +44,7 @@ impl Kind for Luenberger {
             .zip(input.models)
             .map(|(hy, m)| {
                 // a frozen sensor's observer measures the other outputs only
-                let (h, _) = input.observed(hy);
+                let h = observed_rows(hy);
                 let o = LuenbergerObserver::new(m, &h, &input.bank.poles).map_err(input.design_error(hy))?;
                 match dec.disturbance {
                     PointDisturbance::None => Ok(o),
@@ -259,26 +259,10 @@ impl BankObservers for LuenbergerObservers {
         out: &mut dyn io::Write,
     ) -> io::Result<()> {
         for (hy, (o, m)) in hyps.iter().zip(self.observers.iter().zip(&design.models)) {
-            if let Some(c) = hy.frozen {
-                let name = &plant.output_names[c];
-                if plant.q() == 1 {
-                    writeln!(
-                        out,
-                        "  {:<10} output {name} held at its last reading (no state estimate)",
-                        hy.name
-                    )?;
-                    continue;
-                }
-                writeln!(
-                    out,
-                    "  {:<10} output {name} held at its last reading; the others observed:",
-                    hy.name
-                )?;
+            if describe_held(plant, hy, "no state estimate", out)? {
+                continue;
             }
-            let h = match hy.frozen {
-                Some(c) => hy.lti.h.clone().remove_row(c),
-                None => hy.lti.h.clone(),
-            };
+            let h = observed_rows(hy);
             let closed = &m.a - o.gain() * &h;
             let eig: Vec<String> = closed
                 .complex_eigenvalues()

@@ -173,8 +173,8 @@ impl DesignInput<'_> {
     pub fn observed(&self, hy: &Hypothesis) -> (DMatrix<f64>, DVector<f64>) {
         let vs = self.noise_bounds();
         match hy.frozen {
-            Some(c) if hy.lti.h.nrows() > 1 => (hy.lti.h.clone().remove_row(c), vs.remove_row(c)),
-            _ => (hy.lti.h.clone(), vs),
+            Some(c) if hy.lti.h.nrows() > 1 => (observed_rows(hy), vs.remove_row(c)),
+            _ => (observed_rows(hy), vs),
         }
     }
 
@@ -265,6 +265,44 @@ impl dyn BankObservers {
     pub fn downcast_ref<T: BankObservers>(&self) -> Option<&T> {
         (self as &dyn Any).downcast_ref::<T>()
     }
+}
+
+/// The rows of H that hypothesis `hy`'s observer measures: every output but a frozen one (all of
+/// them with one output, frozen: see [`DesignInput::observed`]).
+pub(crate) fn observed_rows(hy: &Hypothesis) -> DMatrix<f64> {
+    match hy.frozen {
+        Some(c) if hy.lti.h.nrows() > 1 => hy.lti.h.clone().remove_row(c),
+        _ => hy.lti.h.clone(),
+    }
+}
+
+/// The line `dyndiag design` prints for a frozen sensor's hypothesis `hy` before its observer of the
+/// other outputs; `Ok(true)` when the hypothesis has nothing more to describe (one output: no
+/// observer; `none` names what it lacks, e.g. "no state estimate").
+pub(crate) fn describe_held(
+    plant: &Plant,
+    hy: &Hypothesis,
+    none: &str,
+    out: &mut dyn io::Write,
+) -> io::Result<bool> {
+    let Some(c) = hy.frozen else {
+        return Ok(false);
+    };
+    let name = &plant.output_names[c];
+    if plant.q() == 1 {
+        writeln!(
+            out,
+            "  {:<10} output {name} held at its last reading ({none})",
+            hy.name
+        )?;
+        return Ok(true);
+    }
+    writeln!(
+        out,
+        "  {:<10} output {name} held at its last reading; the others observed:",
+        hy.name
+    )?;
+    Ok(false)
 }
 
 /// The held reading of a frozen-sensor hypothesis: what its observer checks of output `channel`.
